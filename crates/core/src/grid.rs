@@ -1,0 +1,164 @@
+//! A uniform spatial grid over the plane, rebuilt each tick in O(n) by counting sort, so that
+//! "who is within range of whom" never costs O(n²).
+
+use crate::Vec2;
+
+/// Cells over the bounding box of the points; each cell lists the indices of its points.
+#[derive(Debug, Default, Clone)]
+pub struct SpatialGrid {
+    cell: f64,
+    origin: Vec2,
+    columns: usize,
+    rows: usize,
+    /// `cell_start[c]..cell_start[c + 1]` indexes `items` for cell `c`.
+    cell_start: Vec<u32>,
+    items: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl SpatialGrid {
+    /// An empty grid; call [`SpatialGrid::rebuild`] before queries.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sorts `points` into cells at least `min_cell` wide. The cell grows when the points are
+    /// spread so thinly that the grid would need more than about four cells per point.
+    pub fn rebuild(&mut self, points: &[Vec2], min_cell: f64) {
+        let n = points.len();
+        self.items.clear();
+        self.cell_of.clear();
+        if n == 0 {
+            self.columns = 0;
+            self.rows = 0;
+            self.cell_start.clear();
+            return;
+        }
+        let (mut lo, mut hi) = (points[0], points[0]);
+        for p in points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let extent = hi - lo;
+        let max_cells = (4 * n + 16) as f64;
+        let mut cell = min_cell.max(f64::MIN_POSITIVE);
+        if (extent.x / cell + 1.0) * (extent.y / cell + 1.0) > max_cells {
+            cell = cell.max(((extent.x + cell) * (extent.y + cell) / max_cells).sqrt());
+            while (extent.x / cell + 1.0) * (extent.y / cell + 1.0) > max_cells {
+                cell *= 1.25;
+            }
+        }
+        self.cell = cell;
+        self.origin = lo;
+        self.columns = (extent.x / cell) as usize + 1;
+        self.rows = (extent.y / cell) as usize + 1;
+        let cells = self.columns * self.rows;
+        self.cell_start.clear();
+        self.cell_start.resize(cells + 1, 0);
+        for p in points {
+            let c = self.cell_index(p);
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.items.resize(n, 0);
+        let mut fill = self.cell_start.clone();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut fill[c as usize];
+            self.items[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    fn cell_coords(&self, p: &Vec2) -> (usize, usize) {
+        let x = ((p.x - self.origin.x) / self.cell).max(0.0) as usize;
+        let y = ((p.y - self.origin.y) / self.cell).max(0.0) as usize;
+        (x.min(self.columns - 1), y.min(self.rows - 1))
+    }
+
+    fn cell_index(&self, p: &Vec2) -> usize {
+        let (x, y) = self.cell_coords(p);
+        y * self.columns + x
+    }
+
+    /// Calls `visit(j, distance²)` for every point `j ≠ i` within `range` of point `i`, in no
+    /// particular order. `range` must not exceed the `min_cell` of the last rebuild.
+    pub fn for_each_within(
+        &self,
+        points: &[Vec2],
+        i: usize,
+        range: f64,
+        mut visit: impl FnMut(usize, f64),
+    ) {
+        let p = points[i];
+        let (cx, cy) = self.cell_coords(&p);
+        let range2 = range * range;
+        for y in cy.saturating_sub(1)..=(cy + 1).min(self.rows - 1) {
+            for x in cx.saturating_sub(1)..=(cx + 1).min(self.columns - 1) {
+                let c = y * self.columns + x;
+                let (start, end) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+                for &j in &self.items[start..end] {
+                    let j = j as usize;
+                    if j == i {
+                        continue;
+                    }
+                    let d2 = (points[j] - p).norm_squared();
+                    if d2 <= range2 {
+                        visit(j, d2);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Appends to `out`, in increasing order, the indices of the points within `range` of `i`.
+    pub fn neighbours_sorted(&self, points: &[Vec2], i: usize, range: f64, out: &mut Vec<u32>) {
+        let start = out.len();
+        self.for_each_within(points, i, range, |j, _| out.push(j as u32));
+        out[start..].sort_unstable();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn brute_force(points: &[Vec2], i: usize, range: f64) -> Vec<u32> {
+        (0..points.len())
+            .filter(|&j| j != i && (points[j] - points[i]).norm() <= range)
+            .map(|j| j as u32)
+            .collect()
+    }
+
+    proptest! {
+        #[test]
+        fn matches_brute_force(
+            coords in proptest::collection::vec((-200.0f64..200.0, -200.0f64..200.0), 1..150),
+            range in 0.5f64..60.0,
+            spread in prop_oneof![Just(1.0), Just(1e-3), Just(50.0)],
+        ) {
+            let points: Vec<Vec2> = coords.iter().map(|&(x, y)| Vec2::new(x * spread, y)).collect();
+            let mut grid = SpatialGrid::new();
+            grid.rebuild(&points, range);
+            let mut out = Vec::new();
+            for i in 0..points.len() {
+                out.clear();
+                grid.neighbours_sorted(&points, i, range, &mut out);
+                prop_assert_eq!(&out, &brute_force(&points, i, range));
+            }
+        }
+    }
+
+    #[test]
+    fn coincident_points_are_neighbours() {
+        let points = vec![Vec2::new(1.0, 1.0); 3];
+        let mut grid = SpatialGrid::new();
+        grid.rebuild(&points, 1.0);
+        let mut out = Vec::new();
+        grid.neighbours_sorted(&points, 1, 0.0, &mut out);
+        assert_eq!(out, vec![0, 2]);
+    }
+}

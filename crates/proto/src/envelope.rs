@@ -1,0 +1,50 @@
+//! Envelopes: every message between sensors, addressed or broadcast.
+
+use crate::beacon::Beacon;
+use crate::traffic::MessageKind;
+use crate::AgentId;
+use serde::{Deserialize, Serialize};
+
+/// Who should receive an envelope. Only sensors within radio range ever can.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Destination {
+    /// Every radio neighbour.
+    Broadcast,
+    /// One sensor.
+    To(AgentId),
+}
+
+/// The content of a message. Protocol messages (SGGP) add variants here.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Body {
+    /// The sender's state of the round.
+    Beacon(Beacon),
+}
+
+/// A message as the runtimes carry it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// Sender.
+    pub from: AgentId,
+    /// Receiver(s).
+    pub to: Destination,
+    /// Content.
+    pub body: Body,
+}
+
+impl Envelope {
+    /// The traffic category of this message.
+    pub fn kind(&self) -> MessageKind {
+        match self.body {
+            Body::Beacon(_) => MessageKind::Beacon,
+        }
+    }
+
+    /// Whether `receiver` is meant to get this envelope.
+    pub fn is_for(&self, receiver: AgentId) -> bool {
+        match self.to {
+            Destination::Broadcast => self.from != receiver,
+            Destination::To(id) => id == receiver,
+        }
+    }
+}

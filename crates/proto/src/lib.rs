@@ -1,0 +1,29 @@
+//! The sensor as a sans-IO state machine.
+//!
+//! [`SensorAgent::step`] takes the sensor's [`Observation`] of this round and the
+//! [`Envelope`]s it received (its radio neighbours' beacons of the previous round), and returns
+//! its [`Control`] while appending its own outgoing envelopes to an outbox. It never touches a
+//! socket, a clock or a thread, so the in-process and the multi-process runtime run exactly the
+//! same logic. The SGGP machine of the next issues lives here too, fed by the same inbox.
+
+pub mod agent;
+pub mod beacon;
+pub mod config;
+pub mod consensus;
+pub mod envelope;
+pub mod neighbours;
+pub mod observation;
+pub mod traffic;
+
+pub use agent::SensorAgent;
+pub use beacon::Beacon;
+pub use config::{AdaptiveOptions, ControllerKind, GradientBump, SensorConfig};
+pub use envelope::{Body, Destination, Envelope};
+pub use observation::{Control, Observation, SensedTarget};
+pub use traffic::{MessageKind, TrafficCounters};
+
+/// Identifies a sensor; ids are dense, `0..n`.
+pub type AgentId = u32;
+
+/// Identifies a target; a group of sensors is named by the target it tracks.
+pub type TargetId = u32;

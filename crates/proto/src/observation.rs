@@ -1,0 +1,46 @@
+//! What the world tells one sensor each round, and what the sensor answers.
+
+use crate::{AgentId, TargetId};
+use flock_core::obstacle::Obstacle;
+use flock_core::Vec2;
+
+/// A target as the sensor senses it (the paper assumes a sensing range large enough).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensedTarget {
+    /// Which target.
+    pub id: TargetId,
+    /// Position `q_mt`.
+    pub q: Vec2,
+    /// Velocity `p_mt`.
+    pub p: Vec2,
+}
+
+/// Everything sensor `id` may know in round `tick`: its own localisation, the targets it
+/// senses, the obstacles within its detection range `r'`, and the ids of the sensors within
+/// physical radio range (whose beacons it may receive). Nothing about other sensors' states.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Observation {
+    /// The observing sensor.
+    pub id: AgentId,
+    /// World tick `k`.
+    pub tick: u64,
+    /// Simulated time `k·dt`.
+    pub t: f64,
+    /// Own position `q_i`.
+    pub q: Vec2,
+    /// Own velocity `p_i`.
+    pub p: Vec2,
+    /// Targets sensed this round, by increasing id.
+    pub targets: Vec<SensedTarget>,
+    /// Obstacles whose surface lies within `r'`.
+    pub obstacles: Vec<Obstacle<2>>,
+    /// Sensors within physical radio range, by increasing id.
+    pub radio: Vec<AgentId>,
+}
+
+/// The acceleration `u_i` a sensor commands for the coming tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Control {
+    /// `u_i` of (4).
+    pub u: Vec2,
+}

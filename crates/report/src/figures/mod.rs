@@ -1,0 +1,44 @@
+//! Figures of a run (PNG and SVG): network snapshots in the style of the paper's Figs. 6/7,
+//! and time series of connectivity, velocity mismatch and tracking error (Figs. 8/9).
+
+mod font;
+pub mod series;
+pub mod snapshots;
+mod style;
+
+pub use series::{draw_series_figure, LabelledSeries, SeriesPoint};
+pub use snapshots::{draw_snapshot_figure, Frame, SceneData};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Renders `draw` once into `<stem>.png` and once into `<stem>.svg` in `dir`.
+pub(crate) fn render_both(
+    dir: &Path,
+    stem: &str,
+    size: (u32, u32),
+    draw: impl Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), String>,
+    draw_svg: impl Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
+) -> std::io::Result<()> {
+    font::register();
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
+        draw(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", png.display())))?;
+        root.present()
+            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
+        draw_svg(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", svg.display())))?;
+        root.present()
+            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,219 @@
+//! Snapshots of the network among the obstacles along the target's path (paper Figs. 6/7):
+//! an overview with every instant, and a close-up of each instant below it.
+
+use super::render_both;
+use super::style::{colour, EDGE, LABEL_SIZE, OBSTACLE, TARGET};
+use flock_core::grid::SpatialGrid;
+use flock_core::obstacle::Obstacle;
+use flock_core::Vec2;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The network at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Time (s).
+    pub t: f64,
+    /// Positions by sensor id.
+    pub q: Vec<Vec2>,
+    /// Active range of each sensor (for the drawn links).
+    pub range: Vec<f64>,
+    /// Group (target id) of each sensor (for the colour).
+    pub group: Vec<u32>,
+    /// Targets present: `(id, position)`.
+    pub targets: Vec<(u32, Vec2)>,
+}
+
+/// What the snapshot figure shows besides the frames.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SceneData {
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle<2>>,
+    /// Sampled path of each target: `(id, points)`.
+    pub target_paths: Vec<(u32, Vec<Vec2>)>,
+    /// The instants.
+    pub frames: Vec<Frame>,
+}
+
+/// Writes `<stem>.png` and `<stem>.svg`.
+pub fn draw_snapshot_figure(
+    dir: &Path,
+    stem: &str,
+    title: &str,
+    scene: &SceneData,
+) -> std::io::Result<()> {
+    render_both(
+        dir,
+        stem,
+        (1600, 1100),
+        |root| draw(root, title, scene),
+        |root| draw(root, title, scene),
+    )
+}
+
+type Bounds = (Vec2, Vec2);
+
+fn bounds_of(points: impl Iterator<Item = Vec2>) -> Option<Bounds> {
+    points.fold(None, |acc, p| match acc {
+        None => Some((p, p)),
+        Some((lo, hi)) => Some((lo.inf(&p), hi.sup(&p))),
+    })
+}
+
+/// Widens `b` by `margin` and to the aspect ratio `width/height` of the panel, so that
+/// circles look round.
+fn fit(b: Bounds, margin: f64, aspect: f64) -> Bounds {
+    let (mut lo, mut hi) = (b.0 - Vec2::repeat(margin), b.1 + Vec2::repeat(margin));
+    let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+    if w / h > aspect {
+        let extra = (w / aspect - h) / 2.0;
+        lo.y -= extra;
+        hi.y += extra;
+    } else {
+        let extra = (h * aspect - w) / 2.0;
+        lo.x -= extra;
+        hi.x += extra;
+    }
+    (lo, hi)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    scene: &SceneData,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
+    let everything = scene
+        .frames
+        .iter()
+        .flat_map(|f| f.q.iter().copied())
+        .chain(
+            scene
+                .target_paths
+                .iter()
+                .flat_map(|(_, p)| p.iter().copied()),
+        )
+        .chain(scene.obstacles.iter().filter_map(|o| match o {
+            Obstacle::Circle(c) => Some(c.centre),
+            Obstacle::Wall(_) => None,
+        }));
+    let Some(all) = bounds_of(everything) else {
+        return Ok(());
+    };
+    let (w, h) = top.dim_in_pixel();
+    panel(
+        &top,
+        scene,
+        &scene.frames,
+        fit(all, 10.0, (w as f64 - 80.0) / (h as f64 - 60.0)),
+        "overview",
+    )?;
+    if scene.frames.is_empty() {
+        return Ok(());
+    }
+    let cells = bottom.split_evenly((1, scene.frames.len()));
+    for (cell, frame) in cells.iter().zip(&scene.frames) {
+        let Some(b) = bounds_of(frame.q.iter().copied()) else {
+            continue;
+        };
+        let (w, h) = cell.dim_in_pixel();
+        let view = fit(b, 8.0, (w as f64 - 80.0) / (h as f64 - 60.0));
+        panel(
+            cell,
+            scene,
+            std::slice::from_ref(frame),
+            view,
+            &format!("t = {:.2} s", frame.t),
+        )?;
+    }
+    Ok(())
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scene: &SceneData,
+    frames: &[Frame],
+    (lo, hi): Bounds,
+    caption: &str,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", LABEL_SIZE + 2))
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", LABEL_SIZE - 4))
+        .draw()
+        .map_err(err)?;
+    for obstacle in &scene.obstacles {
+        if let Obstacle::Circle(c) = obstacle {
+            let outline: Vec<(f64, f64)> = (0..96)
+                .map(|k| {
+                    let a = k as f64 / 96.0 * std::f64::consts::TAU;
+                    (
+                        c.centre.x + c.radius * a.cos(),
+                        c.centre.y + c.radius * a.sin(),
+                    )
+                })
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(outline, OBSTACLE.filled())))
+                .map_err(err)?;
+        }
+    }
+    for (_, path) in &scene.target_paths {
+        chart
+            .draw_series(LineSeries::new(
+                path.iter().map(|p| (p.x, p.y)),
+                TARGET.stroke_width(1),
+            ))
+            .map_err(err)?;
+    }
+    let mut grid = SpatialGrid::new();
+    let mut links = Vec::new();
+    for frame in frames {
+        links.clear();
+        let max_range = frame.range.iter().cloned().fold(0.0, f64::max);
+        grid.rebuild(&frame.q, max_range.max(1e-9));
+        for i in 0..frame.q.len() {
+            grid.for_each_within(&frame.q, i, max_range, |j, d2| {
+                if j > i && d2.sqrt() <= frame.range[i].max(frame.range[j]) {
+                    links.push((frame.q[i], frame.q[j]));
+                }
+            });
+        }
+        chart
+            .draw_series(
+                links.iter().map(|(a, b)| {
+                    PathElement::new(vec![(a.x, a.y), (b.x, b.y)], EDGE.stroke_width(1))
+                }),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(
+                frame
+                    .q
+                    .iter()
+                    .zip(&frame.group)
+                    .map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g as usize).filled())),
+            )
+            .map_err(err)?;
+        chart
+            .draw_series(
+                frame
+                    .targets
+                    .iter()
+                    .map(|(_, q)| Cross::new((q.x, q.y), 7, TARGET.stroke_width(3))),
+            )
+            .map_err(err)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,214 @@
+//! `RunRecorder`: the observer that writes a run directory while the run goes on.
+
+use crate::collector::SeriesCollector;
+use crate::csv::{push_f64, push_opt};
+use crate::figures::{draw_series_figure, draw_snapshot_figure, Frame, LabelledSeries, SceneData};
+use crate::run_dir::write_json;
+use flock_core::Vec2;
+use flock_sim::{RunObserver, RunSummary, TickView};
+use flock_world::scenario::Scenario;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// At most this many samples per time series kept for the figures.
+const MAX_SERIES_POINTS: u64 = 4000;
+
+/// Writes `trajectory.csv`, `metrics.csv` and `events.jsonl` tick by tick and keeps what the
+/// figures need; [`RunRecorder::finish`] writes `summary.json` and the figures.
+pub struct RunRecorder {
+    dir: PathBuf,
+    title: String,
+    record_every: u64,
+    snapshot_ticks: Vec<u64>,
+    group_ids: Vec<u32>,
+    trajectory: BufWriter<File>,
+    metrics: BufWriter<File>,
+    events: BufWriter<File>,
+    line: String,
+    series: SeriesCollector,
+    scene: SceneData,
+}
+
+impl RunRecorder {
+    /// Opens the output files in `dir` (which must exist) for `scenario`.
+    pub fn create(dir: &Path, scenario: &Scenario) -> std::io::Result<Self> {
+        let open = |name: &str| File::create(dir.join(name)).map(BufWriter::new);
+        let steps = scenario.steps();
+        let snapshot_ticks: Vec<u64> = if scenario.output.snapshots.is_empty() {
+            (0..5).map(|k| steps * k / 4).collect()
+        } else {
+            scenario
+                .output
+                .snapshots
+                .iter()
+                .map(|t| ((t / scenario.dt).round() as u64).min(steps))
+                .collect()
+        };
+        let mut group_ids: Vec<u32> = scenario.targets.iter().map(|t| t.id).collect();
+        group_ids.sort_unstable();
+        let mut recorder = Self {
+            dir: dir.to_path_buf(),
+            title: format!(
+                "{} ({:?}, seed {})",
+                scenario.name, scenario.controller, scenario.seed
+            )
+            .to_lowercase(),
+            record_every: scenario.output.record_every,
+            snapshot_ticks,
+            trajectory: open("trajectory.csv")?,
+            metrics: open("metrics.csv")?,
+            events: open("events.jsonl")?,
+            line: String::new(),
+            series: SeriesCollector::new(steps, MAX_SERIES_POINTS),
+            scene: SceneData {
+                obstacles: scenario.obstacles(),
+                ..SceneData::default()
+            },
+            group_ids,
+        };
+        writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i")?;
+        let mut header = String::from(
+            "tick,t,connectivity,components,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
+        );
+        for g in &recorder.group_ids {
+            for col in [
+                "size",
+                "connectivity",
+                "velocity_mismatch",
+                "tracking_error",
+                "edge_length_variance",
+            ] {
+                header.push_str(&format!(",g{g}_{col}"));
+            }
+        }
+        writeln!(recorder.metrics, "{header}")?;
+        Ok(recorder)
+    }
+
+    /// The run directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    fn write_trajectory(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        let (q, p) = (view.world.positions(), view.world.velocities());
+        for (i, agent) in view.agents.iter().enumerate() {
+            let line = &mut self.line;
+            line.clear();
+            line.push_str(&format!("{},", view.tick));
+            push_f64(line, view.t);
+            line.push_str(&format!(",{i},"));
+            for x in [q[i].x, q[i].y, p[i].x, p[i].y] {
+                push_f64(line, x);
+                line.push(',');
+            }
+            push_f64(line, agent.desired_distance());
+            line.push(',');
+            push_f64(line, agent.spacing().r);
+            line.push('\n');
+            self.trajectory.write_all(line.as_bytes())?;
+        }
+        Ok(())
+    }
+
+    fn write_metrics(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        let m = view.metrics;
+        let line = &mut self.line;
+        line.clear();
+        line.push_str(&format!("{},", view.tick));
+        push_f64(line, view.t);
+        line.push(',');
+        push_f64(line, m.connectivity);
+        line.push_str(&format!(",{},", m.components));
+        push_f64(line, m.velocity_mismatch);
+        line.push(',');
+        push_opt(line, m.mean_neighbour_distance);
+        line.push(',');
+        push_f64(line, m.neighbour_distance_variance);
+        line.push_str(&format!(",{},", m.edges));
+        push_opt(line, m.min_pair_distance);
+        line.push(',');
+        push_opt(line, m.min_obstacle_clearance);
+        for g in &self.group_ids {
+            match m.groups.iter().find(|x| x.target == *g) {
+                Some(x) => {
+                    line.push_str(&format!(",{},", x.size));
+                    push_f64(line, x.connectivity);
+                    line.push(',');
+                    push_f64(line, x.velocity_mismatch);
+                    line.push(',');
+                    push_opt(line, x.tracking_error);
+                    line.push(',');
+                    push_f64(line, x.edge_length_variance);
+                }
+                None => line.push_str(",0,,,,"),
+            }
+        }
+        line.push('\n');
+        self.metrics.write_all(line.as_bytes())
+    }
+
+    fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        self.series.on_tick(view)?;
+        let targets: Vec<(u32, Vec2)> = view
+            .world
+            .active_targets()
+            .map(|(id, q, _)| (id, q))
+            .collect();
+        for &(id, q) in &targets {
+            match self.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
+                Some((_, path)) => {
+                    if self.series.samples(view.tick) {
+                        path.push(q)
+                    }
+                }
+                None => self.scene.target_paths.push((id, vec![q])),
+            }
+        }
+        if self.snapshot_ticks.contains(&view.tick) {
+            self.scene.frames.push(Frame {
+                t: view.t,
+                q: view.world.positions().to_vec(),
+                range: view.agents.iter().map(|a| a.spacing().r).collect(),
+                group: view.agents.iter().map(|a| a.group()).collect(),
+                targets,
+            });
+        }
+        Ok(())
+    }
+
+    /// Flushes the files, writes `summary.json`, `snapshots.{png,svg}` and
+    /// `timeseries.{png,svg}`.
+    pub fn finish(mut self, summary: &RunSummary) -> std::io::Result<()> {
+        self.trajectory.flush()?;
+        self.metrics.flush()?;
+        self.events.flush()?;
+        write_json(&self.dir.join("summary.json"), summary)?;
+        draw_snapshot_figure(&self.dir, "snapshots", &self.title, &self.scene)?;
+        let series = [LabelledSeries {
+            label: String::new(),
+            points: self.series.into_points(),
+        }];
+        draw_series_figure(&self.dir, "timeseries", &self.title, &series)
+    }
+
+    /// The sampled time series and final state.
+    pub fn series(&self) -> &SeriesCollector {
+        &self.series
+    }
+}
+
+impl RunObserver for RunRecorder {
+    fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        if view.tick.is_multiple_of(self.record_every) {
+            self.write_trajectory(view)?;
+            self.write_metrics(view)?;
+        }
+        for event in view.events {
+            let text = serde_json::to_string(event).map_err(std::io::Error::other)?;
+            writeln!(self.events, "{text}")?;
+        }
+        self.keep_for_figures(view)
+    }
+}

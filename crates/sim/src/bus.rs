@@ -1,0 +1,119 @@
+//! The message bus of the in-process runtime: what sensors publish in round k is delivered in
+//! round k + 1 to the sensors within radio range of the sender (as the world saw it in round
+//! k + 1), and only to them.
+
+use flock_proto::{AgentId, Envelope};
+use std::ops::Range;
+
+/// Double-buffered envelopes, grouped by sender.
+#[derive(Debug, Default)]
+pub struct MessageBus {
+    /// Envelopes published in the previous round, grouped by sender.
+    delivering: Vec<Envelope>,
+    delivering_from: Vec<Range<usize>>,
+    /// Envelopes being published this round.
+    publishing: Vec<Envelope>,
+    publishing_from: Vec<Range<usize>>,
+}
+
+impl MessageBus {
+    /// A bus for sensors `0..n`.
+    pub fn new(n: usize) -> Self {
+        Self {
+            delivering: Vec::new(),
+            delivering_from: vec![0..0; n],
+            publishing: Vec::new(),
+            publishing_from: vec![0..0; n],
+        }
+    }
+
+    /// Publishes `sender`'s outbox of this round (each sender once per round).
+    pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
+        let start = self.publishing.len();
+        self.publishing.extend_from_slice(outbox);
+        self.publishing_from[sender as usize] = start..self.publishing.len();
+    }
+
+    /// Appends to `inbox` what `receiver` gets this round from the senders in `radio` (the
+    /// ids within radio range): their envelopes of the previous round meant for it.
+    pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
+        for &sender in radio {
+            let range = self.delivering_from[sender as usize].clone();
+            inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)));
+        }
+    }
+
+    /// Ends the round: this round's envelopes become the next round's deliveries.
+    pub fn end_round(&mut self) {
+        std::mem::swap(&mut self.delivering, &mut self.publishing);
+        std::mem::swap(&mut self.delivering_from, &mut self.publishing_from);
+        self.publishing.clear();
+        for r in &mut self.publishing_from {
+            *r = 0..0;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flock_proto::{Beacon, Body, Destination};
+
+    fn beacon_from(id: AgentId) -> Envelope {
+        let b = Beacon {
+            id,
+            round: 1,
+            t: 0.0,
+            q: [0.0; 2],
+            p: [0.0; 2],
+            d_alpha: 1.0,
+            r_alpha: 1.0,
+            r: 1.0,
+            group: 0,
+        };
+        Envelope {
+            from: id,
+            to: Destination::Broadcast,
+            body: Body::Beacon(b),
+        }
+    }
+
+    #[test]
+    fn delivers_next_round_only_from_radio_neighbours() {
+        let mut bus = MessageBus::new(3);
+        bus.publish(0, &[beacon_from(0)]);
+        bus.publish(
+            2,
+            &[
+                beacon_from(2),
+                Envelope {
+                    to: Destination::To(0),
+                    ..beacon_from(2)
+                },
+            ],
+        );
+        let mut inbox = Vec::new();
+        bus.deliver(1, &[0, 2], &mut inbox);
+        assert!(
+            inbox.is_empty(),
+            "nothing is delivered in the round it is sent"
+        );
+        bus.end_round();
+        bus.deliver(1, &[0, 2], &mut inbox);
+        assert_eq!(inbox.iter().map(|e| e.from).collect::<Vec<_>>(), vec![0, 2]);
+        inbox.clear();
+        bus.deliver(1, &[2], &mut inbox);
+        assert_eq!(
+            inbox.len(),
+            1,
+            "only radio neighbours are heard; addressed mail only by its addressee"
+        );
+        inbox.clear();
+        bus.deliver(0, &[2], &mut inbox);
+        assert_eq!(inbox.len(), 2);
+        bus.end_round();
+        inbox.clear();
+        bus.deliver(1, &[0, 2], &mut inbox);
+        assert!(inbox.is_empty(), "a message is delivered once");
+    }
+}

@@ -1,0 +1,16 @@
+//! The in-process runtime: the world and every sensor in one process, driven in lock-step
+//! rounds exactly as DESIGN.md describes (a message sent in round k is acted on in round
+//! k + 1), deterministic for a scenario and seed. Used by tests, studies with very many
+//! sensors, and (next issues) fault campaigns: the [`bus::MessageBus`] is where a fault layer
+//! sits between senders and receivers.
+
+pub mod bus;
+pub mod events;
+pub mod run;
+pub mod runtime;
+pub mod summary;
+
+pub use events::{Event, EventKind};
+pub use run::{run, RunError, RunObserver, TickView};
+pub use runtime::InProcessRuntime;
+pub use summary::{RunSummary, SummaryBuilder};

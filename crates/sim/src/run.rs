@@ -1,0 +1,150 @@
+//! Running a whole scenario in process: rounds 0..=steps, metrics every tick, events, and the
+//! summary. Output files are the observer's business (crate `flock-report`).
+
+use crate::events::{Event, EventDetector};
+use crate::runtime::InProcessRuntime;
+use crate::summary::{RunIdentity, RunSummary, SummaryBuilder};
+use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
+use flock_core::Vec2;
+use flock_proto::{MessageKind, SensorAgent};
+use flock_world::initial::initial_states;
+use flock_world::scenario::{Scenario, ScenarioError};
+use flock_world::World;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Why a run stopped before its end.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The initial states could not be made.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The observer failed (e.g. a file could not be written).
+    #[error("recording the run failed: {0}")]
+    Observer(#[from] std::io::Error),
+}
+
+/// Everything known after round `tick`: the state at that tick, the sensors after their step
+/// of that round, and the tick's metrics and events.
+#[derive(Debug)]
+pub struct TickView<'a> {
+    /// Tick.
+    pub tick: u64,
+    /// Time (s).
+    pub t: f64,
+    /// The world at this tick.
+    pub world: &'a World,
+    /// The sensors after this round's step.
+    pub agents: &'a [SensorAgent],
+    /// Metrics of this tick.
+    pub metrics: &'a NetworkMetrics,
+    /// Events of this tick.
+    pub events: &'a [Event],
+}
+
+/// Receives every tick of a run.
+pub trait RunObserver {
+    /// Called once per tick, in order.
+    fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()>;
+}
+
+/// An observer that records nothing (benchmarks, studies that need only the summary).
+impl RunObserver for () {
+    fn on_tick(&mut self, _: &TickView<'_>) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Runs `scenario` to its end. `progress(tick)` is called after every tick.
+pub fn run(
+    scenario: &Scenario,
+    observer: &mut dyn RunObserver,
+    progress: &mut dyn FnMut(u64),
+) -> Result<RunSummary, RunError> {
+    let initial = initial_states(scenario)?;
+    let mut runtime =
+        InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial);
+    let steps = scenario.steps();
+    let mut engine = MetricsEngine::new();
+    let mut detector = EventDetector::default();
+    let mut builder = SummaryBuilder::default();
+    let mut events = Vec::new();
+    let mut ranges = Vec::new();
+    let mut groups = Vec::new();
+    let started = Instant::now();
+    for tick in 0..=steps {
+        runtime.sense_and_decide();
+        let world = runtime.world();
+        let agents = runtime.agents();
+        let metrics = tick_metrics(world, agents, &mut engine, &mut ranges, &mut groups);
+        let t = world.time();
+        let targets: Vec<u32> = world.active_targets().map(|(id, _, _)| id).collect();
+        events.clear();
+        detector.observe(tick, t, &targets, &metrics, &mut events);
+        builder.observe(t, &metrics);
+        observer.on_tick(&TickView {
+            tick,
+            t,
+            world,
+            agents,
+            metrics: &metrics,
+            events: &events,
+        })?;
+        if tick < steps {
+            runtime.integrate();
+        }
+        progress(tick);
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let mut by_kind = BTreeMap::new();
+    for kind in MessageKind::ALL {
+        by_kind.insert(
+            kind.name().to_string(),
+            runtime
+                .agents()
+                .iter()
+                .map(|a| a.traffic().sent(kind))
+                .sum(),
+        );
+    }
+    let identity = RunIdentity {
+        scenario: scenario.name.clone(),
+        sensors: initial.len(),
+        steps,
+        dt: scenario.dt,
+        seed: scenario.seed,
+        controller: controller_name(scenario),
+        runtime: "in-process".to_string(),
+    };
+    Ok(builder.finish(identity, by_kind, wall))
+}
+
+fn controller_name(scenario: &Scenario) -> String {
+    match scenario.controller {
+        flock_proto::ControllerKind::Regular => "regular".into(),
+        flock_proto::ControllerKind::Adaptive => "adaptive".into(),
+    }
+}
+
+/// The metrics of the current tick from ground truth and each sensor's own active range.
+pub fn tick_metrics(
+    world: &World,
+    agents: &[SensorAgent],
+    engine: &mut MetricsEngine,
+    ranges: &mut Vec<f64>,
+    groups: &mut Vec<u32>,
+) -> NetworkMetrics {
+    ranges.clear();
+    ranges.extend(agents.iter().map(|a| a.spacing().r));
+    groups.clear();
+    groups.extend(agents.iter().map(|a| a.group()));
+    let targets: Vec<(u32, Vec2)> = world.active_targets().map(|(id, q, _)| (id, q)).collect();
+    engine.compute(&MetricsInput {
+        q: world.positions(),
+        p: world.velocities(),
+        range: ranges,
+        group: groups,
+        obstacles: &world.config().obstacles,
+        targets: &targets,
+    })
+}

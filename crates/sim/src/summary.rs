@@ -1,0 +1,160 @@
+//! `summary.json`: the figures of a whole run, accumulated tick by tick.
+
+use flock_core::metrics::NetworkMetrics;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The summary of one run. "After formation" means from the first tick at which the whole
+/// network is connected (the `formed` event) to the end.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Number of sensors.
+    pub sensors: usize,
+    /// Ticks after tick 0.
+    pub steps: u64,
+    /// Tick length (s).
+    pub dt: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Control law.
+    pub controller: String,
+    /// Which runtime produced the run.
+    pub runtime: String,
+    /// Time of formation (s); `null` if the network never became connected.
+    pub formation_time: Option<f64>,
+    /// Smallest C(t) after formation; `null` if never formed.
+    pub min_connectivity_after_formation: Option<f64>,
+    /// C(t) at the last tick.
+    pub final_connectivity: f64,
+    /// Components at the last tick.
+    pub final_components: usize,
+    /// Largest over groups of the tracking error at the last tick.
+    pub final_tracking_error: Option<f64>,
+    /// Largest tracking error after formation.
+    pub max_tracking_error_after_formation: Option<f64>,
+    /// Smallest distance between two sensors over the run.
+    pub min_pair_distance: Option<f64>,
+    /// Smallest signed clearance to an obstacle surface over the run (negative: a sensor was
+    /// inside an obstacle); `null` without obstacles.
+    pub min_obstacle_clearance: Option<f64>,
+    /// Mean edge length at the last tick.
+    pub final_mean_neighbour_distance: Option<f64>,
+    /// Messages sent by all sensors.
+    pub messages_total: u64,
+    /// Messages sent, by kind.
+    pub messages_by_kind: BTreeMap<String, u64>,
+    /// Wall-clock time of the run loop (s).
+    pub wall_seconds: f64,
+    /// `sensors × (steps + 1) / wall_seconds`: sensor rounds per second of wall time.
+    pub agent_steps_per_second: f64,
+}
+
+/// Accumulates the per-tick figures of a [`RunSummary`].
+#[derive(Debug, Default, Clone)]
+pub struct SummaryBuilder {
+    formation_time: Option<f64>,
+    min_connectivity_after: Option<f64>,
+    max_tracking_after: Option<f64>,
+    min_pair: Option<f64>,
+    min_clearance: Option<f64>,
+    last: Option<NetworkMetrics>,
+}
+
+fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+fn max_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.max(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// The largest tracking error over the groups that have a target.
+pub fn worst_tracking_error(m: &NetworkMetrics) -> Option<f64> {
+    m.groups
+        .iter()
+        .filter_map(|g| g.tracking_error)
+        .fold(None, |acc, e| max_opt(acc, Some(e)))
+}
+
+impl SummaryBuilder {
+    /// Takes the metrics of the tick at time `t`.
+    pub fn observe(&mut self, t: f64, m: &NetworkMetrics) {
+        if self.formation_time.is_none() && m.connectivity >= 1.0 {
+            self.formation_time = Some(t);
+        }
+        if self.formation_time.is_some() {
+            self.min_connectivity_after =
+                min_opt(self.min_connectivity_after, Some(m.connectivity));
+            self.max_tracking_after = max_opt(self.max_tracking_after, worst_tracking_error(m));
+        }
+        self.min_pair = min_opt(self.min_pair, m.min_pair_distance);
+        self.min_clearance = min_opt(self.min_clearance, m.min_obstacle_clearance);
+        self.last = Some(m.clone());
+    }
+
+    /// The summary; `identity` carries the fields that do not come from metrics.
+    pub fn finish(
+        self,
+        identity: RunIdentity,
+        messages_by_kind: BTreeMap<String, u64>,
+        wall_seconds: f64,
+    ) -> RunSummary {
+        let last = self.last.unwrap_or_default();
+        let rounds = identity.sensors as f64 * (identity.steps + 1) as f64;
+        RunSummary {
+            scenario: identity.scenario,
+            sensors: identity.sensors,
+            steps: identity.steps,
+            dt: identity.dt,
+            seed: identity.seed,
+            controller: identity.controller,
+            runtime: identity.runtime,
+            formation_time: self.formation_time,
+            min_connectivity_after_formation: self.min_connectivity_after,
+            final_connectivity: last.connectivity,
+            final_components: last.components,
+            final_tracking_error: worst_tracking_error(&last),
+            max_tracking_error_after_formation: self.max_tracking_after,
+            min_pair_distance: self.min_pair,
+            min_obstacle_clearance: self.min_clearance,
+            final_mean_neighbour_distance: last.mean_neighbour_distance,
+            messages_total: messages_by_kind.values().sum(),
+            messages_by_kind,
+            wall_seconds,
+            agent_steps_per_second: if wall_seconds > 0.0 {
+                rounds / wall_seconds
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// The fields of a summary that describe the run rather than measure it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunIdentity {
+    /// Scenario name.
+    pub scenario: String,
+    /// Number of sensors.
+    pub sensors: usize,
+    /// Ticks after tick 0.
+    pub steps: u64,
+    /// Tick length.
+    pub dt: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Control law.
+    pub controller: String,
+    /// Runtime.
+    pub runtime: String,
+}

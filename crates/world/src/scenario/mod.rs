@@ -1,0 +1,258 @@
+//! Scenario files (TOML): everything a run needs, with documented defaults
+//! (docs/scenario.md). Load with [`load`]; every error names the file, the field and the value.
+
+mod error;
+mod load;
+mod overrides;
+mod resolve;
+mod validate;
+
+pub use error::{ScenarioError, ValidationError};
+pub use load::{from_toml_str, load};
+pub use overrides::apply_override;
+pub use validate::validate;
+
+use crate::integrator::Integrator;
+use crate::target::{ScriptedTarget, TargetVelocity};
+use flock_core::control::Navigation;
+use flock_core::params::FlockingParams;
+use flock_proto::{AdaptiveOptions, ControllerKind};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A whole run description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used for the run directory.
+    pub name: String,
+    /// Seed of every random choice of the run (initial states, later faults).
+    #[serde(default)]
+    pub seed: u64,
+    /// Tick length (s).
+    #[serde(default = "defaults::dt")]
+    pub dt: f64,
+    /// Simulated duration (s); the run has `round(duration/dt)` ticks after tick 0.
+    pub duration: f64,
+    /// Control law.
+    #[serde(default = "defaults::controller")]
+    pub controller: ControllerKind,
+    /// Integration scheme.
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// Navigation feedback.
+    #[serde(default)]
+    pub navigation: Navigation,
+    /// How sensors learn the target velocity.
+    #[serde(default)]
+    pub target_velocity: TargetVelocity,
+    /// A neighbour's beacon not refreshed for more than this many rounds is forgotten.
+    #[serde(default = "defaults::beacon_timeout_rounds")]
+    pub beacon_timeout_rounds: u64,
+    /// Sensors predict neighbours' positions to their own observation time (dead reckoning
+    /// over the one-round delay of a beacon); `false` uses beacon positions as sent.
+    #[serde(default = "defaults::extrapolate_beacons")]
+    pub extrapolate_beacons: bool,
+    /// The sensors and their initial states.
+    pub sensors: SensorsSpec,
+    /// Flocking parameters.
+    pub flocking: FlockingParams,
+    /// Gains.
+    pub gains: GainsSpec,
+    /// Options of the adaptive law.
+    #[serde(default)]
+    pub adaptive: AdaptiveOptions,
+    /// Radio model.
+    #[serde(default)]
+    pub radio: RadioSpec,
+    /// Targets.
+    pub targets: Vec<ScriptedTarget>,
+    /// Obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Thresholds of the metrics.
+    #[serde(default)]
+    pub metrics: MetricsSpec,
+    /// What the run records.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// The sensors: how many and where they start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorsSpec {
+    /// Number of sensors `n`.
+    pub count: usize,
+    /// Uniform random initial positions in this box (unless `initial_state` is given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random_box: Option<BoxSpec>,
+    /// Largest initial speed; directions and speeds uniform at random. Default 0 (at rest).
+    #[serde(default)]
+    pub max_initial_speed: f64,
+    /// CSV file with columns `id,qx,qy,px,py` (relative paths: to the scenario file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_state: Option<PathBuf>,
+}
+
+/// An axis-aligned box.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Lower corner.
+    pub min: [f64; 2],
+    /// Upper corner.
+    pub max: [f64; 2],
+}
+
+/// Gains as written in a scenario: each `c2` defaults to `2√c1`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainsSpec {
+    /// `c₁^α`.
+    pub c1_alpha: f64,
+    /// `c₂^α` (default `2√c₁^α`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2_alpha: Option<f64>,
+    /// `c₁^β`.
+    pub c1_beta: f64,
+    /// `c₂^β` (default `2√c₁^β`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2_beta: Option<f64>,
+    /// `c₁^mt`.
+    pub c1_mt: f64,
+    /// `c₂^mt` (default `2√c₁^mt`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c2_mt: Option<f64>,
+    /// `c₁^α'` of a weakly connected sensor (27); default `c₁^α`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c1_alpha_weak: Option<f64>,
+    /// `c₁^mt'` of a weakly connected sensor (28); default `c₁^mt`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c1_mt_weak: Option<f64>,
+    /// Fewer neighbours than this make a sensor weakly connected (the paper: 3).
+    #[serde(default = "defaults::weak_neighbours")]
+    pub weak_neighbours: usize,
+}
+
+/// The physical radio: who can hear whom.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RadioSpec {
+    /// Physical radio range; must be at least the active range `r`. Default `1.25·r`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+}
+
+/// An obstacle as written in a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ObstacleSpec {
+    /// A circle.
+    Circle {
+        /// Centre.
+        centre: [f64; 2],
+        /// Radius.
+        radius: f64,
+    },
+    /// A half-plane wall; `normal` points to the free side (normalised on load).
+    Wall {
+        /// A point on the wall.
+        point: [f64; 2],
+        /// Normal towards free space.
+        normal: [f64; 2],
+    },
+}
+
+/// Thresholds of the metrics (the paper gives none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsSpec {
+    /// Θ_T: a group tracks its target when its centre is within this distance.
+    #[serde(default = "defaults::tracking_threshold")]
+    pub tracking_threshold: f64,
+    /// Θ_F: a group is in formation when the variance of its edge lengths is below this.
+    #[serde(default = "defaults::formation_variance_threshold")]
+    pub formation_variance_threshold: f64,
+}
+
+impl Default for MetricsSpec {
+    fn default() -> Self {
+        Self {
+            tracking_threshold: defaults::tracking_threshold(),
+            formation_variance_threshold: defaults::formation_variance_threshold(),
+        }
+    }
+}
+
+/// What the run records.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Write every K-th tick to `trajectory.csv` and `metrics.csv` (metrics are computed every
+    /// tick regardless, for the summary).
+    #[serde(default = "defaults::record_every")]
+    pub record_every: u64,
+    /// Times (s) of the network snapshots in the snapshot figure; default: five evenly spaced.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub snapshots: Vec<f64>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self {
+            record_every: defaults::record_every(),
+            snapshots: Vec::new(),
+        }
+    }
+}
+
+/// Default values of optional fields (docs/scenario.md lists them).
+pub mod defaults {
+    use flock_proto::ControllerKind;
+
+    /// `dt = 0.002` s, the paper's step.
+    pub fn dt() -> f64 {
+        0.002
+    }
+    /// The adaptive law.
+    pub fn controller() -> ControllerKind {
+        ControllerKind::Adaptive
+    }
+    /// Three rounds.
+    pub fn beacon_timeout_rounds() -> u64 {
+        3
+    }
+    /// Predict neighbour positions.
+    pub fn extrapolate_beacons() -> bool {
+        true
+    }
+    /// The paper's 3 neighbours.
+    pub fn weak_neighbours() -> usize {
+        3
+    }
+    /// Θ_T = 5 length units.
+    pub fn tracking_threshold() -> f64 {
+        5.0
+    }
+    /// Θ_F = 1 (length units²).
+    pub fn formation_variance_threshold() -> f64 {
+        1.0
+    }
+    /// Every tick.
+    pub fn record_every() -> u64 {
+        1
+    }
+}
+
+impl Scenario {
+    /// Number of ticks after tick 0: `round(duration/dt)`.
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.dt).round() as u64
+    }
+
+    /// The physical radio range (default `1.25·r`).
+    pub fn radio_range(&self) -> f64 {
+        self.radio.range.unwrap_or(1.25 * self.flocking.r())
+    }
+}

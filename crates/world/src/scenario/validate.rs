@@ -1,0 +1,234 @@
+//! The rules a scenario must satisfy beyond its types. Every rule names the field and value.
+
+use super::{ObstacleSpec, Scenario, ValidationError};
+use crate::target::TargetPath;
+
+/// Every broken rule of `s` (empty: valid).
+pub fn validate(s: &Scenario) -> Vec<ValidationError> {
+    let mut v = Rules::default();
+    v.non_empty("name", &s.name);
+    v.positive("dt", s.dt);
+    v.positive("duration", s.duration);
+    if s.dt.is_finite() && s.duration.is_finite() && s.dt > 0.0 && s.duration / s.dt > 1e9 {
+        v.fail("duration", s.duration, "more than 10⁹ ticks at this dt");
+    }
+    v.at_least("beacon_timeout_rounds", s.beacon_timeout_rounds as f64, 1.0);
+
+    v.at_least("sensors.count", s.sensors.count as f64, 1.0);
+    v.non_negative("sensors.max_initial_speed", s.sensors.max_initial_speed);
+    match (&s.sensors.random_box, &s.sensors.initial_state) {
+        (None, None) => v.fail("sensors", "{}", "give either random_box or initial_state"),
+        (Some(_), Some(_)) => v.fail(
+            "sensors",
+            "random_box and initial_state",
+            "give only one of them",
+        ),
+        (Some(b), None) => {
+            for axis in 0..2 {
+                v.finite(&format!("sensors.random_box.min[{axis}]"), b.min[axis]);
+                v.finite(&format!("sensors.random_box.max[{axis}]"), b.max[axis]);
+                if b.min[axis] >= b.max[axis] {
+                    v.fail(
+                        &format!("sensors.random_box.max[{axis}]"),
+                        b.max[axis],
+                        "must exceed min",
+                    );
+                }
+            }
+        }
+        (None, Some(_)) => {}
+    }
+
+    let f = &s.flocking;
+    v.positive("flocking.d", f.d);
+    if f.k.is_nan() || f.k <= 1.0 {
+        v.fail(
+            "flocking.k",
+            f.k,
+            "must exceed 1 (the range r = k·d must exceed the spacing d)",
+        );
+    }
+    v.positive("flocking.epsilon", f.epsilon);
+    v.positive("flocking.a", f.a);
+    v.positive("flocking.b", f.b);
+    if f.a > f.b {
+        v.fail(
+            "flocking.a",
+            f.a,
+            format!("must not exceed b = {} (0 < a ≤ b keeps φ(0) = 0)", f.b),
+        );
+    }
+    v.open_unit("flocking.h_alpha", f.h_alpha);
+    v.open_unit("flocking.h_beta", f.h_beta);
+    v.positive("flocking.r_prime", f.r_prime);
+
+    let g = &s.gains;
+    v.positive("gains.c1_alpha", g.c1_alpha);
+    v.positive("gains.c1_beta", g.c1_beta);
+    v.positive("gains.c1_mt", g.c1_mt);
+    for (name, value) in [
+        ("gains.c2_alpha", g.c2_alpha),
+        ("gains.c2_beta", g.c2_beta),
+        ("gains.c2_mt", g.c2_mt),
+        ("gains.c1_alpha_weak", g.c1_alpha_weak),
+        ("gains.c1_mt_weak", g.c1_mt_weak),
+    ] {
+        if let Some(x) = value {
+            v.non_negative(name, x);
+        }
+    }
+
+    v.positive("adaptive.c_a", s.adaptive.c_a);
+    if let Some(range) = s.radio.range {
+        v.positive("radio.range", range);
+        if range.is_finite() && f.r().is_finite() && range < f.r() {
+            v.fail(
+                "radio.range",
+                range,
+                format!("must be at least the active range r = k·d = {}", f.r()),
+            );
+        }
+    }
+
+    if s.targets.is_empty() {
+        v.fail("targets", "[]", "at least one target is needed");
+    }
+    for (i, t) in s.targets.iter().enumerate() {
+        let at = format!("targets[{i}]");
+        if s.targets[..i].iter().any(|o| o.id == t.id) {
+            v.fail(&format!("{at}.id"), t.id, "ids must be unique");
+        }
+        v.non_negative(&format!("{at}.appear"), t.appear);
+        if let Some(end) = t.disappear {
+            v.finite(&format!("{at}.disappear"), end);
+            if end <= t.appear {
+                v.fail(
+                    &format!("{at}.disappear"),
+                    end,
+                    format!("must come after appear = {}", t.appear),
+                );
+            }
+        }
+        match &t.path {
+            TargetPath::Line { start, velocity } => {
+                v.finite_pair(&format!("{at}.path.start"), start);
+                v.finite_pair(&format!("{at}.path.velocity"), velocity);
+            }
+            TargetPath::Sine {
+                start,
+                velocity,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                v.finite_pair(&format!("{at}.path.start"), start);
+                v.finite_pair(&format!("{at}.path.velocity"), velocity);
+                v.finite_pair(&format!("{at}.path.amplitude"), amplitude);
+                v.finite(&format!("{at}.path.frequency"), *frequency);
+                v.finite(&format!("{at}.path.phase"), *phase);
+            }
+            TargetPath::Waypoints { points } => {
+                if points.is_empty() {
+                    v.fail(&format!("{at}.path.points"), "[]", "at least one point");
+                }
+                for (j, row) in points.iter().enumerate() {
+                    for (c, x) in row.iter().enumerate() {
+                        v.finite(&format!("{at}.path.points[{j}][{c}]"), *x);
+                    }
+                    if j > 0 && row[0] <= points[j - 1][0] {
+                        v.fail(
+                            &format!("{at}.path.points[{j}][0]"),
+                            row[0],
+                            "times must increase",
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    for (i, o) in s.obstacles.iter().enumerate() {
+        let at = format!("obstacles[{i}]");
+        match o {
+            ObstacleSpec::Circle { centre, radius } => {
+                v.finite_pair(&format!("{at}.centre"), centre);
+                v.positive(&format!("{at}.radius"), *radius);
+            }
+            ObstacleSpec::Wall { point, normal } => {
+                v.finite_pair(&format!("{at}.point"), point);
+                v.finite_pair(&format!("{at}.normal"), normal);
+                if normal[0] == 0.0 && normal[1] == 0.0 {
+                    v.fail(
+                        &format!("{at}.normal"),
+                        "[0, 0]",
+                        "must be a non-zero vector",
+                    );
+                }
+            }
+        }
+    }
+
+    v.positive("metrics.tracking_threshold", s.metrics.tracking_threshold);
+    v.positive(
+        "metrics.formation_variance_threshold",
+        s.metrics.formation_variance_threshold,
+    );
+    v.at_least("output.record_every", s.output.record_every as f64, 1.0);
+    for (i, &t) in s.output.snapshots.iter().enumerate() {
+        v.non_negative(&format!("output.snapshots[{i}]"), t);
+        if t.is_finite() && t > s.duration {
+            v.fail(
+                &format!("output.snapshots[{i}]"),
+                t,
+                format!("must not exceed duration = {}", s.duration),
+            );
+        }
+    }
+    v.errors
+}
+
+#[derive(Default)]
+struct Rules {
+    errors: Vec<ValidationError>,
+}
+
+impl Rules {
+    fn fail(&mut self, field: &str, value: impl ToString, rule: impl Into<String>) {
+        self.errors.push(ValidationError::new(field, value, rule));
+    }
+    fn finite(&mut self, field: &str, x: f64) {
+        if !x.is_finite() {
+            self.fail(field, x, "must be a finite number");
+        }
+    }
+    fn finite_pair(&mut self, field: &str, x: &[f64; 2]) {
+        for (i, c) in x.iter().enumerate() {
+            self.finite(&format!("{field}[{i}]"), *c);
+        }
+    }
+    fn positive(&mut self, field: &str, x: f64) {
+        if !(x.is_finite() && x > 0.0) {
+            self.fail(field, x, "must be a finite number > 0");
+        }
+    }
+    fn non_negative(&mut self, field: &str, x: f64) {
+        if !(x.is_finite() && x >= 0.0) {
+            self.fail(field, x, "must be a finite number ≥ 0");
+        }
+    }
+    fn at_least(&mut self, field: &str, x: f64, min: f64) {
+        if x < min {
+            self.fail(field, x, format!("must be at least {min}"));
+        }
+    }
+    fn open_unit(&mut self, field: &str, x: f64) {
+        if !(x > 0.0 && x < 1.0) {
+            self.fail(field, x, "must lie in (0, 1)");
+        }
+    }
+    fn non_empty(&mut self, field: &str, x: &str) {
+        if x.trim().is_empty() {
+            self.fail(field, "\"\"", "must not be empty");
+        }
+    }
+}

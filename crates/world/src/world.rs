@@ -1,0 +1,161 @@
+//! The world: bodies, targets, obstacles, and what each sensor may sense.
+
+use crate::initial::InitialState;
+use crate::integrator::Integrator;
+use crate::radio::Radio;
+use crate::target::{ScriptedTarget, TargetVelocity};
+use flock_core::obstacle::Obstacle;
+use flock_core::Vec2;
+use flock_proto::{AgentId, Control, Observation, SensedTarget};
+
+/// Everything the world needs to know of the scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldConfig {
+    /// Tick length (s).
+    pub dt: f64,
+    /// Integration scheme.
+    pub integrator: Integrator,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle<2>>,
+    /// Scripted targets.
+    pub targets: Vec<ScriptedTarget>,
+    /// How sensors learn target velocities.
+    pub target_velocity: TargetVelocity,
+    /// Physical radio range.
+    pub radio_range: f64,
+    /// Obstacle detection range `r'`.
+    pub detection_range: f64,
+}
+
+/// The ground truth of a run and the observations it hands out.
+#[derive(Debug)]
+pub struct World {
+    config: WorldConfig,
+    tick: u64,
+    q: Vec<Vec2>,
+    p: Vec<Vec2>,
+    radio: Radio,
+    observations: Vec<Observation>,
+}
+
+impl World {
+    /// A world at tick 0 with sensors `0..n` in the given states.
+    pub fn new(config: WorldConfig, initial: &[InitialState]) -> Self {
+        let mut world = Self {
+            tick: 0,
+            q: initial.iter().map(|s| s.q).collect(),
+            p: initial.iter().map(|s| s.p).collect(),
+            radio: Radio::default(),
+            observations: (0..initial.len())
+                .map(|i| Observation {
+                    id: i as AgentId,
+                    ..Observation::default()
+                })
+                .collect(),
+            config,
+        };
+        world.observe();
+        world
+    }
+
+    /// Current tick `k`.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Current time `k·dt`.
+    pub fn time(&self) -> f64 {
+        self.tick as f64 * self.config.dt
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// Positions, by sensor id.
+    pub fn positions(&self) -> &[Vec2] {
+        &self.q
+    }
+
+    /// Velocities, by sensor id.
+    pub fn velocities(&self) -> &[Vec2] {
+        &self.p
+    }
+
+    /// The observation of every sensor for the current tick, by sensor id.
+    pub fn observations(&self) -> &[Observation] {
+        &self.observations
+    }
+
+    /// The targets present now: `(id, position, velocity)`, by increasing id.
+    pub fn active_targets(&self) -> impl Iterator<Item = (u32, Vec2, Vec2)> + '_ {
+        let t = self.time();
+        let mut targets: Vec<&ScriptedTarget> = self
+            .config
+            .targets
+            .iter()
+            .filter(|x| x.is_active(t))
+            .collect();
+        targets.sort_by_key(|x| x.id);
+        targets.into_iter().map(move |x| {
+            let (q, p) = x.state(t, self.config.dt, self.config.target_velocity);
+            (x.id, q, p)
+        })
+    }
+
+    /// Applies each sensor's control for one tick, advances time, and prepares the next
+    /// observations. A sensor without a control this tick gets `u = 0`.
+    pub fn step(&mut self, controls: &[(AgentId, Control)]) {
+        let dt = self.config.dt;
+        let mut applied = vec![false; self.q.len()];
+        for &(id, control) in controls {
+            let i = id as usize;
+            if i < self.q.len() && !applied[i] {
+                applied[i] = true;
+                self.config
+                    .integrator
+                    .advance(&mut self.q[i], &mut self.p[i], &control.u, dt);
+            }
+        }
+        for (i, done) in applied.iter().enumerate() {
+            if !done {
+                self.config
+                    .integrator
+                    .advance(&mut self.q[i], &mut self.p[i], &Vec2::zeros(), dt);
+            }
+        }
+        self.tick += 1;
+        self.observe();
+    }
+
+    fn observe(&mut self) {
+        let (tick, t) = (self.tick, self.time());
+        let targets: Vec<SensedTarget> = self
+            .active_targets()
+            .map(|(id, q, p)| SensedTarget { id, q, p })
+            .collect();
+        self.radio.neighbour_lists(
+            &self.q,
+            self.config.radio_range,
+            self.observations.iter_mut().map(|o| &mut o.radio),
+        );
+        for (i, obs) in self.observations.iter_mut().enumerate() {
+            obs.tick = tick;
+            obs.t = t;
+            obs.q = self.q[i];
+            obs.p = self.p[i];
+            obs.targets.clear();
+            obs.targets.extend_from_slice(&targets);
+            obs.obstacles.clear();
+            let q = self.q[i];
+            let r = self.config.detection_range;
+            obs.obstacles.extend(
+                self.config
+                    .obstacles
+                    .iter()
+                    .filter(|o| o.clearance(&q) <= r),
+            );
+        }
+    }
+}

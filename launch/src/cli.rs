@@ -1,0 +1,102 @@
+//! Command-line interface of `flock` (clap).
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Mobile sensor networks tracking moving targets (La & Sheng 2012).
+#[derive(Debug, Parser)]
+#[command(name = "flock", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scenario with every sensor in this process and write a run directory.
+    Sim(SimArgs),
+    /// Check a scenario file; exit status 2 with every error if it is invalid.
+    Validate(ValidateArgs),
+    /// Run one of the paper's studies.
+    #[command(subcommand)]
+    Study(StudyCommand),
+}
+
+/// How a scenario is chosen and changed on the command line.
+#[derive(Debug, Args, Clone)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Override a field by its dotted path, e.g. `--set controller=regular`; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl ScenarioArgs {
+    /// Every override, the `--seed` included.
+    pub fn all_overrides(&self) -> Vec<String> {
+        let mut all = self.overrides.clone();
+        if let Some(seed) = self.seed {
+            all.push(format!("seed={seed}"));
+        }
+        all
+    }
+}
+
+/// `flock sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Run directory (default: a fresh `runs/<scenario>-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Record every K-th tick in trajectory.csv and metrics.csv (overrides output.record_every).
+    #[arg(long, value_name = "K")]
+    pub record_every: Option<u64>,
+    /// No progress bar and no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `flock validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// The scenario.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+}
+
+/// The studies.
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// Section 5.1 / Fig. 9: regular vs adaptive flocking through a narrow gap, on the same
+    /// random initial states.
+    NarrowGap(NarrowGapArgs),
+}
+
+/// `flock study narrow-gap`.
+#[derive(Debug, Args)]
+pub struct NarrowGapArgs {
+    /// Number of random initial states (trial i uses seed + i).
+    #[arg(long, default_value_t = 10)]
+    pub trials: u64,
+    /// Output directory (default: a fresh `runs/narrow-gap-study-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The scenario to study.
+    #[arg(long, default_value = "scenarios/narrow-gap.toml")]
+    pub scenario: PathBuf,
+    /// Override a field of the scenario for both controllers; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}

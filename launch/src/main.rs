@@ -1,0 +1,41 @@
+//! `flock`: the user's entry point. `flock sim` runs a scenario in process, `flock validate`
+//! checks a scenario file, `flock study narrow-gap` reproduces the paper's section 5.1.
+
+mod cli;
+mod commands;
+mod study;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+/// Exit status for bad input (a scenario that does not load or validate).
+const EXIT_BAD_INPUT: u8 = 2;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let result = match args.command {
+        cli::Command::Sim(a) => commands::sim::run(a),
+        cli::Command::Validate(a) => commands::validate::run(a),
+        cli::Command::Study(cli::StudyCommand::NarrowGap(a)) => study::narrow_gap::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<flock_world::scenario::ScenarioError>()
+                .is_some()
+            {
+                ExitCode::from(EXIT_BAD_INPUT)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}

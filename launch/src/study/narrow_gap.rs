@@ -1,0 +1,271 @@
+//! `flock study narrow-gap`: the regular law (20) and the adaptive law (32) on the same random
+//! initial states (paper section 5.1, Figs. 6–9). Writes `narrow-gap.csv`, `narrow-gap.md`,
+//! the Fig. 9 averages, and full run directories of trial 0 for both laws.
+
+use super::obstacles_passed::sensors_past;
+use crate::cli::NarrowGapArgs;
+use anyhow::Context;
+use flock_report::figures::{draw_series_figure, LabelledSeries, SeriesPoint};
+use flock_report::{create_run_directory, RunRecorder, SeriesCollector};
+use flock_sim::RunSummary;
+use flock_world::scenario::{load, Scenario};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A regrown network's mean neighbour distance lies within this fraction of `d`.
+const REGROWTH_TOLERANCE: f64 = 0.05;
+
+/// One row of `narrow-gap.csv`: the run's summary plus the study's own columns.
+#[derive(Debug, Clone, Serialize)]
+struct TrialRow {
+    trial: u64,
+    #[serde(flatten)]
+    summary: RunSummary,
+    sensors_past_obstacles: usize,
+    passed_gap: bool,
+    kept_connectivity: bool,
+    regrown: bool,
+    entered_obstacle: bool,
+}
+
+const CONTROLLERS: [&str; 2] = ["regular", "adaptive"];
+
+/// Runs the study.
+pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
+    let base = load(&args.scenario, &args.overrides)?;
+    let out = study_directory(args.out.as_deref())?;
+    let mut rows = Vec::new();
+    let mut averages: Vec<LabelledSeries> = Vec::new();
+    for controller in CONTROLLERS {
+        let mut sums: Vec<(SeriesPoint, f64)> = Vec::new();
+        for trial in 0..args.trials {
+            let mut overrides = args.overrides.clone();
+            overrides.push(format!("controller={controller}"));
+            overrides.push(format!("seed={}", base.seed + trial));
+            let scenario = load(&args.scenario, &overrides)?;
+            let (summary, series) = if trial == 0 {
+                run_recorded(&scenario, &out.join(format!("trial-0-{controller}")))?
+            } else {
+                run_in_memory(&scenario)?
+            };
+            let row = trial_row(trial, &scenario, summary, &series);
+            if !args.quiet {
+                eprintln!(
+                    "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
+                    row.passed_gap,
+                    row.summary.min_connectivity_after_formation,
+                    row.summary.final_tracking_error,
+                    row.summary.final_mean_neighbour_distance
+                );
+            }
+            accumulate(&mut sums, series.points());
+            rows.push(row);
+        }
+        averages.push(LabelledSeries {
+            label: label(controller),
+            points: average(&sums),
+        });
+    }
+    write_csv(&out.join("narrow-gap.csv"), &rows)?;
+    let table = markdown(&rows, &base);
+    std::fs::write(out.join("narrow-gap.md"), &table).context("writing narrow-gap.md")?;
+    draw_series_figure(
+        &out,
+        "narrow-gap-averages",
+        &format!("averages over {} trials", args.trials),
+        &averages,
+    )
+    .context("drawing the averages")?;
+    println!("{table}");
+    println!("study directory: {}", out.display());
+    Ok(())
+}
+
+fn label(controller: &str) -> String {
+    match controller {
+        "regular" => "regular (20)".into(),
+        _ => "adaptive (32)".into(),
+    }
+}
+
+fn study_directory(out: Option<&Path>) -> anyhow::Result<PathBuf> {
+    let dir = match out {
+        Some(d) => d.to_path_buf(),
+        None => {
+            let stamp = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_secs())
+                .unwrap_or(0);
+            PathBuf::from("runs").join(format!("narrow-gap-study-{stamp}"))
+        }
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(dir)
+}
+
+fn run_recorded(scenario: &Scenario, dir: &Path) -> anyhow::Result<(RunSummary, SeriesCollector)> {
+    let dir = create_run_directory(Some(dir), scenario)?;
+    let mut recorder = RunRecorder::create(&dir, scenario)?;
+    let summary = flock_sim::run(scenario, &mut recorder, &mut |_| {})?;
+    let series = recorder.series().clone();
+    recorder.finish(&summary)?;
+    Ok((summary, series))
+}
+
+fn run_in_memory(scenario: &Scenario) -> anyhow::Result<(RunSummary, SeriesCollector)> {
+    let mut collector = SeriesCollector::new(scenario.steps(), 4000);
+    let summary = flock_sim::run(scenario, &mut collector, &mut |_| {})?;
+    Ok((summary, collector))
+}
+
+fn trial_row(
+    trial: u64,
+    scenario: &Scenario,
+    summary: RunSummary,
+    series: &SeriesCollector,
+) -> TrialRow {
+    let direction = series
+        .final_target_velocity()
+        .unwrap_or_else(|| flock_core::Vec2::new(1.0, 0.0));
+    let past = sensors_past(series.final_positions(), &scenario.obstacles(), direction);
+    let d = scenario.flocking.d;
+    TrialRow {
+        trial,
+        sensors_past_obstacles: past,
+        passed_gap: past == summary.sensors && summary.final_connectivity >= 1.0,
+        kept_connectivity: summary.min_connectivity_after_formation == Some(1.0),
+        regrown: summary
+            .final_mean_neighbour_distance
+            .is_some_and(|m| (m - d).abs() <= REGROWTH_TOLERANCE * d),
+        entered_obstacle: summary.min_obstacle_clearance.is_some_and(|c| c < 0.0),
+        summary,
+    }
+}
+
+fn accumulate(sums: &mut Vec<(SeriesPoint, f64)>, points: &[SeriesPoint]) {
+    for (k, p) in points.iter().enumerate() {
+        if sums.len() <= k {
+            sums.push((
+                SeriesPoint {
+                    t: p.t,
+                    connectivity: 0.0,
+                    velocity_mismatch: 0.0,
+                    tracking_error: 0.0,
+                },
+                0.0,
+            ));
+        }
+        let (sum, count) = &mut sums[k];
+        sum.connectivity += p.connectivity;
+        sum.velocity_mismatch += p.velocity_mismatch;
+        sum.tracking_error += if p.tracking_error.is_finite() {
+            p.tracking_error
+        } else {
+            0.0
+        };
+        *count += 1.0;
+    }
+}
+
+fn average(sums: &[(SeriesPoint, f64)]) -> Vec<SeriesPoint> {
+    sums.iter()
+        .map(|(s, n)| SeriesPoint {
+            t: s.t,
+            connectivity: s.connectivity / n,
+            velocity_mismatch: s.velocity_mismatch / n,
+            tracking_error: s.tracking_error / n,
+        })
+        .collect()
+}
+
+fn write_csv(path: &Path, rows: &[TrialRow]) -> anyhow::Result<()> {
+    let mut text = String::from(
+        "trial,controller,seed,sensors,steps,formation_time,min_connectivity_after_formation,final_connectivity,final_components,final_tracking_error,max_tracking_error_after_formation,min_pair_distance,min_obstacle_clearance,final_mean_neighbour_distance,messages_total,wall_seconds,agent_steps_per_second,sensors_past_obstacles,passed_gap,kept_connectivity,regrown,entered_obstacle\n",
+    );
+    let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+    for r in rows {
+        let s = &r.summary;
+        let _ = writeln!(
+            text,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.trial,
+            s.controller,
+            s.seed,
+            s.sensors,
+            s.steps,
+            opt(s.formation_time),
+            opt(s.min_connectivity_after_formation),
+            s.final_connectivity,
+            s.final_components,
+            opt(s.final_tracking_error),
+            opt(s.max_tracking_error_after_formation),
+            opt(s.min_pair_distance),
+            opt(s.min_obstacle_clearance),
+            opt(s.final_mean_neighbour_distance),
+            s.messages_total,
+            s.wall_seconds,
+            s.agent_steps_per_second,
+            r.sensors_past_obstacles,
+            r.passed_gap,
+            r.kept_connectivity,
+            r.regrown,
+            r.entered_obstacle
+        );
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+fn markdown(rows: &[TrialRow], base: &Scenario) -> String {
+    let f = |x: Option<f64>| x.map(|v| format!("{v:.3}")).unwrap_or_else(|| "–".into());
+    let mut md = String::from(
+        "| trial | law | seed | formed at (s) | min C after formation | final C | final tracking error | max tracking error | min clearance | min pair distance | final mean distance | past obstacles | passed gap |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let s = &r.summary;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {:.3} | {} | {} | {} | {} | {} | {}/{} | {} |",
+            r.trial,
+            s.controller,
+            s.seed,
+            f(s.formation_time),
+            f(s.min_connectivity_after_formation),
+            s.final_connectivity,
+            f(s.final_tracking_error),
+            f(s.max_tracking_error_after_formation),
+            f(s.min_obstacle_clearance),
+            f(s.min_pair_distance),
+            f(s.final_mean_neighbour_distance),
+            r.sensors_past_obstacles,
+            s.sensors,
+            if r.passed_gap { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nd = {}; regrown: final mean neighbour distance within {:.0} % of d.\n",
+        base.flocking.d,
+        REGROWTH_TOLERANCE * 100.0
+    );
+    md.push_str("| law | trials | C = 1 after formation | passed gap | regrown | entered an obstacle | lost connectivity or stalled |\n|---|---|---|---|---|---|---|\n");
+    for controller in CONTROLLERS {
+        let of: Vec<&TrialRow> = rows
+            .iter()
+            .filter(|r| r.summary.controller == controller)
+            .collect();
+        let count = |p: &dyn Fn(&TrialRow) -> bool| of.iter().filter(|r| p(r)).count();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            label(controller),
+            of.len(),
+            count(&|r| r.kept_connectivity),
+            count(&|r| r.passed_gap),
+            count(&|r| r.regrown),
+            count(&|r| r.entered_obstacle),
+            count(&|r| !r.kept_connectivity || !r.passed_gap)
+        );
+    }
+    md
+}
