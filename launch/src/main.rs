@@ -29,9 +29,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.downcast_ref::<flock_world::scenario::ScenarioError>()
-                .is_some()
-            {
+            if e.downcast_ref::<flock_world::scenario::ScenarioError>().is_some() {
                 ExitCode::from(EXIT_BAD_INPUT)
             } else {
                 ExitCode::FAILURE

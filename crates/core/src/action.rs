@@ -19,11 +19,7 @@ pub struct Sigmoid {
 impl Sigmoid {
     /// The sigmoid for `0 < a ≤ b` (checked by scenario validation).
     pub fn new(a: f64, b: f64) -> Self {
-        Self {
-            a,
-            b,
-            c: (a - b).abs() / (4.0 * a * b).sqrt(),
-        }
+        Self { a, b, c: (a - b).abs() / (4.0 * a * b).sqrt() }
     }
 
     /// `φ(z)`.

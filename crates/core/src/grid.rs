@@ -3,17 +3,20 @@
 
 use crate::Vec2;
 
-/// Cells over the bounding box of the points; each cell lists the indices of its points.
+/// Cells over the bounding box of the points; each cell holds its points' positions and
+/// indices contiguously, so a query reads memory in order.
 #[derive(Debug, Default, Clone)]
 pub struct SpatialGrid {
     cell: f64,
     origin: Vec2,
     columns: usize,
     rows: usize,
-    /// `cell_start[c]..cell_start[c + 1]` indexes `items` for cell `c`.
+    /// `cell_start[c]..cell_start[c + 1]` indexes `entries` for cell `c`.
     cell_start: Vec<u32>,
-    items: Vec<u32>,
-    cell_of: Vec<u32>,
+    /// Where the next point of each cell goes while filling.
+    cursor: Vec<u32>,
+    /// `(position, index)` of every point, sorted by cell.
+    entries: Vec<(Vec2, u32)>,
 }
 
 impl SpatialGrid {
@@ -26,12 +29,12 @@ impl SpatialGrid {
     /// spread so thinly that the grid would need more than about four cells per point.
     pub fn rebuild(&mut self, points: &[Vec2], min_cell: f64) {
         let n = points.len();
-        self.items.clear();
-        self.cell_of.clear();
+        self.entries.clear();
+        self.cell_start.clear();
+        self.cursor.clear();
         if n == 0 {
             self.columns = 0;
             self.rows = 0;
-            self.cell_start.clear();
             return;
         }
         let (mut lo, mut hi) = (points[0], points[0]);
@@ -53,22 +56,20 @@ impl SpatialGrid {
         self.columns = (extent.x / cell) as usize + 1;
         self.rows = (extent.y / cell) as usize + 1;
         let cells = self.columns * self.rows;
-        self.cell_start.clear();
         self.cell_start.resize(cells + 1, 0);
         for p in points {
             let c = self.cell_index(p);
-            self.cell_of.push(c as u32);
             self.cell_start[c + 1] += 1;
         }
         for c in 0..cells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        self.items.resize(n, 0);
-        let mut fill = self.cell_start.clone();
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut fill[c as usize];
-            self.items[*slot as usize] = i as u32;
-            *slot += 1;
+        self.cursor.extend_from_slice(&self.cell_start[..cells]);
+        self.entries.resize(n, (Vec2::zeros(), 0));
+        for (i, p) in points.iter().enumerate() {
+            let c = self.cell_index(p);
+            self.entries[self.cursor[c] as usize] = (*p, i as u32);
+            self.cursor[c] += 1;
         }
     }
 
@@ -83,40 +84,44 @@ impl SpatialGrid {
         y * self.columns + x
     }
 
-    /// Calls `visit(j, distance²)` for every point `j ≠ i` within `range` of point `i`, in no
+    /// Every point's index, in cell order: iterating sensors in this order keeps memory
+    /// accesses of neighbouring sensors close together.
+    pub fn spatial_order(&self) -> impl Iterator<Item = u32> + '_ {
+        self.entries.iter().map(|e| e.1)
+    }
+
+    /// Calls `visit(j, distance²)` for every point `j ≠ exclude` within `range` of `p`, in no
     /// particular order. `range` must not exceed the `min_cell` of the last rebuild.
-    pub fn for_each_within(
-        &self,
-        points: &[Vec2],
-        i: usize,
-        range: f64,
-        mut visit: impl FnMut(usize, f64),
-    ) {
-        let p = points[i];
-        let (cx, cy) = self.cell_coords(&p);
+    pub fn for_each_within(&self, p: &Vec2, exclude: usize, range: f64, mut visit: impl FnMut(usize, f64)) {
+        if self.entries.is_empty() {
+            return;
+        }
+        let (cx, cy) = self.cell_coords(p);
         let range2 = range * range;
         for y in cy.saturating_sub(1)..=(cy + 1).min(self.rows - 1) {
-            for x in cx.saturating_sub(1)..=(cx + 1).min(self.columns - 1) {
-                let c = y * self.columns + x;
-                let (start, end) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-                for &j in &self.items[start..end] {
-                    let j = j as usize;
-                    if j == i {
-                        continue;
-                    }
-                    let d2 = (points[j] - p).norm_squared();
-                    if d2 <= range2 {
-                        visit(j, d2);
-                    }
+            let row = y * self.columns;
+            let first = row + cx.saturating_sub(1);
+            let last = row + (cx + 1).min(self.columns - 1);
+            // The cells of one row are contiguous in `entries`.
+            let (start, end) = (self.cell_start[first] as usize, self.cell_start[last + 1] as usize);
+            for &(q, j) in &self.entries[start..end] {
+                let j = j as usize;
+                if j == exclude {
+                    continue;
+                }
+                let d2 = (q - p).norm_squared();
+                if d2 <= range2 {
+                    visit(j, d2);
                 }
             }
         }
     }
 
-    /// Appends to `out`, in increasing order, the indices of the points within `range` of `i`.
-    pub fn neighbours_sorted(&self, points: &[Vec2], i: usize, range: f64, out: &mut Vec<u32>) {
+    /// Appends to `out`, in increasing order, the indices of the points within `range` of
+    /// point `i` (at `p`).
+    pub fn neighbours_sorted(&self, p: &Vec2, i: usize, range: f64, out: &mut Vec<u32>) {
         let start = out.len();
-        self.for_each_within(points, i, range, |j, _| out.push(j as u32));
+        self.for_each_within(p, i, range, |j, _| out.push(j as u32));
         out[start..].sort_unstable();
     }
 }
@@ -127,10 +132,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn brute_force(points: &[Vec2], i: usize, range: f64) -> Vec<u32> {
-        (0..points.len())
-            .filter(|&j| j != i && (points[j] - points[i]).norm() <= range)
-            .map(|j| j as u32)
-            .collect()
+        (0..points.len()).filter(|&j| j != i && (points[j] - points[i]).norm() <= range).map(|j| j as u32).collect()
     }
 
     proptest! {
@@ -146,7 +148,7 @@ mod tests {
             let mut out = Vec::new();
             for i in 0..points.len() {
                 out.clear();
-                grid.neighbours_sorted(&points, i, range, &mut out);
+                grid.neighbours_sorted(&points[i], i, range, &mut out);
                 prop_assert_eq!(&out, &brute_force(&points, i, range));
             }
         }
@@ -158,7 +160,10 @@ mod tests {
         let mut grid = SpatialGrid::new();
         grid.rebuild(&points, 1.0);
         let mut out = Vec::new();
-        grid.neighbours_sorted(&points, 1, 0.0, &mut out);
+        grid.neighbours_sorted(&points[1], 1, 0.0, &mut out);
         assert_eq!(out, vec![0, 2]);
+        let mut order: Vec<u32> = grid.spatial_order().collect();
+        order.sort_unstable();
+        assert_eq!(order, vec![0, 1, 2]);
     }
 }

@@ -120,7 +120,7 @@ impl MetricsEngine {
         for i in 0..n {
             let (range_i, group_i) = (input.range[i], input.group[i]);
             let (network, within_group) = (&mut self.network, &mut self.within_group);
-            self.grid.for_each_within(input.q, i, max_range, |j, d2| {
+            self.grid.for_each_within(&input.q[i], i, max_range, |j, d2| {
                 if j < i {
                     return;
                 }
@@ -164,9 +164,7 @@ impl MetricsEngine {
             .q
             .iter()
             .flat_map(|q| input.obstacles.iter().map(move |o| o.clearance(q)))
-            .fold(None, |acc: Option<f64>, c| {
-                Some(acc.map_or(c, |a| a.min(c)))
-            });
+            .fold(None, |acc: Option<f64>, c| Some(acc.map_or(c, |a| a.min(c))));
         NetworkMetrics {
             connectivity: connectivity(n, self.network.components()),
             components: self.network.components(),
@@ -217,24 +215,11 @@ mod tests {
     #[test]
     fn two_clusters_and_a_group_split() {
         // Sensors 0,1,2 on a line 5 apart; 3 far away. Group 1 = {2}.
-        let q = [
-            Vec2::new(0.0, 0.0),
-            Vec2::new(5.0, 0.0),
-            Vec2::new(10.0, 0.0),
-            Vec2::new(100.0, 0.0),
-        ];
-        let p = [
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(-3.0, 0.0),
-        ];
+        let q = [Vec2::new(0.0, 0.0), Vec2::new(5.0, 0.0), Vec2::new(10.0, 0.0), Vec2::new(100.0, 0.0)];
+        let p = [Vec2::new(1.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(-3.0, 0.0)];
         let range = [6.0; 4];
         let group = [0, 0, 1, 0];
-        let obstacles = [Obstacle::Circle(Circle {
-            centre: Vec2::new(5.0, 10.0),
-            radius: 4.0,
-        })];
+        let obstacles = [Obstacle::Circle(Circle { centre: Vec2::new(5.0, 10.0), radius: 4.0 })];
         let targets = [(0, Vec2::new(35.0, 0.0))];
         let m = MetricsEngine::new().compute(&MetricsInput {
             q: &q,

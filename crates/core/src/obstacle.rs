@@ -62,18 +62,12 @@ impl<const D: usize> Obstacle<D> {
                 let a = offset / dist;
                 // P p = p − a (a·p): no D×D matrix needed.
                 let tangential = p - a * a.dot(p);
-                Some(BetaAgent {
-                    q: c.centre + offset * mu,
-                    p: tangential * mu,
-                })
+                Some(BetaAgent { q: c.centre + offset * mu, p: tangential * mu })
             }
             Obstacle::Wall(w) => {
                 let depth = (q - w.point).dot(&w.normal);
                 let tangential = p - w.normal * w.normal.dot(p);
-                Some(BetaAgent {
-                    q: q - w.normal * depth,
-                    p: tangential,
-                })
+                Some(BetaAgent { q: q - w.normal * depth, p: tangential })
             }
         }
     }
@@ -115,10 +109,7 @@ mod tests {
 
     #[test]
     fn centre_of_circle_has_no_beta_agent() {
-        let ob = Obstacle::Circle(Circle {
-            centre: Vec2::zeros(),
-            radius: 1.0,
-        });
+        let ob = Obstacle::Circle(Circle { centre: Vec2::zeros(), radius: 1.0 });
         assert!(ob.beta_agent(&Vec2::zeros(), &Vec2::zeros()).is_none());
     }
 }

@@ -66,10 +66,7 @@ pub struct GainPair {
 impl GainPair {
     /// The pair `(c₁, 2√c₁)` the paper recommends.
     pub fn critically_damped(c1: f64) -> Self {
-        Self {
-            c1,
-            c2: 2.0 * c1.sqrt(),
-        }
+        Self { c1, c2: 2.0 * c1.sqrt() }
     }
 }
 

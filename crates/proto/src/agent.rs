@@ -11,14 +11,15 @@ use crate::{AgentId, TargetId};
 use flock_core::control::{
     alpha_term, beta_term, navigation_term, shrunk_spacing, AdaptiveSpacing, AlphaShape, BetaShape,
 };
-use flock_core::params::GainPair;
+use flock_core::params::FlockingParams;
 use flock_core::Vec2;
+use std::sync::Arc;
 
 /// One sensor: its configuration, what it has heard, and its adaptive state.
 #[derive(Debug, Clone)]
 pub struct SensorAgent {
     id: AgentId,
-    config: SensorConfig,
+    config: Arc<SensorConfig>,
     group: TargetId,
     round: u64,
     neighbours: NeighbourTable,
@@ -28,8 +29,9 @@ pub struct SensorAgent {
 }
 
 impl SensorAgent {
-    /// A sensor that has heard nothing yet.
-    pub fn new(id: AgentId, config: SensorConfig) -> Self {
+    /// A sensor that has heard nothing yet. Sensors of one process may share one
+    /// configuration (it is read-only).
+    pub fn new(id: AgentId, config: Arc<SensorConfig>) -> Self {
         Self {
             id,
             group: config.group,
@@ -75,26 +77,15 @@ impl SensorAgent {
     /// One round: learn from `inbox` (beacons of the previous round), compute the control for
     /// `obs`, and append this round's beacon to `outbox`. Deterministic: the result depends on
     /// the contents of `inbox`, not on its order.
-    pub fn step(
-        &mut self,
-        obs: &Observation,
-        inbox: &[Envelope],
-        outbox: &mut Vec<Envelope>,
-    ) -> Control {
+    pub fn step(&mut self, obs: &Observation, inbox: &[Envelope], outbox: &mut Vec<Envelope>) -> Control {
         self.round += 1;
-        for envelope in inbox {
-            if !envelope.is_for(self.id) {
-                continue;
-            }
-            match envelope.body {
-                Body::Beacon(beacon) if beacon.id == envelope.from => {
-                    self.neighbours.hear(beacon, self.round)
-                }
-                Body::Beacon(_) => {}
-            }
-        }
-        self.neighbours
-            .expire(self.round, self.config.beacon_timeout_rounds);
+        let me = self.id;
+        let beacons = inbox.iter().filter(|e| e.is_for(me)).filter_map(|e| match e.body {
+            Body::Beacon(beacon) if beacon.id == e.from => Some(beacon),
+            Body::Beacon(_) => None,
+        });
+        self.neighbours.hear_all(beacons, self.round);
+        self.neighbours.expire(self.round, self.config.beacon_timeout_rounds);
 
         let u = self.control(obs);
         self.broadcast_beacon(obs, outbox);
@@ -102,38 +93,20 @@ impl SensorAgent {
     }
 
     fn control(&mut self, obs: &Observation) -> Vec2 {
-        let cfg = &self.config;
-        let params = &cfg.params;
+        let cfg = &*self.config;
+        let shape = Shapes::new(&cfg.params);
         let (q, p) = (obs.q, obs.p);
-        let beta_shape = BetaShape {
-            detection_range: params.r_prime,
-            d_beta: params.d_beta(),
-            h: params.h_beta,
-            epsilon: params.epsilon,
-        };
-        let beta = beta_term(&q, &p, obs.obstacles.iter(), &beta_shape, cfg.gains.beta);
+        let beta = beta_term(&q, &p, obs.obstacles.iter(), &shape.beta, cfg.gains.beta);
 
-        let shape = match cfg.controller {
-            ControllerKind::Regular => AlphaShape {
-                spacing: params.d_alpha(),
-                gradient_range: params.r_alpha(),
-                adjacency_range: params.r_alpha(),
-                h: params.h_alpha,
-                epsilon: params.epsilon,
-                sigmoid: params.sigmoid(),
-            },
+        let alpha_shape = match cfg.controller {
+            ControllerKind::Regular => shape.alpha,
             ControllerKind::Adaptive => {
-                let own = shrunk_spacing(beta.repulsion, params, cfg.adaptive.c_a);
+                let own = shrunk_spacing(beta.repulsion, &cfg.params, cfg.adaptive.c_a);
                 self.spacing = if cfg.adaptive.consensus {
-                    let range = self.spacing.r;
-                    let horizon = if cfg.extrapolate_beacons {
-                        Some(obs.t)
-                    } else {
-                        None
-                    };
+                    let range2 = self.spacing.r * self.spacing.r;
                     local_average(
                         own,
-                        in_range(&self.neighbours, &q, range, horizon).map(|(b, _)| b),
+                        perceive(&self.neighbours, cfg, obs).filter(|n| n.dist2 <= range2).map(|n| n.spacing),
                     )
                 } else {
                     own
@@ -142,30 +115,23 @@ impl SensorAgent {
                     spacing: self.spacing.d_alpha,
                     gradient_range: match cfg.adaptive.gradient_bump {
                         GradientBump::Shrunk => self.spacing.r_alpha,
-                        GradientBump::Literal => params.r_alpha(),
+                        GradientBump::Literal => shape.alpha.gradient_range,
                     },
                     adjacency_range: self.spacing.r_alpha,
-                    h: params.h_alpha,
-                    epsilon: params.epsilon,
-                    sigmoid: params.sigmoid(),
+                    ..shape.alpha
                 }
             }
         };
-        let range = self.spacing.r;
-        let horizon = if cfg.extrapolate_beacons {
-            Some(obs.t)
-        } else {
-            None
-        };
-        self.active_neighbours = in_range(&self.neighbours, &q, range, horizon).count();
+        let range2 = self.spacing.r * self.spacing.r;
+        let neighbours = &self.neighbours;
+        let active = || perceive(neighbours, cfg, obs).filter(move |n| n.dist2 <= range2);
+        self.active_neighbours = active().count();
         let weak = self.active_neighbours < cfg.gains.weak_neighbours;
-        let (alpha_gains, target_gains): (GainPair, GainPair) = match (cfg.controller, weak) {
+        let (alpha_gains, target_gains) = match (cfg.controller, weak) {
             (ControllerKind::Adaptive, true) => (cfg.gains.alpha_weak, cfg.gains.target_weak),
             _ => (cfg.gains.alpha, cfg.gains.target),
         };
-        let neighbours =
-            in_range(&self.neighbours, &q, range, horizon).map(|(b, q_j)| (q_j, Vec2::from(b.p)));
-        let alpha = alpha_term(&q, &p, neighbours, &shape, alpha_gains);
+        let alpha = alpha_term(&q, &p, active().map(|n| (n.q, n.p)), &alpha_shape, alpha_gains);
         let navigation = obs
             .targets
             .iter()
@@ -187,35 +153,70 @@ impl SensorAgent {
             r: self.spacing.r,
             group: self.group,
         };
-        let envelope = Envelope {
-            from: self.id,
-            to: Destination::Broadcast,
-            body: Body::Beacon(beacon),
-        };
+        let envelope = Envelope { from: self.id, to: Destination::Broadcast, body: Body::Beacon(beacon) };
         self.traffic.record(envelope.kind());
         outbox.push(envelope);
     }
 }
 
-/// The neighbours whose position, predicted to time `horizon` (or as sent, for `None`), lies
-/// within `range` of `q`: their beacons and predicted positions, by id.
-fn in_range<'a>(
+/// Every neighbour held, its position predicted to the time of `obs` (when configured), with
+/// its squared distance from the sensor, by id.
+fn perceive<'a>(
     table: &'a NeighbourTable,
-    q: &'a Vec2,
-    range: f64,
-    horizon: Option<f64>,
-) -> impl Iterator<Item = (&'a Beacon, Vec2)> + 'a {
-    let range2 = range * range;
-    table
-        .iter()
-        .map(move |h| {
-            let b = &h.beacon;
-            let sent = Vec2::from(b.q);
-            let predicted = match horizon {
-                Some(t) => sent + Vec2::from(b.p) * (t - b.t),
-                None => sent,
-            };
-            (b, predicted)
-        })
-        .filter(move |(_, q_j)| (q_j - q).norm_squared() <= range2)
+    config: &SensorConfig,
+    obs: &'a Observation,
+) -> impl Iterator<Item = Perceived> + 'a {
+    let extrapolate = config.extrapolate_beacons;
+    table.iter().map(move |h| {
+        let b = &h.beacon;
+        let (sent, p) = (Vec2::from(b.q), Vec2::from(b.p));
+        let q = if extrapolate { sent + p * (obs.t - b.t) } else { sent };
+        Perceived {
+            q,
+            p,
+            dist2: (q - obs.q).norm_squared(),
+            spacing: AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r },
+        }
+    })
+}
+
+/// A neighbour as this sensor perceives it this round.
+#[derive(Debug, Clone, Copy)]
+struct Perceived {
+    /// Position (predicted to the own observation time, when configured).
+    q: Vec2,
+    /// Velocity as reported.
+    p: Vec2,
+    /// Squared distance from the own position.
+    dist2: f64,
+    /// The neighbour's consensus values.
+    spacing: AdaptiveSpacing,
+}
+
+/// Shapes of the α and β terms, derived once from the parameters.
+#[derive(Debug, Clone, Copy)]
+struct Shapes {
+    alpha: AlphaShape,
+    beta: BetaShape,
+}
+
+impl Shapes {
+    fn new(params: &FlockingParams) -> Self {
+        Self {
+            alpha: AlphaShape {
+                spacing: params.d_alpha(),
+                gradient_range: params.r_alpha(),
+                adjacency_range: params.r_alpha(),
+                h: params.h_alpha,
+                epsilon: params.epsilon,
+                sigmoid: params.sigmoid(),
+            },
+            beta: BetaShape {
+                detection_range: params.r_prime,
+                d_beta: params.d_beta(),
+                h: params.h_beta,
+                epsilon: params.epsilon,
+            },
+        }
+    }
 }

@@ -41,11 +41,7 @@ pub struct AdaptiveOptions {
 
 impl Default for AdaptiveOptions {
     fn default() -> Self {
-        Self {
-            c_a: 1.0,
-            gradient_bump: GradientBump::Shrunk,
-            consensus: true,
-        }
+        Self { c_a: 1.0, gradient_bump: GradientBump::Shrunk, consensus: true }
     }
 }
 

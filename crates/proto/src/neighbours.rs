@@ -23,33 +23,41 @@ impl NeighbourTable {
     /// Records `beacon`, received in round `round`. An older beacon of the same sender than the
     /// one held (a late or duplicated message) is ignored.
     pub fn hear(&mut self, beacon: Beacon, round: u64) {
-        match self
-            .entries
-            .binary_search_by_key(&beacon.id, |h| h.beacon.id)
-        {
-            Ok(at) => {
-                let held = &mut self.entries[at];
-                if beacon.round >= held.beacon.round {
-                    *held = Heard {
-                        beacon,
-                        heard_in: round,
-                    };
+        self.hear_all(std::iter::once(beacon), round);
+    }
+
+    /// Records every beacon of `beacons`, received in round `round`, as [`NeighbourTable::hear`]
+    /// would one by one. Beacons by increasing sender id (the usual order of an inbox) are
+    /// merged in one forward pass over the table, which reads memory in order; any other order
+    /// falls back to a binary search per beacon.
+    pub fn hear_all(&mut self, beacons: impl Iterator<Item = Beacon>, round: u64) {
+        let mut cursor = 0;
+        for beacon in beacons {
+            let in_order = cursor == 0 || self.entries[cursor - 1].beacon.id < beacon.id;
+            let at = if in_order {
+                let mut at = cursor;
+                while at < self.entries.len() && self.entries[at].beacon.id < beacon.id {
+                    at += 1;
                 }
+                at
+            } else {
+                self.entries.partition_point(|h| h.beacon.id < beacon.id)
+            };
+            match self.entries.get_mut(at) {
+                Some(held) if held.beacon.id == beacon.id => {
+                    if beacon.round >= held.beacon.round {
+                        *held = Heard { beacon, heard_in: round };
+                    }
+                }
+                _ => self.entries.insert(at, Heard { beacon, heard_in: round }),
             }
-            Err(at) => self.entries.insert(
-                at,
-                Heard {
-                    beacon,
-                    heard_in: round,
-                },
-            ),
+            cursor = at + 1;
         }
     }
 
     /// Forgets every neighbour not heard for more than `timeout` rounds before `round`.
     pub fn expire(&mut self, round: u64, timeout: u64) {
-        self.entries
-            .retain(|h| round.saturating_sub(h.heard_in) <= timeout);
+        self.entries.retain(|h| round.saturating_sub(h.heard_in) <= timeout);
     }
 
     /// All neighbours, by increasing id.
@@ -69,10 +77,7 @@ impl NeighbourTable {
 
     /// The held beacon of `id`, if any.
     pub fn get(&self, id: AgentId) -> Option<&Heard> {
-        self.entries
-            .binary_search_by_key(&id, |h| h.beacon.id)
-            .ok()
-            .map(|at| &self.entries[at])
+        self.entries.binary_search_by_key(&id, |h| h.beacon.id).ok().map(|at| &self.entries[at])
     }
 }
 
@@ -82,24 +87,25 @@ mod tests {
     use proptest::prelude::*;
 
     fn beacon(id: AgentId, round: u64) -> Beacon {
-        Beacon {
-            id,
-            round,
-            t: 0.0,
-            q: [id as f64, 0.0],
-            p: [0.0; 2],
-            d_alpha: 1.0,
-            r_alpha: 1.0,
-            r: 1.0,
-            group: 0,
-        }
+        Beacon { id, round, t: 0.0, q: [id as f64, 0.0], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0 }
     }
 
     proptest! {
         #[test]
-        fn sorted_unique_newest_whatever_the_arrival_order(msgs in proptest::collection::vec((0u32..20, 0u64..50), 0..100)) {
+        fn sorted_unique_newest_whatever_the_arrival_order(
+            msgs in proptest::collection::vec((0u32..20, 0u64..50), 0..100),
+            batch in proptest::collection::vec((0u32..20, 0u64..50), 0..30),
+            sort_batch in proptest::bool::ANY,
+        ) {
             let mut t = NeighbourTable::default();
             for &(id, round) in &msgs { t.hear(beacon(id, round), 100); }
+            let mut batch = batch;
+            if sort_batch { batch.sort_unstable(); }
+            let mut one_by_one = t.clone();
+            for &(id, round) in &batch { one_by_one.hear(beacon(id, round), 101); }
+            t.hear_all(batch.iter().map(|&(id, round)| beacon(id, round)), 101);
+            prop_assert_eq!(&t.entries, &one_by_one.entries);
+            let msgs: Vec<_> = msgs.iter().chain(batch.iter()).copied().collect();
             let ids: Vec<_> = t.iter().map(|h| h.beacon.id).collect();
             let mut expect: Vec<_> = msgs.iter().map(|m| m.0).collect();
             expect.sort_unstable();

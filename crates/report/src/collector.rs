@@ -64,8 +64,7 @@ impl RunObserver for SeriesCollector {
             });
         }
         self.final_positions.clear();
-        self.final_positions
-            .extend_from_slice(view.world.positions());
+        self.final_positions.extend_from_slice(view.world.positions());
         self.final_target_velocity = view.world.active_targets().next().map(|(_, _, p)| p);
         Ok(())
     }

@@ -22,13 +22,7 @@ mod tests {
 
     #[test]
     fn floats_round_trip_exactly() {
-        for x in [
-            0.1 + 0.2,
-            1e-300,
-            -123456.789e10,
-            std::f64::consts::PI,
-            5e-324,
-        ] {
+        for x in [0.1 + 0.2, 1e-300, -123456.789e10, std::f64::consts::PI, 5e-324] {
             let mut s = String::new();
             push_f64(&mut s, x);
             assert_eq!(s.parse::<f64>().expect("parses"), x);

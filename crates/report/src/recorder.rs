@@ -38,22 +38,13 @@ impl RunRecorder {
         let snapshot_ticks: Vec<u64> = if scenario.output.snapshots.is_empty() {
             (0..5).map(|k| steps * k / 4).collect()
         } else {
-            scenario
-                .output
-                .snapshots
-                .iter()
-                .map(|t| ((t / scenario.dt).round() as u64).min(steps))
-                .collect()
+            scenario.output.snapshots.iter().map(|t| ((t / scenario.dt).round() as u64).min(steps)).collect()
         };
         let mut group_ids: Vec<u32> = scenario.targets.iter().map(|t| t.id).collect();
         group_ids.sort_unstable();
         let mut recorder = Self {
             dir: dir.to_path_buf(),
-            title: format!(
-                "{} ({:?}, seed {})",
-                scenario.name, scenario.controller, scenario.seed
-            )
-            .to_lowercase(),
+            title: format!("{} ({:?}, seed {})", scenario.name, scenario.controller, scenario.seed).to_lowercase(),
             record_every: scenario.output.record_every,
             snapshot_ticks,
             trajectory: open("trajectory.csv")?,
@@ -61,10 +52,7 @@ impl RunRecorder {
             events: open("events.jsonl")?,
             line: String::new(),
             series: SeriesCollector::new(steps, MAX_SERIES_POINTS),
-            scene: SceneData {
-                obstacles: scenario.obstacles(),
-                ..SceneData::default()
-            },
+            scene: SceneData { obstacles: scenario.obstacles(), ..SceneData::default() },
             group_ids,
         };
         writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i")?;
@@ -72,13 +60,7 @@ impl RunRecorder {
             "tick,t,connectivity,components,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
         );
         for g in &recorder.group_ids {
-            for col in [
-                "size",
-                "connectivity",
-                "velocity_mismatch",
-                "tracking_error",
-                "edge_length_variance",
-            ] {
+            for col in ["size", "connectivity", "velocity_mismatch", "tracking_error", "edge_length_variance"] {
                 header.push_str(&format!(",g{g}_{col}"));
             }
         }
@@ -151,11 +133,7 @@ impl RunRecorder {
 
     fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         self.series.on_tick(view)?;
-        let targets: Vec<(u32, Vec2)> = view
-            .world
-            .active_targets()
-            .map(|(id, q, _)| (id, q))
-            .collect();
+        let targets: Vec<(u32, Vec2)> = view.world.active_targets().map(|(id, q, _)| (id, q)).collect();
         for &(id, q) in &targets {
             match self.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
                 Some((_, path)) => {
@@ -186,10 +164,7 @@ impl RunRecorder {
         self.events.flush()?;
         write_json(&self.dir.join("summary.json"), summary)?;
         draw_snapshot_figure(&self.dir, "snapshots", &self.title, &self.scene)?;
-        let series = [LabelledSeries {
-            label: String::new(),
-            points: self.series.into_points(),
-        }];
+        let series = [LabelledSeries { label: String::new(), points: self.series.into_points() }];
         draw_series_figure(&self.dir, "timeseries", &self.title, &series)
     }
 

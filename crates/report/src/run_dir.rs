@@ -10,10 +10,8 @@ pub fn create_run_directory(out: Option<&Path>, scenario: &Scenario) -> std::io:
     let dir = match out {
         Some(dir) => dir.to_path_buf(),
         None => {
-            let stamp = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_secs())
-                .unwrap_or(0);
+            let stamp =
+                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
             let base = PathBuf::from("runs").join(format!("{}-{stamp}", scenario.name));
             let mut dir = base.clone();
             let mut k = 1;

@@ -12,8 +12,9 @@ fn main() {
     divan::main();
 }
 
-/// Sensors at the density of an α-lattice with spacing d = 7 (about six neighbours each),
-/// chasing a target that crosses the box.
+/// Sensors at the density of an α-lattice with spacing d = 7 (about seven radio neighbours
+/// each), following a slow target with the saturated navigation term (18), so that the density
+/// stays the same at every n and the cost per agent-step is comparable across sizes.
 fn free_space(n: usize) -> InProcessRuntime {
     let side = 7.0 * (n as f64).sqrt();
     let text = format!(
@@ -21,6 +22,7 @@ fn free_space(n: usize) -> InProcessRuntime {
 name = "bench-free-space"
 duration = 1.0
 controller = "adaptive"
+navigation = "sigma1"
 [sensors]
 count = {n}
 random_box = {{ min = [0.0, 0.0], max = [{side}, {side}] }}
@@ -51,12 +53,12 @@ fn round(bencher: divan::Bencher, n: usize) {
         runtime.sense_and_decide();
         runtime.integrate();
     }
-    bencher
-        .counter(divan::counter::ItemsCount::new(n))
-        .bench_local(|| {
-            runtime.sense_and_decide();
-            runtime.integrate();
-        });
+    bencher.counter(divan::counter::ItemsCount::new(n)).bench_local(|| {
+        runtime.sense_and_decide();
+        runtime.integrate();
+    });
+    let heard: usize = runtime.world().observations().iter().map(|o| o.radio.len()).sum();
+    eprintln!("n = {n}: {:.2} radio neighbours per sensor after the benchmark", heard as f64 / n as f64);
 }
 
 /// A round plus the per-tick metrics the run loop computes (connectivity, distances, groups).
@@ -65,18 +67,10 @@ fn round_with_metrics(bencher: divan::Bencher, n: usize) {
     let mut runtime = free_space(n);
     let mut engine = flock_core::metrics::MetricsEngine::new();
     let (mut ranges, mut groups) = (Vec::new(), Vec::new());
-    bencher
-        .counter(divan::counter::ItemsCount::new(n))
-        .bench_local(|| {
-            runtime.sense_and_decide();
-            let m = flock_sim::run::tick_metrics(
-                runtime.world(),
-                runtime.agents(),
-                &mut engine,
-                &mut ranges,
-                &mut groups,
-            );
-            runtime.integrate();
-            m.connectivity
-        });
+    bencher.counter(divan::counter::ItemsCount::new(n)).bench_local(|| {
+        runtime.sense_and_decide();
+        let m = flock_sim::run::tick_metrics(runtime.world(), runtime.agents(), &mut engine, &mut ranges, &mut groups);
+        runtime.integrate();
+        m.connectivity
+    });
 }

@@ -3,17 +3,30 @@
 //! k + 1), and only to them.
 
 use flock_proto::{AgentId, Envelope};
-use std::ops::Range;
+
+/// Where one sender's envelopes lie in a round's buffer: `start..start + len` (compact, as
+/// the table is indexed by sender id and read at random).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Span {
+    start: u32,
+    len: u32,
+}
+
+impl Span {
+    fn range(self) -> std::ops::Range<usize> {
+        self.start as usize..(self.start + self.len) as usize
+    }
+}
 
 /// Double-buffered envelopes, grouped by sender.
 #[derive(Debug, Default)]
 pub struct MessageBus {
     /// Envelopes published in the previous round, grouped by sender.
     delivering: Vec<Envelope>,
-    delivering_from: Vec<Range<usize>>,
+    delivering_from: Vec<Span>,
     /// Envelopes being published this round.
     publishing: Vec<Envelope>,
-    publishing_from: Vec<Range<usize>>,
+    publishing_from: Vec<Span>,
 }
 
 impl MessageBus {
@@ -21,24 +34,24 @@ impl MessageBus {
     pub fn new(n: usize) -> Self {
         Self {
             delivering: Vec::new(),
-            delivering_from: vec![0..0; n],
+            delivering_from: vec![Span::default(); n],
             publishing: Vec::new(),
-            publishing_from: vec![0..0; n],
+            publishing_from: vec![Span::default(); n],
         }
     }
 
     /// Publishes `sender`'s outbox of this round (each sender once per round).
     pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
-        let start = self.publishing.len();
+        let start = self.publishing.len() as u32;
         self.publishing.extend_from_slice(outbox);
-        self.publishing_from[sender as usize] = start..self.publishing.len();
+        self.publishing_from[sender as usize] = Span { start, len: outbox.len() as u32 };
     }
 
     /// Appends to `inbox` what `receiver` gets this round from the senders in `radio` (the
     /// ids within radio range): their envelopes of the previous round meant for it.
     pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
         for &sender in radio {
-            let range = self.delivering_from[sender as usize].clone();
+            let range = self.delivering_from[sender as usize].range();
             inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)));
         }
     }
@@ -48,9 +61,7 @@ impl MessageBus {
         std::mem::swap(&mut self.delivering, &mut self.publishing);
         std::mem::swap(&mut self.delivering_from, &mut self.publishing_from);
         self.publishing.clear();
-        for r in &mut self.publishing_from {
-            *r = 0..0;
-        }
+        self.publishing_from.fill(Span::default());
     }
 }
 
@@ -60,54 +71,24 @@ mod tests {
     use flock_proto::{Beacon, Body, Destination};
 
     fn beacon_from(id: AgentId) -> Envelope {
-        let b = Beacon {
-            id,
-            round: 1,
-            t: 0.0,
-            q: [0.0; 2],
-            p: [0.0; 2],
-            d_alpha: 1.0,
-            r_alpha: 1.0,
-            r: 1.0,
-            group: 0,
-        };
-        Envelope {
-            from: id,
-            to: Destination::Broadcast,
-            body: Body::Beacon(b),
-        }
+        let b = Beacon { id, round: 1, t: 0.0, q: [0.0; 2], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0 };
+        Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
     }
 
     #[test]
     fn delivers_next_round_only_from_radio_neighbours() {
         let mut bus = MessageBus::new(3);
         bus.publish(0, &[beacon_from(0)]);
-        bus.publish(
-            2,
-            &[
-                beacon_from(2),
-                Envelope {
-                    to: Destination::To(0),
-                    ..beacon_from(2)
-                },
-            ],
-        );
+        bus.publish(2, &[beacon_from(2), Envelope { to: Destination::To(0), ..beacon_from(2) }]);
         let mut inbox = Vec::new();
         bus.deliver(1, &[0, 2], &mut inbox);
-        assert!(
-            inbox.is_empty(),
-            "nothing is delivered in the round it is sent"
-        );
+        assert!(inbox.is_empty(), "nothing is delivered in the round it is sent");
         bus.end_round();
         bus.deliver(1, &[0, 2], &mut inbox);
         assert_eq!(inbox.iter().map(|e| e.from).collect::<Vec<_>>(), vec![0, 2]);
         inbox.clear();
         bus.deliver(1, &[2], &mut inbox);
-        assert_eq!(
-            inbox.len(),
-            1,
-            "only radio neighbours are heard; addressed mail only by its addressee"
-        );
+        assert_eq!(inbox.len(), 1, "only radio neighbours are heard; addressed mail only by its addressee");
         inbox.clear();
         bus.deliver(0, &[2], &mut inbox);
         assert_eq!(inbox.len(), 2);

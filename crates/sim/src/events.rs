@@ -69,11 +69,8 @@ impl EventDetector {
         metrics: &NetworkMetrics,
         out: &mut Vec<Event>,
     ) {
-        let (connectivity, components, min_clearance) = (
-            metrics.connectivity,
-            metrics.components,
-            metrics.min_obstacle_clearance,
-        );
+        let (connectivity, components, min_clearance) =
+            (metrics.connectivity, metrics.components, metrics.min_obstacle_clearance);
         let mut push = |kind| out.push(Event { tick, t, kind });
         for &id in active_targets {
             if !self.targets.contains(&id) {
@@ -101,9 +98,7 @@ impl EventDetector {
 
         let inside = min_clearance.is_some_and(|c| c < 0.0);
         if inside && !self.inside {
-            push(EventKind::ObstacleEntered {
-                clearance: min_clearance.unwrap_or(0.0),
-            });
+            push(EventKind::ObstacleEntered { clearance: min_clearance.unwrap_or(0.0) });
         } else if !inside && self.inside {
             push(EventKind::ObstacleLeft);
         }

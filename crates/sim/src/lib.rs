@@ -4,12 +4,14 @@
 //! sensors, and (next issues) fault campaigns: the [`bus::MessageBus`] is where a fault layer
 //! sits between senders and receivers.
 
+pub mod agent_store;
 pub mod bus;
 pub mod events;
 pub mod run;
 pub mod runtime;
 pub mod summary;
 
+pub use agent_store::AgentStore;
 pub use events::{Event, EventKind};
 pub use run::{run, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;

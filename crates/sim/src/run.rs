@@ -1,12 +1,13 @@
 //! Running a whole scenario in process: rounds 0..=steps, metrics every tick, events, and the
 //! summary. Output files are the observer's business (crate `flock-report`).
 
+use crate::agent_store::AgentStore;
 use crate::events::{Event, EventDetector};
 use crate::runtime::InProcessRuntime;
 use crate::summary::{RunIdentity, RunSummary, SummaryBuilder};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
-use flock_proto::{MessageKind, SensorAgent};
+use flock_proto::MessageKind;
 use flock_world::initial::initial_states;
 use flock_world::scenario::{Scenario, ScenarioError};
 use flock_world::World;
@@ -35,7 +36,7 @@ pub struct TickView<'a> {
     /// The world at this tick.
     pub world: &'a World,
     /// The sensors after this round's step.
-    pub agents: &'a [SensorAgent],
+    pub agents: &'a AgentStore,
     /// Metrics of this tick.
     pub metrics: &'a NetworkMetrics,
     /// Events of this tick.
@@ -62,8 +63,7 @@ pub fn run(
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, RunError> {
     let initial = initial_states(scenario)?;
-    let mut runtime =
-        InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial);
+    let mut runtime = InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial);
     let steps = scenario.steps();
     let mut engine = MetricsEngine::new();
     let mut detector = EventDetector::default();
@@ -82,14 +82,7 @@ pub fn run(
         events.clear();
         detector.observe(tick, t, &targets, &metrics, &mut events);
         builder.observe(t, &metrics);
-        observer.on_tick(&TickView {
-            tick,
-            t,
-            world,
-            agents,
-            metrics: &metrics,
-            events: &events,
-        })?;
+        observer.on_tick(&TickView { tick, t, world, agents, metrics: &metrics, events: &events })?;
         if tick < steps {
             runtime.integrate();
         }
@@ -98,14 +91,7 @@ pub fn run(
     let wall = started.elapsed().as_secs_f64();
     let mut by_kind = BTreeMap::new();
     for kind in MessageKind::ALL {
-        by_kind.insert(
-            kind.name().to_string(),
-            runtime
-                .agents()
-                .iter()
-                .map(|a| a.traffic().sent(kind))
-                .sum(),
-        );
+        by_kind.insert(kind.name().to_string(), runtime.agents().iter().map(|a| a.traffic().sent(kind)).sum());
     }
     let identity = RunIdentity {
         scenario: scenario.name.clone(),
@@ -129,7 +115,7 @@ fn controller_name(scenario: &Scenario) -> String {
 /// The metrics of the current tick from ground truth and each sensor's own active range.
 pub fn tick_metrics(
     world: &World,
-    agents: &[SensorAgent],
+    agents: &AgentStore,
     engine: &mut MetricsEngine,
     ranges: &mut Vec<f64>,
     groups: &mut Vec<u32>,

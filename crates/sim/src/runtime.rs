@@ -1,15 +1,21 @@
 //! `InProcessRuntime`: one lock-step round at a time.
 
+use crate::agent_store::AgentStore;
 use crate::bus::MessageBus;
 use flock_proto::{AgentId, Control, Envelope, SensorAgent, SensorConfig};
 use flock_world::initial::InitialState;
 use flock_world::{World, WorldConfig};
 
+/// Every this many rounds the sensors are stored anew in the world's spatial order (the order
+/// drifts slowly as sensors move; copying them costs about as much as one round).
+const RELOCATE_EVERY: u64 = 64;
+
 /// The world, every sensor and the bus between them.
 #[derive(Debug)]
 pub struct InProcessRuntime {
     world: World,
-    agents: Vec<SensorAgent>,
+    agents: AgentStore,
+    rounds: u64,
     bus: MessageBus,
     controls: Vec<(AgentId, Control)>,
     inbox: Vec<Envelope>,
@@ -22,9 +28,11 @@ impl InProcessRuntime {
         let n = initial.len();
         Self {
             world: World::new(world, initial),
-            agents: (0..n)
-                .map(|i| SensorAgent::new(i as AgentId, sensor))
-                .collect(),
+            agents: {
+                let shared = std::sync::Arc::new(sensor);
+                AgentStore::new((0..n).map(|i| SensorAgent::new(i as AgentId, shared.clone())).collect())
+            },
+            rounds: 0,
             bus: MessageBus::new(n),
             controls: Vec::with_capacity(n),
             inbox: Vec::new(),
@@ -32,11 +40,18 @@ impl InProcessRuntime {
         }
     }
 
-    /// Steps 1–2 of a round: every sensor, in id order, reads what it received, computes its
-    /// control and publishes its beacon. The world does not move yet.
+    /// Steps 1–2 of a round: every sensor reads what it received, computes its control and
+    /// publishes its beacon. The world does not move yet. Sensors of one round are independent
+    /// of each other, so stepping them in the order of the world's observations (spatial, for
+    /// memory locality) gives exactly the results of id order.
     pub fn sense_and_decide(&mut self) {
         self.controls.clear();
-        for (agent, obs) in self.agents.iter_mut().zip(self.world.observations()) {
+        if self.rounds.is_multiple_of(RELOCATE_EVERY) {
+            self.agents.relocate(self.world.observations().iter().map(|o| o.id));
+        }
+        self.rounds += 1;
+        for obs in self.world.observations() {
+            let agent = self.agents.get_mut(obs.id);
             self.inbox.clear();
             self.bus.deliver(agent.id(), &obs.radio, &mut self.inbox);
             self.outbox.clear();
@@ -57,8 +72,8 @@ impl InProcessRuntime {
         &self.world
     }
 
-    /// The sensors, by id.
-    pub fn agents(&self) -> &[SensorAgent] {
+    /// The sensors.
+    pub fn agents(&self) -> &AgentStore {
         &self.agents
     }
 

@@ -80,10 +80,7 @@ fn max_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
 
 /// The largest tracking error over the groups that have a target.
 pub fn worst_tracking_error(m: &NetworkMetrics) -> Option<f64> {
-    m.groups
-        .iter()
-        .filter_map(|g| g.tracking_error)
-        .fold(None, |acc, e| max_opt(acc, Some(e)))
+    m.groups.iter().filter_map(|g| g.tracking_error).fold(None, |acc, e| max_opt(acc, Some(e)))
 }
 
 impl SummaryBuilder {
@@ -93,8 +90,7 @@ impl SummaryBuilder {
             self.formation_time = Some(t);
         }
         if self.formation_time.is_some() {
-            self.min_connectivity_after =
-                min_opt(self.min_connectivity_after, Some(m.connectivity));
+            self.min_connectivity_after = min_opt(self.min_connectivity_after, Some(m.connectivity));
             self.max_tracking_after = max_opt(self.max_tracking_after, worst_tracking_error(m));
         }
         self.min_pair = min_opt(self.min_pair, m.min_pair_distance);
@@ -131,11 +127,7 @@ impl SummaryBuilder {
             messages_total: messages_by_kind.values().sum(),
             messages_by_kind,
             wall_seconds,
-            agent_steps_per_second: if wall_seconds > 0.0 {
-                rounds / wall_seconds
-            } else {
-                0.0
-            },
+            agent_steps_per_second: if wall_seconds > 0.0 { rounds / wall_seconds } else { 0.0 },
         }
     }
 }

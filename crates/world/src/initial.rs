@@ -31,17 +31,10 @@ pub fn initial_states(scenario: &Scenario) -> Result<Vec<InitialState>, Scenario
     let mut rng = ChaCha8Rng::seed_from_u64(scenario.seed);
     Ok((0..sensors.count)
         .map(|_| {
-            let q = Vec2::new(
-                rng.gen_range(b.min[0]..b.max[0]),
-                rng.gen_range(b.min[1]..b.max[1]),
-            );
+            let q = Vec2::new(rng.gen_range(b.min[0]..b.max[0]), rng.gen_range(b.min[1]..b.max[1]));
             let speed = rng.gen_range(0.0..=sensors.max_initial_speed);
             let angle = rng.gen_range(0.0..std::f64::consts::TAU);
-            let p = if speed > 0.0 {
-                Vec2::new(angle.cos(), angle.sin()) * speed
-            } else {
-                Vec2::zeros()
-            };
+            let p = if speed > 0.0 { Vec2::new(angle.cos(), angle.sin()) * speed } else { Vec2::zeros() };
             InitialState { q, p }
         })
         .collect())
@@ -49,76 +42,41 @@ pub fn initial_states(scenario: &Scenario) -> Result<Vec<InitialState>, Scenario
 
 /// Reads `id,qx,qy,px,py` rows; ids must be exactly `0..count`, each once.
 pub fn read_csv(path: &Path, count: usize) -> Result<Vec<InitialState>, ScenarioError> {
-    let fail = |line: usize, message: String| ScenarioError::InitialState {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
+    let fail = |line: usize, message: String| ScenarioError::InitialState { path: path.to_path_buf(), line, message };
     let text = std::fs::read_to_string(path).map_err(|e| fail(0, format!("cannot read: {e}")))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let header: Vec<&str> = lines
-        .next()
-        .map(|(_, l)| l.split(',').map(str::trim).collect())
-        .unwrap_or_default();
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let header: Vec<&str> = lines.next().map(|(_, l)| l.split(',').map(str::trim).collect()).unwrap_or_default();
     const COLUMNS: [&str; 5] = ["id", "qx", "qy", "px", "py"];
     if header != COLUMNS {
-        return Err(fail(
-            1,
-            format!(
-                "header must be `{}`, found `{}`",
-                COLUMNS.join(","),
-                header.join(",")
-            ),
-        ));
+        return Err(fail(1, format!("header must be `{}`, found `{}`", COLUMNS.join(","), header.join(","))));
     }
     let mut states: Vec<Option<InitialState>> = vec![None; count];
     for (index, line) in lines {
         let n = index + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
         if cells.len() != COLUMNS.len() {
-            return Err(fail(
-                n,
-                format!("expected {} columns, found {}", COLUMNS.len(), cells.len()),
-            ));
+            return Err(fail(n, format!("expected {} columns, found {}", COLUMNS.len(), cells.len())));
         }
-        let id: usize = cells[0]
-            .parse()
-            .map_err(|_| fail(n, format!("id = `{}`: not a sensor id", cells[0])))?;
+        let id: usize = cells[0].parse().map_err(|_| fail(n, format!("id = `{}`: not a sensor id", cells[0])))?;
         let mut values = [0.0; 4];
         for (k, cell) in cells[1..].iter().enumerate() {
-            let x: f64 = cell
-                .parse()
-                .map_err(|_| fail(n, format!("{} = `{cell}`: not a number", COLUMNS[k + 1])))?;
+            let x: f64 = cell.parse().map_err(|_| fail(n, format!("{} = `{cell}`: not a number", COLUMNS[k + 1])))?;
             if !x.is_finite() {
-                return Err(fail(
-                    n,
-                    format!("{} = {cell}: must be finite", COLUMNS[k + 1]),
-                ));
+                return Err(fail(n, format!("{} = {cell}: must be finite", COLUMNS[k + 1])));
             }
             values[k] = x;
         }
-        let slot = states.get_mut(id).ok_or_else(|| {
-            fail(
-                n,
-                format!("id = {id}: ids must be 0..{count} (sensors.count = {count})"),
-            )
-        })?;
+        let slot = states
+            .get_mut(id)
+            .ok_or_else(|| fail(n, format!("id = {id}: ids must be 0..{count} (sensors.count = {count})")))?;
         if slot.is_some() {
             return Err(fail(n, format!("id = {id}: appears twice")));
         }
-        *slot = Some(InitialState {
-            q: Vec2::new(values[0], values[1]),
-            p: Vec2::new(values[2], values[3]),
-        });
+        *slot = Some(InitialState { q: Vec2::new(values[0], values[1]), p: Vec2::new(values[2], values[3]) });
     }
     states
         .into_iter()
         .enumerate()
-        .map(|(id, s)| {
-            s.ok_or_else(|| fail(0, format!("id = {id}: missing (sensors.count = {count})")))
-        })
+        .map(|(id, s)| s.ok_or_else(|| fail(0, format!("id = {id}: missing (sensors.count = {count})"))))
         .collect()
 }

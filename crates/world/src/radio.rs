@@ -12,18 +12,20 @@ pub struct Radio {
 }
 
 impl Radio {
-    /// Fills `lists[i]` with the ids of the sensors within `range` of sensor `i`, by
-    /// increasing id.
-    pub fn neighbour_lists<'a>(
-        &mut self,
-        q: &[Vec2],
-        range: f64,
-        lists: impl Iterator<Item = &'a mut Vec<AgentId>>,
-    ) {
+    /// Sorts the sensors at `q` into the grid; call before [`Radio::neighbours_of`].
+    pub fn update(&mut self, q: &[Vec2], range: f64) {
         self.grid.rebuild(q, range);
-        for (i, list) in lists.enumerate() {
-            list.clear();
-            self.grid.neighbours_sorted(q, i, range, list);
-        }
+    }
+
+    /// Replaces `list` with the ids of the sensors within `range` of sensor `i` at `q_i`, by
+    /// increasing id. `range` must not exceed the one of the last update.
+    pub fn neighbours_of(&self, q_i: &Vec2, i: usize, range: f64, list: &mut Vec<AgentId>) {
+        list.clear();
+        self.grid.neighbours_sorted(q_i, i, range, list);
+    }
+
+    /// Sensor ids in cell order (neighbours close together), from the last update.
+    pub fn spatial_order(&self) -> impl Iterator<Item = AgentId> + '_ {
+        self.grid.spatial_order()
     }
 }

@@ -41,16 +41,8 @@ impl TargetPath {
     pub fn position(&self, t: f64) -> Vec2 {
         match self {
             TargetPath::Line { start, velocity } => Vec2::from(*start) + Vec2::from(*velocity) * t,
-            TargetPath::Sine {
-                start,
-                velocity,
-                amplitude,
-                frequency,
-                phase,
-            } => {
-                Vec2::from(*start)
-                    + Vec2::from(*velocity) * t
-                    + Vec2::from(*amplitude) * (frequency * t + phase).sin()
+            TargetPath::Sine { start, velocity, amplitude, frequency, phase } => {
+                Vec2::from(*start) + Vec2::from(*velocity) * t + Vec2::from(*amplitude) * (frequency * t + phase).sin()
             }
             TargetPath::Waypoints { points } => {
                 let at = |row: &[f64; 3]| Vec2::new(row[1], row[2]);
@@ -71,15 +63,8 @@ impl TargetPath {
     pub fn velocity(&self, t: f64) -> Vec2 {
         match self {
             TargetPath::Line { velocity, .. } => Vec2::from(*velocity),
-            TargetPath::Sine {
-                velocity,
-                amplitude,
-                frequency,
-                phase,
-                ..
-            } => {
-                Vec2::from(*velocity)
-                    + Vec2::from(*amplitude) * (frequency * (frequency * t + phase).cos())
+            TargetPath::Sine { velocity, amplitude, frequency, phase, .. } => {
+                Vec2::from(*velocity) + Vec2::from(*amplitude) * (frequency * (frequency * t + phase).cos())
             }
             TargetPath::Waypoints { points } => match points.iter().position(|row| row[0] > t) {
                 None | Some(0) => Vec2::zeros(),
@@ -143,10 +128,7 @@ mod tests {
 
     fn paths() -> Vec<TargetPath> {
         vec![
-            TargetPath::Line {
-                start: [100.0, 0.0],
-                velocity: [130.0, 1.0],
-            },
+            TargetPath::Line { start: [100.0, 0.0], velocity: [130.0, 1.0] },
             TargetPath::Sine {
                 start: [50.0, 295.0],
                 velocity: [35.0, 0.0],
@@ -154,9 +136,7 @@ mod tests {
                 frequency: 1.0,
                 phase: 0.0,
             },
-            TargetPath::Waypoints {
-                points: vec![[0.0, 0.0, 0.0], [1.0, 10.0, 0.0], [3.0, 10.0, 20.0]],
-            },
+            TargetPath::Waypoints { points: vec![[0.0, 0.0, 0.0], [1.0, 10.0, 0.0], [3.0, 10.0, 20.0]] },
         ]
     }
 
@@ -187,12 +167,7 @@ mod tests {
 
     #[test]
     fn appears_and_disappears() {
-        let t = ScriptedTarget {
-            id: 1,
-            appear: 1.26,
-            disappear: Some(8.4),
-            path: paths()[0].clone(),
-        };
+        let t = ScriptedTarget { id: 1, appear: 1.26, disappear: Some(8.4), path: paths()[0].clone() };
         assert!(!t.is_active(1.0) && t.is_active(1.26) && t.is_active(8.39) && !t.is_active(8.4));
     }
 }

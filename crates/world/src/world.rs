@@ -35,7 +35,10 @@ pub struct World {
     q: Vec<Vec2>,
     p: Vec<Vec2>,
     radio: Radio,
+    /// In spatial order: `observations[k]` belongs to sensor `observations[k].id`.
     observations: Vec<Observation>,
+    applied: Vec<bool>,
+    targets: Vec<SensedTarget>,
 }
 
 impl World {
@@ -47,11 +50,10 @@ impl World {
             p: initial.iter().map(|s| s.p).collect(),
             radio: Radio::default(),
             observations: (0..initial.len())
-                .map(|i| Observation {
-                    id: i as AgentId,
-                    ..Observation::default()
-                })
+                .map(|i| Observation { id: i as AgentId, ..Observation::default() })
                 .collect(),
+            applied: vec![false; initial.len()],
+            targets: Vec::new(),
             config,
         };
         world.observe();
@@ -83,7 +85,9 @@ impl World {
         &self.p
     }
 
-    /// The observation of every sensor for the current tick, by sensor id.
+    /// The observation of every sensor for the current tick, in spatial order (sensors near
+    /// each other come together, which keeps a runtime's memory accesses local); each names
+    /// its sensor in `id`.
     pub fn observations(&self) -> &[Observation] {
         &self.observations
     }
@@ -91,12 +95,7 @@ impl World {
     /// The targets present now: `(id, position, velocity)`, by increasing id.
     pub fn active_targets(&self) -> impl Iterator<Item = (u32, Vec2, Vec2)> + '_ {
         let t = self.time();
-        let mut targets: Vec<&ScriptedTarget> = self
-            .config
-            .targets
-            .iter()
-            .filter(|x| x.is_active(t))
-            .collect();
+        let mut targets: Vec<&ScriptedTarget> = self.config.targets.iter().filter(|x| x.is_active(t)).collect();
         targets.sort_by_key(|x| x.id);
         targets.into_iter().map(move |x| {
             let (q, p) = x.state(t, self.config.dt, self.config.target_velocity);
@@ -108,21 +107,17 @@ impl World {
     /// observations. A sensor without a control this tick gets `u = 0`.
     pub fn step(&mut self, controls: &[(AgentId, Control)]) {
         let dt = self.config.dt;
-        let mut applied = vec![false; self.q.len()];
+        self.applied.fill(false);
         for &(id, control) in controls {
             let i = id as usize;
-            if i < self.q.len() && !applied[i] {
-                applied[i] = true;
-                self.config
-                    .integrator
-                    .advance(&mut self.q[i], &mut self.p[i], &control.u, dt);
+            if i < self.q.len() && !self.applied[i] {
+                self.applied[i] = true;
+                self.config.integrator.advance(&mut self.q[i], &mut self.p[i], &control.u, dt);
             }
         }
-        for (i, done) in applied.iter().enumerate() {
+        for (i, done) in self.applied.iter().enumerate() {
             if !done {
-                self.config
-                    .integrator
-                    .advance(&mut self.q[i], &mut self.p[i], &Vec2::zeros(), dt);
+                self.config.integrator.advance(&mut self.q[i], &mut self.p[i], &Vec2::zeros(), dt);
             }
         }
         self.tick += 1;
@@ -131,16 +126,15 @@ impl World {
 
     fn observe(&mut self) {
         let (tick, t) = (self.tick, self.time());
-        let targets: Vec<SensedTarget> = self
-            .active_targets()
-            .map(|(id, q, p)| SensedTarget { id, q, p })
-            .collect();
-        self.radio.neighbour_lists(
-            &self.q,
-            self.config.radio_range,
-            self.observations.iter_mut().map(|o| &mut o.radio),
-        );
-        for (i, obs) in self.observations.iter_mut().enumerate() {
+        let mut targets = std::mem::take(&mut self.targets);
+        targets.clear();
+        targets.extend(self.active_targets().map(|(id, q, p)| SensedTarget { id, q, p }));
+        let range = self.config.radio_range;
+        self.radio.update(&self.q, range);
+        for (obs, id) in self.observations.iter_mut().zip(self.radio.spatial_order()) {
+            let i = id as usize;
+            obs.id = id;
+            self.radio.neighbours_of(&self.q[i], i, range, &mut obs.radio);
             obs.tick = tick;
             obs.t = t;
             obs.q = self.q[i];
@@ -150,12 +144,8 @@ impl World {
             obs.obstacles.clear();
             let q = self.q[i];
             let r = self.config.detection_range;
-            obs.obstacles.extend(
-                self.config
-                    .obstacles
-                    .iter()
-                    .filter(|o| o.clearance(&q) <= r),
-            );
+            obs.obstacles.extend(self.config.obstacles.iter().filter(|o| o.clearance(&q) <= r));
         }
+        self.targets = targets;
     }
 }

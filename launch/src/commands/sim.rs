@@ -15,11 +15,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&args.scenario.scenario, &overrides)?;
     flock_world::initial::initial_states(&scenario)?;
-    let dir = create_run_directory(args.out.as_deref(), &scenario)
-        .context("creating the run directory")?;
+    let dir = create_run_directory(args.out.as_deref(), &scenario).context("creating the run directory")?;
     tracing::info!(dir = %dir.display(), sensors = scenario.sensors.count, steps = scenario.steps(), "run starts");
-    let mut recorder = RunRecorder::create(&dir, &scenario)
-        .with_context(|| format!("opening outputs in {}", dir.display()))?;
+    let mut recorder =
+        RunRecorder::create(&dir, &scenario).with_context(|| format!("opening outputs in {}", dir.display()))?;
     let bar = progress_bar(scenario.steps() + 1, args.quiet);
     let summary = flock_sim::run(&scenario, &mut recorder, &mut |tick| {
         if tick.is_multiple_of(64) {
@@ -28,9 +27,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     })
     .with_context(|| format!("run {}", dir.display()))?;
     bar.finish_and_clear();
-    recorder
-        .finish(&summary)
-        .with_context(|| format!("writing outputs in {}", dir.display()))?;
+    recorder.finish(&summary).with_context(|| format!("writing outputs in {}", dir.display()))?;
     if !args.quiet {
         println!("run directory: {}", dir.display());
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -44,9 +41,7 @@ pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
         return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
     }
     let bar = ProgressBar::new(len);
-    if let Ok(style) =
-        ProgressStyle::with_template("{bar:40} {pos}/{len} ticks ({per_sec}, eta {eta})")
-    {
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} ticks ({per_sec}, eta {eta})") {
         bar.set_style(style);
     }
     bar

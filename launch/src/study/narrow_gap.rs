@@ -62,21 +62,13 @@ pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
             accumulate(&mut sums, series.points());
             rows.push(row);
         }
-        averages.push(LabelledSeries {
-            label: label(controller),
-            points: average(&sums),
-        });
+        averages.push(LabelledSeries { label: label(controller), points: average(&sums) });
     }
     write_csv(&out.join("narrow-gap.csv"), &rows)?;
     let table = markdown(&rows, &base);
     std::fs::write(out.join("narrow-gap.md"), &table).context("writing narrow-gap.md")?;
-    draw_series_figure(
-        &out,
-        "narrow-gap-averages",
-        &format!("averages over {} trials", args.trials),
-        &averages,
-    )
-    .context("drawing the averages")?;
+    draw_series_figure(&out, "narrow-gap-averages", &format!("averages over {} trials", args.trials), &averages)
+        .context("drawing the averages")?;
     println!("{table}");
     println!("study directory: {}", out.display());
     Ok(())
@@ -93,10 +85,8 @@ fn study_directory(out: Option<&Path>) -> anyhow::Result<PathBuf> {
     let dir = match out {
         Some(d) => d.to_path_buf(),
         None => {
-            let stamp = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_secs())
-                .unwrap_or(0);
+            let stamp =
+                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
             PathBuf::from("runs").join(format!("narrow-gap-study-{stamp}"))
         }
     };
@@ -119,15 +109,8 @@ fn run_in_memory(scenario: &Scenario) -> anyhow::Result<(RunSummary, SeriesColle
     Ok((summary, collector))
 }
 
-fn trial_row(
-    trial: u64,
-    scenario: &Scenario,
-    summary: RunSummary,
-    series: &SeriesCollector,
-) -> TrialRow {
-    let direction = series
-        .final_target_velocity()
-        .unwrap_or_else(|| flock_core::Vec2::new(1.0, 0.0));
+fn trial_row(trial: u64, scenario: &Scenario, summary: RunSummary, series: &SeriesCollector) -> TrialRow {
+    let direction = series.final_target_velocity().unwrap_or_else(|| flock_core::Vec2::new(1.0, 0.0));
     let past = sensors_past(series.final_positions(), &scenario.obstacles(), direction);
     let d = scenario.flocking.d;
     TrialRow {
@@ -135,9 +118,7 @@ fn trial_row(
         sensors_past_obstacles: past,
         passed_gap: past == summary.sensors && summary.final_connectivity >= 1.0,
         kept_connectivity: summary.min_connectivity_after_formation == Some(1.0),
-        regrown: summary
-            .final_mean_neighbour_distance
-            .is_some_and(|m| (m - d).abs() <= REGROWTH_TOLERANCE * d),
+        regrown: summary.final_mean_neighbour_distance.is_some_and(|m| (m - d).abs() <= REGROWTH_TOLERANCE * d),
         entered_obstacle: summary.min_obstacle_clearance.is_some_and(|c| c < 0.0),
         summary,
     }
@@ -146,24 +127,12 @@ fn trial_row(
 fn accumulate(sums: &mut Vec<(SeriesPoint, f64)>, points: &[SeriesPoint]) {
     for (k, p) in points.iter().enumerate() {
         if sums.len() <= k {
-            sums.push((
-                SeriesPoint {
-                    t: p.t,
-                    connectivity: 0.0,
-                    velocity_mismatch: 0.0,
-                    tracking_error: 0.0,
-                },
-                0.0,
-            ));
+            sums.push((SeriesPoint { t: p.t, connectivity: 0.0, velocity_mismatch: 0.0, tracking_error: 0.0 }, 0.0));
         }
         let (sum, count) = &mut sums[k];
         sum.connectivity += p.connectivity;
         sum.velocity_mismatch += p.velocity_mismatch;
-        sum.tracking_error += if p.tracking_error.is_finite() {
-            p.tracking_error
-        } else {
-            0.0
-        };
+        sum.tracking_error += if p.tracking_error.is_finite() { p.tracking_error } else { 0.0 };
         *count += 1.0;
     }
 }
@@ -250,10 +219,7 @@ fn markdown(rows: &[TrialRow], base: &Scenario) -> String {
     );
     md.push_str("| law | trials | C = 1 after formation | passed gap | regrown | entered an obstacle | lost connectivity or stalled |\n|---|---|---|---|---|---|---|\n");
     for controller in CONTROLLERS {
-        let of: Vec<&TrialRow> = rows
-            .iter()
-            .filter(|r| r.summary.controller == controller)
-            .collect();
+        let of: Vec<&TrialRow> = rows.iter().filter(|r| r.summary.controller == controller).collect();
         let count = |p: &dyn Fn(&TrialRow) -> bool| of.iter().filter(|r| p(r)).count();
         let _ = writeln!(
             md,

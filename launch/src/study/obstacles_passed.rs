@@ -17,10 +17,7 @@ pub fn sensors_past(positions: &[Vec2], obstacles: &[Obstacle<2>], direction: Ve
             Obstacle::Wall(_) => None,
         })
         .fold(f64::NEG_INFINITY, f64::max);
-    positions
-        .iter()
-        .filter(|q| q.dot(&ahead) > far_edge)
-        .count()
+    positions.iter().filter(|q| q.dot(&ahead) > far_edge).count()
 }
 
 #[cfg(test)]
@@ -31,20 +28,10 @@ mod tests {
     #[test]
     fn counts_sensors_beyond_the_far_edge() {
         let obstacles = [
-            Obstacle::Circle(Circle {
-                centre: Vec2::new(10.0, 5.0),
-                radius: 2.0,
-            }),
-            Obstacle::Circle(Circle {
-                centre: Vec2::new(11.0, -5.0),
-                radius: 2.0,
-            }),
+            Obstacle::Circle(Circle { centre: Vec2::new(10.0, 5.0), radius: 2.0 }),
+            Obstacle::Circle(Circle { centre: Vec2::new(11.0, -5.0), radius: 2.0 }),
         ];
-        let q = [
-            Vec2::new(12.5, 0.0),
-            Vec2::new(13.5, 0.0),
-            Vec2::new(0.0, 0.0),
-        ];
+        let q = [Vec2::new(12.5, 0.0), Vec2::new(13.5, 0.0), Vec2::new(0.0, 0.0)];
         assert_eq!(sensors_past(&q, &obstacles, Vec2::new(1.0, 0.0)), 1);
         assert_eq!(sensors_past(&q, &obstacles, Vec2::new(-1.0, 0.0)), 1);
         assert_eq!(sensors_past(&q, &obstacles, Vec2::zeros()), 0);

@@ -18,11 +18,7 @@ pub struct AdaptiveSpacing {
 impl AdaptiveSpacing {
     /// The unshrunk values `(d^α, r^α, r)`.
     pub fn nominal(params: &FlockingParams) -> Self {
-        Self {
-            d_alpha: params.d_alpha(),
-            r_alpha: params.r_alpha(),
-            r: params.r(),
-        }
+        Self { d_alpha: params.d_alpha(), r_alpha: params.r_alpha(), r: params.r() }
     }
 }
 
@@ -35,11 +31,7 @@ pub fn shrunk_spacing(repulsion: f64, params: &FlockingParams, c_a: f64) -> Adap
     }
     let d_alpha = params.d_alpha() / (c_a * (repulsion.abs() + 1.0));
     let r = params.k * sigma_inverse(d_alpha, params.epsilon);
-    AdaptiveSpacing {
-        d_alpha,
-        r_alpha: sigma_norm_of_length(r, params.epsilon),
-        r,
-    }
+    AdaptiveSpacing { d_alpha, r_alpha: sigma_norm_of_length(r, params.epsilon), r }
 }
 
 #[cfg(test)]
@@ -48,16 +40,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn params() -> FlockingParams {
-        FlockingParams {
-            d: 7.0,
-            k: 1.2,
-            epsilon: 0.1,
-            a: 5.0,
-            b: 5.0,
-            h_alpha: 0.2,
-            h_beta: 0.9,
-            r_prime: 6.0,
-        }
+        FlockingParams { d: 7.0, k: 1.2, epsilon: 0.1, a: 5.0, b: 5.0, h_alpha: 0.2, h_beta: 0.9, r_prime: 6.0 }
     }
 
     proptest! {

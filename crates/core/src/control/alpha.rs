@@ -37,13 +37,7 @@ pub fn alpha_term<const D: usize>(
     for (q_j, p_j) in neighbours {
         let z = q_j - q_i;
         let z_sigma = sigma_norm(&z, shape.epsilon);
-        let phi = phi_alpha(
-            z_sigma,
-            shape.gradient_range,
-            shape.spacing,
-            shape.h,
-            &shape.sigmoid,
-        );
+        let phi = phi_alpha(z_sigma, shape.gradient_range, shape.spacing, shape.h, &shape.sigmoid);
         gradient += sigma_gradient(&z, shape.epsilon) * phi;
         consensus += (p_j - p_i) * bump(z_sigma / shape.adjacency_range, shape.h);
     }
@@ -91,14 +85,8 @@ mod tests {
     fn zero_at_desired_spacing_and_signs_around_it() {
         let g = GainPair { c1: 1.0, c2: 0.0 };
         let f = |x: f64| {
-            alpha_term(
-                &Vec2::zeros(),
-                &Vec2::zeros(),
-                std::iter::once((Vec2::new(x, 0.0), Vec2::zeros())),
-                &shape(),
-                g,
-            )
-            .x
+            alpha_term(&Vec2::zeros(), &Vec2::zeros(), std::iter::once((Vec2::new(x, 0.0), Vec2::zeros())), &shape(), g)
+                .x
         };
         assert!(f(7.0).abs() < 1e-9);
         assert!(f(5.0) < 0.0, "too close: pushed away");

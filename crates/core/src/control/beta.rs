@@ -59,11 +59,7 @@ pub fn beta_term<'a, const D: usize>(
         gradient += sigma_gradient(&z, shape.epsilon) * phi;
         damping += (beta.p - p_i) * bump(z_sigma / shape.d_beta, shape.h);
     }
-    BetaTerm {
-        force: gradient * gains.c1 + damping * gains.c2,
-        repulsion,
-        neighbours,
-    }
+    BetaTerm { force: gradient * gains.c1 + damping * gains.c2, repulsion, neighbours }
 }
 
 #[cfg(test)]

@@ -43,27 +43,10 @@ mod tests {
         let g = GainPair { c1: 2.0, c2: 1.0 };
         let q = Vec2::new(3.0, 4.0);
         let p = Vec2::new(1.0, 0.0);
-        assert_eq!(
-            navigation_term(&q, &p, &q, &p, g, Navigation::Linear),
-            Vec2::zeros()
-        );
-        let far = navigation_term(
-            &Vec2::new(1e6, 0.0),
-            &p,
-            &Vec2::zeros(),
-            &p,
-            g,
-            Navigation::Sigma1,
-        );
+        assert_eq!(navigation_term(&q, &p, &q, &p, g, Navigation::Linear), Vec2::zeros());
+        let far = navigation_term(&Vec2::new(1e6, 0.0), &p, &Vec2::zeros(), &p, g, Navigation::Sigma1);
         assert!((far.norm() - 2.0).abs() < 1e-6);
-        let lin = navigation_term(
-            &Vec2::new(10.0, 0.0),
-            &p,
-            &Vec2::zeros(),
-            &p,
-            g,
-            Navigation::Linear,
-        );
+        let lin = navigation_term(&Vec2::new(10.0, 0.0), &p, &Vec2::zeros(), &p, g, Navigation::Linear);
         assert_eq!(lin, Vec2::new(-20.0, 0.0));
     }
 }

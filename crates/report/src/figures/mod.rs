@@ -26,19 +26,15 @@ pub(crate) fn render_both(
     let svg = dir.join(format!("{stem}.svg"));
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
+        root.fill(&WHITE).map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
         draw(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", png.display())))?;
-        root.present()
-            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
+        root.present().map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
     }
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
+        root.fill(&WHITE).map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
         draw_svg(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", svg.display())))?;
-        root.present()
-            .map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
+        root.present().map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
     }
     Ok(())
 }

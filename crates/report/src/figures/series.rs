@@ -37,19 +37,8 @@ const PANELS: [(&str, Metric); 3] = [
 ];
 
 /// Writes `<stem>.png` and `<stem>.svg`: three panels over time, one line per series.
-pub fn draw_series_figure(
-    dir: &Path,
-    stem: &str,
-    title: &str,
-    series: &[LabelledSeries],
-) -> std::io::Result<()> {
-    render_both(
-        dir,
-        stem,
-        (1100, 1000),
-        |root| draw(root, title, series),
-        |root| draw(root, title, series),
-    )
+pub fn draw_series_figure(dir: &Path, stem: &str, title: &str, series: &[LabelledSeries]) -> std::io::Result<()> {
+    render_both(dir, stem, (1100, 1000), |root| draw(root, title, series), |root| draw(root, title, series))
 }
 
 fn draw<DB: DrawingBackend>(
@@ -60,23 +49,11 @@ fn draw<DB: DrawingBackend>(
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
     let panels = root.split_evenly((PANELS.len(), 1));
-    let t_max = series
-        .iter()
-        .flat_map(|s| s.points.last())
-        .map(|p| p.t)
-        .fold(0.0, f64::max)
-        .max(1e-9);
+    let t_max = series.iter().flat_map(|s| s.points.last()).map(|p| p.t).fold(0.0, f64::max).max(1e-9);
     for (area, (name, metric)) in panels.iter().zip(PANELS) {
-        let values = series
-            .iter()
-            .flat_map(|s| s.points.iter().map(metric))
-            .filter(|v| v.is_finite());
+        let values = series.iter().flat_map(|s| s.points.iter().map(metric)).filter(|v| v.is_finite());
         let (lo, hi) = values.fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
-        let hi = if name.starts_with("connectivity") {
-            1.05
-        } else {
-            hi * 1.05 + 1e-9
-        };
+        let hi = if name.starts_with("connectivity") { 1.05 } else { hi * 1.05 + 1e-9 };
         let mut chart = ChartBuilder::on(area)
             .margin(12)
             .x_label_area_size(40)
@@ -93,19 +70,14 @@ fn draw<DB: DrawingBackend>(
         for (i, s) in series.iter().enumerate() {
             let c = colour(i);
             let line = LineSeries::new(
-                s.points
-                    .iter()
-                    .filter(|p| metric(p).is_finite())
-                    .map(|p| (p.t, metric(p))),
+                s.points.iter().filter(|p| metric(p).is_finite()).map(|p| (p.t, metric(p))),
                 c.stroke_width(2),
             );
             chart
                 .draw_series(line)
                 .map_err(err)?
                 .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         }
         if series.len() > 1 || !series.iter().all(|s| s.label.is_empty()) {
             chart

@@ -37,19 +37,8 @@ pub struct SceneData {
 }
 
 /// Writes `<stem>.png` and `<stem>.svg`.
-pub fn draw_snapshot_figure(
-    dir: &Path,
-    stem: &str,
-    title: &str,
-    scene: &SceneData,
-) -> std::io::Result<()> {
-    render_both(
-        dir,
-        stem,
-        (1600, 1100),
-        |root| draw(root, title, scene),
-        |root| draw(root, title, scene),
-    )
+pub fn draw_snapshot_figure(dir: &Path, stem: &str, title: &str, scene: &SceneData) -> std::io::Result<()> {
+    render_both(dir, stem, (1600, 1100), |root| draw(root, title, scene), |root| draw(root, title, scene))
 }
 
 type Bounds = (Vec2, Vec2);
@@ -78,11 +67,7 @@ fn fit(b: Bounds, margin: f64, aspect: f64) -> Bounds {
     (lo, hi)
 }
 
-fn draw<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    scene: &SceneData,
-) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, scene: &SceneData) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
     let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
@@ -90,12 +75,7 @@ fn draw<DB: DrawingBackend>(
         .frames
         .iter()
         .flat_map(|f| f.q.iter().copied())
-        .chain(
-            scene
-                .target_paths
-                .iter()
-                .flat_map(|(_, p)| p.iter().copied()),
-        )
+        .chain(scene.target_paths.iter().flat_map(|(_, p)| p.iter().copied()))
         .chain(scene.obstacles.iter().filter_map(|o| match o {
             Obstacle::Circle(c) => Some(c.centre),
             Obstacle::Wall(_) => None,
@@ -104,13 +84,7 @@ fn draw<DB: DrawingBackend>(
         return Ok(());
     };
     let (w, h) = top.dim_in_pixel();
-    panel(
-        &top,
-        scene,
-        &scene.frames,
-        fit(all, 10.0, (w as f64 - 80.0) / (h as f64 - 60.0)),
-        "overview",
-    )?;
+    panel(&top, scene, &scene.frames, fit(all, 10.0, (w as f64 - 80.0) / (h as f64 - 60.0)), "overview")?;
     if scene.frames.is_empty() {
         return Ok(());
     }
@@ -121,13 +95,7 @@ fn draw<DB: DrawingBackend>(
         };
         let (w, h) = cell.dim_in_pixel();
         let view = fit(b, 8.0, (w as f64 - 80.0) / (h as f64 - 60.0));
-        panel(
-            cell,
-            scene,
-            std::slice::from_ref(frame),
-            view,
-            &format!("t = {:.2} s", frame.t),
-        )?;
+        panel(cell, scene, std::slice::from_ref(frame), view, &format!("t = {:.2} s", frame.t))?;
     }
     Ok(())
 }
@@ -147,35 +115,20 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(50)
         .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .label_style(("sans-serif", LABEL_SIZE - 4))
-        .draw()
-        .map_err(err)?;
+    chart.configure_mesh().disable_mesh().label_style(("sans-serif", LABEL_SIZE - 4)).draw().map_err(err)?;
     for obstacle in &scene.obstacles {
         if let Obstacle::Circle(c) = obstacle {
             let outline: Vec<(f64, f64)> = (0..96)
                 .map(|k| {
                     let a = k as f64 / 96.0 * std::f64::consts::TAU;
-                    (
-                        c.centre.x + c.radius * a.cos(),
-                        c.centre.y + c.radius * a.sin(),
-                    )
+                    (c.centre.x + c.radius * a.cos(), c.centre.y + c.radius * a.sin())
                 })
                 .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(outline, OBSTACLE.filled())))
-                .map_err(err)?;
+            chart.draw_series(std::iter::once(Polygon::new(outline, OBSTACLE.filled()))).map_err(err)?;
         }
     }
     for (_, path) in &scene.target_paths {
-        chart
-            .draw_series(LineSeries::new(
-                path.iter().map(|p| (p.x, p.y)),
-                TARGET.stroke_width(1),
-            ))
-            .map_err(err)?;
+        chart.draw_series(LineSeries::new(path.iter().map(|p| (p.x, p.y)), TARGET.stroke_width(1))).map_err(err)?;
     }
     let mut grid = SpatialGrid::new();
     let mut links = Vec::new();
@@ -184,7 +137,7 @@ fn panel<DB: DrawingBackend>(
         let max_range = frame.range.iter().cloned().fold(0.0, f64::max);
         grid.rebuild(&frame.q, max_range.max(1e-9));
         for i in 0..frame.q.len() {
-            grid.for_each_within(&frame.q, i, max_range, |j, d2| {
+            grid.for_each_within(&frame.q[i], i, max_range, |j, d2| {
                 if j > i && d2.sqrt() <= frame.range[i].max(frame.range[j]) {
                     links.push((frame.q[i], frame.q[j]));
                 }
@@ -192,27 +145,16 @@ fn panel<DB: DrawingBackend>(
         }
         chart
             .draw_series(
-                links.iter().map(|(a, b)| {
-                    PathElement::new(vec![(a.x, a.y), (b.x, b.y)], EDGE.stroke_width(1))
-                }),
+                links.iter().map(|(a, b)| PathElement::new(vec![(a.x, a.y), (b.x, b.y)], EDGE.stroke_width(1))),
             )
             .map_err(err)?;
         chart
             .draw_series(
-                frame
-                    .q
-                    .iter()
-                    .zip(&frame.group)
-                    .map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g as usize).filled())),
+                frame.q.iter().zip(&frame.group).map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g as usize).filled())),
             )
             .map_err(err)?;
         chart
-            .draw_series(
-                frame
-                    .targets
-                    .iter()
-                    .map(|(_, q)| Cross::new((q.x, q.y), 7, TARGET.stroke_width(3))),
-            )
+            .draw_series(frame.targets.iter().map(|(_, q)| Cross::new((q.x, q.y), 7, TARGET.stroke_width(3))))
             .map_err(err)?;
     }
     Ok(())

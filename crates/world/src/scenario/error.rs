@@ -17,11 +17,7 @@ pub struct ValidationError {
 impl ValidationError {
     /// An error for `field` holding `value`, which must satisfy `rule`.
     pub fn new(field: impl Into<String>, value: impl ToString, rule: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            value: value.to_string(),
-            rule: rule.into(),
-        }
+        Self { field: field.into(), value: value.to_string(), rule: rule.into() }
     }
 }
 

@@ -9,10 +9,8 @@ use std::path::Path;
 /// Reads `path`, applies each `key=value` of `overrides` (dotted paths), deserializes strictly
 /// (unknown fields are errors), resolves relative paths against the file's folder, validates.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
     let mut scenario = from_toml_str(&text, path, overrides)?;
     if let Some(csv) = &scenario.sensors.initial_state {
         if csv.is_relative() {
@@ -25,15 +23,8 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError
 }
 
 /// Parses and validates scenario text; `path` names it in errors.
-pub fn from_toml_str(
-    text: &str,
-    path: &Path,
-    overrides: &[String],
-) -> Result<Scenario, ScenarioError> {
-    let parse_error = |e: toml::de::Error| ScenarioError::Parse {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+pub fn from_toml_str(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    let parse_error = |e: toml::de::Error| ScenarioError::Parse { path: path.to_path_buf(), message: e.to_string() };
     let mut table: toml::Table = text.parse().map_err(parse_error)?;
     for assignment in overrides {
         apply_override(&mut table, assignment).map_err(|reason| ScenarioError::Override {
@@ -47,9 +38,6 @@ pub fn from_toml_str(
     if errors.is_empty() {
         Ok(scenario)
     } else {
-        Err(ScenarioError::Invalid {
-            path: path.to_path_buf(),
-            errors,
-        })
+        Err(ScenarioError::Invalid { path: path.to_path_buf(), errors })
     }
 }

@@ -200,10 +200,7 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        Self {
-            record_every: defaults::record_every(),
-            snapshots: Vec::new(),
-        }
+        Self { record_every: defaults::record_every(), snapshots: Vec::new() }
     }
 }
 

@@ -4,9 +4,7 @@
 /// value (`3.5`, `true`, `[1, 2]`) or else as a plain string (`controller=regular`). The
 /// result is checked like the file itself, so a misspelt key is reported as an unknown field.
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
-    let (key, raw) = assignment
-        .split_once('=')
-        .ok_or_else(|| "expected key=value".to_string())?;
+    let (key, raw) = assignment.split_once('=').ok_or_else(|| "expected key=value".to_string())?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
         return Err(format!("malformed key `{key}`"));
@@ -30,23 +28,13 @@ fn set(node: &mut toml::Value, path: &[&str], value: toml::Value, key: &str) -> 
             t.insert(segment.to_string(), value);
             return Ok(());
         }
-        toml::Value::Table(t) => t
-            .entry(segment.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+        toml::Value::Table(t) => t.entry(segment.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new())),
         toml::Value::Array(items) => {
-            let index: usize = segment
-                .parse()
-                .map_err(|_| format!("`{key}`: `{segment}` is not an array index"))?;
+            let index: usize = segment.parse().map_err(|_| format!("`{key}`: `{segment}` is not an array index"))?;
             let len = items.len();
-            items
-                .get_mut(index)
-                .ok_or_else(|| format!("`{key}`: index {index} out of range (length {len})"))?
+            items.get_mut(index).ok_or_else(|| format!("`{key}`: index {index} out of range (length {len})"))?
         }
-        _ => {
-            return Err(format!(
-                "`{key}`: `{segment}` goes into a value, not a table or array"
-            ))
-        }
+        _ => return Err(format!("`{key}`: `{segment}` goes into a value, not a table or array")),
     };
     set(child, rest, value, key)
 }
@@ -54,9 +42,7 @@ fn set(node: &mut toml::Value, path: &[&str], value: toml::Value, key: &str) -> 
 fn parse_value(raw: &str) -> toml::Value {
     let wrapped = format!("v = {raw}");
     match wrapped.parse::<toml::Table>() {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
         Err(_) => toml::Value::String(raw.to_string()),
     }
 }
@@ -66,9 +52,7 @@ mod tests {
     use super::*;
 
     fn table() -> toml::Table {
-        "controller = \"adaptive\"\n[flocking]\nd = 7.0\n[[targets]]\nid = 0\n"
-            .parse()
-            .expect("valid")
+        "controller = \"adaptive\"\n[flocking]\nd = 7.0\n[[targets]]\nid = 0\n".parse().expect("valid")
     }
 
     #[test]

@@ -11,10 +11,7 @@ impl Scenario {
     /// The gains with every default filled in (`c₂ = 2√c₁`, weak gains = normal gains).
     pub fn gains(&self) -> Gains {
         let g = &self.gains;
-        let pair = |c1: f64, c2: Option<f64>| GainPair {
-            c1,
-            c2: c2.unwrap_or(2.0 * c1.sqrt()),
-        };
+        let pair = |c1: f64, c2: Option<f64>| GainPair { c1, c2: c2.unwrap_or(2.0 * c1.sqrt()) };
         let alpha = pair(g.c1_alpha, g.c2_alpha);
         let target = pair(g.c1_mt, g.c2_mt);
         Gains {
@@ -30,10 +27,7 @@ impl Scenario {
     /// The target every sensor's group tracks at the start: the one that appears first (ties:
     /// the lower id).
     pub fn initial_group(&self) -> u32 {
-        self.targets
-            .iter()
-            .min_by(|a, b| a.appear.total_cmp(&b.appear).then(a.id.cmp(&b.id)))
-            .map_or(0, |t| t.id)
+        self.targets.iter().min_by(|a, b| a.appear.total_cmp(&b.appear).then(a.id.cmp(&b.id))).map_or(0, |t| t.id)
     }
 
     /// What each sensor is configured with.
@@ -55,14 +49,12 @@ impl Scenario {
         self.obstacles
             .iter()
             .map(|o| match *o {
-                ObstacleSpec::Circle { centre, radius } => Obstacle::Circle(Circle {
-                    centre: Vec2::from(centre),
-                    radius,
-                }),
-                ObstacleSpec::Wall { point, normal } => Obstacle::Wall(Wall {
-                    point: Vec2::from(point),
-                    normal: Vec2::from(normal).normalize(),
-                }),
+                ObstacleSpec::Circle { centre, radius } => {
+                    Obstacle::Circle(Circle { centre: Vec2::from(centre), radius })
+                }
+                ObstacleSpec::Wall { point, normal } => {
+                    Obstacle::Wall(Wall { point: Vec2::from(point), normal: Vec2::from(normal).normalize() })
+                }
             })
             .collect()
     }

@@ -18,21 +18,13 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     v.non_negative("sensors.max_initial_speed", s.sensors.max_initial_speed);
     match (&s.sensors.random_box, &s.sensors.initial_state) {
         (None, None) => v.fail("sensors", "{}", "give either random_box or initial_state"),
-        (Some(_), Some(_)) => v.fail(
-            "sensors",
-            "random_box and initial_state",
-            "give only one of them",
-        ),
+        (Some(_), Some(_)) => v.fail("sensors", "random_box and initial_state", "give only one of them"),
         (Some(b), None) => {
             for axis in 0..2 {
                 v.finite(&format!("sensors.random_box.min[{axis}]"), b.min[axis]);
                 v.finite(&format!("sensors.random_box.max[{axis}]"), b.max[axis]);
                 if b.min[axis] >= b.max[axis] {
-                    v.fail(
-                        &format!("sensors.random_box.max[{axis}]"),
-                        b.max[axis],
-                        "must exceed min",
-                    );
+                    v.fail(&format!("sensors.random_box.max[{axis}]"), b.max[axis], "must exceed min");
                 }
             }
         }
@@ -42,21 +34,13 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     let f = &s.flocking;
     v.positive("flocking.d", f.d);
     if f.k.is_nan() || f.k <= 1.0 {
-        v.fail(
-            "flocking.k",
-            f.k,
-            "must exceed 1 (the range r = k·d must exceed the spacing d)",
-        );
+        v.fail("flocking.k", f.k, "must exceed 1 (the range r = k·d must exceed the spacing d)");
     }
     v.positive("flocking.epsilon", f.epsilon);
     v.positive("flocking.a", f.a);
     v.positive("flocking.b", f.b);
     if f.a > f.b {
-        v.fail(
-            "flocking.a",
-            f.a,
-            format!("must not exceed b = {} (0 < a ≤ b keeps φ(0) = 0)", f.b),
-        );
+        v.fail("flocking.a", f.a, format!("must not exceed b = {} (0 < a ≤ b keeps φ(0) = 0)", f.b));
     }
     v.open_unit("flocking.h_alpha", f.h_alpha);
     v.open_unit("flocking.h_beta", f.h_beta);
@@ -82,11 +66,7 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     if let Some(range) = s.radio.range {
         v.positive("radio.range", range);
         if range.is_finite() && f.r().is_finite() && range < f.r() {
-            v.fail(
-                "radio.range",
-                range,
-                format!("must be at least the active range r = k·d = {}", f.r()),
-            );
+            v.fail("radio.range", range, format!("must be at least the active range r = k·d = {}", f.r()));
         }
     }
 
@@ -102,11 +82,7 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
         if let Some(end) = t.disappear {
             v.finite(&format!("{at}.disappear"), end);
             if end <= t.appear {
-                v.fail(
-                    &format!("{at}.disappear"),
-                    end,
-                    format!("must come after appear = {}", t.appear),
-                );
+                v.fail(&format!("{at}.disappear"), end, format!("must come after appear = {}", t.appear));
             }
         }
         match &t.path {
@@ -114,13 +90,7 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
                 v.finite_pair(&format!("{at}.path.start"), start);
                 v.finite_pair(&format!("{at}.path.velocity"), velocity);
             }
-            TargetPath::Sine {
-                start,
-                velocity,
-                amplitude,
-                frequency,
-                phase,
-            } => {
+            TargetPath::Sine { start, velocity, amplitude, frequency, phase } => {
                 v.finite_pair(&format!("{at}.path.start"), start);
                 v.finite_pair(&format!("{at}.path.velocity"), velocity);
                 v.finite_pair(&format!("{at}.path.amplitude"), amplitude);
@@ -136,11 +106,7 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
                         v.finite(&format!("{at}.path.points[{j}][{c}]"), *x);
                     }
                     if j > 0 && row[0] <= points[j - 1][0] {
-                        v.fail(
-                            &format!("{at}.path.points[{j}][0]"),
-                            row[0],
-                            "times must increase",
-                        );
+                        v.fail(&format!("{at}.path.points[{j}][0]"), row[0], "times must increase");
                     }
                 }
             }
@@ -158,30 +124,19 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
                 v.finite_pair(&format!("{at}.point"), point);
                 v.finite_pair(&format!("{at}.normal"), normal);
                 if normal[0] == 0.0 && normal[1] == 0.0 {
-                    v.fail(
-                        &format!("{at}.normal"),
-                        "[0, 0]",
-                        "must be a non-zero vector",
-                    );
+                    v.fail(&format!("{at}.normal"), "[0, 0]", "must be a non-zero vector");
                 }
             }
         }
     }
 
     v.positive("metrics.tracking_threshold", s.metrics.tracking_threshold);
-    v.positive(
-        "metrics.formation_variance_threshold",
-        s.metrics.formation_variance_threshold,
-    );
+    v.positive("metrics.formation_variance_threshold", s.metrics.formation_variance_threshold);
     v.at_least("output.record_every", s.output.record_every as f64, 1.0);
     for (i, &t) in s.output.snapshots.iter().enumerate() {
         v.non_negative(&format!("output.snapshots[{i}]"), t);
         if t.is_finite() && t > s.duration {
-            v.fail(
-                &format!("output.snapshots[{i}]"),
-                t,
-                format!("must not exceed duration = {}", s.duration),
-            );
+            v.fail(&format!("output.snapshots[{i}]"), t, format!("must not exceed duration = {}", s.duration));
         }
     }
     v.errors

@@ -1,0 +1,90 @@
+//! `AgentStore`: the sensors of the in-process runtime, stored in the spatial order of a recent
+//! round so that stepping them in spatial order reads memory in sequence.
+
+use flock_proto::{AgentId, SensorAgent};
+
+/// Sensors `0..n`, looked up by id, stored in a layout of the runtime's choosing.
+#[derive(Debug, Clone)]
+pub struct AgentStore {
+    agents: Vec<SensorAgent>,
+    /// `slot[id]` is where sensor `id` is stored.
+    slot: Vec<u32>,
+}
+
+impl AgentStore {
+    /// Sensors stored in id order.
+    pub fn new(agents: Vec<SensorAgent>) -> Self {
+        let slot = (0..agents.len() as u32).collect();
+        Self { agents, slot }
+    }
+
+    /// Number of sensors.
+    pub fn len(&self) -> usize {
+        self.agents.len()
+    }
+
+    /// Whether there are no sensors.
+    pub fn is_empty(&self) -> bool {
+        self.agents.is_empty()
+    }
+
+    /// Sensor `id`.
+    pub fn get(&self, id: AgentId) -> &SensorAgent {
+        &self.agents[self.slot[id as usize] as usize]
+    }
+
+    /// Sensor `id`, mutably.
+    pub fn get_mut(&mut self, id: AgentId) -> &mut SensorAgent {
+        &mut self.agents[self.slot[id as usize] as usize]
+    }
+
+    /// Every sensor, by increasing id.
+    pub fn iter(&self) -> impl Iterator<Item = &SensorAgent> + '_ {
+        self.slot.iter().map(|&s| &self.agents[s as usize])
+    }
+
+    /// Stores the sensors anew in the order of `ids` (every id once), copying each one with
+    /// its buffers so that their memory follows that order too.
+    pub fn relocate(&mut self, ids: impl Iterator<Item = AgentId>) {
+        let order: Vec<AgentId> = ids.collect();
+        debug_assert_eq!(order.len(), self.agents.len());
+        let agents: Vec<SensorAgent> = order.iter().map(|&id| self.get(id).clone()).collect();
+        for (k, &id) in order.iter().enumerate() {
+            self.slot[id as usize] = k as u32;
+        }
+        self.agents = agents;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flock_core::control::Navigation;
+    use flock_core::params::{FlockingParams, GainPair, Gains};
+    use flock_proto::{AdaptiveOptions, ControllerKind, SensorConfig};
+    use std::sync::Arc;
+
+    #[test]
+    fn lookups_by_id_survive_relocation() {
+        let params =
+            FlockingParams { d: 7.0, k: 1.2, epsilon: 0.1, a: 5.0, b: 5.0, h_alpha: 0.2, h_beta: 0.9, r_prime: 5.0 };
+        let g = GainPair::critically_damped(1.0);
+        let config = Arc::new(SensorConfig {
+            params,
+            gains: Gains { alpha: g, beta: g, target: g, alpha_weak: g, target_weak: g, weak_neighbours: 3 },
+            controller: ControllerKind::Adaptive,
+            navigation: Navigation::Linear,
+            adaptive: AdaptiveOptions::default(),
+            beacon_timeout_rounds: 3,
+            extrapolate_beacons: true,
+            group: 0,
+        });
+        let mut store = AgentStore::new((0..5).map(|i| SensorAgent::new(i, config.clone())).collect());
+        store.relocate([3, 1, 4, 0, 2].into_iter());
+        assert_eq!(store.iter().map(|a| a.id()).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
+        for id in 0..5 {
+            assert_eq!(store.get(id).id(), id);
+            assert_eq!(store.get_mut(id).id(), id);
+        }
+    }
+}
