@@ -57,7 +57,7 @@ fn draw<DB: DrawingBackend>(
         let mut chart = ChartBuilder::on(area)
             .margin(12)
             .x_label_area_size(40)
-            .y_label_area_size(70)
+            .y_label_area_size(85)
             .build_cartesian_2d(0.0..t_max, lo..hi)
             .map_err(err)?;
         chart
