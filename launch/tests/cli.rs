@@ -1,0 +1,178 @@
+//! End-to-end tests of the `flock` binary: validation errors and exit codes, the run
+//! directory of `flock sim`, determinism, and the paper's narrow-gap study.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn flock(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flock")).args(args).current_dir(workspace()).output().expect("flock runs")
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("launch/ is inside the workspace").to_path_buf()
+}
+
+/// A fresh directory, removed on drop (also when the test fails).
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("flock-cli-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        Self(dir)
+    }
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+    fn arg(&self, name: &str) -> String {
+        self.path(name).display().to_string()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn validate_accepts_the_shipped_scenario() {
+    let o = flock(&["validate", "scenarios/narrow-gap.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("valid: 50 sensors, 1750 ticks"));
+}
+
+#[test]
+fn bad_input_exits_with_2_and_names_file_field_and_value() {
+    let tmp = TempDir::new("bad");
+    let bad = tmp.path("bad.toml");
+    let text = std::fs::read_to_string(workspace().join("scenarios/narrow-gap.toml")).expect("scenario");
+    std::fs::write(&bad, text.replace("h_alpha = 0.2", "h_alpha = 1.2")).expect("write");
+    let o = flock(&["validate", &bad.display().to_string()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("bad.toml") && e.contains("flocking.h_alpha = 1.2") && e.contains("(0, 1)"), "{e}");
+
+    let o = flock(&["validate", &tmp.arg("missing.toml")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("missing.toml: cannot read"), "{}", stderr(&o));
+
+    // A run with bad input leaves no run directory behind.
+    let out = tmp.path("run");
+    let o = flock(&["sim", "scenarios/narrow-gap.toml", "--set", "flocking.a=9", "--out", &out.display().to_string()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("flocking.a = 9"), "{}", stderr(&o));
+    assert!(!out.exists(), "a run directory was created for bad input");
+}
+
+#[test]
+fn sim_writes_a_complete_run_directory() {
+    let tmp = TempDir::new("sim");
+    let out = tmp.path("run");
+    let o = flock(&["sim", "scenarios/narrow-gap.toml", "--set", "duration=0.2", "--out", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for file in [
+        "scenario.toml",
+        "trajectory.csv",
+        "metrics.csv",
+        "events.jsonl",
+        "summary.json",
+        "snapshots.png",
+        "snapshots.svg",
+        "timeseries.png",
+        "timeseries.svg",
+    ] {
+        let meta = std::fs::metadata(out.join(file)).unwrap_or_else(|_| panic!("{file} missing"));
+        assert!(meta.len() > 0, "{file} is empty");
+    }
+    let png = std::fs::read(out.join("snapshots.png")).expect("png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary")).expect("json");
+    assert_eq!(summary["sensors"], 50);
+    assert_eq!(summary["steps"], 100);
+    assert_eq!(summary["runtime"], "in-process");
+    assert_eq!(summary["controller"], "adaptive");
+    for key in [
+        "dt",
+        "seed",
+        "min_connectivity_after_formation",
+        "final_tracking_error",
+        "max_tracking_error_after_formation",
+        "min_pair_distance",
+        "min_obstacle_clearance",
+        "final_mean_neighbour_distance",
+        "wall_seconds",
+        "agent_steps_per_second",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert!(summary["agent_steps_per_second"].as_f64().expect("number") > 0.0);
+    let rows = std::fs::read_to_string(out.join("trajectory.csv")).expect("trajectory").lines().count();
+    assert_eq!(rows, 1 + 50 * 101, "header plus one row per sensor and tick");
+    // The resolved scenario reproduces the run.
+    let again = tmp.path("again");
+    let o = flock(&["sim", &out.join("scenario.toml").display().to_string(), "--out", &again.display().to_string()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |d: &Path| std::fs::read(d.join("trajectory.csv")).expect("trajectory");
+    assert!(read(&out) == read(&again), "rerunning the resolved scenario.toml changed the trajectory");
+}
+
+#[test]
+fn record_every_thins_the_files() {
+    let tmp = TempDir::new("every");
+    let out = tmp.path("run");
+    let o = flock(&[
+        "sim",
+        "scenarios/narrow-gap.toml",
+        "--set",
+        "duration=0.2",
+        "--record-every",
+        "10",
+        "--seed",
+        "3",
+        "--quiet",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.is_empty(), "--quiet printed to stdout");
+    let metrics = std::fs::read_to_string(out.join("metrics.csv")).expect("metrics");
+    assert_eq!(metrics.lines().count(), 1 + 11);
+    let resolved = std::fs::read_to_string(out.join("scenario.toml")).expect("scenario");
+    assert!(resolved.contains("seed = 3") && resolved.contains("record_every = 10"));
+}
+
+#[test]
+fn narrow_gap_study_reproduces_section_5_1() {
+    let tmp = TempDir::new("study");
+    let out = tmp.path("study");
+    let o = flock(&["study", "narrow-gap", "--trials", "10", "--quiet", "--out", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for file in ["narrow-gap.csv", "narrow-gap.md", "narrow-gap-averages.png", "narrow-gap-averages.svg"] {
+        assert!(out.join(file).exists(), "{file} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("narrow-gap.csv")).expect("csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 20);
+    let controller = col("controller");
+    let of = |law: &'static str| rows.iter().filter(move |r| r[controller] == law);
+    let yes = |r: &Vec<&str>, name: &str| r[col(name)] == "true";
+    for r in of("adaptive") {
+        assert!(yes(r, "kept_connectivity"), "adaptive lost connectivity in trial {}", r[0]);
+        assert!(yes(r, "passed_gap"), "adaptive did not pass in trial {}", r[0]);
+        assert!(yes(r, "regrown"), "adaptive did not regrow in trial {}", r[0]);
+        assert!(!yes(r, "entered_obstacle"), "adaptive entered an obstacle in trial {}", r[0]);
+    }
+    let failed = of("regular").filter(|r| !yes(r, "kept_connectivity") || !yes(r, "passed_gap")).count();
+    assert!(failed >= 8, "the regular law failed only {failed} of 10 trials");
+    assert!(of("regular").all(|r| !yes(r, "entered_obstacle")), "the regular law entered an obstacle");
+}

@@ -1,0 +1,73 @@
+//! The same scenario and seed give byte-identical outputs, and the trajectory file holds the
+//! exact doubles of the run.
+
+mod common;
+
+use common::{shipped, TempDir};
+use flock_report::{create_run_directory, RunRecorder};
+use flock_sim::{RunObserver, TickView};
+use std::path::Path;
+
+fn record(scenario: &flock_world::scenario::Scenario, dir: &Path) -> flock_sim::RunSummary {
+    let dir = create_run_directory(Some(dir), scenario).expect("run dir");
+    let mut recorder = RunRecorder::create(&dir, scenario).expect("recorder");
+    let summary = flock_sim::run(scenario, &mut recorder, &mut |_| {}).expect("run");
+    recorder.finish(&summary).expect("outputs");
+    summary
+}
+
+#[test]
+fn same_seed_gives_byte_identical_files() {
+    let scenario = shipped("narrow-gap.toml", &["duration=2.0", "seed=7"]);
+    let (a, b) = (TempDir::new("det-a"), TempDir::new("det-b"));
+    record(&scenario, &a.0);
+    record(&scenario, &b.0);
+    for file in ["trajectory.csv", "metrics.csv", "events.jsonl", "scenario.toml"] {
+        let (x, y) = (std::fs::read(a.0.join(file)).expect(file), std::fs::read(b.0.join(file)).expect(file));
+        assert!(!x.is_empty(), "{file} is empty");
+        assert!(x == y, "{file} differs between two runs of the same seed");
+    }
+}
+
+#[test]
+fn another_seed_gives_another_trajectory() {
+    let (a, b) = (TempDir::new("seed-a"), TempDir::new("seed-b"));
+    record(&shipped("narrow-gap.toml", &["duration=0.1", "seed=1"]), &a.0);
+    record(&shipped("narrow-gap.toml", &["duration=0.1", "seed=2"]), &b.0);
+    let read = |d: &TempDir| std::fs::read(d.0.join("trajectory.csv")).expect("trajectory");
+    assert_ne!(read(&a), read(&b));
+}
+
+/// Keeps the exact final positions of a run.
+struct Final(Vec<flock_core::Vec2>, u64);
+
+impl RunObserver for Final {
+    fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        self.0 = view.world.positions().to_vec();
+        self.1 = view.tick;
+        Ok(())
+    }
+}
+
+#[test]
+fn trajectory_floats_read_back_as_the_same_doubles() {
+    let scenario = shipped("narrow-gap.toml", &["duration=0.3"]);
+    let dir = TempDir::new("floats");
+    record(&scenario, &dir.0);
+    let mut last = Final(Vec::new(), 0);
+    flock_sim::run(&scenario, &mut last, &mut |_| {}).expect("run");
+    let text = std::fs::read_to_string(dir.0.join("trajectory.csv")).expect("trajectory");
+    let mut seen = 0;
+    for line in text.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        if cells[0].parse::<u64>().expect("tick") != last.1 {
+            continue;
+        }
+        let id: usize = cells[2].parse().expect("id");
+        let (qx, qy): (f64, f64) = (cells[3].parse().expect("qx"), cells[4].parse().expect("qy"));
+        assert_eq!(qx.to_bits(), last.0[id].x.to_bits());
+        assert_eq!(qy.to_bits(), last.0[id].y.to_bits());
+        seen += 1;
+    }
+    assert_eq!(seen, scenario.sensors.count);
+}

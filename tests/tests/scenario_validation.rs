@@ -1,0 +1,146 @@
+//! Every kind of bad scenario input gives its own clear error naming the field and the value.
+
+use flock_world::scenario::{from_toml_str, ScenarioError};
+use std::path::Path;
+
+const VALID: &str = r#"
+name = "t"
+duration = 0.1
+[sensors]
+count = 5
+random_box = { min = [0.0, 0.0], max = [10.0, 10.0] }
+[flocking]
+d = 7.0
+k = 1.2
+r_prime = 5.0
+[gains]
+c1_alpha = 30.0
+c1_beta = 1500.0
+c1_mt = 3.0
+[[targets]]
+id = 0
+path = { kind = "line", start = [0.0, 0.0], velocity = [1.0, 0.0] }
+[[obstacles]]
+kind = "circle"
+centre = [50.0, 0.0]
+radius = 5.0
+"#;
+
+fn load(text: &str, overrides: &[&str]) -> Result<flock_world::scenario::Scenario, ScenarioError> {
+    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    from_toml_str(text, Path::new("bad.toml"), &overrides)
+}
+
+/// The message of the error for `overrides` applied to the valid scenario.
+fn error_for(overrides: &[&str]) -> String {
+    match load(VALID, overrides) {
+        Ok(_) => panic!("{overrides:?} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_names(message: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(message.contains(part), "`{message}` does not mention `{part}`");
+    }
+    assert!(message.starts_with("bad.toml"), "`{message}` does not name the file");
+}
+
+#[test]
+fn the_valid_scenario_loads() {
+    let s = load(VALID, &[]).expect("valid");
+    assert_eq!(s.sensors.count, 5);
+    assert_eq!(s.steps(), 50);
+    assert_eq!(s.radio_range(), 1.25 * 8.4);
+}
+
+#[test]
+fn each_rule_has_its_own_message() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["flocking.h_alpha=1.5"], &["flocking.h_alpha = 1.5", "(0, 1)"]),
+        (&["flocking.h_beta=0"], &["flocking.h_beta = 0", "(0, 1)"]),
+        (&["flocking.a=6.0"], &["flocking.a = 6", "must not exceed b"]),
+        (&["flocking.d=-1"], &["flocking.d = -1", "> 0"]),
+        (&["flocking.d=0"], &["flocking.d = 0", "> 0"]),
+        (&["flocking.k=1"], &["flocking.k = 1", "must exceed 1"]),
+        (&["dt=0"], &["dt = 0", "> 0"]),
+        (&["dt=nan"], &["dt = NaN", "finite"]),
+        (&["duration=-2"], &["duration = -2"]),
+        (&["sensors.count=0"], &["sensors.count = 0", "at least 1"]),
+        (&["gains.c1_alpha=inf"], &["gains.c1_alpha = inf", "finite"]),
+        (&["gains.c2_mt=-1"], &["gains.c2_mt = -1", "≥ 0"]),
+        (&["radio.range=5"], &["radio.range = 5", "at least the active range"]),
+        (&["obstacles.0.radius=0"], &["obstacles[0].radius = 0"]),
+        (&["targets.0.appear=2", "targets.0.disappear=1"], &["targets[0].disappear = 1", "after appear"]),
+        (&["sensors.random_box.max=[10.0, -1.0]"], &["sensors.random_box.max[1] = -1", "exceed min"]),
+        (&["metrics.tracking_threshold=0"], &["metrics.tracking_threshold = 0"]),
+        (&["output.record_every=0"], &["output.record_every = 0"]),
+        (&["output.snapshots=[9.0]"], &["output.snapshots[0] = 9", "duration"]),
+    ];
+    for (overrides, parts) in cases {
+        assert_names(&error_for(overrides), parts);
+    }
+}
+
+#[test]
+fn unknown_fields_and_wrong_types_are_named() {
+    assert_names(&error_for(&["flocking.dd=7"]), &["unknown field `dd`"]);
+    assert_names(&error_for(&["controller=fancy"]), &["controller", "fancy"]);
+    assert_names(&error_for(&["sensors.count=\"many\""]), &["count"]);
+    let typo = VALID.replace("c1_alpha = 30.0", "c1_alhpa = 30.0");
+    assert_names(&load(&typo, &[]).expect_err("typo").to_string(), &["c1_alhpa"]);
+}
+
+#[test]
+fn malformed_overrides_are_reported_as_such() {
+    let message = error_for(&["no-equals-sign"]);
+    assert_names(&message, &["--set no-equals-sign", "key=value"]);
+    let message = error_for(&["targets.7.appear=1"]);
+    assert_names(&message, &["targets.7.appear", "out of range"]);
+}
+
+#[test]
+fn every_broken_rule_is_listed_at_once() {
+    match load(VALID, &["flocking.h_alpha=2", "dt=-1"]) {
+        Err(ScenarioError::Invalid { errors, .. }) => {
+            let fields: Vec<&str> = errors.iter().map(|e| e.field.as_str()).collect();
+            assert!(fields.contains(&"flocking.h_alpha") && fields.contains(&"dt"), "{fields:?}");
+        }
+        other => panic!("expected Invalid, got {other:?}"),
+    }
+}
+
+#[test]
+fn initial_state_csv_errors_name_file_line_and_column() {
+    let dir = std::env::temp_dir().join(format!("flock-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).expect("write csv");
+        p
+    };
+    let scenario = |csv: &Path| {
+        let text = VALID.replace(
+            "random_box = { min = [0.0, 0.0], max = [10.0, 10.0] }",
+            &format!("initial_state = {:?}", csv.display().to_string()),
+        );
+        let s = load(&text, &[]).expect("scenario valid");
+        flock_world::initial::initial_states(&s)
+    };
+    let good = write("good.csv", "id,qx,qy,px,py\n0,0,0,0,0\n1,1,0,0,0\n2,2,0,0,0\n3,3,0,0,0\n4,4,0,0,0\n");
+    assert_eq!(scenario(&good).expect("good csv").len(), 5);
+    let cases = [
+        ("header.csv", "id,x,y\n", "header must be"),
+        ("number.csv", "id,qx,qy,px,py\n0,zero,0,0,0\n", "line 2: qx = `zero`"),
+        ("twice.csv", "id,qx,qy,px,py\n0,0,0,0,0\n0,1,0,0,0\n", "line 3: id = 0: appears twice"),
+        ("range.csv", "id,qx,qy,px,py\n9,0,0,0,0\n", "id = 9"),
+        ("missing.csv", "id,qx,qy,px,py\n0,0,0,0,0\n", "missing"),
+        ("nan.csv", "id,qx,qy,px,py\n0,NaN,0,0,0\n", "must be finite"),
+    ];
+    for (name, text, expect) in cases {
+        let path = write(name, text);
+        let message = scenario(&path).expect_err(name).to_string();
+        assert!(message.contains(name) && message.contains(expect), "{name}: `{message}`");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
