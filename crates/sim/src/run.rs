@@ -4,7 +4,7 @@
 use crate::agent_store::AgentStore;
 use crate::events::{Event, EventDetector};
 use crate::runtime::InProcessRuntime;
-use crate::summary::{RunIdentity, RunSummary, SummaryBuilder};
+use crate::summary::{RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
 use flock_proto::MessageKind;
@@ -72,8 +72,11 @@ pub fn run(
     let mut ranges = Vec::new();
     let mut groups = Vec::new();
     let started = Instant::now();
+    let mut stepping = std::time::Duration::ZERO;
     for tick in 0..=steps {
+        let round = Instant::now();
         runtime.sense_and_decide();
+        stepping += round.elapsed();
         let world = runtime.world();
         let agents = runtime.agents();
         let metrics = tick_metrics(world, agents, &mut engine, &mut ranges, &mut groups);
@@ -84,7 +87,9 @@ pub fn run(
         builder.observe(t, &metrics);
         observer.on_tick(&TickView { tick, t, world, agents, metrics: &metrics, events: &events })?;
         if tick < steps {
+            let round = Instant::now();
             runtime.integrate();
+            stepping += round.elapsed();
         }
         progress(tick);
     }
@@ -102,7 +107,7 @@ pub fn run(
         controller: controller_name(scenario),
         runtime: "in-process".to_string(),
     };
-    Ok(builder.finish(identity, by_kind, wall))
+    Ok(builder.finish(identity, by_kind, Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() }))
 }
 
 fn controller_name(scenario: &Scenario) -> String {

@@ -45,9 +45,12 @@ pub struct RunSummary {
     pub messages_total: u64,
     /// Messages sent, by kind.
     pub messages_by_kind: BTreeMap<String, u64>,
-    /// Wall-clock time of the run loop (s).
+    /// Wall-clock time of the whole run loop, metrics and recording included (s).
     pub wall_seconds: f64,
-    /// `sensors × (steps + 1) / wall_seconds`: sensor rounds per second of wall time.
+    /// Wall-clock time spent in the runtime's rounds alone (every sensor's step, message
+    /// delivery, the world's integration and observations), without metrics and recording (s).
+    pub stepping_seconds: f64,
+    /// `sensors × (steps + 1) / stepping_seconds`: sensor rounds per second of the runtime.
     pub agent_steps_per_second: f64,
 }
 
@@ -99,12 +102,7 @@ impl SummaryBuilder {
     }
 
     /// The summary; `identity` carries the fields that do not come from metrics.
-    pub fn finish(
-        self,
-        identity: RunIdentity,
-        messages_by_kind: BTreeMap<String, u64>,
-        wall_seconds: f64,
-    ) -> RunSummary {
+    pub fn finish(self, identity: RunIdentity, messages_by_kind: BTreeMap<String, u64>, timing: Timing) -> RunSummary {
         let last = self.last.unwrap_or_default();
         let rounds = identity.sensors as f64 * (identity.steps + 1) as f64;
         RunSummary {
@@ -126,10 +124,20 @@ impl SummaryBuilder {
             final_mean_neighbour_distance: last.mean_neighbour_distance,
             messages_total: messages_by_kind.values().sum(),
             messages_by_kind,
-            wall_seconds,
-            agent_steps_per_second: if wall_seconds > 0.0 { rounds / wall_seconds } else { 0.0 },
+            wall_seconds: timing.wall_seconds,
+            stepping_seconds: timing.stepping_seconds,
+            agent_steps_per_second: if timing.stepping_seconds > 0.0 { rounds / timing.stepping_seconds } else { 0.0 },
         }
     }
+}
+
+/// Wall-clock figures of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// The whole run loop.
+    pub wall_seconds: f64,
+    /// The runtime's rounds alone.
+    pub stepping_seconds: f64,
 }
 
 /// The fields of a summary that describe the run rather than measure it.

@@ -115,9 +115,23 @@ fn panel<DB: DrawingBackend>(
         .y_label_area_size(50)
         .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
         .map_err(err)?;
-    chart.configure_mesh().disable_mesh().label_style(("sans-serif", LABEL_SIZE - 4)).draw().map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_labels(5)
+        .y_labels(6)
+        .label_style(("sans-serif", LABEL_SIZE - 4))
+        .draw()
+        .map_err(err)?;
+    // Plotters clamps shapes outside the view onto its border: draw only what is visible.
+    let visible = |p: &Vec2, margin: f64| {
+        p.x >= lo.x - margin && p.x <= hi.x + margin && p.y >= lo.y - margin && p.y <= hi.y + margin
+    };
     for obstacle in &scene.obstacles {
         if let Obstacle::Circle(c) = obstacle {
+            if !visible(&c.centre, c.radius) {
+                continue;
+            }
             let outline: Vec<(f64, f64)> = (0..96)
                 .map(|k| {
                     let a = k as f64 / 96.0 * std::f64::consts::TAU;
@@ -128,7 +142,8 @@ fn panel<DB: DrawingBackend>(
         }
     }
     for (_, path) in &scene.target_paths {
-        chart.draw_series(LineSeries::new(path.iter().map(|p| (p.x, p.y)), TARGET.stroke_width(1))).map_err(err)?;
+        let shown = path.iter().filter(|p| visible(p, 0.0)).map(|p| (p.x, p.y));
+        chart.draw_series(LineSeries::new(shown, TARGET.stroke_width(1))).map_err(err)?;
     }
     let mut grid = SpatialGrid::new();
     let mut links = Vec::new();
