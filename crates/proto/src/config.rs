@@ -29,7 +29,7 @@ pub enum GradientBump {
 
 /// Options of the adaptive law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct AdaptiveOptions {
     /// `c_a` of (22); 1 makes the shrink continuous at the switch.
     pub c_a: f64,

@@ -16,6 +16,11 @@ pub struct InitialState {
 }
 
 /// The initial states of `scenario`, by sensor id. Random states depend only on the seed.
+///
+/// Random positions are numbered along rows of square cells of width r (bottom to top, left to
+/// right within a row): the placement is as uniform as before, but sensors with nearby ids are
+/// near each other, so the per-id arrays of the runtimes stay local in memory (docs/results.md
+/// measures the effect on large runs).
 pub fn initial_states(scenario: &Scenario) -> Result<Vec<InitialState>, ScenarioError> {
     let sensors = &scenario.sensors;
     if let Some(path) = &sensors.initial_state {
@@ -29,7 +34,7 @@ pub fn initial_states(scenario: &Scenario) -> Result<Vec<InitialState>, Scenario
         });
     };
     let mut rng = ChaCha8Rng::seed_from_u64(scenario.seed);
-    Ok((0..sensors.count)
+    let mut states: Vec<InitialState> = (0..sensors.count)
         .map(|_| {
             let q = Vec2::new(rng.gen_range(b.min[0]..b.max[0]), rng.gen_range(b.min[1]..b.max[1]));
             let speed = rng.gen_range(0.0..=sensors.max_initial_speed);
@@ -37,7 +42,12 @@ pub fn initial_states(scenario: &Scenario) -> Result<Vec<InitialState>, Scenario
             let p = if speed > 0.0 { Vec2::new(angle.cos(), angle.sin()) * speed } else { Vec2::zeros() };
             InitialState { q, p }
         })
-        .collect())
+        .collect();
+    let cell = scenario.flocking.r();
+    let row_and_column =
+        |s: &InitialState| (((s.q.y - b.min[1]) / cell).floor() as i64, ((s.q.x - b.min[0]) / cell).floor() as i64);
+    states.sort_by_key(row_and_column);
+    Ok(states)
 }
 
 /// Reads `id,qx,qy,px,py` rows; ids must be exactly `0..count`, each once.
