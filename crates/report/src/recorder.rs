@@ -1,7 +1,7 @@
 //! `RunRecorder`: the observer that writes a run directory while the run goes on.
 
 use crate::collector::SeriesCollector;
-use crate::csv::{push_f64, push_opt};
+use crate::csv::CsvLine;
 use crate::figures::{draw_series_figure, draw_snapshot_figure, Frame, LabelledSeries, SceneData};
 use crate::run_dir::write_json;
 use flock_core::Vec2;
@@ -76,59 +76,33 @@ impl RunRecorder {
     fn write_trajectory(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         let (q, p) = (view.world.positions(), view.world.velocities());
         for (i, agent) in view.agents.iter().enumerate() {
-            let line = &mut self.line;
-            line.clear();
-            line.push_str(&format!("{},", view.tick));
-            push_f64(line, view.t);
-            line.push_str(&format!(",{i},"));
-            for x in [q[i].x, q[i].y, p[i].x, p[i].y] {
-                push_f64(line, x);
-                line.push(',');
-            }
-            push_f64(line, agent.desired_distance());
-            line.push(',');
-            push_f64(line, agent.spacing().r);
-            line.push('\n');
-            self.trajectory.write_all(line.as_bytes())?;
+            let mut line = CsvLine::new(&mut self.line);
+            line.cell(view.tick).cell(view.t).cell(i);
+            line.cell(q[i].x).cell(q[i].y).cell(p[i].x).cell(p[i].y);
+            line.cell(agent.desired_distance()).cell(agent.spacing().r);
+            self.trajectory.write_all(line.finish().as_bytes())?;
         }
         Ok(())
     }
 
     fn write_metrics(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         let m = view.metrics;
-        let line = &mut self.line;
-        line.clear();
-        line.push_str(&format!("{},", view.tick));
-        push_f64(line, view.t);
-        line.push(',');
-        push_f64(line, m.connectivity);
-        line.push_str(&format!(",{},", m.components));
-        push_f64(line, m.velocity_mismatch);
-        line.push(',');
-        push_opt(line, m.mean_neighbour_distance);
-        line.push(',');
-        push_f64(line, m.neighbour_distance_variance);
-        line.push_str(&format!(",{},", m.edges));
-        push_opt(line, m.min_pair_distance);
-        line.push(',');
-        push_opt(line, m.min_obstacle_clearance);
+        let mut line = CsvLine::new(&mut self.line);
+        line.cell(view.tick).cell(view.t).cell(m.connectivity).cell(m.components).cell(m.velocity_mismatch);
+        line.opt(m.mean_neighbour_distance).cell(m.neighbour_distance_variance).cell(m.edges);
+        line.opt(m.min_pair_distance).opt(m.min_obstacle_clearance);
         for g in &self.group_ids {
             match m.groups.iter().find(|x| x.target == *g) {
                 Some(x) => {
-                    line.push_str(&format!(",{},", x.size));
-                    push_f64(line, x.connectivity);
-                    line.push(',');
-                    push_f64(line, x.velocity_mismatch);
-                    line.push(',');
-                    push_opt(line, x.tracking_error);
-                    line.push(',');
-                    push_f64(line, x.edge_length_variance);
+                    line.cell(x.size).cell(x.connectivity).cell(x.velocity_mismatch);
+                    line.opt(x.tracking_error).cell(x.edge_length_variance);
                 }
-                None => line.push_str(",0,,,,"),
+                None => {
+                    line.cell(0).opt(None::<f64>).opt(None::<f64>).opt(None::<f64>).opt(None::<f64>);
+                }
             }
         }
-        line.push('\n');
-        self.metrics.write_all(line.as_bytes())
+        self.metrics.write_all(line.finish().as_bytes())
     }
 
     fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {

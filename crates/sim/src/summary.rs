@@ -8,20 +8,9 @@ use std::collections::BTreeMap;
 /// network is connected (the `formed` event) to the end.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunSummary {
-    /// Scenario name.
-    pub scenario: String,
-    /// Number of sensors.
-    pub sensors: usize,
-    /// Ticks after tick 0.
-    pub steps: u64,
-    /// Tick length (s).
-    pub dt: f64,
-    /// Seed.
-    pub seed: u64,
-    /// Control law.
-    pub controller: String,
-    /// Which runtime produced the run.
-    pub runtime: String,
+    /// What ran (written as top-level keys).
+    #[serde(flatten)]
+    pub run: RunIdentity,
     /// Time of formation (s); `null` if the network never became connected.
     pub formation_time: Option<f64>,
     /// Smallest C(t) after formation; `null` if never formed.
@@ -106,13 +95,7 @@ impl SummaryBuilder {
         let last = self.last.unwrap_or_default();
         let rounds = identity.sensors as f64 * (identity.steps + 1) as f64;
         RunSummary {
-            scenario: identity.scenario,
-            sensors: identity.sensors,
-            steps: identity.steps,
-            dt: identity.dt,
-            seed: identity.seed,
-            controller: identity.controller,
-            runtime: identity.runtime,
+            run: identity,
             formation_time: self.formation_time,
             min_connectivity_after_formation: self.min_connectivity_after,
             final_connectivity: last.connectivity,
@@ -141,7 +124,7 @@ pub struct Timing {
 }
 
 /// The fields of a summary that describe the run rather than measure it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunIdentity {
     /// Scenario name.
     pub scenario: String,

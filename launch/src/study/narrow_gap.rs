@@ -9,7 +9,6 @@ use flock_report::figures::{draw_series_figure, LabelledSeries, SeriesPoint};
 use flock_report::{create_run_directory, RunRecorder, SeriesCollector};
 use flock_sim::RunSummary;
 use flock_world::scenario::{load, Scenario};
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -17,10 +16,9 @@ use std::path::{Path, PathBuf};
 const REGROWTH_TOLERANCE: f64 = 0.05;
 
 /// One row of `narrow-gap.csv`: the run's summary plus the study's own columns.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 struct TrialRow {
     trial: u64,
-    #[serde(flatten)]
     summary: RunSummary,
     sensors_past_obstacles: usize,
     passed_gap: bool,
@@ -116,7 +114,7 @@ fn trial_row(trial: u64, scenario: &Scenario, summary: RunSummary, series: &Seri
     TrialRow {
         trial,
         sensors_past_obstacles: past,
-        passed_gap: past == summary.sensors && summary.final_connectivity >= 1.0,
+        passed_gap: past == summary.run.sensors && summary.final_connectivity >= 1.0,
         kept_connectivity: summary.min_connectivity_after_formation == Some(1.0),
         regrown: summary.final_mean_neighbour_distance.is_some_and(|m| (m - d).abs() <= REGROWTH_TOLERANCE * d),
         entered_obstacle: summary.min_obstacle_clearance.is_some_and(|c| c < 0.0),
@@ -148,39 +146,51 @@ fn average(sums: &[(SeriesPoint, f64)]) -> Vec<SeriesPoint> {
         .collect()
 }
 
+/// A column of `narrow-gap.csv`: its name and its cell in a row.
+type Column = (&'static str, fn(&TrialRow) -> String);
+
+/// A cell that is empty for `None`; floats read back as the same double.
+fn optional(x: Option<f64>) -> String {
+    x.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// Every column, in order; the header and the rows both come from this one list.
+fn columns() -> Vec<Column> {
+    vec![
+        ("trial", |r| r.trial.to_string()),
+        ("controller", |r| r.summary.run.controller.to_string()),
+        ("seed", |r| r.summary.run.seed.to_string()),
+        ("sensors", |r| r.summary.run.sensors.to_string()),
+        ("steps", |r| r.summary.run.steps.to_string()),
+        ("formation_time", |r| optional(r.summary.formation_time)),
+        ("min_connectivity_after_formation", |r| optional(r.summary.min_connectivity_after_formation)),
+        ("final_connectivity", |r| r.summary.final_connectivity.to_string()),
+        ("final_components", |r| r.summary.final_components.to_string()),
+        ("final_tracking_error", |r| optional(r.summary.final_tracking_error)),
+        ("max_tracking_error_after_formation", |r| optional(r.summary.max_tracking_error_after_formation)),
+        ("min_pair_distance", |r| optional(r.summary.min_pair_distance)),
+        ("min_obstacle_clearance", |r| optional(r.summary.min_obstacle_clearance)),
+        ("final_mean_neighbour_distance", |r| optional(r.summary.final_mean_neighbour_distance)),
+        ("messages_total", |r| r.summary.messages_total.to_string()),
+        ("wall_seconds", |r| r.summary.wall_seconds.to_string()),
+        ("stepping_seconds", |r| r.summary.stepping_seconds.to_string()),
+        ("agent_steps_per_second", |r| r.summary.agent_steps_per_second.to_string()),
+        ("sensors_past_obstacles", |r| r.sensors_past_obstacles.to_string()),
+        ("passed_gap", |r| r.passed_gap.to_string()),
+        ("kept_connectivity", |r| r.kept_connectivity.to_string()),
+        ("regrown", |r| r.regrown.to_string()),
+        ("entered_obstacle", |r| r.entered_obstacle.to_string()),
+    ]
+}
+
 fn write_csv(path: &Path, rows: &[TrialRow]) -> anyhow::Result<()> {
-    let mut text = String::from(
-        "trial,controller,seed,sensors,steps,formation_time,min_connectivity_after_formation,final_connectivity,final_components,final_tracking_error,max_tracking_error_after_formation,min_pair_distance,min_obstacle_clearance,final_mean_neighbour_distance,messages_total,wall_seconds,agent_steps_per_second,sensors_past_obstacles,passed_gap,kept_connectivity,regrown,entered_obstacle\n",
-    );
-    let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+    let columns = columns();
+    let mut text = columns.iter().map(|(name, _)| *name).collect::<Vec<_>>().join(",");
+    text.push('\n');
     for r in rows {
-        let s = &r.summary;
-        let _ = writeln!(
-            text,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.trial,
-            s.controller,
-            s.seed,
-            s.sensors,
-            s.steps,
-            opt(s.formation_time),
-            opt(s.min_connectivity_after_formation),
-            s.final_connectivity,
-            s.final_components,
-            opt(s.final_tracking_error),
-            opt(s.max_tracking_error_after_formation),
-            opt(s.min_pair_distance),
-            opt(s.min_obstacle_clearance),
-            opt(s.final_mean_neighbour_distance),
-            s.messages_total,
-            s.wall_seconds,
-            s.agent_steps_per_second,
-            r.sensors_past_obstacles,
-            r.passed_gap,
-            r.kept_connectivity,
-            r.regrown,
-            r.entered_obstacle
-        );
+        let cells: Vec<String> = columns.iter().map(|(_, cell)| cell(r)).collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
     }
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
@@ -192,12 +202,13 @@ fn markdown(rows: &[TrialRow], base: &Scenario) -> String {
     );
     for r in rows {
         let s = &r.summary;
+        let run = &s.run;
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {:.3} | {} | {} | {} | {} | {} | {}/{} | {} |",
             r.trial,
-            s.controller,
-            s.seed,
+            run.controller,
+            run.seed,
             f(s.formation_time),
             f(s.min_connectivity_after_formation),
             s.final_connectivity,
@@ -207,7 +218,7 @@ fn markdown(rows: &[TrialRow], base: &Scenario) -> String {
             f(s.min_pair_distance),
             f(s.final_mean_neighbour_distance),
             r.sensors_past_obstacles,
-            s.sensors,
+            run.sensors,
             if r.passed_gap { "yes" } else { "no" }
         );
     }
@@ -219,7 +230,7 @@ fn markdown(rows: &[TrialRow], base: &Scenario) -> String {
     );
     md.push_str("| law | trials | C = 1 after formation | passed gap | regrown | entered an obstacle | lost connectivity or stalled |\n|---|---|---|---|---|---|---|\n");
     for controller in CONTROLLERS {
-        let of: Vec<&TrialRow> = rows.iter().filter(|r| r.summary.controller == controller).collect();
+        let of: Vec<&TrialRow> = rows.iter().filter(|r| r.summary.run.controller == controller).collect();
         let count = |p: &dyn Fn(&TrialRow) -> bool| of.iter().filter(|r| p(r)).count();
         let _ = writeln!(
             md,
