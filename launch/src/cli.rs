@@ -96,6 +96,9 @@ pub struct NarrowGapArgs {
     /// Override a field of the scenario for both controllers; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// Threads to run trials on (default: one per core). The outputs do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,

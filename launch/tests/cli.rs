@@ -175,4 +175,33 @@ fn narrow_gap_study_reproduces_section_5_1() {
     let failed = of("regular").filter(|r| !yes(r, "kept_connectivity") || !yes(r, "passed_gap")).count();
     assert!(failed >= 8, "the regular law failed only {failed} of 10 trials");
     assert!(of("regular").all(|r| !yes(r, "entered_obstacle")), "the regular law entered an obstacle");
+
+    // One thread gives the same results as several (only the timing columns may differ).
+    let serial = tmp.path("serial");
+    let o = flock(&[
+        "study",
+        "narrow-gap",
+        "--trials",
+        "10",
+        "--jobs",
+        "1",
+        "--quiet",
+        "--out",
+        &serial.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let timing = [col("wall_seconds"), col("stepping_seconds"), col("agent_steps_per_second")];
+    let without_timing = |text: &str| -> Vec<Vec<String>> {
+        text.lines()
+            .map(|l| {
+                l.split(',').enumerate().filter(|(i, _)| !timing.contains(i)).map(|(_, c)| c.to_string()).collect()
+            })
+            .collect()
+    };
+    let serial_csv = std::fs::read_to_string(serial.join("narrow-gap.csv")).expect("csv");
+    assert_eq!(without_timing(&csv), without_timing(&serial_csv));
+    assert_eq!(
+        std::fs::read(out.join("trial-0-adaptive/trajectory.csv")).expect("trajectory"),
+        std::fs::read(serial.join("trial-0-adaptive/trajectory.csv")).expect("trajectory")
+    );
 }

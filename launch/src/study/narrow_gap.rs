@@ -29,39 +29,52 @@ struct TrialRow {
 
 const CONTROLLERS: [&str; 2] = ["regular", "adaptive"];
 
-/// Runs the study.
+/// Runs the study: every trial of both laws, spread over `--jobs` threads; the outputs do not
+/// depend on the number of threads.
 pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
     let base = load(&args.scenario, &args.overrides)?;
     let out = study_directory(args.out.as_deref())?;
-    let mut rows = Vec::new();
-    let mut averages: Vec<LabelledSeries> = Vec::new();
-    for controller in CONTROLLERS {
-        let mut sums: Vec<(SeriesPoint, f64)> = Vec::new();
-        for trial in 0..args.trials {
-            let mut overrides = args.overrides.clone();
-            overrides.push(format!("controller={controller}"));
-            overrides.push(format!("seed={}", base.seed + trial));
-            let scenario = load(&args.scenario, &overrides)?;
-            let (summary, series) = if trial == 0 {
-                run_recorded(&scenario, &out.join(format!("trial-0-{controller}")))?
-            } else {
-                run_in_memory(&scenario)?
-            };
-            let row = trial_row(trial, &scenario, summary, &series);
-            if !args.quiet {
-                eprintln!(
-                    "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
-                    row.passed_gap,
-                    row.summary.min_connectivity_after_formation,
-                    row.summary.final_tracking_error,
-                    row.summary.final_mean_neighbour_distance
-                );
-            }
-            accumulate(&mut sums, series.points());
-            rows.push(row);
+    let jobs: Vec<(&str, u64)> =
+        CONTROLLERS.iter().flat_map(|&c| (0..args.trials).map(move |trial| (c, trial))).collect();
+    let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<TrialResult>>> =
+        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers.min(jobs.len()) {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&(controller, trial)) = jobs.get(k) else { break };
+                let result = run_trial(&args, &base, &out, controller, trial);
+                if let (Ok((row, _)), false) = (&result, args.quiet) {
+                    eprintln!(
+                        "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
+                        row.passed_gap,
+                        row.summary.min_connectivity_after_formation,
+                        row.summary.final_tracking_error,
+                        row.summary.final_mean_neighbour_distance
+                    );
+                }
+                if let Ok(mut slot) = results[k].lock() {
+                    *slot = Some(result);
+                }
+            });
         }
-        averages.push(LabelledSeries { label: label(controller), points: average(&sums) });
+    });
+    let mut rows = Vec::new();
+    let mut sums: Vec<Vec<(SeriesPoint, f64)>> = vec![Vec::new(); CONTROLLERS.len()];
+    for (slot, (controller, _)) in results.into_iter().zip(&jobs) {
+        let result = slot.into_inner().ok().flatten().unwrap_or_else(|| Err(anyhow::anyhow!("a trial did not run")));
+        let (row, series) = result?;
+        let law = CONTROLLERS.iter().position(|c| c == controller).unwrap_or(0);
+        accumulate(&mut sums[law], series.points());
+        rows.push(row);
     }
+    let averages: Vec<LabelledSeries> = CONTROLLERS
+        .iter()
+        .zip(&sums)
+        .map(|(controller, sums)| LabelledSeries { label: label(controller), points: average(sums) })
+        .collect();
     write_csv(&out.join("narrow-gap.csv"), &rows)?;
     let table = markdown(&rows, &base);
     std::fs::write(out.join("narrow-gap.md"), &table).context("writing narrow-gap.md")?;
@@ -70,6 +83,23 @@ pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
     println!("{table}");
     println!("study directory: {}", out.display());
     Ok(())
+}
+
+/// What one trial yields: its row and its time series.
+type TrialResult = anyhow::Result<(TrialRow, SeriesCollector)>;
+
+/// One trial of one law; trial 0 is written out as a full run directory.
+fn run_trial(args: &NarrowGapArgs, base: &Scenario, out: &Path, controller: &str, trial: u64) -> TrialResult {
+    let mut overrides = args.overrides.clone();
+    overrides.push(format!("controller={controller}"));
+    overrides.push(format!("seed={}", base.seed + trial));
+    let scenario = load(&args.scenario, &overrides)?;
+    let (summary, series) = if trial == 0 {
+        run_recorded(&scenario, &out.join(format!("trial-0-{controller}")))?
+    } else {
+        run_in_memory(&scenario)?
+    };
+    Ok((trial_row(trial, &scenario, summary, &series), series))
 }
 
 fn label(controller: &str) -> String {
