@@ -43,9 +43,4 @@ impl TrafficCounters {
     pub fn sent(&self, kind: MessageKind) -> u64 {
         self.sent[kind.index()]
     }
-
-    /// All messages sent so far.
-    pub fn total(&self) -> u64 {
-        self.sent.iter().sum()
-    }
 }

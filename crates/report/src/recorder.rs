@@ -68,11 +68,6 @@ impl RunRecorder {
         Ok(recorder)
     }
 
-    /// The run directory.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     fn write_trajectory(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         let (q, p) = (view.world.positions(), view.world.velocities());
         for (i, agent) in view.agents.iter().enumerate() {

@@ -76,9 +76,4 @@ impl InProcessRuntime {
     pub fn agents(&self) -> &AgentStore {
         &self.agents
     }
-
-    /// The controls of the last round, by id.
-    pub fn controls(&self) -> &[(AgentId, Control)] {
-        &self.controls
-    }
 }
