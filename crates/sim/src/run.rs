@@ -49,13 +49,6 @@ pub trait RunObserver {
     fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()>;
 }
 
-/// An observer that records nothing (benchmarks, studies that need only the summary).
-impl RunObserver for () {
-    fn on_tick(&mut self, _: &TickView<'_>) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
 /// Runs `scenario` to its end. `progress(tick)` is called after every tick.
 pub fn run(
     scenario: &Scenario,
