@@ -5,42 +5,28 @@
 
 use flock_sim::InProcessRuntime;
 use flock_world::initial::initial_states;
-use flock_world::scenario::from_toml_str;
+use flock_world::scenario::load;
 use std::path::Path;
 
 fn main() {
     divan::main();
 }
 
-/// Sensors at the density of an α-lattice with spacing d = 7 (about seven radio neighbours
-/// each), following a slow target with the saturated navigation term (18), so that the density
-/// stays the same at every n and the cost per agent-step is comparable across sizes.
+/// `scenarios/free-space.toml` with n sensors at the density of an α-lattice with d = 7 (about
+/// seven radio neighbours each), following the target with the saturated navigation term (18)
+/// so that the density stays the same during the measurement at every n.
 fn free_space(n: usize) -> InProcessRuntime {
     let side = 7.0 * (n as f64).sqrt();
-    let text = format!(
-        r#"
-name = "bench-free-space"
-duration = 1.0
-controller = "adaptive"
-navigation = "sigma1"
-[sensors]
-count = {n}
-random_box = {{ min = [0.0, 0.0], max = [{side}, {side}] }}
-max_initial_speed = 1.0
-[flocking]
-d = 7.0
-k = 1.2
-r_prime = 5.0
-[gains]
-c1_alpha = 30.0
-c1_beta = 1500.0
-c1_mt = 3.0
-[[targets]]
-id = 0
-path = {{ kind = "line", start = [0.0, 0.0], velocity = [10.0, 10.0] }}
-"#
-    );
-    let scenario = from_toml_str(&text, Path::new("<bench>"), &[]).expect("valid bench scenario");
+    let overrides: Vec<String> = [
+        format!("sensors.count={n}"),
+        format!("sensors.random_box.max=[{side}, {side}]"),
+        "sensors.max_initial_speed=1.0".to_string(),
+        "flocking.d=7.0".to_string(),
+        "navigation=sigma1".to_string(),
+    ]
+    .into();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/free-space.toml");
+    let scenario = load(&path, &overrides).expect("the shipped free-space scenario loads");
     let initial = initial_states(&scenario).expect("random states");
     InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial)
 }
