@@ -8,6 +8,7 @@
 
 pub mod agent;
 pub mod beacon;
+pub mod codec;
 pub mod config;
 pub mod consensus;
 pub mod envelope;
@@ -20,7 +21,7 @@ pub use beacon::Beacon;
 pub use config::{AdaptiveOptions, ControllerKind, GradientBump, SensorConfig};
 pub use envelope::{Body, Destination, Envelope};
 pub use observation::{Control, Observation, SensedTarget};
-pub use traffic::{MessageKind, TrafficCounters};
+pub use traffic::{MessageKind, TrafficCounters, TrafficTally};
 
 /// Identifies a sensor; ids are dense, `0..n`.
 pub type AgentId = u32;

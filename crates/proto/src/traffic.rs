@@ -44,3 +44,29 @@ impl TrafficCounters {
         self.sent[kind.index()]
     }
 }
+
+/// Messages and their bytes on the wire (version byte included, see [`crate::codec`]), per
+/// kind: what a runtime carried.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TrafficTally {
+    messages: [u64; MessageKind::ALL.len()],
+    bytes: [u64; MessageKind::ALL.len()],
+}
+
+impl TrafficTally {
+    /// Counts one message of `kind` of `bytes` bytes.
+    pub fn record(&mut self, kind: MessageKind, bytes: usize) {
+        self.messages[kind.index()] += 1;
+        self.bytes[kind.index()] += bytes as u64;
+    }
+
+    /// Messages of `kind`.
+    pub fn messages(&self, kind: MessageKind) -> u64 {
+        self.messages[kind.index()]
+    }
+
+    /// Bytes of the messages of `kind`.
+    pub fn bytes(&self, kind: MessageKind) -> u64 {
+        self.bytes[kind.index()]
+    }
+}

@@ -7,11 +7,9 @@ use crate::runtime::InProcessRuntime;
 use crate::summary::{RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
-use flock_proto::MessageKind;
 use flock_world::initial::initial_states;
 use flock_world::scenario::{Scenario, ScenarioError};
 use flock_world::World;
-use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Why a run stopped before its end.
@@ -87,10 +85,6 @@ pub fn run(
         progress(tick);
     }
     let wall = started.elapsed().as_secs_f64();
-    let mut by_kind = BTreeMap::new();
-    for kind in MessageKind::ALL {
-        by_kind.insert(kind.name().to_string(), runtime.agents().iter().map(|a| a.traffic().sent(kind)).sum());
-    }
     let identity = RunIdentity {
         scenario: scenario.name.clone(),
         sensors: initial.len(),
@@ -100,7 +94,11 @@ pub fn run(
         controller: controller_name(scenario),
         runtime: "in-process".to_string(),
     };
-    Ok(builder.finish(identity, by_kind, Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() }))
+    Ok(builder.finish(
+        identity,
+        runtime.traffic(),
+        Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() },
+    ))
 }
 
 fn controller_name(scenario: &Scenario) -> String {

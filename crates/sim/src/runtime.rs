@@ -2,7 +2,7 @@
 
 use crate::agent_store::AgentStore;
 use crate::bus::MessageBus;
-use flock_proto::{AgentId, Control, Envelope, SensorAgent, SensorConfig};
+use flock_proto::{AgentId, Control, Envelope, SensorAgent, SensorConfig, TrafficTally};
 use flock_world::initial::InitialState;
 use flock_world::{World, WorldConfig};
 
@@ -70,6 +70,11 @@ impl InProcessRuntime {
     /// The world.
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// Messages and bytes the bus carried so far, per kind.
+    pub fn traffic(&self) -> &TrafficTally {
+        self.bus.carried()
     }
 
     /// The sensors.

@@ -1,6 +1,7 @@
 //! `summary.json`: the figures of a whole run, accumulated tick by tick.
 
 use flock_core::metrics::NetworkMetrics;
+use flock_proto::{MessageKind, TrafficTally};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -30,10 +31,14 @@ pub struct RunSummary {
     pub min_obstacle_clearance: Option<f64>,
     /// Mean edge length at the last tick.
     pub final_mean_neighbour_distance: Option<f64>,
-    /// Messages sent by all sensors.
+    /// Messages the runtime carried between sensors.
     pub messages_total: u64,
-    /// Messages sent, by kind.
+    /// Messages carried, by kind.
     pub messages_by_kind: BTreeMap<String, u64>,
+    /// Bytes of those messages on the wire (`flock_proto::codec`).
+    pub bytes_total: u64,
+    /// Bytes carried, by kind.
+    pub bytes_by_kind: BTreeMap<String, u64>,
     /// Wall-clock time of the whole run loop, metrics and recording included (s).
     pub wall_seconds: f64,
     /// Wall-clock time spent in the runtime's rounds alone (every sensor's step, message
@@ -91,7 +96,12 @@ impl SummaryBuilder {
     }
 
     /// The summary; `identity` carries the fields that do not come from metrics.
-    pub fn finish(self, identity: RunIdentity, messages_by_kind: BTreeMap<String, u64>, timing: Timing) -> RunSummary {
+    pub fn finish(self, identity: RunIdentity, traffic: &TrafficTally, timing: Timing) -> RunSummary {
+        let per_kind = |count: &dyn Fn(MessageKind) -> u64| -> BTreeMap<String, u64> {
+            MessageKind::ALL.iter().map(|&k| (k.name().to_string(), count(k))).collect()
+        };
+        let messages_by_kind = per_kind(&|k| traffic.messages(k));
+        let bytes_by_kind = per_kind(&|k| traffic.bytes(k));
         let last = self.last.unwrap_or_default();
         let rounds = identity.sensors as f64 * (identity.steps + 1) as f64;
         RunSummary {
@@ -107,6 +117,8 @@ impl SummaryBuilder {
             final_mean_neighbour_distance: last.mean_neighbour_distance,
             messages_total: messages_by_kind.values().sum(),
             messages_by_kind,
+            bytes_total: bytes_by_kind.values().sum(),
+            bytes_by_kind,
             wall_seconds: timing.wall_seconds,
             stepping_seconds: timing.stepping_seconds,
             agent_steps_per_second: if timing.stepping_seconds > 0.0 { rounds / timing.stepping_seconds } else { 0.0 },

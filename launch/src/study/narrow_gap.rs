@@ -205,6 +205,7 @@ fn columns() -> Vec<Column> {
         ("final_mean_neighbour_distance", |r| optional(r.summary.final_mean_neighbour_distance)),
         ("messages_beacon", |r| r.summary.messages_by_kind.get("beacon").copied().unwrap_or(0).to_string()),
         ("messages_total", |r| r.summary.messages_total.to_string()),
+        ("bytes_total", |r| r.summary.bytes_total.to_string()),
         ("wall_seconds", |r| r.summary.wall_seconds.to_string()),
         ("stepping_seconds", |r| r.summary.stepping_seconds.to_string()),
         ("agent_steps_per_second", |r| r.summary.agent_steps_per_second.to_string()),
