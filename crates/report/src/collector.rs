@@ -61,6 +61,7 @@ impl RunObserver for SeriesCollector {
                 connectivity: m.connectivity,
                 velocity_mismatch: m.velocity_mismatch,
                 tracking_error: worst_tracking_error(m).unwrap_or(f64::NAN),
+                mean_neighbour_distance: m.mean_neighbour_distance.unwrap_or(f64::NAN),
             });
         }
         self.final_positions.clear();

@@ -62,7 +62,7 @@ pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
         }
     });
     let mut rows = Vec::new();
-    let mut sums: Vec<Vec<(SeriesPoint, f64)>> = vec![Vec::new(); CONTROLLERS.len()];
+    let mut sums: Vec<Vec<Sums>> = vec![Vec::new(); CONTROLLERS.len()];
     for (slot, (controller, _)) in results.into_iter().zip(&jobs) {
         let result = slot.into_inner().ok().flatten().unwrap_or_else(|| Err(anyhow::anyhow!("a trial did not run")));
         let (row, series) = result?;
@@ -152,26 +152,46 @@ fn trial_row(trial: u64, scenario: &Scenario, summary: RunSummary, series: &Seri
     }
 }
 
-fn accumulate(sums: &mut Vec<(SeriesPoint, f64)>, points: &[SeriesPoint]) {
+/// Per sample: the sums of the four series and how many runs had a finite value of each.
+type Sums = (SeriesPoint, [f64; 4]);
+
+fn values(p: &SeriesPoint) -> [f64; 4] {
+    [p.connectivity, p.velocity_mismatch, p.tracking_error, p.mean_neighbour_distance]
+}
+
+fn accumulate(sums: &mut Vec<Sums>, points: &[SeriesPoint]) {
     for (k, p) in points.iter().enumerate() {
         if sums.len() <= k {
-            sums.push((SeriesPoint { t: p.t, connectivity: 0.0, velocity_mismatch: 0.0, tracking_error: 0.0 }, 0.0));
+            let zero = SeriesPoint {
+                t: p.t,
+                connectivity: 0.0,
+                velocity_mismatch: 0.0,
+                tracking_error: 0.0,
+                mean_neighbour_distance: 0.0,
+            };
+            sums.push((zero, [0.0; 4]));
         }
-        let (sum, count) = &mut sums[k];
-        sum.connectivity += p.connectivity;
-        sum.velocity_mismatch += p.velocity_mismatch;
-        sum.tracking_error += if p.tracking_error.is_finite() { p.tracking_error } else { 0.0 };
-        *count += 1.0;
+        let (sum, counts) = &mut sums[k];
+        let mut total = values(sum);
+        for (i, v) in values(p).into_iter().enumerate() {
+            if v.is_finite() {
+                total[i] += v;
+                counts[i] += 1.0;
+            }
+        }
+        [sum.connectivity, sum.velocity_mismatch, sum.tracking_error, sum.mean_neighbour_distance] = total;
     }
 }
 
-fn average(sums: &[(SeriesPoint, f64)]) -> Vec<SeriesPoint> {
+fn average(sums: &[Sums]) -> Vec<SeriesPoint> {
+    let mean = |s: f64, n: f64| if n > 0.0 { s / n } else { f64::NAN };
     sums.iter()
         .map(|(s, n)| SeriesPoint {
             t: s.t,
-            connectivity: s.connectivity / n,
-            velocity_mismatch: s.velocity_mismatch / n,
-            tracking_error: s.tracking_error / n,
+            connectivity: mean(s.connectivity, n[0]),
+            velocity_mismatch: mean(s.velocity_mismatch, n[1]),
+            tracking_error: mean(s.tracking_error, n[2]),
+            mean_neighbour_distance: mean(s.mean_neighbour_distance, n[3]),
         })
         .collect()
 }

@@ -17,6 +17,9 @@ pub struct SeriesPoint {
     pub velocity_mismatch: f64,
     /// Largest tracking error over the groups (`NaN` without a target).
     pub tracking_error: f64,
+    /// Mean length of the neighbour graph's edges (`NaN` without edges): the shrinking and
+    /// regrowing of the adaptive law.
+    pub mean_neighbour_distance: f64,
 }
 
 /// A named series (e.g. "adaptive (32)").
@@ -30,15 +33,27 @@ pub struct LabelledSeries {
 
 type Metric = fn(&SeriesPoint) -> f64;
 
-const PANELS: [(&str, Metric); 3] = [
-    ("velocity mismatch", |p| p.velocity_mismatch),
-    ("connectivity C(t)", |p| p.connectivity),
-    ("tracking error |q̄ − q_mt|", |p| p.tracking_error),
+/// How a panel's vertical axis is scaled.
+#[derive(Clone, Copy, PartialEq)]
+enum Scale {
+    /// From 0 to a little above the largest value.
+    FromZero,
+    /// 0 to 1.05 (connectivity).
+    Unit,
+    /// Around the values' range (distances near d).
+    Fit,
+}
+
+const PANELS: [(&str, Metric, Scale); 4] = [
+    ("velocity mismatch", |p| p.velocity_mismatch, Scale::FromZero),
+    ("connectivity C(t)", |p| p.connectivity, Scale::Unit),
+    ("tracking error |q̄ − q_mt|", |p| p.tracking_error, Scale::FromZero),
+    ("mean neighbour distance", |p| p.mean_neighbour_distance, Scale::Fit),
 ];
 
-/// Writes `<stem>.png` and `<stem>.svg`: three panels over time, one line per series.
+/// Writes `<stem>.png` and `<stem>.svg`: one panel per metric over time, one line per series.
 pub fn draw_series_figure(dir: &Path, stem: &str, title: &str, series: &[LabelledSeries]) -> std::io::Result<()> {
-    render_both(dir, stem, (1100, 1000), |root| draw(root, title, series), |root| draw(root, title, series))
+    render_both(dir, stem, (1100, 1250), |root| draw(root, title, series), |root| draw(root, title, series))
 }
 
 fn draw<DB: DrawingBackend>(
@@ -50,10 +65,15 @@ fn draw<DB: DrawingBackend>(
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
     let panels = root.split_evenly((PANELS.len(), 1));
     let t_max = series.iter().flat_map(|s| s.points.last()).map(|p| p.t).fold(0.0, f64::max).max(1e-9);
-    for (area, (name, metric)) in panels.iter().zip(PANELS) {
+    for (area, (name, metric, scale)) in panels.iter().zip(PANELS) {
         let values = series.iter().flat_map(|s| s.points.iter().map(metric)).filter(|v| v.is_finite());
-        let (lo, hi) = values.fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
-        let hi = if name.starts_with("connectivity") { 1.05 } else { hi * 1.05 + 1e-9 };
+        let (min, max) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (min, max) = if min <= max { (min, max) } else { (0.0, 1.0) };
+        let (lo, hi) = match scale {
+            Scale::FromZero => (min.min(0.0), max * 1.05 + 1e-9),
+            Scale::Unit => (0.0, 1.05),
+            Scale::Fit => (min - 0.05 * (max - min) - 1e-9, max + 0.05 * (max - min) + 1e-9),
+        };
         let mut chart = ChartBuilder::on(area)
             .margin(12)
             .x_label_area_size(40)
