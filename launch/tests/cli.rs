@@ -86,10 +86,13 @@ fn sim_writes_a_complete_run_directory() {
         "snapshots.svg",
         "timeseries.png",
         "timeseries.svg",
+        "replay.html",
     ] {
         let meta = std::fs::metadata(out.join(file)).unwrap_or_else(|_| panic!("{file} missing"));
         assert!(meta.len() > 0, "{file} is empty");
     }
+    let replay = std::fs::read_to_string(out.join("replay.html")).expect("replay");
+    assert!(replay.contains("\"frames\":[{\"t\":0,") && !replay.contains("__REPLAY_DATA__"));
     let png = std::fs::read(out.join("snapshots.png")).expect("png");
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let summary: serde_json::Value =

@@ -3,6 +3,7 @@
 use crate::collector::SeriesCollector;
 use crate::csv::CsvLine;
 use crate::figures::{draw_series_figure, draw_snapshot_figure, Frame, LabelledSeries, SceneData};
+use crate::replay::{frame_interval, write_replay, ReplayFrame};
 use crate::run_dir::write_json;
 use flock_core::Vec2;
 use flock_sim::{RunObserver, RunSummary, TickView};
@@ -27,6 +28,9 @@ pub struct RunRecorder {
     events: BufWriter<File>,
     line: String,
     series: SeriesCollector,
+    replay_every: u64,
+    last_tick: u64,
+    replay: Vec<ReplayFrame>,
     scene: SceneData,
 }
 
@@ -52,6 +56,9 @@ impl RunRecorder {
             events: open("events.jsonl")?,
             line: String::new(),
             series: SeriesCollector::new(steps, MAX_SERIES_POINTS),
+            replay_every: frame_interval(steps, scenario.sensors.count),
+            last_tick: steps,
+            replay: Vec::new(),
             scene: SceneData { obstacles: scenario.obstacles(), ..SceneData::default() },
             group_ids,
         };
@@ -113,26 +120,35 @@ impl RunRecorder {
                 None => self.scene.target_paths.push((id, vec![q])),
             }
         }
-        if self.snapshot_ticks.contains(&view.tick) {
-            self.scene.frames.push(Frame {
+        let snapshot = self.snapshot_ticks.contains(&view.tick);
+        let replayed = view.tick.is_multiple_of(self.replay_every) || view.tick == self.last_tick;
+        if snapshot || replayed {
+            let frame = Frame {
                 t: view.t,
                 q: view.world.positions().to_vec(),
                 range: view.agents.iter().map(|a| a.spacing().r).collect(),
                 group: view.agents.iter().map(|a| a.group()).collect(),
                 targets,
-            });
+            };
+            if replayed {
+                self.replay.push(ReplayFrame { frame: frame.clone(), connectivity: view.metrics.connectivity });
+            }
+            if snapshot {
+                self.scene.frames.push(frame);
+            }
         }
         Ok(())
     }
 
-    /// Flushes the files, writes `summary.json`, `snapshots.{png,svg}` and
-    /// `timeseries.{png,svg}`.
+    /// Flushes the files, writes `summary.json`, `snapshots.{png,svg}`,
+    /// `timeseries.{png,svg}` and `replay.html`.
     pub fn finish(mut self, summary: &RunSummary) -> std::io::Result<()> {
         self.trajectory.flush()?;
         self.metrics.flush()?;
         self.events.flush()?;
         write_json(&self.dir.join("summary.json"), summary)?;
         draw_snapshot_figure(&self.dir, "snapshots", &self.title, &self.scene)?;
+        write_replay(&self.dir, &self.title, &self.scene, &self.replay)?;
         let series = [LabelledSeries { label: String::new(), points: self.series.into_points() }];
         draw_series_figure(&self.dir, "timeseries", &self.title, &series)
     }

@@ -7,7 +7,7 @@ pub mod snapshots;
 mod style;
 
 pub use series::{draw_series_figure, LabelledSeries, SeriesPoint};
-pub use snapshots::{draw_snapshot_figure, Frame, SceneData};
+pub use snapshots::{draw_snapshot_figure, neighbour_links, Frame, SceneData};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -36,6 +36,24 @@ pub struct SceneData {
     pub frames: Vec<Frame>,
 }
 
+/// The pairs `(i, j)`, `i < j`, of sensors linked in the neighbour graph: within the larger of
+/// their two active ranges (the same graph as the connectivity metric).
+pub fn neighbour_links(q: &[Vec2], range: &[f64]) -> Vec<(u32, u32)> {
+    let max_range = range.iter().cloned().fold(0.0, f64::max);
+    let mut grid = SpatialGrid::new();
+    grid.rebuild(q, max_range.max(1e-9));
+    let mut links = Vec::new();
+    for i in 0..q.len() {
+        grid.for_each_within(&q[i], i, max_range, |j, d2| {
+            if j > i && d2.sqrt() <= range[i].max(range[j]) {
+                links.push((i as u32, j as u32));
+            }
+        });
+    }
+    links.sort_unstable();
+    links
+}
+
 /// Writes `<stem>.png` and `<stem>.svg`.
 pub fn draw_snapshot_figure(dir: &Path, stem: &str, title: &str, scene: &SceneData) -> std::io::Result<()> {
     render_both(dir, stem, (1600, 1100), |root| draw(root, title, scene), |root| draw(root, title, scene))
@@ -145,24 +163,13 @@ fn panel<DB: DrawingBackend>(
         let shown = path.iter().filter(|p| visible(p, 0.0)).map(|p| (p.x, p.y));
         chart.draw_series(LineSeries::new(shown, TARGET.stroke_width(1))).map_err(err)?;
     }
-    let mut grid = SpatialGrid::new();
-    let mut links = Vec::new();
     for frame in frames {
-        links.clear();
-        let max_range = frame.range.iter().cloned().fold(0.0, f64::max);
-        grid.rebuild(&frame.q, max_range.max(1e-9));
-        for i in 0..frame.q.len() {
-            grid.for_each_within(&frame.q[i], i, max_range, |j, d2| {
-                if j > i && d2.sqrt() <= frame.range[i].max(frame.range[j]) {
-                    links.push((frame.q[i], frame.q[j]));
-                }
-            });
-        }
-        chart
-            .draw_series(
-                links.iter().map(|(a, b)| PathElement::new(vec![(a.x, a.y), (b.x, b.y)], EDGE.stroke_width(1))),
-            )
-            .map_err(err)?;
+        let links = neighbour_links(&frame.q, &frame.range);
+        let segment = |&(i, j): &(u32, u32)| {
+            let (a, b) = (frame.q[i as usize], frame.q[j as usize]);
+            PathElement::new(vec![(a.x, a.y), (b.x, b.y)], EDGE.stroke_width(1))
+        };
+        chart.draw_series(links.iter().map(segment)).map_err(err)?;
         chart
             .draw_series(
                 frame.q.iter().zip(&frame.group).map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g as usize).filled())),
