@@ -45,6 +45,16 @@ pub fn write_replay(dir: &Path, title: &str, scene: &SceneData, frames: &[Replay
         let sep = if k > 0 { "," } else { "" };
         let _ = write!(json, "{sep}{{\"x\":{},\"y\":{},\"r\":{}}}", c.centre.x, c.centre.y, c.radius);
     }
+    json.push_str("],\"walls\":[");
+    let walls = scene.obstacles.iter().filter_map(|o| match o {
+        Obstacle::Wall(w) => Some(w),
+        Obstacle::Circle(_) => None,
+    });
+    for (k, w) in walls.enumerate() {
+        let sep = if k > 0 { "," } else { "" };
+        let (p, n) = (w.point, w.normal);
+        let _ = write!(json, "{sep}{{\"x\":{},\"y\":{},\"nx\":{},\"ny\":{}}}", p.x, p.y, n.x, n.y);
+    }
     json.push_str("],\"target_paths\":[");
     for (k, (_, path)) in scene.target_paths.iter().enumerate() {
         json.push_str(if k > 0 { ",[" } else { "[" });

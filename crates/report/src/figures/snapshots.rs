@@ -4,7 +4,7 @@
 use super::render_both;
 use super::style::{colour, EDGE, LABEL_SIZE, OBSTACLE, TARGET};
 use flock_core::grid::SpatialGrid;
-use flock_core::obstacle::Obstacle;
+use flock_core::obstacle::{Obstacle, Wall};
 use flock_core::Vec2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -52,6 +52,25 @@ pub fn neighbour_links(q: &[Vec2], range: &[f64]) -> Vec<(u32, u32)> {
     }
     links.sort_unstable();
     links
+}
+
+/// The part of the wall's line inside the box `lo..hi`, if any.
+pub fn wall_segment(wall: &Wall<2>, lo: Vec2, hi: Vec2) -> Option<(Vec2, Vec2)> {
+    let direction = Vec2::new(-wall.normal.y, wall.normal.x);
+    let (mut from, mut to) = (f64::NEG_INFINITY, f64::INFINITY);
+    for axis in 0..2 {
+        let (p, d) = (wall.point[axis], direction[axis]);
+        if d == 0.0 {
+            if p < lo[axis] || p > hi[axis] {
+                return None;
+            }
+        } else {
+            let (a, b) = ((lo[axis] - p) / d, (hi[axis] - p) / d);
+            from = from.max(a.min(b));
+            to = to.min(a.max(b));
+        }
+    }
+    (from <= to).then(|| (wall.point + direction * from, wall.point + direction * to))
 }
 
 /// Writes `<stem>.png` and `<stem>.svg`.
@@ -146,17 +165,25 @@ fn panel<DB: DrawingBackend>(
         p.x >= lo.x - margin && p.x <= hi.x + margin && p.y >= lo.y - margin && p.y <= hi.y + margin
     };
     for obstacle in &scene.obstacles {
-        if let Obstacle::Circle(c) = obstacle {
-            if !visible(&c.centre, c.radius) {
-                continue;
+        match obstacle {
+            Obstacle::Circle(c) => {
+                if !visible(&c.centre, c.radius) {
+                    continue;
+                }
+                let outline: Vec<(f64, f64)> = (0..96)
+                    .map(|k| {
+                        let a = k as f64 / 96.0 * std::f64::consts::TAU;
+                        (c.centre.x + c.radius * a.cos(), c.centre.y + c.radius * a.sin())
+                    })
+                    .collect();
+                chart.draw_series(std::iter::once(Polygon::new(outline, OBSTACLE.filled()))).map_err(err)?;
             }
-            let outline: Vec<(f64, f64)> = (0..96)
-                .map(|k| {
-                    let a = k as f64 / 96.0 * std::f64::consts::TAU;
-                    (c.centre.x + c.radius * a.cos(), c.centre.y + c.radius * a.sin())
-                })
-                .collect();
-            chart.draw_series(std::iter::once(Polygon::new(outline, OBSTACLE.filled()))).map_err(err)?;
+            Obstacle::Wall(w) => {
+                if let Some((a, b)) = wall_segment(w, lo, hi) {
+                    let line = PathElement::new(vec![(a.x, a.y), (b.x, b.y)], OBSTACLE.stroke_width(4));
+                    chart.draw_series(std::iter::once(line)).map_err(err)?;
+                }
+            }
         }
     }
     for (_, path) in &scene.target_paths {
@@ -180,4 +207,23 @@ fn panel<DB: DrawingBackend>(
             .map_err(err)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_segments_are_clipped_to_the_view() {
+        let (lo, hi) = (Vec2::new(0.0, 0.0), Vec2::new(10.0, 10.0));
+        let horizontal = Wall { point: Vec2::new(3.0, 4.0), normal: Vec2::new(0.0, 1.0) };
+        let (a, b) = wall_segment(&horizontal, lo, hi).expect("crosses the view");
+        assert!((a.y - 4.0).abs() < 1e-12 && (b.y - 4.0).abs() < 1e-12);
+        assert!(((a.x - b.x).abs() - 10.0).abs() < 1e-12);
+        let diagonal = Wall { point: Vec2::new(5.0, 5.0), normal: Vec2::new(1.0, 1.0).normalize() };
+        let (a, b) = wall_segment(&diagonal, lo, hi).expect("crosses the view");
+        assert!(((a - b).norm() - 200f64.sqrt()).abs() < 1e-9);
+        let outside = Wall { point: Vec2::new(3.0, 40.0), normal: Vec2::new(0.0, 1.0) };
+        assert!(wall_segment(&outside, lo, hi).is_none());
+    }
 }
