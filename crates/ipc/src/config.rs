@@ -1,0 +1,76 @@
+//! One explicit iceoryx2 configuration per run.
+
+use iceoryx2::prelude::*;
+
+/// The name of a run, used in every file and service name of the run: 1–32 characters of
+/// `[a-z0-9-]`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct RunId(String);
+
+/// Why a run id was rejected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("run id `{0}`: use 1 to 32 characters of a-z, 0-9 and -")]
+pub struct RunIdError(pub String);
+
+impl RunId {
+    /// Checks `id`.
+    pub fn new(id: &str) -> Result<Self, RunIdError> {
+        let valid = !id.is_empty()
+            && id.len() <= 32
+            && id.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-');
+        if valid {
+            Ok(Self(id.to_string()))
+        } else {
+            Err(RunIdError(id.to_string()))
+        }
+    }
+
+    /// The id as text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+/// The configuration every process of run `run` uses.
+///
+/// - Files and shared memory carry the prefix `flock_<run>_`, so two runs never see each
+///   other's services.
+/// - No dead-node scan at node creation, destruction or service open: with the defaults the
+///   start-up of n processes grows with n² (IPC-NOTES.md); the launcher cleans up once.
+/// - A subscriber keeps 4 expired connections instead of 128 (about 39 KB instead of 480 KB of
+///   private memory per subscriber).
+pub fn run_config(run: &RunId) -> Config {
+    let mut config = Config::default();
+    let prefix = format!("flock_{}_", run.as_str());
+    // The id's characters are valid in a file name and its length is bounded, so this holds.
+    if let Ok(prefix) = FileName::new(prefix.as_bytes()) {
+        config.global.prefix = prefix;
+    }
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
+    config.defaults.publish_subscribe.subscriber_expired_connection_buffer = 4;
+    config
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_ids_are_checked() {
+        assert!(RunId::new("run-7").is_ok());
+        for bad in ["", "Run", "a/b", "a b", "x".repeat(33).as_str()] {
+            assert_eq!(RunId::new(bad), Err(RunIdError(bad.to_string())));
+        }
+    }
+
+    #[test]
+    fn the_config_is_per_run_and_scans_for_nothing() {
+        let config = run_config(&RunId::new("abc").expect("valid"));
+        assert_eq!(config.global.prefix.as_bytes(), b"flock_abc_");
+        assert!(!config.global.node.cleanup_dead_nodes_on_creation);
+        assert!(!config.global.service.cleanup_dead_nodes_on_open);
+        assert_eq!(config.defaults.publish_subscribe.subscriber_expired_connection_buffer, 4);
+    }
+}

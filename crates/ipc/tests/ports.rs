@@ -1,0 +1,136 @@
+//! Envelope ports over real iceoryx2 shared memory (inter-process services, used from one
+//! process): round trip, isolation between runs, malformed samples, mismatched limits.
+
+use flock_ipc::{
+    remove_run_files, run_config, EnvelopePublisher, EnvelopeSubscriber, PortError, PortLimits, RunId, ServiceNames,
+};
+use flock_proto::{Beacon, Body, Destination, Envelope};
+use iceoryx2::prelude::*;
+
+const LIMITS: PortLimits = PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8 };
+
+/// A run no other test or test process uses; its files are removed when it is dropped, also
+/// when the test fails. Declare it before the nodes so that they are dropped first.
+struct TestRun(RunId);
+
+impl TestRun {
+    fn new(tag: &str) -> Self {
+        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Self(RunId::new(&format!("t{tag}-{}-{n}", std::process::id())).expect("valid run id"))
+    }
+}
+
+impl Drop for TestRun {
+    fn drop(&mut self) {
+        let _ = remove_run_files(&self.0);
+    }
+}
+
+fn unique_run(tag: &str) -> TestRun {
+    TestRun::new(tag)
+}
+
+fn node(run: &TestRun) -> Node<ipc::Service> {
+    NodeBuilder::new().config(&run_config(&run.0)).create::<ipc::Service>().expect("node")
+}
+
+fn beacon(id: u32, x: f64) -> Envelope {
+    let b = Beacon { id, round: 5, t: 0.01, q: [x, -x], p: [1.5, 2.5], d_alpha: 14.0, r_alpha: 18.0, r: 8.4, group: 0 };
+    Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
+}
+
+#[test]
+fn envelopes_round_trip_exactly() {
+    let run = unique_run("rt");
+    let node = node(&run);
+    let name = ServiceNames::new(run.0.clone()).beacon(3);
+    let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
+    let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
+    let sent = [beacon(3, 0.1 + 0.2), beacon(3, -1e-300)];
+    for e in &sent {
+        assert_eq!(publisher.send(e).expect("send"), 93);
+    }
+    let mut got = Vec::new();
+    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 2);
+    assert_eq!(got, sent);
+    got.clear();
+    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 0, "each sample is received once");
+}
+
+#[test]
+fn two_runs_never_cross_talk() {
+    let (run_a, run_b) = (unique_run("a"), unique_run("b"));
+    let (node_a, node_b) = (node(&run_a), node(&run_b));
+    // The same service name in both runs: only the per-run prefix separates them.
+    let name = "flock/shared/beacon/1";
+    let mut in_a = EnvelopeSubscriber::create(&node_a, name, &LIMITS).expect("subscriber a");
+    let mut in_b = EnvelopeSubscriber::create(&node_b, name, &LIMITS).expect("subscriber b");
+    let mut publisher = EnvelopePublisher::create(&node_a, name, &LIMITS).expect("publisher a");
+    publisher.send(&beacon(1, 4.0)).expect("send");
+    let (mut got_a, mut got_b) = (Vec::new(), Vec::new());
+    in_a.receive_all(&mut got_a).expect("receive a");
+    in_b.receive_all(&mut got_b).expect("receive b");
+    assert_eq!(got_a.len(), 1);
+    assert!(got_b.is_empty(), "run b received run a's message");
+}
+
+#[test]
+fn malformed_samples_are_counted_and_dropped() {
+    let run = unique_run("bad");
+    let node = node(&run);
+    let name = ServiceNames::new(run.0.clone()).beacon(0);
+    let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
+    let service = node
+        .service_builder(&ServiceName::new(&name).expect("name"))
+        .publish_subscribe::<[u8]>()
+        .max_publishers(LIMITS.max_publishers)
+        .max_subscribers(LIMITS.max_subscribers)
+        .max_nodes(LIMITS.max_nodes)
+        .subscriber_max_buffer_size(LIMITS.buffer)
+        .history_size(0)
+        .open_or_create()
+        .expect("service");
+    let raw = service.publisher_builder().initial_max_slice_len(16).create().expect("raw publisher");
+    raw.loan_slice_uninit(3).expect("loan").write_from_slice(&[9, 9, 9]).send().expect("send");
+    let mut good = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
+    good.send(&beacon(0, 1.0)).expect("send");
+    let mut got = Vec::new();
+    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 1);
+    assert_eq!(subscriber.decode_errors(), 1);
+}
+
+#[test]
+fn other_limits_than_the_creators_are_refused() {
+    let run = unique_run("lim");
+    let node = node(&run);
+    let name = ServiceNames::new(run.0.clone()).control(2);
+    let _creator = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("creator");
+    let other = PortLimits { max_subscribers: LIMITS.max_subscribers + 10, ..LIMITS };
+    match EnvelopePublisher::create(&node, &name, &other) {
+        Err(PortError::Service { name: failed, .. }) => assert_eq!(failed, name),
+        other => panic!("expected a service error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_finished_run_leaves_no_files_after_clean_up() {
+    let run = RunId::new(&format!("tclean-{}", std::process::id())).expect("valid");
+    {
+        let node = NodeBuilder::new().config(&run_config(&run)).create::<ipc::Service>().expect("node");
+        let name = ServiceNames::new(run.clone()).beacon(1);
+        let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
+        publisher.send(&beacon(1, 0.0)).expect("send");
+    }
+    let prefix = format!("flock_{}_", run.as_str());
+    let left = || {
+        std::fs::read_dir("/dev/shm")
+            .expect("shm")
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+            .count()
+    };
+    assert!(left() > 0, "iceoryx2 is expected to keep its management segment after a clean exit");
+    assert!(remove_run_files(&run).expect("clean up") > 0);
+    assert_eq!(left(), 0);
+}
