@@ -4,6 +4,7 @@
 use crate::figures::snapshots::neighbour_links;
 use crate::figures::{Frame, SceneData};
 use flock_core::obstacle::Obstacle;
+use flock_core::Vec2;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -33,73 +34,65 @@ pub struct ReplayFrame {
 
 /// Writes `replay.html` into `dir`.
 pub fn write_replay(dir: &Path, title: &str, scene: &SceneData, frames: &[ReplayFrame]) -> std::io::Result<()> {
-    let mut json = String::with_capacity(64 * 1024);
-    json.push_str("{\"title\":");
-    json.push_str(&serde_json::to_string(title).map_err(std::io::Error::other)?);
-    json.push_str(",\"obstacles\":[");
     let circles = scene.obstacles.iter().filter_map(|o| match o {
-        Obstacle::Circle(c) => Some(c),
+        Obstacle::Circle(c) => Some(format!("{{\"x\":{},\"y\":{},\"r\":{}}}", c.centre.x, c.centre.y, c.radius)),
         Obstacle::Wall(_) => None,
     });
-    for (k, c) in circles.enumerate() {
-        let sep = if k > 0 { "," } else { "" };
-        let _ = write!(json, "{sep}{{\"x\":{},\"y\":{},\"r\":{}}}", c.centre.x, c.centre.y, c.radius);
-    }
-    json.push_str("],\"walls\":[");
     let walls = scene.obstacles.iter().filter_map(|o| match o {
-        Obstacle::Wall(w) => Some(w),
+        Obstacle::Wall(w) => {
+            let (p, n) = (w.point, w.normal);
+            Some(format!("{{\"x\":{},\"y\":{},\"nx\":{},\"ny\":{}}}", p.x, p.y, n.x, n.y))
+        }
         Obstacle::Circle(_) => None,
     });
-    for (k, w) in walls.enumerate() {
-        let sep = if k > 0 { "," } else { "" };
-        let (p, n) = (w.point, w.normal);
-        let _ = write!(json, "{sep}{{\"x\":{},\"y\":{},\"nx\":{},\"ny\":{}}}", p.x, p.y, n.x, n.y);
-    }
-    json.push_str("],\"target_paths\":[");
-    for (k, (_, path)) in scene.target_paths.iter().enumerate() {
-        json.push_str(if k > 0 { ",[" } else { "[" });
-        push_points(&mut json, path.iter().map(|p| (p.x, p.y)));
-        json.push(']');
-    }
-    json.push_str("],\"frames\":[");
-    for (k, f) in frames.iter().enumerate() {
+    let paths = scene.target_paths.iter().map(|(_, path)| format!("[{}]", points(path.iter())));
+    let frames = frames.iter().map(|f| {
         let frame = &f.frame;
-        let _ = write!(json, "{}{{\"t\":{},\"c\":{},\"q\":[", if k > 0 { "," } else { "" }, frame.t, f.connectivity);
-        push_points(&mut json, frame.q.iter().map(|p| (p.x, p.y)));
-        json.push_str("],\"group\":[");
-        push_list(&mut json, frame.group.iter());
-        json.push_str("],\"targets\":[");
-        push_points(&mut json, frame.targets.iter().map(|(_, p)| (p.x, p.y)));
-        json.push_str("],\"links\":[");
-        for (n, (i, j)) in neighbour_links(&frame.q, &frame.range).iter().enumerate() {
-            let _ = write!(json, "{}[{i},{j}]", if n > 0 { "," } else { "" });
-        }
-        json.push_str("]}");
-    }
-    json.push_str("]}");
+        let links = neighbour_links(&frame.q, &frame.range);
+        format!(
+            "{{\"t\":{},\"c\":{},\"q\":[{}],\"group\":[{}],\"targets\":[{}],\"links\":[{}]}}",
+            frame.t,
+            f.connectivity,
+            points(frame.q.iter()),
+            joined(frame.group.iter()),
+            points(frame.targets.iter().map(|(_, p)| p)),
+            joined(links.iter().map(|(i, j)| format!("[{i},{j}]"))),
+        )
+    });
+    let json = format!(
+        "{{\"title\":{},\"obstacles\":[{}],\"walls\":[{}],\"target_paths\":[{}],\"frames\":[{}]}}",
+        serde_json::to_string(title).map_err(std::io::Error::other)?,
+        joined(circles),
+        joined(walls),
+        joined(paths),
+        joined(frames),
+    );
     // The JSON sits inside a <script> element: keep "</" out of it.
     let json = json.replace("</", "<\\/");
     std::fs::write(dir.join("replay.html"), TEMPLATE.replace("__REPLAY_DATA__", &json))
 }
 
 /// `[x,y]` pairs rounded to 0.01 (ample for a picture, and a third of the size).
-fn push_points(json: &mut String, points: impl Iterator<Item = (f64, f64)>) {
-    for (k, (x, y)) in points.enumerate() {
-        let _ = write!(json, "{}[{:.2},{:.2}]", if k > 0 { "," } else { "" }, x, y);
-    }
+fn points<'a>(points: impl Iterator<Item = &'a Vec2>) -> String {
+    joined(points.map(|p| format!("[{:.2},{:.2}]", p.x, p.y)))
 }
 
-fn push_list<T: std::fmt::Display>(json: &mut String, values: impl Iterator<Item = T>) {
-    for (k, v) in values.enumerate() {
-        let _ = write!(json, "{}{v}", if k > 0 { "," } else { "" });
+/// The items separated by commas.
+fn joined<T: std::fmt::Display>(items: impl Iterator<Item = T>) -> String {
+    let mut out = String::new();
+    for (k, item) in items.enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        let _ = write!(out, "{item}");
     }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use flock_core::obstacle::Circle;
-    use flock_core::Vec2;
 
     #[test]
     fn embeds_valid_json_with_every_frame() {
