@@ -70,7 +70,7 @@ fn controls_move_bodies_and_a_missing_control_means_no_acceleration() {
     {
         config.integrator = integrator;
         let mut world = World::new(config.clone(), &initial);
-        world.step(&[(0, Control { u: Vec2::new(2.0, 0.0) })]);
+        world.step(&[(0, Control { u: Vec2::new(2.0, 0.0), ..Control::default() })]);
         assert!((world.positions()[0].x - expect_q).abs() < 1e-15, "{integrator:?}");
         assert!((world.velocities()[0].x - (1.0 + 0.002 * 2.0)).abs() < 1e-15);
         assert_eq!(world.positions()[1], Vec2::new(50.0, 0.0), "no control: the body keeps its (zero) velocity");

@@ -89,7 +89,7 @@ impl SensorAgent {
 
         let u = self.control(obs);
         self.broadcast_beacon(obs, outbox);
-        Control { u }
+        Control { u, desired_distance: self.desired_distance(), active_range: self.spacing.r, group: self.group }
     }
 
     fn control(&mut self, obs: &Observation) -> Vec2 {

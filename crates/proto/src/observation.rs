@@ -38,9 +38,16 @@ pub struct Observation {
     pub radio: Vec<AgentId>,
 }
 
-/// The acceleration `u_i` a sensor commands for the coming tick.
+/// What a sensor sends the world each round: the acceleration `u_i` it commands for the
+/// coming tick, and what the world records of it (it cannot see a sensor's inner state).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Control {
     /// `u_i` of (4).
     pub u: Vec2,
+    /// The Euclidean spacing `σ⁻¹(d_i^α)` the sensor wants to its neighbours.
+    pub desired_distance: f64,
+    /// Its active range `r_i` (the neighbour graph of the metrics uses it).
+    pub active_range: f64,
+    /// The target its group tracks.
+    pub group: TargetId,
 }

@@ -77,11 +77,11 @@ impl RunRecorder {
 
     fn write_trajectory(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         let (q, p) = (view.world.positions(), view.world.velocities());
-        for (i, agent) in view.agents.iter().enumerate() {
+        for (i, control) in view.controls.iter().enumerate() {
             let mut line = CsvLine::new(&mut self.line);
             line.cell(view.tick).cell(view.t).cell(i);
             line.cell(q[i].x).cell(q[i].y).cell(p[i].x).cell(p[i].y);
-            line.cell(agent.desired_distance()).cell(agent.spacing().r);
+            line.cell(control.desired_distance).cell(control.active_range);
             self.trajectory.write_all(line.finish().as_bytes())?;
         }
         Ok(())
@@ -126,8 +126,8 @@ impl RunRecorder {
             let frame = Frame {
                 t: view.t,
                 q: view.world.positions().to_vec(),
-                range: view.agents.iter().map(|a| a.spacing().r).collect(),
-                group: view.agents.iter().map(|a| a.group()).collect(),
+                range: view.controls.iter().map(|c| c.active_range).collect(),
+                group: view.controls.iter().map(|c| c.group).collect(),
                 targets,
             };
             if replayed {

@@ -1,12 +1,12 @@
 //! Running a whole scenario in process: rounds 0..=steps, metrics every tick, events, and the
 //! summary. Output files are the observer's business (crate `flock-report`).
 
-use crate::agent_store::AgentStore;
 use crate::events::{Event, EventDetector};
 use crate::runtime::InProcessRuntime;
 use crate::summary::{RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
+use flock_proto::Control;
 use flock_world::initial::initial_states;
 use flock_world::scenario::{Scenario, ScenarioError};
 use flock_world::World;
@@ -33,8 +33,8 @@ pub struct TickView<'a> {
     pub t: f64,
     /// The world at this tick.
     pub world: &'a World,
-    /// The sensors after this round's step.
-    pub agents: &'a AgentStore,
+    /// Every sensor's control of this round, by id (with what the world records of it).
+    pub controls: &'a [Control],
     /// Metrics of this tick.
     pub metrics: &'a NetworkMetrics,
     /// Events of this tick.
@@ -62,21 +62,22 @@ pub fn run(
     let mut events = Vec::new();
     let mut ranges = Vec::new();
     let mut groups = Vec::new();
+    let mut controls = Vec::new();
     let started = Instant::now();
     let mut stepping = std::time::Duration::ZERO;
     for tick in 0..=steps {
         let round = Instant::now();
         runtime.sense_and_decide();
         stepping += round.elapsed();
+        runtime.controls_by_id(&mut controls);
         let world = runtime.world();
-        let agents = runtime.agents();
-        let metrics = tick_metrics(world, agents, &mut engine, &mut ranges, &mut groups);
+        let metrics = tick_metrics(world, &controls, &mut engine, &mut ranges, &mut groups);
         let t = world.time();
         let targets: Vec<u32> = world.active_targets().map(|(id, _, _)| id).collect();
         events.clear();
         detector.observe(tick, t, &targets, &metrics, &mut events);
         builder.observe(t, &metrics);
-        observer.on_tick(&TickView { tick, t, world, agents, metrics: &metrics, events: &events })?;
+        observer.on_tick(&TickView { tick, t, world, controls: &controls, metrics: &metrics, events: &events })?;
         if tick < steps {
             let round = Instant::now();
             runtime.integrate();
@@ -108,18 +109,19 @@ fn controller_name(scenario: &Scenario) -> String {
     }
 }
 
-/// The metrics of the current tick from ground truth and each sensor's own active range.
+/// The metrics of the current tick from ground truth and the active range and group each
+/// sensor reported in its control (by id).
 pub fn tick_metrics(
     world: &World,
-    agents: &AgentStore,
+    controls: &[Control],
     engine: &mut MetricsEngine,
     ranges: &mut Vec<f64>,
     groups: &mut Vec<u32>,
 ) -> NetworkMetrics {
     ranges.clear();
-    ranges.extend(agents.iter().map(|a| a.spacing().r));
+    ranges.extend(controls.iter().map(|c| c.active_range));
     groups.clear();
-    groups.extend(agents.iter().map(|a| a.group()));
+    groups.extend(controls.iter().map(|c| c.group));
     let targets: Vec<(u32, Vec2)> = world.active_targets().map(|(id, q, _)| (id, q)).collect();
     engine.compute(&MetricsInput {
         q: world.positions(),

@@ -72,6 +72,16 @@ impl InProcessRuntime {
         &self.world
     }
 
+    /// Fills `out` with every sensor's control of the last round, by id: its acceleration and
+    /// what the world records of it (what a world process receives).
+    pub fn controls_by_id(&self, out: &mut Vec<Control>) {
+        out.clear();
+        out.resize(self.agents.len(), Control::default());
+        for &(id, control) in &self.controls {
+            out[id as usize] = control;
+        }
+    }
+
     /// Messages and bytes the bus carried so far, per kind.
     pub fn traffic(&self) -> &TrafficTally {
         self.bus.carried()
