@@ -10,8 +10,9 @@ use std::path::Path;
 
 static TEMPLATE: &str = include_str!("../assets/replay.html");
 
-/// At most this many positions in one replay (frames × sensors), to keep the page small.
-const MAX_POSITIONS: usize = 2_000_000;
+/// At most this many positions in one replay (frames × sensors), to keep the page small
+/// (about 25 bytes per position with its links).
+const MAX_POSITIONS: usize = 400_000;
 
 /// At most this many frames.
 const MAX_FRAMES: usize = 400;
@@ -131,6 +132,6 @@ mod tests {
     fn frame_interval_bounds_the_size() {
         assert_eq!(frame_interval(1750, 50), 4);
         assert_eq!(frame_interval(10, 50), 1);
-        assert!(frame_interval(1000, 100_000) >= 50);
+        assert!(frame_interval(1000, 100_000) >= 250);
     }
 }

@@ -13,28 +13,29 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Renders `draw` once into `<stem>.png` and once into `<stem>.svg` in `dir`.
+/// Renders `draw` into `<stem>.png` and, when `svg`, into `<stem>.svg` in `dir`.
 pub(crate) fn render_both(
     dir: &Path,
     stem: &str,
     size: (u32, u32),
+    svg: bool,
     draw: impl Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), String>,
     draw_svg: impl Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
 ) -> std::io::Result<()> {
     font::register();
     let png = dir.join(format!("{stem}.png"));
-    let svg = dir.join(format!("{stem}.svg"));
+    let svg_path = dir.join(format!("{stem}.svg"));
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
         draw(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", png.display())))?;
         root.present().map_err(|e| std::io::Error::other(format!("{}: {e:?}", png.display())))?;
     }
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
-        draw_svg(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", svg.display())))?;
-        root.present().map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg.display())))?;
+    if svg {
+        let root = SVGBackend::new(&svg_path, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg_path.display())))?;
+        draw_svg(&root).map_err(|e| std::io::Error::other(format!("{}: {e}", svg_path.display())))?;
+        root.present().map_err(|e| std::io::Error::other(format!("{}: {e:?}", svg_path.display())))?;
     }
     Ok(())
 }

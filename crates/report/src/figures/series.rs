@@ -53,7 +53,7 @@ const PANELS: [(&str, Metric, Scale); 4] = [
 
 /// Writes `<stem>.png` and `<stem>.svg`: one panel per metric over time, one line per series.
 pub fn draw_series_figure(dir: &Path, stem: &str, title: &str, series: &[LabelledSeries]) -> std::io::Result<()> {
-    render_both(dir, stem, (1100, 1250), |root| draw(root, title, series), |root| draw(root, title, series))
+    render_both(dir, stem, (1100, 1250), true, |root| draw(root, title, series), |root| draw(root, title, series))
 }
 
 fn draw<DB: DrawingBackend>(

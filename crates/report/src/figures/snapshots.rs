@@ -73,10 +73,16 @@ pub fn wall_segment(wall: &Wall<2>, lo: Vec2, hi: Vec2) -> Option<(Vec2, Vec2)> 
     (from <= to).then(|| (wall.point + direction * from, wall.point + direction * to))
 }
 
-/// Writes `<stem>.png` and `<stem>.svg`.
+/// Writes `<stem>.png` and, for at most [`MAX_SVG_SENSORS`] sensors, `<stem>.svg`.
 pub fn draw_snapshot_figure(dir: &Path, stem: &str, title: &str, scene: &SceneData) -> std::io::Result<()> {
-    render_both(dir, stem, (1600, 1100), |root| draw(root, title, scene), |root| draw(root, title, scene))
+    let sensors = scene.frames.first().map_or(0, |f| f.q.len());
+    let svg = sensors <= MAX_SVG_SENSORS;
+    render_both(dir, stem, (1600, 1100), svg, |root| draw(root, title, scene), |root| draw(root, title, scene))
 }
+
+/// Above this many sensors the snapshot figure is written as PNG only (its SVG would hold
+/// every sensor and link of every instant twice, tens of megabytes).
+pub const MAX_SVG_SENSORS: usize = 5_000;
 
 type Bounds = (Vec2, Vec2);
 
