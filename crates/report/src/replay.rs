@@ -11,8 +11,8 @@ use std::path::Path;
 static TEMPLATE: &str = include_str!("../assets/replay.html");
 
 /// At most this many positions in one replay (frames × sensors), to keep the page small
-/// (about 25 bytes per position with its links).
-const MAX_POSITIONS: usize = 400_000;
+/// (about 50 bytes per position with its links, so about 10 MB).
+const MAX_POSITIONS: usize = 200_000;
 
 /// At most this many frames.
 const MAX_FRAMES: usize = 400;
@@ -21,7 +21,7 @@ const MAX_FRAMES: usize = 400;
 /// every how many ticks.
 pub fn frame_interval(steps: u64, sensors: usize) -> u64 {
     let frames = (MAX_POSITIONS / sensors.max(1)).clamp(2, MAX_FRAMES) as u64;
-    (steps / frames).max(1)
+    steps.div_ceil(frames).max(1)
 }
 
 /// One frame of the replay and the network's connectivity then.
@@ -130,8 +130,13 @@ mod tests {
 
     #[test]
     fn frame_interval_bounds_the_size() {
-        assert_eq!(frame_interval(1750, 50), 4);
+        assert_eq!(frame_interval(1750, 50), 5);
         assert_eq!(frame_interval(10, 50), 1);
-        assert!(frame_interval(1000, 100_000) >= 250);
+        assert_eq!(frame_interval(1000, 100_000), 500);
+        // Never more frames than the cap allows (ticks 0..=steps, every interval-th).
+        for (steps, sensors) in [(1750, 50), (50, 20_000), (999, 1_000)] {
+            let frames = steps / frame_interval(steps, sensors) + 1;
+            assert!(frames as usize * sensors <= MAX_POSITIONS + sensors, "{steps} {sensors}");
+        }
     }
 }
