@@ -6,10 +6,11 @@ use flock_core::Vec2;
 use flock_sim::summary::worst_tracking_error;
 use flock_sim::{RunObserver, TickView};
 
-/// Samples every `every`-th tick, and the state of the last tick seen.
+/// Samples every `every`-th tick, and the state of the run's last tick.
 #[derive(Debug, Clone)]
 pub struct SeriesCollector {
     every: u64,
+    last_tick: u64,
     points: Vec<SeriesPoint>,
     final_positions: Vec<Vec2>,
     final_target_velocity: Option<Vec2>,
@@ -20,6 +21,7 @@ impl SeriesCollector {
     pub fn new(steps: u64, max_points: u64) -> Self {
         Self {
             every: (steps / max_points.max(1)).max(1),
+            last_tick: steps,
             points: Vec::new(),
             final_positions: Vec::new(),
             final_target_velocity: None,
@@ -64,9 +66,10 @@ impl RunObserver for SeriesCollector {
                 mean_neighbour_distance: m.mean_neighbour_distance.unwrap_or(f64::NAN),
             });
         }
-        self.final_positions.clear();
-        self.final_positions.extend_from_slice(view.world.positions());
-        self.final_target_velocity = view.world.active_targets().next().map(|(_, _, p)| p);
+        if view.tick == self.last_tick {
+            self.final_positions = view.world.positions().to_vec();
+            self.final_target_velocity = view.world.active_targets().first().map(|x| x.p);
+        }
         Ok(())
     }
 }

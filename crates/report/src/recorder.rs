@@ -109,7 +109,7 @@ impl RunRecorder {
 
     fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         self.series.on_tick(view)?;
-        let targets: Vec<(u32, Vec2)> = view.world.active_targets().map(|(id, q, _)| (id, q)).collect();
+        let targets: Vec<(u32, Vec2)> = view.world.active_targets().iter().map(|x| (x.id, x.q)).collect();
         for &(id, q) in &targets {
             match self.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
                 Some((_, path)) => {

@@ -73,7 +73,7 @@ pub fn run(
         let world = runtime.world();
         let metrics = tick_metrics(world, &controls, &mut engine, &mut ranges, &mut groups);
         let t = world.time();
-        let targets: Vec<u32> = world.active_targets().map(|(id, _, _)| id).collect();
+        let targets: Vec<u32> = world.active_targets().iter().map(|x| x.id).collect();
         events.clear();
         detector.observe(tick, t, &targets, &metrics, &mut events);
         builder.observe(t, &metrics);
@@ -122,7 +122,7 @@ pub fn tick_metrics(
     ranges.extend(controls.iter().map(|c| c.active_range));
     groups.clear();
     groups.extend(controls.iter().map(|c| c.group));
-    let targets: Vec<(u32, Vec2)> = world.active_targets().map(|(id, q, _)| (id, q)).collect();
+    let targets: Vec<(u32, Vec2)> = world.active_targets().iter().map(|x| (x.id, x.q)).collect();
     engine.compute(&MetricsInput {
         q: world.positions(),
         p: world.velocities(),

@@ -92,15 +92,21 @@ impl World {
         &self.observations
     }
 
-    /// The targets present now: `(id, position, velocity)`, by increasing id.
-    pub fn active_targets(&self) -> impl Iterator<Item = (u32, Vec2, Vec2)> + '_ {
+    /// The targets present at the current tick, by increasing id (computed once per tick).
+    pub fn active_targets(&self) -> &[SensedTarget] {
+        &self.targets
+    }
+
+    /// Recomputes the targets present at the current time into `self.targets`.
+    fn update_targets(&mut self) {
         let t = self.time();
-        let mut targets: Vec<&ScriptedTarget> = self.config.targets.iter().filter(|x| x.is_active(t)).collect();
-        targets.sort_by_key(|x| x.id);
-        targets.into_iter().map(move |x| {
-            let (q, p) = x.state(t, self.config.dt, self.config.target_velocity);
-            (x.id, q, p)
-        })
+        let (dt, mode) = (self.config.dt, self.config.target_velocity);
+        self.targets.clear();
+        self.targets.extend(self.config.targets.iter().filter(|x| x.is_active(t)).map(|x| {
+            let (q, p) = x.state(t, dt, mode);
+            SensedTarget { id: x.id, q, p }
+        }));
+        self.targets.sort_by_key(|x| x.id);
     }
 
     /// Applies each sensor's control for one tick, advances time, and prepares the next
@@ -126,9 +132,7 @@ impl World {
 
     fn observe(&mut self) {
         let (tick, t) = (self.tick, self.time());
-        let mut targets = std::mem::take(&mut self.targets);
-        targets.clear();
-        targets.extend(self.active_targets().map(|(id, q, p)| SensedTarget { id, q, p }));
+        self.update_targets();
         let range = self.config.radio_range;
         self.radio.update(&self.q, range);
         for (obs, id) in self.observations.iter_mut().zip(self.radio.spatial_order()) {
@@ -140,12 +144,11 @@ impl World {
             obs.q = self.q[i];
             obs.p = self.p[i];
             obs.targets.clear();
-            obs.targets.extend_from_slice(&targets);
+            obs.targets.extend_from_slice(&self.targets);
             obs.obstacles.clear();
             let q = self.q[i];
             let r = self.config.detection_range;
             obs.obstacles.extend(self.config.obstacles.iter().filter(|o| o.clearance(&q) <= r));
         }
-        self.targets = targets;
     }
 }
