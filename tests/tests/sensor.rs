@@ -29,6 +29,7 @@ fn config(controller: ControllerKind) -> Arc<SensorConfig> {
         navigation: Navigation::Linear,
         adaptive: AdaptiveOptions::default(),
         beacon_timeout_rounds: 3,
+        port_linger_rounds: 50,
         extrapolate_beacons: true,
         group: 0,
     })

@@ -1,9 +1,11 @@
 //! Obstacles and their β-agents: the projection of a sensor on an obstacle (3).
 
 use crate::VecN;
+use serde::{Deserialize, Serialize};
 
 /// A circular (spherical) obstacle with centre `y_k` and radius `R_k`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub struct Circle<const D: usize> {
     /// Centre `y_k`.
     pub centre: VecN<D>,
@@ -13,7 +15,8 @@ pub struct Circle<const D: usize> {
 
 /// A half-plane wall of Olfati-Saber's framework: the points `x` with `(x − point)·normal ≤ 0`
 /// are inside the obstacle; `normal` is a unit vector pointing to the free side.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub struct Wall<const D: usize> {
     /// Any point on the wall.
     pub point: VecN<D>,
@@ -22,7 +25,8 @@ pub struct Wall<const D: usize> {
 }
 
 /// An obstacle a sensor can sense.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub enum Obstacle<const D: usize> {
     /// Circle or sphere.
     Circle(Circle<D>),

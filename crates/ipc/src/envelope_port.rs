@@ -134,7 +134,7 @@ impl EnvelopeSubscriber {
                 .receive()
                 .map_err(|e| PortError::Transfer { name: self.name.clone(), message: format!("{e:?}") })?;
             let Some(sample) = sample else { return Ok(received) };
-            match codec::decode(sample.payload()) {
+            match codec::decode::<Envelope>(sample.payload()) {
                 Ok(envelope) => {
                     out.push(envelope);
                     received += 1;

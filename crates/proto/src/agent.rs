@@ -4,6 +4,7 @@ use crate::beacon::Beacon;
 use crate::config::{ControllerKind, GradientBump, SensorConfig};
 use crate::consensus::local_average;
 use crate::envelope::{Body, Destination, Envelope};
+use crate::listening::ListeningSet;
 use crate::neighbours::NeighbourTable;
 use crate::observation::{Control, Observation};
 use crate::traffic::TrafficCounters;
@@ -21,8 +22,10 @@ pub struct SensorAgent {
     id: AgentId,
     config: Arc<SensorConfig>,
     group: TargetId,
+    /// The world tick of the last observation.
     round: u64,
     neighbours: NeighbourTable,
+    listening: ListeningSet,
     spacing: AdaptiveSpacing,
     active_neighbours: usize,
     traffic: TrafficCounters,
@@ -37,6 +40,7 @@ impl SensorAgent {
             group: config.group,
             round: 0,
             neighbours: NeighbourTable::default(),
+            listening: ListeningSet::default(),
             spacing: AdaptiveSpacing::nominal(&config.params),
             active_neighbours: 0,
             traffic: TrafficCounters::default(),
@@ -69,18 +73,28 @@ impl SensorAgent {
         self.active_neighbours
     }
 
+    /// The senders this sensor listens to, with the ports the last step opened and closed
+    /// (the multi-process runtime opens and closes its beacon subscriptions from it).
+    pub fn listening(&self) -> &ListeningSet {
+        &self.listening
+    }
+
     /// Messages this sensor sent, per kind.
     pub fn traffic(&self) -> &TrafficCounters {
         &self.traffic
     }
 
-    /// One round: learn from `inbox` (beacons of the previous round), compute the control for
-    /// `obs`, and append this round's beacon to `outbox`. Deterministic: the result depends on
-    /// the contents of `inbox`, not on its order.
+    /// One round: learn from `inbox` (beacons of earlier rounds), compute the control for
+    /// `obs`, and append this round's beacon to `outbox`. Only envelopes meant for this sensor,
+    /// from a sender in `obs.radio`, sent after this sensor started listening to it
+    /// ([`ListeningSet`]) count, so a runtime may hand over more. Deterministic: the result
+    /// depends on the contents of `inbox`, not on its order.
     pub fn step(&mut self, obs: &Observation, inbox: &[Envelope], outbox: &mut Vec<Envelope>) -> Control {
-        self.round += 1;
-        let me = self.id;
-        let beacons = inbox.iter().filter(|e| e.is_for(me)).filter_map(|e| match e.body {
+        self.round = obs.tick;
+        self.listening.update(obs.tick, &obs.radio, self.config.port_linger_rounds);
+        let (me, listening) = (self.id, &self.listening);
+        let heard = inbox.iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
+        let beacons = heard.filter_map(|e| match e.body {
             Body::Beacon(beacon) if beacon.id == e.from => Some(beacon),
             Body::Beacon(_) => None,
         });

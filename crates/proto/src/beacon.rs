@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 pub struct Beacon {
     /// Sender.
     pub id: AgentId,
-    /// The sender's round when it sent this beacon.
+    /// The sender's round (the world tick of its observation) when it sent this beacon.
     pub round: u64,
     /// The time of the sender's observation that this beacon reports (s).
     pub t: f64,

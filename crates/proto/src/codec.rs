@@ -1,20 +1,42 @@
-//! The wire format of envelopes: one encode and one decode function, the only places that
-//! name the codec. A message is a version byte followed by the envelope in bincode 2 with
-//! fixed-width little-endian integers (so a beacon always has the same size). Decoding rejects
-//! another version, malformed input and trailing bytes, and never panics.
+//! The wire format of variable-size messages (envelopes between sensors, observations from the
+//! world): one encode and one decode function, the only places that name the codec. A message
+//! is a version byte followed by the value in bincode 2 with fixed-width little-endian integers
+//! (so a beacon always has the same size). Decoding rejects another version, malformed input
+//! and trailing bytes, and never panics. Fixed-size messages (controls) travel as plain
+//! `#[repr(C)]` values instead ([`CONTROL_WIRE_BYTES`]).
 //!
 //! bincode is unmaintained: 2.0.1 is its last release that builds (docs/architecture.md).
 
 use crate::envelope::Envelope;
+use crate::observation::Observation;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
-/// Version of the wire format; bumped on any change of the envelope's shape.
-pub const WIRE_VERSION: u8 = 1;
+/// Version of the wire format; bumped on any change of a message's shape or meaning.
+pub const WIRE_VERSION: u8 = 2;
+
+/// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
+/// id, group, u, desired distance, active range, the round's traffic); the in-process runtime
+/// counts the same.
+pub const CONTROL_WIRE_BYTES: usize = 64;
+
+/// The types that travel through [`encode`] and [`decode`].
+pub trait WireMessage: Serialize + DeserializeOwned + sealed::Sealed {}
+
+impl WireMessage for Envelope {}
+impl WireMessage for Observation {}
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for crate::envelope::Envelope {}
+    impl Sealed for crate::observation::Observation {}
+}
 
 fn config() -> impl bincode::config::Config {
     bincode::config::standard().with_little_endian().with_fixed_int_encoding()
 }
 
-/// Why bytes could not be decoded into an envelope.
+/// Why bytes could not be decoded into a message.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum DecodeError {
     /// No bytes at all.
@@ -26,38 +48,38 @@ pub enum DecodeError {
         /// The version byte found.
         found: u8,
     },
-    /// The bytes do not form an envelope.
+    /// The bytes do not form a message of the expected type.
     #[error("malformed message: {0}")]
     Malformed(String),
-    /// An envelope was decoded but bytes were left over.
-    #[error("{0} trailing bytes after the envelope")]
+    /// A message was decoded but bytes were left over.
+    #[error("{0} trailing bytes after the message")]
     TrailingBytes(usize),
 }
 
-/// Appends the wire form of `envelope` to `out`.
-pub fn encode(envelope: &Envelope, out: &mut Vec<u8>) {
+/// Appends the wire form of `message` to `out`.
+pub fn encode<T: WireMessage>(message: &T, out: &mut Vec<u8>) {
     out.push(WIRE_VERSION);
-    // Writing into a Vec cannot fail, and every envelope is serializable.
-    let _ = bincode::serde::encode_into_std_write(envelope, out, config());
+    // Writing into a Vec cannot fail, and every wire message is serializable.
+    let _ = bincode::serde::encode_into_std_write(message, out, config());
 }
 
-/// The number of bytes [`encode`] appends for `envelope`, without encoding it.
-pub fn encoded_len(envelope: &Envelope) -> usize {
+/// The number of bytes [`encode`] appends for `message`, without encoding it.
+pub fn encoded_len<T: WireMessage>(message: &T) -> usize {
     let mut size = bincode::enc::write::SizeWriter::default();
-    let _ = bincode::serde::encode_into_writer(envelope, &mut size, config());
+    let _ = bincode::serde::encode_into_writer(message, &mut size, config());
     1 + size.bytes_written
 }
 
-/// The envelope in `bytes`, which must hold exactly one message.
-pub fn decode(bytes: &[u8]) -> Result<Envelope, DecodeError> {
+/// The message in `bytes`, which must hold exactly one.
+pub fn decode<T: WireMessage>(bytes: &[u8]) -> Result<T, DecodeError> {
     let (&version, body) = bytes.split_first().ok_or(DecodeError::Empty)?;
     if version != WIRE_VERSION {
         return Err(DecodeError::Version { found: version });
     }
-    let (envelope, used): (Envelope, usize) =
+    let (message, used): (T, usize) =
         bincode::serde::decode_from_slice(body, config()).map_err(|e| DecodeError::Malformed(e.to_string()))?;
     match body.len() - used {
-        0 => Ok(envelope),
+        0 => Ok(message),
         left => Err(DecodeError::TrailingBytes(left)),
     }
 }
@@ -103,7 +125,7 @@ mod tests {
             let mut bytes = Vec::new();
             encode(&e, &mut bytes);
             prop_assert_eq!(bytes.len(), encoded_len(&e));
-            let back = decode(&bytes).expect("decodes");
+            let back: Envelope = decode(&bytes).expect("decodes");
             prop_assert!(same_bits(&back, &e), "{:?} != {:?}", back, e);
         }
 
@@ -113,14 +135,62 @@ mod tests {
             encode(&e, &mut bytes);
             let mut longer = bytes.clone();
             longer.extend(std::iter::repeat_n(0u8, extra));
-            prop_assert_eq!(decode(&longer), Err(DecodeError::TrailingBytes(extra)));
+            prop_assert_eq!(decode::<Envelope>(&longer), Err(DecodeError::TrailingBytes(extra)));
             let short = &bytes[..bytes.len().saturating_sub(cut).max(1)];
-            prop_assert!(matches!(decode(short), Err(DecodeError::Malformed(_))));
+            prop_assert!(matches!(decode::<Envelope>(short), Err(DecodeError::Malformed(_))));
         }
 
         #[test]
         fn never_panics_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
-            let _ = decode(&bytes);
+            let _ = decode::<Envelope>(&bytes);
+            let _ = decode::<Observation>(&bytes);
+        }
+    }
+
+    fn observation() -> impl Strategy<Value = Observation> {
+        use crate::observation::SensedTarget;
+        use flock_core::obstacle::{Circle, Obstacle, Wall};
+        use flock_core::Vec2;
+        let target = (any::<u32>(), any::<[f64; 4]>()).prop_map(|(id, x)| SensedTarget {
+            id,
+            q: Vec2::new(x[0], x[1]),
+            p: Vec2::new(x[2], x[3]),
+        });
+        let obstacle = (any::<bool>(), any::<[f64; 4]>()).prop_map(|(round, x)| {
+            if round {
+                Obstacle::Circle(Circle { centre: Vec2::new(x[0], x[1]), radius: x[2] })
+            } else {
+                Obstacle::Wall(Wall { point: Vec2::new(x[0], x[1]), normal: Vec2::new(x[2], x[3]) })
+            }
+        });
+        (
+            any::<(u32, u64, [f64; 5])>(),
+            proptest::collection::vec(target, 0..4),
+            proptest::collection::vec(obstacle, 0..4),
+            proptest::collection::vec(any::<u32>(), 0..20),
+        )
+            .prop_map(|((id, tick, x), targets, obstacles, radio)| Observation {
+                id,
+                tick,
+                t: x[0],
+                q: Vec2::new(x[1], x[2]),
+                p: Vec2::new(x[3], x[4]),
+                targets,
+                obstacles,
+                radio,
+            })
+    }
+
+    proptest! {
+        #[test]
+        fn observations_round_trip_exactly(o in observation()) {
+            let mut bytes = Vec::new();
+            encode(&o, &mut bytes);
+            prop_assert_eq!(bytes.len(), encoded_len(&o));
+            let back: Observation = decode(&bytes).expect("decodes");
+            let mut again = Vec::new();
+            encode(&back, &mut again);
+            prop_assert_eq!(again, bytes);
         }
     }
 
@@ -132,8 +202,8 @@ mod tests {
         let mut bytes = Vec::new();
         encode(&a, &mut bytes);
         bytes[0] = WIRE_VERSION + 1;
-        assert_eq!(decode(&bytes), Err(DecodeError::Version { found: WIRE_VERSION + 1 }));
-        assert_eq!(decode(&[]), Err(DecodeError::Empty));
+        assert_eq!(decode::<Envelope>(&bytes), Err(DecodeError::Version { found: WIRE_VERSION + 1 }));
+        assert_eq!(decode::<Envelope>(&[]), Err(DecodeError::Empty));
     }
 
     fn envelope_with(id: u32, x: f64) -> Envelope {

@@ -60,6 +60,9 @@ pub struct SensorConfig {
     pub adaptive: AdaptiveOptions,
     /// A neighbour's beacon not refreshed for more than this many rounds is forgotten.
     pub beacon_timeout_rounds: u64,
+    /// A sensor keeps listening to a sender this many rounds after it left radio range
+    /// ([`crate::listening::ListeningSet`]).
+    pub port_linger_rounds: u64,
     /// Predict each neighbour's position to the time of the own observation,
     /// `q_j + p_j (t_i − t_j)`, instead of using the beacon's position as it was when sent
     /// (one round old in lock-step). Without it every neighbour appears `|p|·dt` behind, which

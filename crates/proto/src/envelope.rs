@@ -40,6 +40,13 @@ impl Envelope {
         }
     }
 
+    /// The sender's round (world tick) in which it sent this envelope.
+    pub fn sent_round(&self) -> u64 {
+        match self.body {
+            Body::Beacon(beacon) => beacon.round,
+        }
+    }
+
     /// Whether `receiver` is meant to get this envelope.
     pub fn is_for(&self, receiver: AgentId) -> bool {
         match self.to {

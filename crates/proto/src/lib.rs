@@ -12,6 +12,7 @@ pub mod codec;
 pub mod config;
 pub mod consensus;
 pub mod envelope;
+pub mod listening;
 pub mod neighbours;
 pub mod observation;
 pub mod traffic;
@@ -20,6 +21,7 @@ pub use agent::SensorAgent;
 pub use beacon::Beacon;
 pub use config::{AdaptiveOptions, ControllerKind, GradientBump, SensorConfig};
 pub use envelope::{Body, Destination, Envelope};
+pub use listening::ListeningSet;
 pub use observation::{Control, Observation, SensedTarget};
 pub use traffic::{MessageKind, TrafficCounters, TrafficTally};
 

@@ -3,9 +3,10 @@
 use crate::{AgentId, TargetId};
 use flock_core::obstacle::Obstacle;
 use flock_core::Vec2;
+use serde::{Deserialize, Serialize};
 
 /// A target as the sensor senses it (the paper assumes a sensing range large enough).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SensedTarget {
     /// Which target.
     pub id: TargetId,
@@ -18,7 +19,7 @@ pub struct SensedTarget {
 /// Everything sensor `id` may know in round `tick`: its own localisation, the targets it
 /// senses, the obstacles within its detection range `r'`, and the ids of the sensors within
 /// physical radio range (whose beacons it may receive). Nothing about other sensors' states.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Observation {
     /// The observing sensor.
     pub id: AgentId,
@@ -40,7 +41,7 @@ pub struct Observation {
 
 /// What a sensor sends the world each round: the acceleration `u_i` it commands for the
 /// coming tick, and what the world records of it (it cannot see a sensor's inner state).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Control {
     /// `u_i` of (4).
     pub u: Vec2,

@@ -1,24 +1,32 @@
-//! Traffic counters: how many messages of each kind a sensor sent. The runtimes add the bytes
-//! they carried and the observation and control traffic of their own.
+//! Traffic counters: how many messages of each kind a sensor sent, and what a runtime carried
+//! (messages and bytes per kind: the world's observations, the sensors' envelopes, their
+//! controls).
 
 use serde::{Deserialize, Serialize};
 
-/// The categories of sensor-to-sensor messages.
+/// The categories of messages: world to sensor, sensor to sensor (each envelope body), sensor
+/// to world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MessageKind {
-    /// The per-round state broadcast.
+    /// The world's observation of one sensor.
+    Observation,
+    /// The per-round state broadcast between sensors.
     Beacon,
+    /// A sensor's control to the world.
+    Control,
 }
 
 impl MessageKind {
     /// Every kind, in a fixed order (for tables and CSV columns).
-    pub const ALL: [MessageKind; 1] = [MessageKind::Beacon];
+    pub const ALL: [MessageKind; 3] = [MessageKind::Observation, MessageKind::Beacon, MessageKind::Control];
 
     /// Stable name used in output files.
     pub fn name(self) -> &'static str {
         match self {
+            MessageKind::Observation => "observation",
             MessageKind::Beacon => "beacon",
+            MessageKind::Control => "control",
         }
     }
 
@@ -68,5 +76,18 @@ impl TrafficTally {
     /// Bytes of the messages of `kind`.
     pub fn bytes(&self, kind: MessageKind) -> u64 {
         self.bytes[kind.index()]
+    }
+
+    /// Adds everything `other` counted.
+    pub fn add(&mut self, other: &TrafficTally) {
+        for k in 0..MessageKind::ALL.len() {
+            self.messages[k] += other.messages[k];
+            self.bytes[k] += other.bytes[k];
+        }
+    }
+
+    /// Messages of every kind.
+    pub fn messages_total(&self) -> u64 {
+        self.messages.iter().sum()
     }
 }

@@ -6,6 +6,7 @@ use crate::figures::{draw_series_figure, draw_snapshot_figure, Frame, LabelledSe
 use crate::replay::{frame_interval, write_replay, ReplayFrame};
 use crate::run_dir::write_json;
 use flock_core::Vec2;
+use flock_proto::MessageKind;
 use flock_sim::{RunObserver, RunSummary, TickView};
 use flock_world::scenario::Scenario;
 use std::fs::File;
@@ -15,7 +16,7 @@ use std::path::{Path, PathBuf};
 /// At most this many samples per time series kept for the figures.
 const MAX_SERIES_POINTS: u64 = 4000;
 
-/// Writes `trajectory.csv`, `metrics.csv` and `events.jsonl` tick by tick and keeps what the
+/// Writes `trajectory.csv`, `metrics.csv`, `traffic.csv` and `events.jsonl` tick by tick and keeps what the
 /// figures need; [`RunRecorder::finish`] writes `summary.json` and the figures.
 pub struct RunRecorder {
     dir: PathBuf,
@@ -25,6 +26,7 @@ pub struct RunRecorder {
     group_ids: Vec<u32>,
     trajectory: BufWriter<File>,
     metrics: BufWriter<File>,
+    traffic: BufWriter<File>,
     events: BufWriter<File>,
     line: String,
     series: SeriesCollector,
@@ -53,6 +55,7 @@ impl RunRecorder {
             snapshot_ticks,
             trajectory: open("trajectory.csv")?,
             metrics: open("metrics.csv")?,
+            traffic: open("traffic.csv")?,
             events: open("events.jsonl")?,
             line: String::new(),
             series: SeriesCollector::new(steps, MAX_SERIES_POINTS),
@@ -72,7 +75,24 @@ impl RunRecorder {
             }
         }
         writeln!(recorder.metrics, "{header}")?;
+        let mut header = String::from("tick,id");
+        for kind in MessageKind::ALL {
+            header.push_str(&format!(",{0}_messages,{0}_bytes", kind.name()));
+        }
+        writeln!(recorder.traffic, "{header}")?;
         Ok(recorder)
+    }
+
+    fn write_traffic(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        for (i, tally) in view.traffic.iter().enumerate() {
+            let mut line = CsvLine::new(&mut self.line);
+            line.cell(view.tick).cell(i);
+            for kind in MessageKind::ALL {
+                line.cell(tally.messages(kind)).cell(tally.bytes(kind));
+            }
+            self.traffic.write_all(line.finish().as_bytes())?;
+        }
+        Ok(())
     }
 
     fn write_trajectory(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
@@ -145,6 +165,7 @@ impl RunRecorder {
     pub fn finish(mut self, summary: &RunSummary) -> std::io::Result<()> {
         self.trajectory.flush()?;
         self.metrics.flush()?;
+        self.traffic.flush()?;
         self.events.flush()?;
         write_json(&self.dir.join("summary.json"), summary)?;
         draw_snapshot_figure(&self.dir, "snapshots", &self.title, &self.scene)?;
@@ -164,6 +185,7 @@ impl RunObserver for RunRecorder {
         if view.tick.is_multiple_of(self.record_every) {
             self.write_trajectory(view)?;
             self.write_metrics(view)?;
+            self.write_traffic(view)?;
         }
         for event in view.events {
             let text = serde_json::to_string(event).map_err(std::io::Error::other)?;

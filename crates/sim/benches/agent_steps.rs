@@ -52,11 +52,11 @@ fn round(bencher: divan::Bencher, n: usize) {
 fn round_with_metrics(bencher: divan::Bencher, n: usize) {
     let mut runtime = free_space(n);
     let mut engine = flock_core::metrics::MetricsEngine::new();
-    let (mut ranges, mut groups, mut controls) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ranges, mut groups) = (Vec::new(), Vec::new());
     bencher.counter(divan::counter::ItemsCount::new(n)).bench_local(|| {
         runtime.sense_and_decide();
-        runtime.controls_by_id(&mut controls);
-        let m = flock_sim::run::tick_metrics(runtime.world(), &controls, &mut engine, &mut ranges, &mut groups);
+        let controls = flock_sim::Rounds::controls(&runtime);
+        let m = flock_sim::run::tick_metrics(runtime.world(), controls, &mut engine, &mut ranges, &mut groups);
         runtime.integrate();
         m.connectivity
     });

@@ -2,7 +2,7 @@
 //! round k + 1 to the sensors within radio range of the sender (as the world saw it in round
 //! k + 1), and only to them.
 
-use flock_proto::{codec, AgentId, Envelope, TrafficTally};
+use flock_proto::{AgentId, Envelope};
 
 /// Where one sender's envelopes lie in a round's buffer: `start..start + len` (compact, as
 /// the table is indexed by sender id and read at random).
@@ -27,8 +27,6 @@ pub struct MessageBus {
     /// Envelopes being published this round.
     publishing: Vec<Envelope>,
     publishing_from: Vec<Span>,
-    /// Everything published so far, with its size on the wire.
-    carried: TrafficTally,
 }
 
 impl MessageBus {
@@ -39,16 +37,12 @@ impl MessageBus {
             delivering_from: vec![Span::default(); n],
             publishing: Vec::new(),
             publishing_from: vec![Span::default(); n],
-            carried: TrafficTally::default(),
         }
     }
 
     /// Publishes `sender`'s outbox of this round (each sender once per round).
     pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
         let start = self.publishing.len() as u32;
-        for envelope in outbox {
-            self.carried.record(envelope.kind(), codec::encoded_len(envelope));
-        }
         self.publishing.extend_from_slice(outbox);
         self.publishing_from[sender as usize] = Span { start, len: outbox.len() as u32 };
     }
@@ -60,11 +54,6 @@ impl MessageBus {
             let range = self.delivering_from[sender as usize].range();
             inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)));
         }
-    }
-
-    /// Messages and bytes published so far, per kind.
-    pub fn carried(&self) -> &TrafficTally {
-        &self.carried
     }
 
     /// Ends the round: this round's envelopes become the next round's deliveries.

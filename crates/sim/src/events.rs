@@ -1,6 +1,6 @@
 //! Events of a run (`events.jsonl`): targets appearing and disappearing, formation,
-//! connectivity lost and regained, contact with obstacles. Later issues add elections, splits,
-//! merges, faults and deaths.
+//! connectivity lost and regained, contact with obstacles, sensors declared dead. Later issues
+//! add elections, splits, merges and faults.
 
 use flock_core::metrics::NetworkMetrics;
 use serde::Serialize;
@@ -48,6 +48,14 @@ pub enum EventKind {
     },
     /// No sensor is inside an obstacle any more.
     ObstacleLeft,
+    /// The runtime declared a sensor dead: it gets no more observations, leaves every radio
+    /// list, and its body brakes to rest.
+    SensorDied {
+        /// The sensor.
+        sensor: u32,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// Turns per-tick observations into events at their transitions.

@@ -7,12 +7,14 @@
 pub mod agent_store;
 pub mod bus;
 pub mod events;
+pub mod rounds;
 pub mod run;
 pub mod runtime;
 pub mod summary;
 
 pub use agent_store::AgentStore;
 pub use events::{Event, EventKind};
-pub use run::{run, RunError, RunObserver, TickView};
+pub use rounds::{Death, RoundError, Rounds};
+pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;
-pub use summary::{RunSummary, SummaryBuilder};
+pub use summary::{DeathRecord, RunSummary, SummaryBuilder};

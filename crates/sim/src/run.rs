@@ -1,12 +1,13 @@
-//! Running a whole scenario in process: rounds 0..=steps, metrics every tick, events, and the
-//! summary. Output files are the observer's business (crate `flock-report`).
+//! Running a whole scenario: rounds 0..=steps of any [`Rounds`] runtime, metrics every tick,
+//! events, and the summary. Output files are the observer's business (crate `flock-report`).
 
-use crate::events::{Event, EventDetector};
+use crate::events::{Event, EventDetector, EventKind};
+use crate::rounds::{Death, RoundError, Rounds};
 use crate::runtime::InProcessRuntime;
-use crate::summary::{RunIdentity, RunSummary, SummaryBuilder, Timing};
+use crate::summary::{DeathRecord, RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
-use flock_proto::Control;
+use flock_proto::{Control, TrafficTally};
 use flock_world::initial::initial_states;
 use flock_world::scenario::{Scenario, ScenarioError};
 use flock_world::World;
@@ -21,6 +22,14 @@ pub enum RunError {
     /// The observer failed (e.g. a file could not be written).
     #[error("recording the run failed: {0}")]
     Observer(#[from] std::io::Error),
+    /// The runtime failed.
+    #[error("runtime failed at tick {tick}: {error}")]
+    Runtime {
+        /// The tick.
+        tick: u64,
+        /// What failed.
+        error: RoundError,
+    },
 }
 
 /// Everything known after round `tick`: the state at that tick, the sensors after their step
@@ -35,6 +44,8 @@ pub struct TickView<'a> {
     pub world: &'a World,
     /// Every sensor's control of this round, by id (with what the world records of it).
     pub controls: &'a [Control],
+    /// What each sensor's round carried, by id.
+    pub traffic: &'a [TrafficTally],
     /// Metrics of this tick.
     pub metrics: &'a NetworkMetrics,
     /// Events of this tick.
@@ -47,7 +58,7 @@ pub trait RunObserver {
     fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()>;
 }
 
-/// Runs `scenario` to its end. `progress(tick)` is called after every tick.
+/// Runs `scenario` to its end in process. `progress(tick)` is called after every tick.
 pub fn run(
     scenario: &Scenario,
     observer: &mut dyn RunObserver,
@@ -55,32 +66,64 @@ pub fn run(
 ) -> Result<RunSummary, RunError> {
     let initial = initial_states(scenario)?;
     let mut runtime = InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial);
+    run_rounds(scenario, &mut runtime, "in-process", observer, progress)
+}
+
+/// Runs `scenario` to its end on `runtime` (already holding the scenario's initial states),
+/// named `runtime_name` in the summary. `progress(tick)` is called after every tick.
+pub fn run_rounds(
+    scenario: &Scenario,
+    runtime: &mut dyn Rounds,
+    runtime_name: &str,
+    observer: &mut dyn RunObserver,
+    progress: &mut dyn FnMut(u64),
+) -> Result<RunSummary, RunError> {
     let steps = scenario.steps();
+    let sensors = runtime.controls().len();
     let mut engine = MetricsEngine::new();
     let mut detector = EventDetector::default();
     let mut builder = SummaryBuilder::default();
     let mut events = Vec::new();
     let mut ranges = Vec::new();
     let mut groups = Vec::new();
-    let mut controls = Vec::new();
+    let mut deaths: Vec<Death> = Vec::new();
+    let mut died = Vec::new();
+    let mut traffic = TrafficTally::default();
     let started = Instant::now();
     let mut stepping = std::time::Duration::ZERO;
+    let failed = |tick| move |error| RunError::Runtime { tick, error };
     for tick in 0..=steps {
         let round = Instant::now();
-        runtime.sense_and_decide();
+        runtime.sense_and_decide().map_err(failed(tick))?;
         stepping += round.elapsed();
-        runtime.controls_by_id(&mut controls);
         let world = runtime.world();
-        let metrics = tick_metrics(world, &controls, &mut engine, &mut ranges, &mut groups);
+        let controls = runtime.controls();
+        let metrics = tick_metrics(world, controls, &mut engine, &mut ranges, &mut groups);
         let t = world.time();
         let targets: Vec<u32> = world.active_targets().iter().map(|x| x.id).collect();
         events.clear();
+        deaths.clear();
+        runtime.take_deaths(&mut deaths);
+        for death in &deaths {
+            died.push(DeathRecord { sensor: death.sensor, tick, reason: death.reason.clone() });
+            events.push(Event {
+                tick,
+                t,
+                kind: EventKind::SensorDied { sensor: death.sensor, reason: death.reason.clone() },
+            });
+        }
+        let (world, controls) = (runtime.world(), runtime.controls());
         detector.observe(tick, t, &targets, &metrics, &mut events);
         builder.observe(t, &metrics);
-        observer.on_tick(&TickView { tick, t, world, controls: &controls, metrics: &metrics, events: &events })?;
+        for tally in runtime.round_traffic() {
+            traffic.add(tally);
+        }
+        let view =
+            TickView { tick, t, world, controls, traffic: runtime.round_traffic(), metrics: &metrics, events: &events };
+        observer.on_tick(&view)?;
         if tick < steps {
             let round = Instant::now();
-            runtime.integrate();
+            runtime.integrate().map_err(failed(tick))?;
             stepping += round.elapsed();
         }
         progress(tick);
@@ -88,18 +131,17 @@ pub fn run(
     let wall = started.elapsed().as_secs_f64();
     let identity = RunIdentity {
         scenario: scenario.name.clone(),
-        sensors: initial.len(),
+        sensors,
         steps,
         dt: scenario.dt,
         seed: scenario.seed,
         controller: controller_name(scenario),
-        runtime: "in-process".to_string(),
+        runtime: runtime_name.to_string(),
     };
-    Ok(builder.finish(
-        identity,
-        runtime.traffic(),
-        Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() },
-    ))
+    let mut summary =
+        builder.finish(identity, &traffic, Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() });
+    summary.deaths = died;
+    Ok(summary)
 }
 
 fn controller_name(scenario: &Scenario) -> String {

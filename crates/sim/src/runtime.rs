@@ -2,7 +2,8 @@
 
 use crate::agent_store::AgentStore;
 use crate::bus::MessageBus;
-use flock_proto::{AgentId, Control, Envelope, SensorAgent, SensorConfig, TrafficTally};
+use crate::rounds::{Death, RoundError, Rounds};
+use flock_proto::{codec, AgentId, Control, Envelope, MessageKind, SensorAgent, SensorConfig, TrafficTally};
 use flock_world::initial::InitialState;
 use flock_world::{World, WorldConfig};
 
@@ -18,6 +19,8 @@ pub struct InProcessRuntime {
     rounds: u64,
     bus: MessageBus,
     controls: Vec<(AgentId, Control)>,
+    by_id: Vec<Control>,
+    traffic: Vec<TrafficTally>,
     inbox: Vec<Envelope>,
     outbox: Vec<Envelope>,
 }
@@ -35,6 +38,8 @@ impl InProcessRuntime {
             rounds: 0,
             bus: MessageBus::new(n),
             controls: Vec::with_capacity(n),
+            by_id: vec![Control::default(); n],
+            traffic: vec![TrafficTally::default(); n],
             inbox: Vec::new(),
             outbox: Vec::new(),
         }
@@ -52,12 +57,21 @@ impl InProcessRuntime {
         self.rounds += 1;
         for obs in self.world.observations() {
             let agent = self.agents.get_mut(obs.id);
+            let id = agent.id();
             self.inbox.clear();
-            self.bus.deliver(agent.id(), &obs.radio, &mut self.inbox);
+            self.bus.deliver(id, &obs.radio, &mut self.inbox);
             self.outbox.clear();
             let control = agent.step(obs, &self.inbox, &mut self.outbox);
-            self.bus.publish(agent.id(), &self.outbox);
-            self.controls.push((agent.id(), control));
+            self.bus.publish(id, &self.outbox);
+            self.controls.push((id, control));
+            self.by_id[id as usize] = control;
+            let tally = &mut self.traffic[id as usize];
+            *tally = TrafficTally::default();
+            tally.record(MessageKind::Observation, codec::encoded_len(obs));
+            for envelope in &self.outbox {
+                tally.record(envelope.kind(), codec::encoded_len(envelope));
+            }
+            tally.record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
         }
         self.bus.end_round();
     }
@@ -72,23 +86,34 @@ impl InProcessRuntime {
         &self.world
     }
 
-    /// Fills `out` with every sensor's control of the last round, by id: its acceleration and
-    /// what the world records of it (what a world process receives).
-    pub fn controls_by_id(&self, out: &mut Vec<Control>) {
-        out.clear();
-        out.resize(self.agents.len(), Control::default());
-        for &(id, control) in &self.controls {
-            out[id as usize] = control;
-        }
-    }
-
-    /// Messages and bytes the bus carried so far, per kind.
-    pub fn traffic(&self) -> &TrafficTally {
-        self.bus.carried()
-    }
-
     /// The sensors.
     pub fn agents(&self) -> &AgentStore {
         &self.agents
     }
+}
+
+impl Rounds for InProcessRuntime {
+    fn sense_and_decide(&mut self) -> Result<(), RoundError> {
+        InProcessRuntime::sense_and_decide(self);
+        Ok(())
+    }
+
+    fn integrate(&mut self) -> Result<(), RoundError> {
+        InProcessRuntime::integrate(self);
+        Ok(())
+    }
+
+    fn world(&self) -> &World {
+        &self.world
+    }
+
+    fn controls(&self) -> &[Control] {
+        &self.by_id
+    }
+
+    fn round_traffic(&self) -> &[TrafficTally] {
+        &self.traffic
+    }
+
+    fn take_deaths(&mut self, _out: &mut Vec<Death>) {}
 }

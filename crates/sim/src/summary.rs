@@ -31,11 +31,11 @@ pub struct RunSummary {
     pub min_obstacle_clearance: Option<f64>,
     /// Mean edge length at the last tick.
     pub final_mean_neighbour_distance: Option<f64>,
-    /// Messages the runtime carried between sensors.
+    /// Messages the runtime carried: observations, envelopes between sensors, controls.
     pub messages_total: u64,
     /// Messages carried, by kind.
     pub messages_by_kind: BTreeMap<String, u64>,
-    /// Bytes of those messages on the wire (`flock_proto::codec`).
+    /// Bytes of those messages on the wire (`flock_proto::codec`; controls are fixed-size).
     pub bytes_total: u64,
     /// Bytes carried, by kind.
     pub bytes_by_kind: BTreeMap<String, u64>,
@@ -46,6 +46,22 @@ pub struct RunSummary {
     pub stepping_seconds: f64,
     /// `sensors × (steps + 1) / stepping_seconds`: sensor rounds per second of the runtime.
     pub agent_steps_per_second: f64,
+    /// `(steps + 1) / wall_seconds`: ticks per second of the whole run loop (real time at the
+    /// default dt = 0.002 s is 500).
+    pub ticks_per_second: f64,
+    /// Sensors the runtime declared dead, in order.
+    pub deaths: Vec<DeathRecord>,
+}
+
+/// A sensor declared dead.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct DeathRecord {
+    /// The sensor.
+    pub sensor: u32,
+    /// The tick at which it was declared dead.
+    pub tick: u64,
+    /// Why.
+    pub reason: String,
 }
 
 /// Accumulates the per-tick figures of a [`RunSummary`].
@@ -103,7 +119,8 @@ impl SummaryBuilder {
         let messages_by_kind = per_kind(&|k| traffic.messages(k));
         let bytes_by_kind = per_kind(&|k| traffic.bytes(k));
         let last = self.last.unwrap_or_default();
-        let rounds = identity.sensors as f64 * (identity.steps + 1) as f64;
+        let ticks = (identity.steps + 1) as f64;
+        let rounds = identity.sensors as f64 * ticks;
         RunSummary {
             run: identity,
             formation_time: self.formation_time,
@@ -122,6 +139,8 @@ impl SummaryBuilder {
             wall_seconds: timing.wall_seconds,
             stepping_seconds: timing.stepping_seconds,
             agent_steps_per_second: if timing.stepping_seconds > 0.0 { rounds / timing.stepping_seconds } else { 0.0 },
+            ticks_per_second: if timing.wall_seconds > 0.0 { ticks / timing.wall_seconds } else { 0.0 },
+            deaths: Vec::new(),
         }
     }
 }

@@ -27,6 +27,10 @@ pub struct WorldConfig {
     pub detection_range: f64,
 }
 
+/// The braking gain of a dead sensor's body (1/s): it gets `u = −BRAKE_GAIN · p`, so its speed
+/// halves about every 0.14 s and it comes to rest where it died.
+pub const BRAKE_GAIN: f64 = 5.0;
+
 /// The ground truth of a run and the observations it hands out.
 #[derive(Debug)]
 pub struct World {
@@ -35,9 +39,12 @@ pub struct World {
     q: Vec<Vec2>,
     p: Vec<Vec2>,
     radio: Radio,
-    /// In spatial order: `observations[k]` belongs to sensor `observations[k].id`.
+    /// Live sensors only, in spatial order: `observations[k]` belongs to sensor
+    /// `observations[k].id`.
     observations: Vec<Observation>,
     applied: Vec<bool>,
+    live: Vec<bool>,
+    any_dead: bool,
     targets: Vec<SensedTarget>,
 }
 
@@ -53,6 +60,8 @@ impl World {
                 .map(|i| Observation { id: i as AgentId, ..Observation::default() })
                 .collect(),
             applied: vec![false; initial.len()],
+            live: vec![true; initial.len()],
+            any_dead: false,
             targets: Vec::new(),
             config,
         };
@@ -85,9 +94,27 @@ impl World {
         &self.p
     }
 
-    /// The observation of every sensor for the current tick, in spatial order (sensors near
-    /// each other come together, which keeps a runtime's memory accesses local); each names
-    /// its sensor in `id`.
+    /// Whether sensor `id` is alive (it gets observations and is in radio lists).
+    pub fn is_live(&self, id: AgentId) -> bool {
+        self.live.get(id as usize).copied().unwrap_or(false)
+    }
+
+    /// Declares sensor `id` dead from now on: it gets no more observations, leaves every radio
+    /// list (from the current tick's observations on) and its body brakes to rest. Returns
+    /// whether it was alive.
+    pub fn mark_dead(&mut self, id: AgentId) -> bool {
+        let was_live = self.is_live(id);
+        if was_live {
+            self.live[id as usize] = false;
+            self.any_dead = true;
+            self.observe();
+        }
+        was_live
+    }
+
+    /// The observation of every live sensor for the current tick, in spatial order (sensors
+    /// near each other come together, which keeps a runtime's memory accesses local); each
+    /// names its sensor in `id`.
     pub fn observations(&self) -> &[Observation] {
         &self.observations
     }
@@ -109,21 +136,23 @@ impl World {
         self.targets.sort_by_key(|x| x.id);
     }
 
-    /// Applies each sensor's control for one tick, advances time, and prepares the next
-    /// observations. A sensor without a control this tick gets `u = 0`.
+    /// Applies each live sensor's control for one tick, advances time, and prepares the next
+    /// observations. A live sensor without a control this tick gets `u = 0`; a dead one brakes
+    /// ([`BRAKE_GAIN`]) whatever it sent.
     pub fn step(&mut self, controls: &[(AgentId, Control)]) {
         let dt = self.config.dt;
         self.applied.fill(false);
         for &(id, control) in controls {
             let i = id as usize;
-            if i < self.q.len() && !self.applied[i] {
+            if i < self.q.len() && self.live[i] && !self.applied[i] {
                 self.applied[i] = true;
                 self.config.integrator.advance(&mut self.q[i], &mut self.p[i], &control.u, dt);
             }
         }
-        for (i, done) in self.applied.iter().enumerate() {
-            if !done {
-                self.config.integrator.advance(&mut self.q[i], &mut self.p[i], &Vec2::zeros(), dt);
+        for i in 0..self.q.len() {
+            if !self.applied[i] {
+                let u = if self.live[i] { Vec2::zeros() } else { -BRAKE_GAIN * self.p[i] };
+                self.config.integrator.advance(&mut self.q[i], &mut self.p[i], &u, dt);
             }
         }
         self.tick += 1;
@@ -135,10 +164,20 @@ impl World {
         self.update_targets();
         let range = self.config.radio_range;
         self.radio.update(&self.q, range);
-        for (obs, id) in self.observations.iter_mut().zip(self.radio.spatial_order()) {
+        let live = &self.live;
+        let mut used = 0;
+        for id in self.radio.spatial_order().filter(|&id| live[id as usize]) {
+            if used == self.observations.len() {
+                self.observations.push(Observation::default());
+            }
+            let obs = &mut self.observations[used];
+            used += 1;
             let i = id as usize;
             obs.id = id;
             self.radio.neighbours_of(&self.q[i], i, range, &mut obs.radio);
+            if self.any_dead {
+                obs.radio.retain(|&j| live[j as usize]);
+            }
             obs.tick = tick;
             obs.t = t;
             obs.q = self.q[i];
@@ -150,5 +189,6 @@ impl World {
             let r = self.config.detection_range;
             obs.obstacles.extend(self.config.obstacles.iter().filter(|o| o.clearance(&q) <= r));
         }
+        self.observations.truncate(used);
     }
 }

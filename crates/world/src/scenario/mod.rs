@@ -136,12 +136,22 @@ pub struct GainsSpec {
 }
 
 /// The physical radio: who can hear whom.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RadioSpec {
     /// Physical radio range; must be at least the active range `r`. Default `1.25·r`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub range: Option<f64>,
+    /// A sensor keeps listening to a sender this many rounds after it left radio range (a
+    /// newly heard sender counts from the round after listening starts).
+    #[serde(default = "defaults::port_linger_rounds")]
+    pub port_linger_rounds: u64,
+}
+
+impl Default for RadioSpec {
+    fn default() -> Self {
+        Self { range: None, port_linger_rounds: defaults::port_linger_rounds() }
+    }
 }
 
 /// An obstacle as written in a scenario.
@@ -219,6 +229,10 @@ pub mod defaults {
     /// Three rounds.
     pub fn beacon_timeout_rounds() -> u64 {
         3
+    }
+    /// Fifty rounds (0.1 s at the default dt).
+    pub fn port_linger_rounds() -> u64 {
+        50
     }
     /// Predict neighbour positions.
     pub fn extrapolate_beacons() -> bool {

@@ -40,6 +40,7 @@ impl Scenario {
             adaptive: self.adaptive,
             beacon_timeout_rounds: self.beacon_timeout_rounds,
             extrapolate_beacons: self.extrapolate_beacons,
+            port_linger_rounds: self.radio.port_linger_rounds,
             group: self.initial_group(),
         }
     }

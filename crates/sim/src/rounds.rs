@@ -1,0 +1,46 @@
+//! [`Rounds`]: a runtime as the run loop drives it, one lock-step round at a time. The
+//! in-process runtime and the world process of the multi-process runtime both implement it, so
+//! metrics, events, outputs and the summary come from one loop ([`crate::run::run_rounds`]).
+
+use flock_proto::{AgentId, Control, TrafficTally};
+use flock_world::World;
+
+/// A runtime failure that ends the run (for instance a lost shared-memory service).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct RoundError(pub String);
+
+/// A sensor the runtime declared dead in the last round, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Death {
+    /// The sensor.
+    pub sensor: AgentId,
+    /// Why, in a few words (e.g. "process gone", "missed 25 deadlines").
+    pub reason: String,
+}
+
+/// One lock-step round at a time: the world's observations go out, every live sensor decides,
+/// then the world integrates.
+pub trait Rounds {
+    /// Steps 1–2 of a round: every live sensor receives its observation and what it heard,
+    /// and decides. Afterwards [`Rounds::controls`] and [`Rounds::round_traffic`] describe the
+    /// round.
+    fn sense_and_decide(&mut self) -> Result<(), RoundError>;
+
+    /// Step 3: the world integrates the controls and moves to the next tick.
+    fn integrate(&mut self) -> Result<(), RoundError>;
+
+    /// The world.
+    fn world(&self) -> &World;
+
+    /// Every sensor's newest control, by id (a dead sensor keeps its last one; the world
+    /// brakes its body whatever it says).
+    fn controls(&self) -> &[Control];
+
+    /// What each sensor's round carried, by id: its observation, the envelopes it sent and its
+    /// control (zero for a dead sensor).
+    fn round_traffic(&self) -> &[TrafficTally];
+
+    /// Appends the sensors declared dead since the last call to `out`.
+    fn take_deaths(&mut self, out: &mut Vec<Death>);
+}
