@@ -17,6 +17,9 @@ pub struct Cli {
 pub enum Command {
     /// Run a scenario with every sensor in this process and write a run directory.
     Sim(SimArgs),
+    /// Run a scenario with one OS process per sensor and a world process (iceoryx2), and write
+    /// the same run directory as `sim`, plus a log file per process under `logs/`.
+    Run(RunArgs),
     /// Check a scenario file; exit status 2 with every error if it is invalid.
     Validate(ValidateArgs),
     /// Run one of the paper's studies.
@@ -63,6 +66,27 @@ pub struct SimArgs {
     /// No progress bar and no summary on stdout.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `flock run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario, where to write and what to record, as for `flock sim`.
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// How every process waits for its next message: event, poll or spin-then-block.
+    #[arg(long, default_value = "event")]
+    pub wait: String,
+    /// lockstep (identical to `flock sim`) or realtime (dt of wall clock per round).
+    #[arg(long, default_value = "lockstep")]
+    pub pace: String,
+    /// Lock-step: the world checks a silent sensor's process after this long (ms).
+    #[arg(long, default_value_t = 1000)]
+    pub deadline_ms: u64,
+    /// The run's id in every service and shared-memory file name (default: made from the
+    /// launcher's process id and the time); 1–32 characters of a-z, 0-9 and -.
+    #[arg(long)]
+    pub run_id: Option<String>,
 }
 
 /// `flock validate`.

@@ -1,15 +1,19 @@
 //! `flock`: the user's entry point. `flock sim` runs a scenario in process, `flock validate`
-//! checks a scenario file, `flock study narrow-gap` reproduces the paper's section 5.1.
+//! checks a scenario file, `flock run` runs it with one process per sensor, `flock study narrow-gap` reproduces the paper's section 5.1.
 
 mod cli;
 mod commands;
 mod study;
+mod supervise;
 
 use clap::Parser;
 use std::process::ExitCode;
 
 /// Exit status for bad input (a scenario that does not load or validate).
 const EXIT_BAD_INPUT: u8 = 2;
+
+/// Exit status of a multi-process run that completed although sensors died.
+const EXIT_SENSORS_DIED: u8 = 3;
 
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
@@ -22,6 +26,7 @@ fn main() -> ExitCode {
         .init();
     let result = match args.command {
         cli::Command::Sim(a) => commands::sim::run(a),
+        cli::Command::Run(a) => commands::run::run(a),
         cli::Command::Validate(a) => commands::validate::run(a),
         cli::Command::Study(cli::StudyCommand::NarrowGap(a)) => study::narrow_gap::run(a),
     };
@@ -31,6 +36,8 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             if e.downcast_ref::<flock_world::scenario::ScenarioError>().is_some() {
                 ExitCode::from(EXIT_BAD_INPUT)
+            } else if e.downcast_ref::<commands::run::SensorsDied>().is_some() {
+                ExitCode::from(EXIT_SENSORS_DIED)
             } else {
                 ExitCode::FAILURE
             }

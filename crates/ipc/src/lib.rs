@@ -1,16 +1,31 @@
 //! The iceoryx2 layer of the multi-process runtime: an explicit configuration per run (never a
 //! file found in the current folder), service names under the run's prefix so that runs and
 //! parallel tests never cross-talk, and ports that carry [`flock_proto::Envelope`]s encoded by
-//! [`flock_proto::codec`].
-//!
-//! The world and sensor process binaries that use this layer are not built yet.
+//! [`flock_proto::codec`] or, where the shape is fixed, `#[repr(C)]` samples; wake-ups over event
+//! services, named wait strategies, and liveness checks. The world process (`world/`) and the
+//! sensor process (`agents/`) are built on it.
 
 pub mod cleanup;
 pub mod config;
-pub mod envelope_port;
+pub mod control_port;
+pub mod limits;
+pub mod liveness;
+pub mod message_port;
 pub mod names;
+pub mod process;
+pub mod wait;
+pub mod wake;
 
 pub use cleanup::remove_run_files;
 pub use config::{run_config, RunId, RunIdError};
-pub use envelope_port::{EnvelopePublisher, EnvelopeSubscriber, PortError, PortLimits};
+pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
+pub use limits::{beacon_limits, observation_limits};
+pub use liveness::{agent_node_name, alive_node_names, process_alive, WORLD_NODE_NAME};
+pub use message_port::{
+    EnvelopePublisher, EnvelopeSubscriber, MessagePublisher, MessageSubscriber, ObservationPublisher,
+    ObservationSubscriber, PortError, PortLimits,
+};
 pub use names::ServiceNames;
+pub use process::{init_logging, RunArgs};
+pub use wait::{Step, WaitStrategy};
+pub use wake::{EventLimits, WakeListener, WakeNotifier};

@@ -29,6 +29,16 @@ impl ServiceNames {
         self.name("control", id)
     }
 
+    /// The event with which the world wakes every sensor when a tick's observations are out.
+    pub fn tick_event(&self) -> String {
+        format!("flock/{}/tick", self.run.as_str())
+    }
+
+    /// The event with which each sensor wakes the world when its control is out (id = sensor).
+    pub fn done_event(&self) -> String {
+        format!("flock/{}/done", self.run.as_str())
+    }
+
     /// Where sensor `id` publishes its beacons and protocol messages (its radio neighbours
     /// subscribe).
     pub fn beacon(&self, id: AgentId) -> String {

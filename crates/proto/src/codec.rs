@@ -18,7 +18,7 @@ pub const WIRE_VERSION: u8 = 2;
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
 /// id, group, u, desired distance, active range, the round's traffic); the in-process runtime
 /// counts the same.
-pub const CONTROL_WIRE_BYTES: usize = 64;
+pub const CONTROL_WIRE_BYTES: usize = 48 + 8 * crate::traffic::MessageKind::ALL.len();
 
 /// The types that travel through [`encode`] and [`decode`].
 pub trait WireMessage: Serialize + DeserializeOwned + sealed::Sealed {}

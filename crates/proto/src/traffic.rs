@@ -78,6 +78,12 @@ impl TrafficTally {
         self.bytes[kind.index()]
     }
 
+    /// Counts `messages` messages of `kind` of `bytes` bytes in all.
+    pub fn record_many(&mut self, kind: MessageKind, messages: u64, bytes: u64) {
+        self.messages[kind.index()] += messages;
+        self.bytes[kind.index()] += bytes;
+    }
+
     /// Adds everything `other` counted.
     pub fn add(&mut self, other: &TrafficTally) {
         for k in 0..MessageKind::ALL.len() {

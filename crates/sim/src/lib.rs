@@ -17,4 +17,4 @@ pub use events::{Event, EventKind};
 pub use rounds::{Death, RoundError, Rounds};
 pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;
-pub use summary::{DeathRecord, RunSummary, SummaryBuilder};
+pub use summary::{DeathRecord, MultiProcessReport, RunSummary, SummaryBuilder};

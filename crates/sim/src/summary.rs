@@ -51,6 +51,24 @@ pub struct RunSummary {
     pub ticks_per_second: f64,
     /// Sensors the runtime declared dead, in order.
     pub deaths: Vec<DeathRecord>,
+    /// How the multi-process runtime ran (absent in process).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub multi_process: Option<MultiProcessReport>,
+}
+
+/// What only a multi-process run has: its options and its waiting.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MultiProcessReport {
+    /// Wait strategy (`event`, `poll`, `spin-then-block`).
+    pub wait: String,
+    /// `lockstep` or `realtime`.
+    pub pace: String,
+    /// From the world's start to the greeting of the last sensor (s).
+    pub startup_seconds: f64,
+    /// Controls that missed their tick's deadline, over all sensors.
+    pub deadline_misses_total: u64,
+    /// Deadline misses per sensor (only sensors that missed one).
+    pub deadline_misses: BTreeMap<String, u64>,
 }
 
 /// A sensor declared dead.
@@ -141,6 +159,7 @@ impl SummaryBuilder {
             agent_steps_per_second: if timing.stepping_seconds > 0.0 { rounds / timing.stepping_seconds } else { 0.0 },
             ticks_per_second: if timing.wall_seconds > 0.0 { ticks / timing.wall_seconds } else { 0.0 },
             deaths: Vec::new(),
+            multi_process: None,
         }
     }
 }

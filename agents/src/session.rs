@@ -1,0 +1,150 @@
+//! One sensor process from greeting to the last tick.
+
+use crate::neighbour_ports::NeighbourPorts;
+use crate::AgentArgs;
+use anyhow::Context;
+use flock_ipc::{
+    agent_node_name, observation_limits, process_alive, run_config, ControlPublisher, ControlSample, EnvelopePublisher,
+    EventLimits, ObservationSubscriber, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
+};
+use flock_proto::{MessageKind, Observation, SensorAgent, TrafficTally};
+use iceoryx2::prelude::*;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How often a waiting sensor checks that the world and the launcher are still there, and
+/// repeats its greeting before the first observation.
+const CHECK_EVERY: Duration = Duration::from_millis(50);
+
+/// How a session ended without error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// The scenario's last tick was answered.
+    Finished,
+    /// The world or the launcher disappeared.
+    WorldGone,
+}
+
+/// The ports of the process.
+struct Ports {
+    node: Node<ipc::Service>,
+    observation: ObservationSubscriber,
+    control: ControlPublisher,
+    beacon: EnvelopePublisher,
+    tick: Option<WakeListener>,
+    done: Option<WakeNotifier>,
+}
+
+/// Runs the sensor until the end of the scenario.
+pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
+    let scenario = flock_world::scenario::load(&args.run.scenario, &args.run.overrides)?;
+    let n = scenario.sensors.count;
+    anyhow::ensure!((args.id as usize) < n, "--id {} is not a sensor of a scenario with {n} sensors", args.id);
+    let run = args.run.run_id()?;
+    let names = ServiceNames::new(run.clone());
+    let wait = args.run.wait;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new(&agent_node_name(args.id)).map_err(|e| anyhow::anyhow!("node name: {e:?}"))?)
+        .config(&run_config(&run))
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| anyhow::anyhow!("creating the node: {e:?}"))?;
+    let mut ports = Ports {
+        observation: ObservationSubscriber::create(&node, &names.observation(args.id), &observation_limits())?,
+        control: ControlPublisher::create(&node, &names.control(args.id))?,
+        beacon: EnvelopePublisher::create(&node, &names.beacon(args.id), &flock_ipc::beacon_limits(n))?,
+        tick: if wait.notifies() {
+            Some(WakeListener::create(&node, &names.tick_event(), &EventLimits::tick(n))?)
+        } else {
+            None
+        },
+        done: if wait.notifies() {
+            Some(WakeNotifier::create(&node, &names.done_event(), &EventLimits::done(n))?)
+        } else {
+            None
+        },
+        node,
+    };
+    let record = match &args.ports_record {
+        Some(path) => Some(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?),
+        None => None,
+    };
+    let mut neighbours = NeighbourPorts::new(names, n, record);
+    let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
+    let last_tick = scenario.steps();
+    let parent = std::os::unix::process::parent_id();
+    let gone = || std::os::unix::process::parent_id() != parent || args.world_pid.is_some_and(|p| !process_alive(p));
+    let (mut inbox, mut outbox) = (Vec::new(), Vec::new());
+    let mut greeting = true;
+    tracing::info!(id = args.id, sensors = n, wait = wait.name(), "sensor ready");
+    loop {
+        let Some(obs) = next_observation(&mut ports, wait, args.id, &mut greeting, &gone)? else {
+            neighbours.flush()?;
+            return Ok(Ending::WorldGone);
+        };
+        inbox.clear();
+        neighbours.collect(obs.tick, &mut inbox)?;
+        outbox.clear();
+        let control = agent.step(&obs, &inbox, &mut outbox);
+        neighbours.apply(&ports.node, obs.tick, agent.listening())?;
+        let mut sent = TrafficTally::default();
+        for envelope in &outbox {
+            let bytes = ports.beacon.send(envelope)?;
+            sent.record(envelope.kind(), bytes);
+        }
+        ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent))?;
+        if let Some(done) = &ports.done {
+            done.notify(args.id as usize)?;
+        }
+        if obs.tick >= last_tick {
+            neighbours.flush()?;
+            tracing::info!(
+                id = args.id,
+                beacons = agent.traffic().sent(MessageKind::Beacon),
+                open_ports = neighbours.open_count(),
+                decode_errors = neighbours.decode_errors(),
+                "last tick answered"
+            );
+            return Ok(Ending::Finished);
+        }
+    }
+}
+
+/// Waits for the next observation (the newest, if several are waiting). Before the first one
+/// it repeats its greeting every [`CHECK_EVERY`], so the world learns that this sensor's ports
+/// are open whenever it starts listening. `None` when the world or the launcher is gone.
+fn next_observation(
+    ports: &mut Ports,
+    wait: WaitStrategy,
+    id: u32,
+    greeting: &mut bool,
+    gone: &dyn Fn() -> bool,
+) -> anyhow::Result<Option<Observation>> {
+    let started = Instant::now();
+    let mut checked = started - CHECK_EVERY;
+    loop {
+        let mut newest = None;
+        while let Some((obs, _)) = ports.observation.receive()? {
+            newest = Some(obs);
+        }
+        if let Some(obs) = newest {
+            *greeting = false;
+            return Ok(Some(obs));
+        }
+        if checked.elapsed() >= CHECK_EVERY {
+            if gone() {
+                return Ok(None);
+            }
+            if *greeting {
+                ports.control.send(ControlSample::hello(id))?;
+            }
+            checked = Instant::now();
+        }
+        match (wait.next_step(started), &ports.tick) {
+            (Step::Block, Some(listener)) => {
+                listener.wait(CHECK_EVERY, |_| {})?;
+            }
+            _ => std::thread::yield_now(),
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! Who is still alive: the nodes of a run as iceoryx2 sees them, and a process by its id.
+
+use crate::config::{run_config, RunId};
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+
+/// The node name of sensor `id`'s process.
+pub fn agent_node_name(id: u32) -> String {
+    format!("agent-{id}")
+}
+
+/// The node name of the world process.
+pub const WORLD_NODE_NAME: &str = "world";
+
+/// The names of the nodes of run `run` whose processes are alive. Nodes of dead processes have
+/// their stale resources removed on the way (so killed sensors' shared memory is reclaimed
+/// during the run); returns how many were removed.
+pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), String> {
+    let config = run_config(run);
+    let mut alive = Vec::new();
+    let mut dead = Vec::new();
+    Node::<ipc::Service>::list(&config, |state| {
+        match state {
+            NodeState::Alive(view) => {
+                if let Some(details) = view.details().as_ref() {
+                    alive.push(details.name().as_str().to_string());
+                }
+            }
+            NodeState::Dead(view) => dead.push(view),
+            NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| format!("listing the nodes of run {}: {e:?}", run.as_str()))?;
+    let removed = dead.into_iter().filter(|view| view.clone().try_remove_stale_resources().is_ok()).count();
+    Ok((alive, removed))
+}
+
+/// Whether process `pid` is alive (exists and is not a zombie), from `/proc`.
+pub fn process_alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the command name, which is in parentheses and may contain spaces.
+        Ok(stat) => stat.rsplit_once(')').is_some_and(|(_, rest)| !rest.trim_start().starts_with(['Z', 'X'])),
+        Err(_) => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn this_process_is_alive_and_a_reaped_child_is_not() {
+        assert!(process_alive(std::process::id()));
+        let mut child = std::process::Command::new("true").spawn().expect("spawn true");
+        let pid = child.id();
+        child.wait().expect("wait");
+        assert!(!process_alive(pid));
+    }
+}

@@ -1,0 +1,185 @@
+//! Ports that carry variable-size messages (envelopes, observations) over iceoryx2
+//! publish-subscribe services of bytes, one sample per message, encoded by
+//! [`flock_proto::codec`]. Malformed samples are counted and dropped.
+
+use flock_proto::codec::{self, WireMessage};
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use std::marker::PhantomData;
+
+/// The limits of one service. Every process that opens the service must use the same values
+/// as its creator, so they are fixed here rather than chosen at each call site.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PortLimits {
+    /// Publishers on the service.
+    pub max_publishers: usize,
+    /// Subscribers on the service.
+    pub max_subscribers: usize,
+    /// Nodes that may open the service.
+    pub max_nodes: usize,
+    /// Samples a subscriber buffers before the oldest is dropped.
+    pub buffer: usize,
+}
+
+/// Why a port could not be made or used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PortError {
+    /// The service name is not valid for iceoryx2.
+    #[error("service name `{name}`: {message}")]
+    Name {
+        /// The name.
+        name: String,
+        /// iceoryx2's reason.
+        message: String,
+    },
+    /// The service could not be opened or created (for instance other limits than its
+    /// creator's).
+    #[error("service `{name}`: {message}")]
+    Service {
+        /// The name.
+        name: String,
+        /// iceoryx2's reason.
+        message: String,
+    },
+    /// A publisher or subscriber could not be created.
+    #[error("port on `{name}`: {message}")]
+    Port {
+        /// The service.
+        name: String,
+        /// iceoryx2's reason.
+        message: String,
+    },
+    /// Sending or receiving failed.
+    #[error("transfer on `{name}`: {message}")]
+    Transfer {
+        /// The service.
+        name: String,
+        /// iceoryx2's reason.
+        message: String,
+    },
+}
+
+type Factory = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [u8], ()>;
+
+/// `name` as an iceoryx2 service name.
+pub(crate) fn service_name(name: &str) -> Result<ServiceName, PortError> {
+    ServiceName::new(name).map_err(|e| PortError::Name { name: name.to_string(), message: format!("{e:?}") })
+}
+
+/// A [`PortError::Service`] for `name`.
+pub(crate) fn service_error(name: &str, e: impl std::fmt::Debug) -> PortError {
+    PortError::Service { name: name.to_string(), message: format!("{e:?}") }
+}
+
+/// A [`PortError::Port`] for `name`.
+pub(crate) fn port_error(name: &str, e: impl std::fmt::Debug) -> PortError {
+    PortError::Port { name: name.to_string(), message: format!("{e:?}") }
+}
+
+/// A [`PortError::Transfer`] for `name`.
+pub(crate) fn transfer_error(name: &str, e: impl std::fmt::Debug) -> PortError {
+    PortError::Transfer { name: name.to_string(), message: format!("{e:?}") }
+}
+
+fn open(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Factory, PortError> {
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<[u8]>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .max_nodes(limits.max_nodes)
+        .subscriber_max_buffer_size(limits.buffer)
+        .history_size(0)
+        .open_or_create()
+        .map_err(|e| service_error(name, e))
+}
+
+/// Sends messages of type `T` on one service.
+#[derive(Debug)]
+pub struct MessagePublisher<T: WireMessage> {
+    name: String,
+    publisher: Publisher<ipc::Service, [u8], ()>,
+    buffer: Vec<u8>,
+    kind: PhantomData<fn(&T)>,
+}
+
+/// Sends envelopes (beacons, protocol messages).
+pub type EnvelopePublisher = MessagePublisher<flock_proto::Envelope>;
+
+/// Sends observations.
+pub type ObservationPublisher = MessagePublisher<flock_proto::Observation>;
+
+impl<T: WireMessage> MessagePublisher<T> {
+    /// A publisher on service `name`, created with `limits` if it does not exist yet.
+    pub fn create(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Self, PortError> {
+        let publisher = open(node, name, limits)?
+            .publisher_builder()
+            .initial_max_slice_len(256)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| port_error(name, e))?;
+        Ok(Self { name: name.to_string(), publisher, buffer: Vec::with_capacity(256), kind: PhantomData })
+    }
+
+    /// Sends `message` to every current subscriber; returns its size on the wire.
+    pub fn send(&mut self, message: &T) -> Result<usize, PortError> {
+        self.buffer.clear();
+        codec::encode(message, &mut self.buffer);
+        let sample = self.publisher.loan_slice_uninit(self.buffer.len()).map_err(|e| transfer_error(&self.name, e))?;
+        sample.write_from_slice(&self.buffer).send().map_err(|e| transfer_error(&self.name, e))?;
+        Ok(self.buffer.len())
+    }
+}
+
+/// Receives messages of type `T` from one service.
+#[derive(Debug)]
+pub struct MessageSubscriber<T: WireMessage> {
+    name: String,
+    subscriber: Subscriber<ipc::Service, [u8], ()>,
+    decode_errors: u64,
+    kind: PhantomData<fn() -> T>,
+}
+
+/// Receives envelopes.
+pub type EnvelopeSubscriber = MessageSubscriber<flock_proto::Envelope>;
+
+/// Receives observations.
+pub type ObservationSubscriber = MessageSubscriber<flock_proto::Observation>;
+
+impl<T: WireMessage> MessageSubscriber<T> {
+    /// A subscriber on service `name`, created with `limits` if it does not exist yet.
+    pub fn create(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Self, PortError> {
+        let subscriber = open(node, name, limits)?.subscriber_builder().create().map_err(|e| port_error(name, e))?;
+        Ok(Self { name: name.to_string(), subscriber, decode_errors: 0, kind: PhantomData })
+    }
+
+    /// The next message received, with its size on the wire, or `None` if nothing is waiting.
+    /// Samples that do not decode are counted ([`MessageSubscriber::decode_errors`]) and
+    /// skipped.
+    pub fn receive(&mut self) -> Result<Option<(T, usize)>, PortError> {
+        loop {
+            let sample = self.subscriber.receive().map_err(|e| transfer_error(&self.name, e))?;
+            let Some(sample) = sample else { return Ok(None) };
+            match codec::decode::<T>(sample.payload()) {
+                Ok(message) => return Ok(Some((message, sample.payload().len()))),
+                Err(_) => self.decode_errors += 1,
+            }
+        }
+    }
+
+    /// Appends every message received since the last call to `out`, in arrival order; returns
+    /// how many.
+    pub fn receive_all(&mut self, out: &mut Vec<T>) -> Result<usize, PortError> {
+        let mut received = 0;
+        while let Some((message, _)) = self.receive()? {
+            out.push(message);
+            received += 1;
+        }
+        Ok(received)
+    }
+
+    /// Samples dropped because they did not decode.
+    pub fn decode_errors(&self) -> u64 {
+        self.decode_errors
+    }
+}

@@ -1,0 +1,46 @@
+//! What every process of a multi-process run is told on its command line, and its logging.
+
+use crate::config::{RunId, RunIdError};
+use crate::wait::WaitStrategy;
+use std::path::PathBuf;
+
+/// The arguments the world and every sensor process share.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// The run's id: the prefix of every service and file of the run.
+    #[arg(long)]
+    pub run: String,
+    /// Scenario file (TOML); each process loads it with the same overrides.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Override a field by its dotted path; repeatable (as for `flock sim`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// How to wait for messages: event, poll or spin-then-block.
+    #[arg(long, default_value = "event", value_parser = parse_wait)]
+    pub wait: WaitStrategy,
+}
+
+impl RunArgs {
+    /// The checked run id.
+    pub fn run_id(&self) -> Result<RunId, RunIdError> {
+        RunId::new(&self.run)
+    }
+}
+
+fn parse_wait(name: &str) -> Result<WaitStrategy, String> {
+    WaitStrategy::parse(name).ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
+}
+
+/// Logs `tracing` events to stderr (the launcher sends it to the process's log file); the
+/// level comes from `RUST_LOG`, `info` by default.
+pub fn init_logging() {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .with_ansi(false)
+        .init();
+}

@@ -1,0 +1,97 @@
+//! Wake-ups over iceoryx2 event services: the world wakes every sensor once per tick (one
+//! notification reaches every listener), each sensor wakes the world when its control is sent
+//! (the event id names the sensor).
+
+use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use std::time::Duration;
+
+/// The shape of an event service; every process opening it must use the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EventLimits {
+    /// Notifiers.
+    pub max_notifiers: usize,
+    /// Listeners.
+    pub max_listeners: usize,
+    /// Nodes.
+    pub max_nodes: usize,
+    /// Largest event id.
+    pub max_event_id: usize,
+}
+
+impl EventLimits {
+    /// The world's tick event of a run of `n` sensors: one notifier, `n` listeners.
+    pub fn tick(n: usize) -> Self {
+        Self { max_notifiers: 1, max_listeners: n.max(1), max_nodes: n + 1, max_event_id: 1 }
+    }
+
+    /// The sensors' done event of a run of `n` sensors: `n` notifiers, one listener, one id per
+    /// sensor.
+    pub fn done(n: usize) -> Self {
+        Self { max_notifiers: n.max(1), max_listeners: 1, max_nodes: n + 1, max_event_id: n.max(1) }
+    }
+}
+
+type Factory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
+fn open(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Factory, PortError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(limits.max_notifiers)
+        .max_listeners(limits.max_listeners)
+        .max_nodes(limits.max_nodes)
+        .event_id_max_value(limits.max_event_id)
+        .open_or_create()
+        .map_err(|e| service_error(name, e))
+}
+
+/// Sends wake-ups.
+#[derive(Debug)]
+pub struct WakeNotifier {
+    name: String,
+    notifier: Notifier<ipc::Service>,
+}
+
+impl WakeNotifier {
+    /// A notifier on event service `name`.
+    pub fn create(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Self, PortError> {
+        let notifier = open(node, name, limits)?.notifier_builder().create().map_err(|e| port_error(name, e))?;
+        Ok(Self { name: name.to_string(), notifier })
+    }
+
+    /// Wakes every listener with event `id`.
+    pub fn notify(&self, id: usize) -> Result<(), PortError> {
+        self.notifier
+            .notify_with_custom_event_id(EventId::new(id))
+            .map(|_| ())
+            .map_err(|e| transfer_error(&self.name, e))
+    }
+}
+
+/// Receives wake-ups.
+#[derive(Debug)]
+pub struct WakeListener {
+    name: String,
+    listener: Listener<ipc::Service>,
+}
+
+impl WakeListener {
+    /// A listener on event service `name`.
+    pub fn create(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Self, PortError> {
+        let listener = open(node, name, limits)?.listener_builder().create().map_err(|e| port_error(name, e))?;
+        Ok(Self { name: name.to_string(), listener })
+    }
+
+    /// Blocks up to `timeout` for wake-ups; calls `woken(id)` for each id that fired (pending
+    /// ones included) and returns how many fired.
+    pub fn wait(&self, timeout: Duration, mut woken: impl FnMut(usize)) -> Result<u64, PortError> {
+        self.listener.timed_wait(|a| woken(a.id.as_value()), timeout).map_err(|e| transfer_error(&self.name, e))
+    }
+
+    /// Takes pending wake-ups without blocking.
+    pub fn drain(&self, mut woken: impl FnMut(usize)) -> Result<u64, PortError> {
+        self.listener.try_wait(|a| woken(a.id.as_value())).map_err(|e| transfer_error(&self.name, e))
+    }
+}

@@ -1,0 +1,224 @@
+//! Supervising the processes of a multi-process run: spawn the world and the sensors with
+//! their logs in `logs/`, watch them, forward Ctrl-C and SIGTERM, and report any process that
+//! dies unexpectedly with its id and the tail of its log.
+
+use nix::sys::signal::{kill, Signal};
+use nix::unistd::Pid;
+use std::path::{Path, PathBuf};
+use std::process::{ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+use tokio::process::{Child, Command};
+use tokio::sync::mpsc;
+
+/// How long sensors may take to finish after the world has written its outputs.
+const FINISH_GRACE: Duration = Duration::from_secs(10);
+
+/// How long processes get between SIGTERM and SIGKILL.
+const TERM_GRACE: Duration = Duration::from_secs(2);
+
+/// How long sensors get to notice by themselves that the world died.
+const ORPHAN_GRACE: Duration = Duration::from_secs(1);
+
+/// Lines of a log shown when its process dies.
+const TAIL_LINES: usize = 15;
+
+/// One process of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The world.
+    World,
+    /// Sensor `id`.
+    Agent(u32),
+}
+
+impl std::fmt::Display for Role {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Role::World => write!(f, "the world"),
+            Role::Agent(id) => write!(f, "sensor {id}"),
+        }
+    }
+}
+
+/// A process to start.
+#[derive(Debug, Clone)]
+pub struct Spawn {
+    /// Its role.
+    pub role: Role,
+    /// Program.
+    pub program: PathBuf,
+    /// Arguments.
+    pub args: Vec<String>,
+    /// Its log file (stdout and stderr).
+    pub log: PathBuf,
+}
+
+/// A process that ended before it should have.
+#[derive(Debug, Clone)]
+pub struct Failure {
+    /// Its role.
+    pub role: Role,
+    /// How it ended.
+    pub status: String,
+    /// The last lines of its log.
+    pub tail: String,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "{} died ({}); last lines of its log:", self.role, self.status)?;
+        for line in self.tail.lines() {
+            writeln!(f, "    {line}")?;
+        }
+        Ok(())
+    }
+}
+
+/// How the run's processes ended.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// The world finished its run and wrote its outputs.
+    pub world_finished: bool,
+    /// Processes that died unexpectedly, in the order noticed.
+    pub failures: Vec<Failure>,
+    /// Ctrl-C or SIGTERM reached the launcher.
+    pub interrupted: bool,
+    /// After the world died: how long the last sensor took to exit by itself, if all did
+    /// within [`ORPHAN_GRACE`].
+    pub orphans_exited_within: Option<Duration>,
+    /// Processes that had to be killed at the end.
+    pub killed: usize,
+}
+
+/// The world's pid is needed by the sensors, so the world is spawned first.
+pub struct Supervisor {
+    children: Vec<(Role, u32)>,
+    exits: mpsc::UnboundedReceiver<(Role, std::io::Result<ExitStatus>, PathBuf)>,
+    sender: mpsc::UnboundedSender<(Role, std::io::Result<ExitStatus>, PathBuf)>,
+    running: usize,
+}
+
+impl Supervisor {
+    /// Nothing started yet.
+    pub fn new() -> Self {
+        let (sender, exits) = mpsc::unbounded_channel();
+        Self { children: Vec::new(), exits, sender, running: 0 }
+    }
+
+    /// Starts `spawn`; returns its pid.
+    pub fn start(&mut self, spawn: &Spawn) -> anyhow::Result<u32> {
+        let log =
+            std::fs::File::create(&spawn.log).map_err(|e| anyhow::anyhow!("creating {}: {e}", spawn.log.display()))?;
+        let err = log.try_clone().map_err(|e| anyhow::anyhow!("{}: {e}", spawn.log.display()))?;
+        let child: Child = Command::new(&spawn.program)
+            .args(&spawn.args)
+            .stdin(Stdio::null())
+            .stdout(log)
+            .stderr(err)
+            .kill_on_drop(true)
+            .spawn()
+            .map_err(|e| anyhow::anyhow!("starting {} ({}): {e}", spawn.role, spawn.program.display()))?;
+        let pid = child.id().unwrap_or(0);
+        self.children.push((spawn.role, pid));
+        self.running += 1;
+        let (sender, role, log) = (self.sender.clone(), spawn.role, spawn.log.clone());
+        tokio::spawn(async move {
+            let mut child = child;
+            let status = child.wait().await;
+            let _ = sender.send((role, status, log));
+        });
+        Ok(pid)
+    }
+
+    fn signal_all(&self, signal: Signal) {
+        for &(_, pid) in &self.children {
+            if pid > 0 && flock_ipc::process_alive(pid) {
+                let _ = kill(Pid::from_raw(pid as i32), signal);
+            }
+        }
+    }
+
+    /// Waits until every process has ended, reacting to deaths and signals.
+    pub async fn supervise(mut self) -> anyhow::Result<Outcome> {
+        let mut outcome = Outcome::default();
+        let mut interrupt = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+        let mut terminate = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+        let mut world_running = true;
+        let mut give_up_at: Option<(Instant, &'static str)> = None;
+        let mut world_died_at: Option<Instant> = None;
+        while self.running > 0 {
+            let timeout =
+                give_up_at.map_or(Duration::from_secs(3600), |(at, _)| at.saturating_duration_since(Instant::now()));
+            tokio::select! {
+                exit = self.exits.recv() => {
+                    let Some((role, status, log)) = exit else { break };
+                    self.running -= 1;
+                    let status = status.map_err(|e| anyhow::anyhow!("waiting for {role}: {e}"))?;
+                    match role {
+                        Role::World => {
+                            world_running = false;
+                            if status.success() {
+                                outcome.world_finished = true;
+                                give_up_at = Some((Instant::now() + FINISH_GRACE, "finish"));
+                            } else if !outcome.interrupted {
+                                outcome.failures.push(failure(role, status, &log));
+                                world_died_at = Some(Instant::now());
+                                give_up_at = Some((Instant::now() + ORPHAN_GRACE, "notice the world's death"));
+                            }
+                        }
+                        Role::Agent(_) => {
+                            // A sensor exits 0 after the last tick, and non-zero once the
+                            // world is gone; anything else while the world runs is a death.
+                            if !status.success() && world_running && !outcome.interrupted {
+                                let f = failure(role, status, &log);
+                                eprintln!("flock run: {f}");
+                                outcome.failures.push(f);
+                            }
+                        }
+                    }
+                    if self.running == 0 {
+                        if let Some(died) = world_died_at {
+                            outcome.orphans_exited_within = Some(died.elapsed());
+                        }
+                    }
+                }
+                _ = interrupt.recv() => {
+                    outcome.interrupted = true;
+                    self.signal_all(Signal::SIGTERM);
+                    give_up_at = Some((Instant::now() + TERM_GRACE, "stop after SIGTERM"));
+                }
+                _ = terminate.recv() => {
+                    outcome.interrupted = true;
+                    self.signal_all(Signal::SIGTERM);
+                    give_up_at = Some((Instant::now() + TERM_GRACE, "stop after SIGTERM"));
+                }
+                _ = tokio::time::sleep(timeout) => {
+                    if let Some((_, what)) = give_up_at.take() {
+                        let left = self.children.iter().filter(|(_, pid)| flock_ipc::process_alive(*pid)).count();
+                        eprintln!("flock run: {left} processes did not {what} in time; killing them");
+                        outcome.killed += left;
+                        self.signal_all(Signal::SIGKILL);
+                    }
+                }
+            }
+        }
+        Ok(outcome)
+    }
+}
+
+fn failure(role: Role, status: ExitStatus, log: &Path) -> Failure {
+    use std::os::unix::process::ExitStatusExt;
+    let status = match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exit status {code}"),
+        (None, Some(signal)) => format!("killed by signal {signal}"),
+        (None, None) => "unknown status".to_string(),
+    };
+    Failure { role, status, tail: tail(log, TAIL_LINES) }
+}
+
+/// The last `lines` lines of the file at `path` (empty if it cannot be read).
+pub fn tail(path: &Path, lines: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let all: Vec<&str> = text.lines().collect();
+    all[all.len().saturating_sub(lines)..].join("\n")
+}

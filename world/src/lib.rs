@@ -1,0 +1,77 @@
+//! The world process (`flock-world`): owns the [`flock_world::World`], publishes each live
+//! sensor's observation on that sensor's own service, waits for the controls of the round,
+//! integrates, and records the run exactly as `flock sim` does (the same run loop,
+//! [`flock_sim::run_rounds`], over [`runtime::MultiProcessRuntime`]).
+
+mod pace;
+pub mod runtime;
+
+use anyhow::Context;
+use clap::Parser;
+pub use pace::Pace;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Command line of `flock-world`.
+#[derive(Debug, Parser)]
+#[command(name = "flock-world", about = "The world of a multi-process flock run (started by `flock run`).")]
+pub struct WorldArgs {
+    /// What the whole run shares.
+    #[command(flatten)]
+    pub run: flock_ipc::RunArgs,
+    /// The run directory (it exists and holds scenario.toml); outputs are written here.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// lockstep (every round waits for every live sensor) or realtime (dt of wall clock per
+    /// round; late sensors keep their newest control and count a deadline miss).
+    #[arg(long, default_value = "lockstep", value_parser = Pace::parse)]
+    pub pace: Pace,
+    /// Lock-step: after this long without a sensor's control the world checks whether its
+    /// process is alive (ms).
+    #[arg(long, default_value_t = 1000)]
+    pub deadline_ms: u64,
+    /// Lock-step: a sensor whose process is alive but that misses this many deadlines in a row
+    /// is declared dead.
+    #[arg(long, default_value_t = 5)]
+    pub missed_deadlines: u32,
+    /// How long to wait for every sensor's greeting before giving up (s).
+    #[arg(long, default_value_t = 120)]
+    pub startup_timeout_s: u64,
+}
+
+/// Runs the world process; the exit status says how it ended.
+pub fn main() -> ExitCode {
+    let args = WorldArgs::parse();
+    flock_ipc::init_logging();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            eprintln!("flock-world: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &WorldArgs) -> anyhow::Result<()> {
+    let scenario = flock_world::scenario::load(&args.run.scenario, &args.run.overrides)?;
+    let initial = flock_world::initial::initial_states(&scenario)?;
+    let options = runtime::Options {
+        wait: args.run.wait,
+        pace: args.pace,
+        deadline: Duration::from_millis(args.deadline_ms.max(1)),
+        missed_deadlines: args.missed_deadlines.max(1),
+    };
+    let mut runtime = runtime::MultiProcessRuntime::new(&args.run.run_id()?, &scenario, &initial, options)?;
+    tracing::info!(sensors = initial.len(), wait = args.run.wait.name(), pace = args.pace.name(), "world ready");
+    runtime.await_greetings(Duration::from_secs(args.startup_timeout_s))?;
+    tracing::info!(seconds = runtime.startup_seconds(), "every sensor greeted; run starts");
+    let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario)
+        .with_context(|| format!("opening outputs in {}", args.out.display()))?;
+    let mut summary = flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?;
+    summary.multi_process = Some(runtime.report());
+    recorder.finish(&summary).with_context(|| format!("writing outputs in {}", args.out.display()))?;
+    tracing::info!(ticks_per_second = summary.ticks_per_second, deaths = summary.deaths.len(), "run finished");
+    Ok(())
+}

@@ -1,0 +1,368 @@
+//! [`MultiProcessRuntime`]: the world's side of the lock-step rounds over iceoryx2. Each round
+//! it publishes every live sensor's observation on that sensor's service, wakes the sensors,
+//! and collects one control per live sensor; a sensor whose process is gone, or that misses
+//! too many deadlines, is declared dead.
+
+use crate::pace::Pace;
+use flock_ipc::{
+    agent_node_name, alive_node_names, observation_limits, run_config, ControlSubscriber, EventLimits,
+    ObservationPublisher, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
+    WORLD_NODE_NAME,
+};
+use flock_proto::{codec, AgentId, Control, MessageKind, TrafficTally};
+use flock_sim::{Death, MultiProcessReport, RoundError, Rounds};
+use flock_world::initial::InitialState;
+use flock_world::scenario::Scenario;
+use flock_world::World;
+use iceoryx2::prelude::*;
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+/// How the world waits and when it gives up on a sensor.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Wait strategy (shared with the sensors).
+    pub wait: WaitStrategy,
+    /// Lock-step or real time.
+    pub pace: Pace,
+    /// Lock-step: silence after which a sensor's process is checked.
+    pub deadline: Duration,
+    /// Lock-step: deadlines in a row an alive but silent sensor may miss.
+    pub missed_deadlines: u32,
+}
+
+/// Longest single block on the done event, so deadlines are checked on time.
+const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
+
+/// The world process's runtime.
+pub struct MultiProcessRuntime {
+    run: RunId,
+    options: Options,
+    world: World,
+    /// Kept alive for as long as the ports (they belong to it).
+    _node: Node<ipc::Service>,
+    observations: Vec<ObservationPublisher>,
+    controls_in: Vec<ControlSubscriber>,
+    tick_event: Option<WakeNotifier>,
+    done_event: Option<WakeListener>,
+    controls: Vec<Control>,
+    applied: Vec<(AgentId, Control)>,
+    traffic: Vec<TrafficTally>,
+    answered: Vec<bool>,
+    missing: Vec<AgentId>,
+    woken: Vec<AgentId>,
+    silent_deadlines: Vec<u32>,
+    late_ticks: Vec<u32>,
+    deadline_misses: Vec<u64>,
+    deaths: Vec<Death>,
+    created: Instant,
+    startup: Duration,
+    clock: Option<Instant>,
+}
+
+fn round_error(e: impl std::fmt::Display) -> RoundError {
+    RoundError(e.to_string())
+}
+
+impl MultiProcessRuntime {
+    /// The world of `scenario` in the given initial states, with every port of the world side
+    /// of run `run` open.
+    pub fn new(run: &RunId, scenario: &Scenario, initial: &[InitialState], options: Options) -> anyhow::Result<Self> {
+        let n = initial.len();
+        let names = ServiceNames::new(run.clone());
+        let node = NodeBuilder::new()
+            .name(&NodeName::new(WORLD_NODE_NAME).map_err(|e| anyhow::anyhow!("node name: {e:?}"))?)
+            .config(&run_config(run))
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow::anyhow!("creating the world's node: {e:?}"))?;
+        let mut observations = Vec::with_capacity(n);
+        let mut controls_in = Vec::with_capacity(n);
+        for id in 0..n as AgentId {
+            observations.push(ObservationPublisher::create(&node, &names.observation(id), &observation_limits())?);
+            controls_in.push(ControlSubscriber::create(&node, &names.control(id))?);
+        }
+        let (tick_event, done_event) = if options.wait.notifies() {
+            (
+                Some(WakeNotifier::create(&node, &names.tick_event(), &EventLimits::tick(n))?),
+                Some(WakeListener::create(&node, &names.done_event(), &EventLimits::done(n))?),
+            )
+        } else {
+            (None, None)
+        };
+        Ok(Self {
+            run: run.clone(),
+            options,
+            world: World::new(scenario.world_config(), initial),
+            _node: node,
+            observations,
+            controls_in,
+            tick_event,
+            done_event,
+            controls: vec![Control::default(); n],
+            applied: Vec::with_capacity(n),
+            traffic: vec![TrafficTally::default(); n],
+            answered: vec![false; n],
+            missing: Vec::with_capacity(n),
+            woken: Vec::new(),
+            silent_deadlines: vec![0; n],
+            late_ticks: vec![0; n],
+            deadline_misses: vec![0; n],
+            deaths: Vec::new(),
+            created: Instant::now(),
+            startup: Duration::ZERO,
+            clock: None,
+        })
+    }
+
+    /// Waits until every sensor has greeted (its ports are open), at most `timeout`; the error
+    /// names the sensors still silent.
+    pub fn await_greetings(&mut self, timeout: Duration) -> anyhow::Result<()> {
+        let n = self.controls_in.len();
+        let mut greeted = vec![false; n];
+        let mut left = n;
+        let until = Instant::now() + timeout;
+        while left > 0 {
+            for (id, port) in self.controls_in.iter().enumerate() {
+                while let Some(sample) = port.receive()? {
+                    if sample.tick == HELLO_TICK && !greeted[id] {
+                        greeted[id] = true;
+                        left -= 1;
+                    }
+                }
+            }
+            if Instant::now() >= until {
+                let silent: Vec<usize> = (0..n).filter(|&i| !greeted[i]).take(20).collect();
+                anyhow::bail!("{left} of {n} sensors did not greet within {timeout:?} (first: {silent:?})");
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        self.startup = self.created.elapsed();
+        Ok(())
+    }
+
+    /// Seconds from the creation of the world's ports to the last greeting.
+    pub fn startup_seconds(&self) -> f64 {
+        self.startup.as_secs_f64()
+    }
+
+    /// The multi-process part of the summary.
+    pub fn report(&self) -> MultiProcessReport {
+        let deadline_misses: BTreeMap<String, u64> = self
+            .deadline_misses
+            .iter()
+            .enumerate()
+            .filter(|(_, &m)| m > 0)
+            .map(|(id, &m)| (id.to_string(), m))
+            .collect();
+        MultiProcessReport {
+            wait: self.options.wait.name().to_string(),
+            pace: self.options.pace.name().to_string(),
+            startup_seconds: self.startup.as_secs_f64(),
+            deadline_misses_total: self.deadline_misses.iter().sum(),
+            deadline_misses,
+        }
+    }
+
+    fn publish_observations(&mut self) -> Result<(), RoundError> {
+        self.missing.clear();
+        for obs in self.world.observations() {
+            let id = obs.id as usize;
+            let bytes = self.observations[id].send(obs).map_err(round_error)?;
+            let tally = &mut self.traffic[id];
+            *tally = TrafficTally::default();
+            tally.record(MessageKind::Observation, bytes);
+            self.answered[id] = false;
+            self.missing.push(obs.id);
+        }
+        if let Some(event) = &self.tick_event {
+            event.notify(0).map_err(round_error)?;
+        }
+        Ok(())
+    }
+
+    /// Takes what sensor `id` sent: the control of `tick` counts; a late one (real time) only
+    /// replaces its newest control; greetings are skipped.
+    fn take_controls(&mut self, id: AgentId, tick: u64) -> Result<(), RoundError> {
+        let i = id as usize;
+        while let Some(sample) = self.controls_in[i].receive().map_err(round_error)? {
+            if sample.tick == HELLO_TICK || sample.tick > tick {
+                continue;
+            }
+            self.controls[i] = sample.control();
+            if sample.tick == tick && !self.answered[i] {
+                self.answered[i] = true;
+                self.silent_deadlines[i] = 0;
+                self.late_ticks[i] = 0;
+                self.traffic[i].add(&sample.sent());
+                self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
+            }
+        }
+        Ok(())
+    }
+
+    fn poll(&mut self, ids: Option<&[AgentId]>, tick: u64) -> Result<(), RoundError> {
+        match ids {
+            Some(ids) => {
+                for &id in ids {
+                    if (id as usize) < self.answered.len() && !self.answered[id as usize] {
+                        self.take_controls(id, tick)?;
+                    }
+                }
+            }
+            None => {
+                for k in 0..self.missing.len() {
+                    self.take_controls(self.missing[k], tick)?;
+                }
+            }
+        }
+        let answered = &self.answered;
+        self.missing.retain(|&id| !answered[id as usize]);
+        Ok(())
+    }
+
+    /// Blocks on the done event (or yields), noting which sensors woke the world.
+    fn pause(&mut self, since: Instant, until: Instant) -> Result<bool, RoundError> {
+        match (self.options.wait.next_step(since), &self.done_event) {
+            (Step::Block, Some(listener)) => {
+                let left = until.saturating_duration_since(Instant::now()).min(BLOCK_AT_MOST);
+                let woken = &mut self.woken;
+                woken.clear();
+                listener.wait(left, |id| woken.push(id as AgentId)).map_err(round_error)?;
+                Ok(true)
+            }
+            _ => {
+                std::thread::yield_now();
+                Ok(false)
+            }
+        }
+    }
+
+    fn wait_lockstep(&mut self, tick: u64) -> Result<(), RoundError> {
+        let started = Instant::now();
+        let mut deadline = started + self.options.deadline;
+        self.poll(None, tick)?;
+        while !self.missing.is_empty() {
+            if Instant::now() >= deadline {
+                self.poll(None, tick)?;
+                self.check_silent()?;
+                deadline = Instant::now() + self.options.deadline;
+                continue;
+            }
+            if self.pause(started, deadline)? {
+                let woken = std::mem::take(&mut self.woken);
+                self.poll(Some(&woken), tick)?;
+                self.woken = woken;
+            } else {
+                self.poll(None, tick)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn wait_realtime(&mut self, tick: u64) -> Result<(), RoundError> {
+        let dt = Duration::from_secs_f64(self.world.config().dt);
+        let clock = *self.clock.get_or_insert_with(Instant::now);
+        let due = clock + dt * (tick as u32 + 1);
+        let started = Instant::now();
+        self.poll(None, tick)?;
+        while !self.missing.is_empty() && Instant::now() < due {
+            if self.pause(started, due)? {
+                let woken = std::mem::take(&mut self.woken);
+                self.poll(Some(&woken), tick)?;
+                self.woken = woken;
+            } else {
+                self.poll(None, tick)?;
+            }
+        }
+        if let Some(left) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(left);
+        }
+        let ticks_per_deadline = (self.options.deadline.as_secs_f64() / self.world.config().dt).max(1.0) as u32;
+        let mut check = false;
+        for k in 0..self.missing.len() {
+            let i = self.missing[k] as usize;
+            self.deadline_misses[i] += 1;
+            self.late_ticks[i] += 1;
+            check |= self.late_ticks[i] >= ticks_per_deadline;
+        }
+        if check {
+            self.check_silent()?;
+            for k in 0..self.missing.len() {
+                self.late_ticks[self.missing[k] as usize] = 0;
+            }
+        }
+        Ok(())
+    }
+
+    /// A deadline passed with sensors still silent: those whose process is gone die now, the
+    /// others after `missed_deadlines` deadlines in a row.
+    fn check_silent(&mut self) -> Result<(), RoundError> {
+        let (alive, reclaimed) = alive_node_names(&self.run).map_err(RoundError)?;
+        if reclaimed > 0 {
+            tracing::info!(reclaimed, "removed the resources of dead processes");
+        }
+        for k in 0..self.missing.len() {
+            let id = self.missing[k];
+            let i = id as usize;
+            let name = agent_node_name(id);
+            if !alive.contains(&name) {
+                self.declare_dead(id, "process gone".to_string());
+                continue;
+            }
+            self.silent_deadlines[i] += 1;
+            tracing::warn!(sensor = id, missed = self.silent_deadlines[i], "sensor missed its deadline");
+            if self.silent_deadlines[i] >= self.options.missed_deadlines {
+                self.declare_dead(id, format!("missed {} deadlines in a row", self.options.missed_deadlines));
+            }
+        }
+        let world = &self.world;
+        self.missing.retain(|&id| world.is_live(id));
+        Ok(())
+    }
+
+    fn declare_dead(&mut self, id: AgentId, reason: String) {
+        if self.world.mark_dead(id) {
+            tracing::warn!(sensor = id, reason = %reason, "sensor declared dead");
+            self.traffic[id as usize] = TrafficTally::default();
+            self.deaths.push(Death { sensor: id, reason });
+        }
+    }
+}
+
+impl Rounds for MultiProcessRuntime {
+    fn sense_and_decide(&mut self) -> Result<(), RoundError> {
+        let tick = self.world.tick();
+        self.publish_observations()?;
+        match self.options.pace {
+            Pace::Lockstep => self.wait_lockstep(tick)?,
+            Pace::Realtime => self.wait_realtime(tick)?,
+        }
+        self.applied.clear();
+        for obs in self.world.observations() {
+            self.applied.push((obs.id, self.controls[obs.id as usize]));
+        }
+        Ok(())
+    }
+
+    fn integrate(&mut self) -> Result<(), RoundError> {
+        self.world.step(&self.applied);
+        Ok(())
+    }
+
+    fn world(&self) -> &World {
+        &self.world
+    }
+
+    fn controls(&self) -> &[Control] {
+        &self.controls
+    }
+
+    fn round_traffic(&self) -> &[TrafficTally] {
+        &self.traffic
+    }
+
+    fn take_deaths(&mut self, out: &mut Vec<Death>) {
+        out.append(&mut self.deaths);
+    }
+}
