@@ -1,39 +1,14 @@
 //! End-to-end tests of the `flock` binary: validation errors and exit codes, the run
 //! directory of `flock sim`, determinism, and the paper's narrow-gap study.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 use std::process::{Command, Output};
+use support::{workspace, TempDir};
 
 fn flock(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_flock")).args(args).current_dir(workspace()).output().expect("flock runs")
-}
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("launch/ is inside the workspace").to_path_buf()
-}
-
-/// A fresh directory, removed on drop (also when the test fails).
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("flock-cli-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        Self(dir)
-    }
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-    fn arg(&self, name: &str) -> String {
-        self.path(name).display().to_string()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 fn stderr(o: &Output) -> String {
@@ -49,7 +24,7 @@ fn validate_accepts_the_shipped_scenario() {
 
 #[test]
 fn bad_input_exits_with_2_and_names_file_field_and_value() {
-    let tmp = TempDir::new("bad");
+    let tmp = TempDir::new("cli-bad");
     let bad = tmp.path("bad.toml");
     let text = std::fs::read_to_string(workspace().join("scenarios/narrow-gap.toml")).expect("scenario");
     std::fs::write(&bad, text.replace("h_alpha = 0.2", "h_alpha = 1.2")).expect("write");
@@ -72,7 +47,7 @@ fn bad_input_exits_with_2_and_names_file_field_and_value() {
 
 #[test]
 fn sim_writes_a_complete_run_directory() {
-    let tmp = TempDir::new("sim");
+    let tmp = TempDir::new("cli-sim");
     let out = tmp.path("run");
     let o = flock(&["sim", "scenarios/narrow-gap.toml", "--set", "duration=0.2", "--out", &out.display().to_string()]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -128,7 +103,7 @@ fn sim_writes_a_complete_run_directory() {
 
 #[test]
 fn record_every_thins_the_files() {
-    let tmp = TempDir::new("every");
+    let tmp = TempDir::new("cli-every");
     let out = tmp.path("run");
     let o = flock(&[
         "sim",
@@ -153,7 +128,7 @@ fn record_every_thins_the_files() {
 
 #[test]
 fn narrow_gap_study_reproduces_section_5_1() {
-    let tmp = TempDir::new("study");
+    let tmp = TempDir::new("cli-study");
     let out = tmp.path("study");
     let o = flock(&["study", "narrow-gap", "--trials", "10", "--quiet", "--out", &out.display().to_string()]);
     assert!(o.status.success(), "{}", stderr(&o));

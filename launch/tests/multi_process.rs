@@ -1,0 +1,255 @@
+//! End-to-end tests of `flock run` with the real binaries: one process per sensor and a world
+//! process over iceoryx2. Each run has its own run id (service prefix) and directory, a
+//! watchdog, and a guard that kills every process of the run and removes its files, also when
+//! the test fails.
+
+mod support;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::time::Duration;
+use support::{args, files_of, launch, processes_of, wait_for_text, RunGuard, TempDir};
+
+const WATCHDOG: Duration = Duration::from_secs(600);
+
+/// Runs `flock sim` and `flock run` (with `wait`) on the same scenario and overrides.
+fn run_both(tmp: &TempDir, guard: &RunGuard, scenario: &str, sets: &[&str], wait: &str) -> (String, String) {
+    let mut common = args(&[scenario, "--quiet"]);
+    for s in sets {
+        common.extend(args(&["--set", s]));
+    }
+    let sim_dir = tmp.arg(&format!("sim-{wait}"));
+    let run_dir = tmp.arg(&format!("run-{wait}"));
+    let mut sim = args(&["sim", "--out", &sim_dir]);
+    sim.extend(common.iter().cloned());
+    let (status, err) = launch(&sim, tmp.path(&format!("sim-{wait}.err"))).wait(WATCHDOG);
+    assert!(status.success(), "flock sim: {err}");
+    let mut run = args(&["run", "--out", &run_dir, "--run-id", &guard.run, "--wait", wait]);
+    run.extend(common);
+    let (status, err) = launch(&run, tmp.path(&format!("run-{wait}.err"))).wait(WATCHDOG);
+    assert!(status.success(), "flock run: {err}");
+    (sim_dir, run_dir)
+}
+
+fn read(dir: &str, name: &str) -> Vec<u8> {
+    std::fs::read(Path::new(dir).join(name)).unwrap_or_else(|e| panic!("{dir}/{name}: {e}"))
+}
+
+fn assert_same_outputs(sim: &str, run: &str) {
+    for name in ["trajectory.csv", "metrics.csv", "traffic.csv", "events.jsonl"] {
+        let (a, b) = (read(sim, name), read(run, name));
+        assert!(a.len() > 100 || name == "events.jsonl", "{name} is too short to compare");
+        assert!(a == b, "{name} differs between flock sim and flock run");
+    }
+    let summary: serde_json::Value = serde_json::from_slice(&read(run, "summary.json")).expect("summary");
+    assert_eq!(summary["runtime"], "multi-process");
+    assert!(summary["ticks_per_second"].as_f64().is_some_and(|t| t > 0.0));
+    assert!(summary["multi_process"]["cpu_seconds_all_processes"].as_f64().is_some_and(|t| t > 0.0));
+}
+
+fn assert_nothing_left(guard: &RunGuard) {
+    let left = processes_of(&guard.run);
+    assert!(left.is_empty(), "processes left behind: {left:?}");
+    let files = files_of(&guard.run);
+    assert!(files.is_empty(), "files left behind: {files:?}");
+}
+
+#[test]
+fn the_narrow_gap_runs_byte_identical_to_flock_sim() {
+    let tmp = TempDir::new("mp-gap");
+    let guard = RunGuard::new("gap");
+    let (sim, run) = run_both(&tmp, &guard, "scenarios/narrow-gap.toml", &[], "event");
+    assert_same_outputs(&sim, &run);
+    assert_nothing_left(&guard);
+    let logs = Path::new(&run).join("logs");
+    assert!(logs.join("world.log").is_file() && logs.join("agent-49.log").is_file(), "a log per process");
+}
+
+#[test]
+fn free_space_runs_byte_identical_with_every_wait_strategy() {
+    let tmp = TempDir::new("mp-free");
+    for wait in ["event", "poll", "spin-then-block"] {
+        let guard = RunGuard::new(&format!("free-{wait}"));
+        let sets = ["sensors.count=30", "duration=0.4"];
+        let (sim, run) = run_both(&tmp, &guard, "scenarios/free-space.toml", &sets, wait);
+        assert_same_outputs(&sim, &run);
+        let summary: serde_json::Value = serde_json::from_slice(&read(&run, "summary.json")).expect("summary");
+        assert_eq!(summary["multi_process"]["wait"], wait);
+        assert_nothing_left(&guard);
+    }
+}
+
+/// `(tick, id) → (x, y)` from a trajectory.
+fn positions(dir: &str) -> BTreeMap<(u64, u32), (f64, f64)> {
+    let text = String::from_utf8(read(dir, "trajectory.csv")).expect("utf-8");
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let c: Vec<&str> = line.split(',').collect();
+            let num = |k: usize| c[k].parse::<f64>().expect("number");
+            ((c[0].parse().expect("tick"), c[2].parse().expect("id")), (num(3), num(4)))
+        })
+        .collect()
+}
+
+/// Every `(tick, change, sender)` line of sensor `id`'s own record of its beacon ports.
+fn port_record(run: &str, id: u32) -> Vec<(u64, String, u32)> {
+    let path = Path::new(run).join("logs").join(format!("agent-{id}.ports.csv"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .map(|line| {
+            let c: Vec<&str> = line.split(',').collect();
+            (c[0].parse().expect("tick"), c[1].to_string(), c[2].parse().expect("sender"))
+        })
+        .collect()
+}
+
+#[test]
+fn sensors_open_beacon_ports_only_of_sensors_within_radio_range() {
+    let tmp = TempDir::new("mp-ports");
+    let guard = RunGuard::new("ports");
+    let sets = ["sensors.count=40", "duration=1.0"];
+    let (_, run) = run_both(&tmp, &guard, "scenarios/free-space.toml", &sets, "event");
+    let scenario = flock_world::scenario::load(&Path::new(&run).join("scenario.toml"), &[]).expect("scenario");
+    let range = scenario.radio_range();
+    let q = positions(&run);
+    let (mut opened, mut most_open) = (0, 0);
+    for id in 0..40u32 {
+        let mut open = BTreeSet::new();
+        for (tick, change, sender) in port_record(&run, id) {
+            assert_ne!(sender, id, "a sensor never subscribes to itself");
+            if change == "open" {
+                let (a, b) = (q[&(tick, id)], q[&(tick, sender)]);
+                let d = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+                assert!(d <= range + 1e-9, "sensor {id} opened {sender} at tick {tick} at distance {d} > {range}");
+                assert!(open.insert(sender), "sensor {id} opened {sender} twice");
+                opened += 1;
+            } else {
+                assert_eq!(change, "close");
+                assert!(open.remove(&sender), "sensor {id} closed {sender}, which was not open");
+            }
+            most_open = most_open.max(open.len());
+        }
+    }
+    assert!(opened >= 40, "every sensor heard someone ({opened} ports opened)");
+    assert!(most_open < 39, "no sensor listened to everyone at once (at most {most_open} open)");
+}
+
+/// The pid of sensor `id`'s process of run `run`.
+fn agent_pid(run: &str, id: u32) -> u32 {
+    let id = id.to_string();
+    let found = processes_of(run)
+        .into_iter()
+        .find(|(_, a)| a[0].ends_with("flock-agent") && a.windows(2).any(|w| w[0] == "--id" && w[1] == id));
+    found.map(|(pid, _)| pid).unwrap_or_else(|| panic!("sensor {id} of run {run} is not running"))
+}
+
+fn world_pid(run: &str) -> u32 {
+    let found = processes_of(run).into_iter().find(|(_, a)| a[0].ends_with("flock-world"));
+    found.map(|(pid, _)| pid).expect("the world is running")
+}
+
+fn sigkill(pid: u32) {
+    nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid as i32), nix::sys::signal::Signal::SIGKILL).expect("kill");
+}
+
+#[test]
+fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
+    let tmp = TempDir::new("mp-kill");
+    let guard = RunGuard::new("kill");
+    let dir = tmp.arg("run");
+    let run = args(&[
+        "run",
+        "scenarios/free-space.toml",
+        "--quiet",
+        "--out",
+        &dir,
+        "--run-id",
+        &guard.run,
+        "--set",
+        "sensors.count=20",
+        "--set",
+        "duration=8",
+        "--deadline-ms",
+        "200",
+    ]);
+    let launched = launch(&run, tmp.path("run.err"));
+    let world_log = Path::new(&dir).join("logs/world.log");
+    wait_for_text(&world_log, "run starts", WATCHDOG);
+    std::thread::sleep(Duration::from_millis(300));
+    let victim = 7;
+    sigkill(agent_pid(&guard.run, victim));
+    let (status, err) = launched.wait(WATCHDOG);
+    assert_eq!(status.code(), Some(3), "completed with a death: {err}");
+    assert!(err.contains("sensor 7 died (killed by signal 9)"), "the launcher reports the death: {err}");
+    assert_nothing_left(&guard);
+
+    let events = String::from_utf8(read(&dir, "events.jsonl")).expect("utf-8");
+    let death: serde_json::Value = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("json"))
+        .find(|e| e["event"] == "sensor-died")
+        .expect("a sensor-died event");
+    assert_eq!(death["sensor"], victim);
+    assert_eq!(death["reason"], "process gone", "noticed at the first deadline after the kill");
+    let died_at = death["tick"].as_u64().expect("tick");
+    let log = std::fs::read_to_string(&world_log).expect("world log");
+    assert!(!log.contains("sensor missed its deadline"), "no deadline was missed before the death was seen: {log}");
+
+    let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");
+    assert_eq!(summary["deaths"][0]["sensor"], victim);
+    assert_eq!(summary["steps"], 4000, "the run went to its end");
+
+    let text = String::from_utf8(read(&dir, "trajectory.csv")).expect("utf-8");
+    let speed = |tick: u64| {
+        let row = text.lines().find(|l| l.starts_with(&format!("{tick},")) && l.split(',').nth(2) == Some("7"));
+        let c: Vec<f64> = row.expect("row").split(',').skip(5).take(2).map(|x| x.parse().expect("number")).collect();
+        c[0].hypot(c[1])
+    };
+    let (at_death, at_end) = (speed(died_at), speed(4000));
+    assert!(at_end < 0.01 * at_death.max(1.0), "the body brakes: speed {at_death} at death, {at_end} at the end");
+
+    let linger = 50;
+    for id in (0..20u32).filter(|&i| i != victim) {
+        let mut open = false;
+        for (tick, change, sender) in port_record(&dir, id).into_iter().filter(|r| r.2 == victim) {
+            assert!(change == "close" || tick <= died_at, "sensor {id} opened the dead sensor at tick {tick}");
+            open = change == "open";
+            if change == "close" && tick > died_at {
+                assert!(tick <= died_at + linger + 2, "sensor {id} closed the dead sensor late, at tick {tick}");
+            }
+            let _ = sender;
+        }
+        assert!(!open, "sensor {id} still listened to the dead sensor at the end");
+    }
+}
+
+#[test]
+fn killing_the_world_makes_every_sensor_exit_within_a_second() {
+    let tmp = TempDir::new("mp-world");
+    let guard = RunGuard::new("world");
+    let dir = tmp.arg("run");
+    let run = args(&[
+        "run",
+        "scenarios/free-space.toml",
+        "--quiet",
+        "--out",
+        &dir,
+        "--run-id",
+        &guard.run,
+        "--set",
+        "sensors.count=20",
+        "--set",
+        "duration=8",
+    ]);
+    let launched = launch(&run, tmp.path("run.err"));
+    wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
+    std::thread::sleep(Duration::from_millis(200));
+    sigkill(world_pid(&guard.run));
+    let (status, err) = launched.wait(WATCHDOG);
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("the world died (killed by signal 9)"), "{err}");
+    assert!(err.contains("every sensor exited by itself"), "no sensor had to be killed: {err}");
+    assert!(!Path::new(&dir).join("summary.json").exists(), "no summary for an incomplete run");
+    assert_nothing_left(&guard);
+}
