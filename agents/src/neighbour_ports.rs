@@ -17,6 +17,8 @@ pub struct NeighbourPorts {
     early: Vec<Envelope>,
     record: Option<std::io::BufWriter<std::fs::File>>,
     decode_errors: u64,
+    opened: u64,
+    opening: std::time::Duration,
 }
 
 impl NeighbourPorts {
@@ -29,29 +31,41 @@ impl NeighbourPorts {
             early: Vec::new(),
             record: record.map(std::io::BufWriter::new),
             decode_errors: 0,
+            opened: 0,
+            opening: std::time::Duration::ZERO,
         }
     }
 
-    /// Appends to `inbox` every envelope received that was sent before round `tick`; keeps the
-    /// others (from neighbours already in round `tick`) for the next rounds.
-    pub fn collect(&mut self, tick: u64, inbox: &mut Vec<Envelope>) -> Result<(), PortError> {
+    /// Appends to `inbox` what the senders in `radio` sent from round `oldest` to round
+    /// `tick − 1`; keeps what they sent in round `tick` or later (neighbours already a round
+    /// ahead) for the next rounds, and drops older envelopes. Lingering ports (senders out of
+    /// radio range) are not read: nothing from them counts, and their services overwrite the
+    /// oldest sample when the small buffer is full.
+    pub fn collect(
+        &mut self,
+        tick: u64,
+        oldest: u64,
+        radio: &[AgentId],
+        inbox: &mut Vec<Envelope>,
+    ) -> Result<(), PortError> {
         let mut kept = 0;
         for i in 0..self.early.len() {
             let envelope = self.early[i];
-            if envelope.sent_round() < tick {
-                inbox.push(envelope);
-            } else {
+            if envelope.sent_round() >= tick {
                 self.early[kept] = envelope;
                 kept += 1;
+            } else if envelope.sent_round() >= oldest {
+                inbox.push(envelope);
             }
         }
         self.early.truncate(kept);
-        for port in self.ports.values_mut() {
+        for sender in radio {
+            let Some(port) = self.ports.get_mut(sender) else { continue };
             while let Some((envelope, _)) = port.receive()? {
-                if envelope.sent_round() < tick {
-                    inbox.push(envelope);
-                } else {
+                if envelope.sent_round() >= tick {
                     self.early.push(envelope);
+                } else if envelope.sent_round() >= oldest {
+                    inbox.push(envelope);
                 }
             }
         }
@@ -67,8 +81,11 @@ impl NeighbourPorts {
             self.note(tick, "close", sender);
         }
         for &sender in listening.opened() {
+            let started = std::time::Instant::now();
             let port = EnvelopeSubscriber::create(node, &self.names.beacon(sender), &beacon_limits(self.sensors))?;
             self.ports.insert(sender, port);
+            self.opening += started.elapsed();
+            self.opened += 1;
             self.note(tick, "open", sender);
         }
         Ok(())
@@ -79,6 +96,11 @@ impl NeighbourPorts {
             // The record is a diagnostic; a full disk must not stop the sensor.
             let _ = writeln!(record, "{tick},{change},{sender}");
         }
+    }
+
+    /// Subscriptions opened so far, and the time spent opening them.
+    pub fn opened(&self) -> (u64, std::time::Duration) {
+        (self.opened, self.opening)
     }
 
     /// Subscriptions open now.

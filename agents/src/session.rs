@@ -5,7 +5,7 @@ use crate::AgentArgs;
 use anyhow::Context;
 use flock_ipc::{
     agent_node_name, observation_limits, process_alive, run_config, ControlPublisher, ControlSample, EnvelopePublisher,
-    EventLimits, ObservationSubscriber, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
+    EventLimits, ObservationSubscriber, Pace, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
 };
 use flock_proto::{MessageKind, Observation, SensorAgent, TrafficTally};
 use iceoryx2::prelude::*;
@@ -83,7 +83,13 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
             return Ok(Ending::WorldGone);
         };
         inbox.clear();
-        neighbours.collect(obs.tick, &mut inbox)?;
+        // Lock-step: exactly the previous round, as the in-process bus delivers. Real time:
+        // anything older than this round (the sensor keeps the newest per neighbour).
+        let oldest = match args.run.pace {
+            Pace::Lockstep => obs.tick.saturating_sub(1),
+            Pace::Realtime => 0,
+        };
+        neighbours.collect(obs.tick, oldest, &obs.radio, &mut inbox)?;
         outbox.clear();
         let control = agent.step(&obs, &inbox, &mut outbox);
         neighbours.apply(&ports.node, obs.tick, agent.listening())?;
@@ -102,6 +108,8 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
                 id = args.id,
                 beacons = agent.traffic().sent(MessageKind::Beacon),
                 open_ports = neighbours.open_count(),
+                ports_opened = neighbours.opened().0,
+                opening_ms = neighbours.opened().1.as_secs_f64() * 1e3,
                 decode_errors = neighbours.decode_errors(),
                 "last tick answered"
             );
@@ -121,7 +129,8 @@ fn next_observation(
     gone: &dyn Fn() -> bool,
 ) -> anyhow::Result<Option<Observation>> {
     let started = Instant::now();
-    let mut checked = started - CHECK_EVERY;
+    // Greet at once; otherwise look around only after a while without news.
+    let mut checked = if *greeting { started - CHECK_EVERY } else { started };
     loop {
         let mut newest = None;
         while let Some((obs, _)) = ports.observation.receive()? {

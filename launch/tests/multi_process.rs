@@ -209,7 +209,7 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let (at_death, at_end) = (speed(died_at), speed(4000));
     assert!(at_end < 0.01 * at_death.max(1.0), "the body brakes: speed {at_death} at death, {at_end} at the end");
 
-    let linger = 50;
+    let linger = 250;
     for id in (0..20u32).filter(|&i| i != victim) {
         let mut open = false;
         for (tick, change, sender) in port_record(&dir, id).into_iter().filter(|r| r.2 == victim) {

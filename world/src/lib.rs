@@ -3,12 +3,10 @@
 //! integrates, and records the run exactly as `flock sim` does (the same run loop,
 //! [`flock_sim::run_rounds`], over [`runtime::MultiProcessRuntime`]).
 
-mod pace;
 pub mod runtime;
 
 use anyhow::Context;
 use clap::Parser;
-pub use pace::Pace;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -23,10 +21,6 @@ pub struct WorldArgs {
     /// The run directory (it exists and holds scenario.toml); outputs are written here.
     #[arg(long)]
     pub out: PathBuf,
-    /// lockstep (every round waits for every live sensor) or realtime (dt of wall clock per
-    /// round; late sensors keep their newest control and count a deadline miss).
-    #[arg(long, default_value = "lockstep", value_parser = Pace::parse)]
-    pub pace: Pace,
     /// Lock-step: after this long without a sensor's control the world checks whether its
     /// process is alive (ms).
     #[arg(long, default_value_t = 1000)]
@@ -59,12 +53,12 @@ fn run(args: &WorldArgs) -> anyhow::Result<()> {
     let initial = flock_world::initial::initial_states(&scenario)?;
     let options = runtime::Options {
         wait: args.run.wait,
-        pace: args.pace,
+        pace: args.run.pace,
         deadline: Duration::from_millis(args.deadline_ms.max(1)),
         missed_deadlines: args.missed_deadlines.max(1),
     };
     let mut runtime = runtime::MultiProcessRuntime::new(&args.run.run_id()?, &scenario, &initial, options)?;
-    tracing::info!(sensors = initial.len(), wait = args.run.wait.name(), pace = args.pace.name(), "world ready");
+    tracing::info!(sensors = initial.len(), wait = args.run.wait.name(), pace = args.run.pace.name(), "world ready");
     runtime.await_greetings(Duration::from_secs(args.startup_timeout_s))?;
     tracing::info!(seconds = runtime.startup_seconds(), "every sensor greeted; run starts");
     let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario)

@@ -3,10 +3,9 @@
 //! and collects one control per live sensor; a sensor whose process is gone, or that misses
 //! too many deadlines, is declared dead.
 
-use crate::pace::Pace;
 use flock_ipc::{
     agent_node_name, alive_node_names, observation_limits, run_config, ControlSubscriber, EventLimits,
-    ObservationPublisher, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
+    ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
     WORLD_NODE_NAME,
 };
 use flock_proto::{codec, AgentId, Control, MessageKind, TrafficTally};

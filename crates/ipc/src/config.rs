@@ -31,6 +31,9 @@ impl RunId {
     }
 }
 
+/// iceoryx2's folder of node and service entries for every run (in memory).
+pub const ROOT_PATH: &str = "/dev/shm/flock-iceoryx2/";
+
 /// The configuration every process of run `run` uses.
 ///
 /// - Files and shared memory carry the prefix `flock_<run>_`, so two runs never see each
@@ -39,12 +42,19 @@ impl RunId {
 ///   start-up of n processes grows with n² (IPC-NOTES.md); the launcher cleans up once.
 /// - A subscriber keeps 4 expired connections instead of 128 (about 39 KB instead of 480 KB of
 ///   private memory per subscriber).
+/// - iceoryx2's own folder (node and service entries, written at every node creation and
+///   service open) is [`ROOT_PATH`] in shared memory, not `/tmp/iceoryx2/` on disk: on ext4
+///   each port a sensor opened cost a file creation and an fsync (a profile of 120 sensors
+///   showed 15 % of all CPU time there).
 pub fn run_config(run: &RunId) -> Config {
     let mut config = Config::default();
     let prefix = format!("flock_{}_", run.as_str());
     // The id's characters are valid in a file name and its length is bounded, so this holds.
     if let Ok(prefix) = FileName::new(prefix.as_bytes()) {
         config.global.prefix = prefix;
+    }
+    if let Ok(root) = Path::new(ROOT_PATH.as_bytes()) {
+        config.global.set_root_path(&root);
     }
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
@@ -72,5 +82,6 @@ mod tests {
         assert!(!config.global.node.cleanup_dead_nodes_on_creation);
         assert!(!config.global.service.cleanup_dead_nodes_on_open);
         assert_eq!(config.defaults.publish_subscribe.subscriber_expired_connection_buffer, 4);
+        assert_eq!(config.global.root_path().to_string(), ROOT_PATH);
     }
 }

@@ -12,6 +12,7 @@ pub mod limits;
 pub mod liveness;
 pub mod message_port;
 pub mod names;
+pub mod pace;
 pub mod process;
 pub mod wait;
 pub mod wake;
@@ -26,6 +27,7 @@ pub use message_port::{
     ObservationSubscriber, PortError, PortLimits,
 };
 pub use names::ServiceNames;
+pub use pace::Pace;
 pub use process::{init_logging, RunArgs};
 pub use wait::{Step, WaitStrategy};
 pub use wake::{EventLimits, WakeListener, WakeNotifier};

@@ -89,6 +89,7 @@ fn open(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Fa
         .max_subscribers(limits.max_subscribers)
         .max_nodes(limits.max_nodes)
         .subscriber_max_buffer_size(limits.buffer)
+        .subscriber_max_borrowed_samples(1)
         .history_size(0)
         .open_or_create()
         .map_err(|e| service_error(name, e))

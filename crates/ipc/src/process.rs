@@ -1,6 +1,7 @@
 //! What every process of a multi-process run is told on its command line, and its logging.
 
 use crate::config::{RunId, RunIdError};
+use crate::pace::Pace;
 use crate::wait::WaitStrategy;
 use std::path::PathBuf;
 
@@ -19,6 +20,10 @@ pub struct RunArgs {
     /// How to wait for messages: event, poll or spin-then-block.
     #[arg(long, default_value = "event", value_parser = parse_wait)]
     pub wait: WaitStrategy,
+    /// lockstep (every round waits for every live sensor) or realtime (dt of wall clock per
+    /// round; late sensors keep their newest control and count a deadline miss).
+    #[arg(long, default_value = "lockstep", value_parser = Pace::parse)]
+    pub pace: Pace,
 }
 
 impl RunArgs {

@@ -48,6 +48,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         sim.scenario.scenario.display().to_string(),
         "--wait".to_string(),
         wait.name().to_string(),
+        "--pace".to_string(),
+        args.pace.clone(),
     ];
     for o in &overrides {
         shared.extend(["--set".to_string(), o.clone()]);
@@ -62,8 +64,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         world_args.extend([
             "--out".to_string(),
             dir.display().to_string(),
-            "--pace".to_string(),
-            args.pace.clone(),
             "--deadline-ms".to_string(),
             args.deadline_ms.to_string(),
         ]);

@@ -230,9 +230,9 @@ pub mod defaults {
     pub fn beacon_timeout_rounds() -> u64 {
         3
     }
-    /// Fifty rounds (0.1 s at the default dt).
+    /// 250 rounds (0.5 s at the default dt).
     pub fn port_linger_rounds() -> u64 {
-        50
+        250
     }
     /// Predict neighbour positions.
     pub fn extrapolate_beacons() -> bool {
