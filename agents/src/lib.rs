@@ -26,6 +26,10 @@ pub struct AgentArgs {
     /// Record every beacon subscription opened and closed to this CSV file.
     #[arg(long)]
     pub ports_record: Option<std::path::PathBuf>,
+    /// Write this process's figures at the end (peak memory, ports, messages) to this JSON
+    /// file.
+    #[arg(long)]
+    pub stats: Option<std::path::PathBuf>,
 }
 
 /// Runs the sensor process; the exit status says how it ended.

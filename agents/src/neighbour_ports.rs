@@ -11,7 +11,7 @@ use std::io::Write;
 /// Open beacon subscriptions, by sender.
 pub struct NeighbourPorts {
     names: ServiceNames,
-    sensors: usize,
+    listeners: usize,
     ports: BTreeMap<AgentId, EnvelopeSubscriber>,
     /// Envelopes received early (sent in the current round or later), kept for later rounds.
     early: Vec<Envelope>,
@@ -22,11 +22,12 @@ pub struct NeighbourPorts {
 }
 
 impl NeighbourPorts {
-    /// No subscriptions yet; changes are recorded to `record` if given.
-    pub fn new(names: ServiceNames, sensors: usize, record: Option<std::fs::File>) -> Self {
+    /// No subscriptions yet, on beacon services of at most `listeners` subscribers; changes are
+    /// recorded to `record` if given.
+    pub fn new(names: ServiceNames, listeners: usize, record: Option<std::fs::File>) -> Self {
         Self {
             names,
-            sensors,
+            listeners,
             ports: BTreeMap::new(),
             early: Vec::new(),
             record: record.map(std::io::BufWriter::new),
@@ -82,7 +83,16 @@ impl NeighbourPorts {
         }
         for &sender in listening.opened() {
             let started = std::time::Instant::now();
-            let port = EnvelopeSubscriber::create(node, &self.names.beacon(sender), &beacon_limits(self.sensors))?;
+            let name = self.names.beacon(sender);
+            let port = EnvelopeSubscriber::create(node, &name, &beacon_limits(self.listeners)).map_err(|e| {
+                PortError::Port {
+                    name: name.clone(),
+                    message: format!(
+                        "{e} (more than {} sensors may listen to one sensor; raise --max-listeners)",
+                        self.listeners
+                    ),
+                }
+            })?;
             self.ports.insert(sender, port);
             self.opening += started.elapsed();
             self.opened += 1;

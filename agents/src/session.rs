@@ -50,9 +50,17 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
         .create::<ipc::Service>()
         .map_err(|e| anyhow::anyhow!("creating the node: {e:?}"))?;
     let mut ports = Ports {
-        observation: ObservationSubscriber::create(&node, &names.observation(args.id), &observation_limits())?,
+        observation: ObservationSubscriber::create(
+            &node,
+            &names.observation(args.id),
+            &observation_limits(n, scenario.targets.len(), scenario.obstacles.len()),
+        )?,
         control: ControlPublisher::create(&node, &names.control(args.id))?,
-        beacon: EnvelopePublisher::create(&node, &names.beacon(args.id), &flock_ipc::beacon_limits(n))?,
+        beacon: EnvelopePublisher::create(
+            &node,
+            &names.beacon(args.id),
+            &flock_ipc::beacon_limits(args.run.max_listeners),
+        )?,
         tick: if wait.notifies() {
             Some(WakeListener::create(&node, &names.tick_event(), &EventLimits::tick(n))?)
         } else {
@@ -69,7 +77,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
         Some(path) => Some(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?),
         None => None,
     };
-    let mut neighbours = NeighbourPorts::new(names, n, record);
+    let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
     let last_tick = scenario.steps();
     let parent = std::os::unix::process::parent_id();
@@ -104,6 +112,9 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
         }
         if obs.tick >= last_tick {
             neighbours.flush()?;
+            if let Some(path) = &args.stats {
+                write_stats(path, &agent, &neighbours)?;
+            }
             tracing::info!(
                 id = args.id,
                 beacons = agent.traffic().sent(MessageKind::Beacon),
@@ -116,6 +127,26 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
             return Ok(Ending::Finished);
         }
     }
+}
+
+/// Writes the process's figures: peak resident memory (`VmHWM` of /proc/self/status), beacon
+/// subscriptions opened and the time that took, beacons sent, samples that did not decode.
+fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPorts) -> anyhow::Result<()> {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let peak_kb: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let (opened, opening) = ports.opened();
+    let text = format!(
+        "{{\"peak_rss_kb\": {peak_kb}, \"ports_opened\": {opened}, \"opening_ms\": {:.3}, \"beacons_sent\": {}, \"decode_errors\": {}}}\n",
+        opening.as_secs_f64() * 1e3,
+        agent.traffic().sent(MessageKind::Beacon),
+        ports.decode_errors()
+    );
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Waits for the next observation (the newest, if several are waiting). Before the first one

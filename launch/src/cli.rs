@@ -83,6 +83,10 @@ pub struct RunArgs {
     /// Lock-step: the world checks a silent sensor's process after this long (ms).
     #[arg(long, default_value_t = 1000)]
     pub deadline_ms: u64,
+    /// Most sensors that may listen to one sensor's beacons at once (default: derived from the
+    /// densest radio neighbourhood at the start).
+    #[arg(long)]
+    pub max_listeners: Option<usize>,
     /// The run's id in every service and shared-memory file name (default: made from the
     /// launcher's process id and the time); 1–32 characters of a-z, 0-9 and -.
     #[arg(long)]

@@ -56,6 +56,7 @@ fn run(args: &WorldArgs) -> anyhow::Result<()> {
         pace: args.run.pace,
         deadline: Duration::from_millis(args.deadline_ms.max(1)),
         missed_deadlines: args.missed_deadlines.max(1),
+        max_listeners: args.run.max_listeners,
     };
     let mut runtime = runtime::MultiProcessRuntime::new(&args.run.run_id()?, &scenario, &initial, options)?;
     tracing::info!(sensors = initial.len(), wait = args.run.wait.name(), pace = args.run.pace.name(), "world ready");

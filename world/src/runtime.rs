@@ -28,6 +28,8 @@ pub struct Options {
     pub deadline: Duration,
     /// Lock-step: deadlines in a row an alive but silent sensor may miss.
     pub missed_deadlines: u32,
+    /// Subscriber limit of the beacon services (reported only; the sensors use it).
+    pub max_listeners: usize,
 }
 
 /// Longest single block on the done event, so deadlines are checked on time.
@@ -75,10 +77,11 @@ impl MultiProcessRuntime {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| anyhow::anyhow!("creating the world's node: {e:?}"))?;
+        let limits = observation_limits(n, scenario.targets.len(), scenario.obstacles.len());
         let mut observations = Vec::with_capacity(n);
         let mut controls_in = Vec::with_capacity(n);
         for id in 0..n as AgentId {
-            observations.push(ObservationPublisher::create(&node, &names.observation(id), &observation_limits())?);
+            observations.push(ObservationPublisher::create(&node, &names.observation(id), &limits)?);
             controls_in.push(ControlSubscriber::create(&node, &names.control(id))?);
         }
         let (tick_event, done_event) = if options.wait.notifies() {
@@ -157,6 +160,7 @@ impl MultiProcessRuntime {
         MultiProcessReport {
             wait: self.options.wait.name().to_string(),
             pace: self.options.pace.name().to_string(),
+            max_listeners: self.options.max_listeners,
             startup_seconds: self.startup.as_secs_f64(),
             deadline_misses_total: self.deadline_misses.iter().sum(),
             deadline_misses,

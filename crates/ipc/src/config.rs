@@ -59,7 +59,7 @@ pub fn run_config(run: &RunId) -> Config {
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
     config.global.service.cleanup_dead_nodes_on_open = false;
-    config.defaults.publish_subscribe.subscriber_expired_connection_buffer = 4;
+    config.defaults.publish_subscribe.subscriber_expired_connection_buffer = 1;
     config
 }
 
@@ -81,7 +81,7 @@ mod tests {
         assert_eq!(config.global.prefix.as_bytes(), b"flock_abc_");
         assert!(!config.global.node.cleanup_dead_nodes_on_creation);
         assert!(!config.global.service.cleanup_dead_nodes_on_open);
-        assert_eq!(config.defaults.publish_subscribe.subscriber_expired_connection_buffer, 4);
+        assert_eq!(config.defaults.publish_subscribe.subscriber_expired_connection_buffer, 1);
         assert_eq!(config.global.root_path().to_string(), ROOT_PATH);
     }
 }

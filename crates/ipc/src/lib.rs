@@ -20,7 +20,7 @@ pub mod wake;
 pub use cleanup::remove_run_files;
 pub use config::{run_config, RunId, RunIdError};
 pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
-pub use limits::{beacon_limits, observation_limits};
+pub use limits::{beacon_limits, listener_limit, observation_limits};
 pub use liveness::{agent_node_name, alive_node_names, process_alive, WORLD_NODE_NAME};
 pub use message_port::{
     EnvelopePublisher, EnvelopeSubscriber, MessagePublisher, MessageSubscriber, ObservationPublisher,

@@ -3,20 +3,66 @@
 
 use crate::message_port::PortLimits;
 
-/// Most subscribers a sensor's beacon service takes (the sensors listening to it at once).
-pub const MAX_LISTENERS_PER_BEACON: usize = 32;
+/// Largest beacon or protocol message on the wire (a beacon is 93 bytes).
+pub const MAX_ENVELOPE_BYTES: usize = 256;
 
-/// A sensor's observation service: the world publishes, the sensor subscribes. Four samples
-/// buffered (lock-step needs one; under real-time pace the sensor takes the newest).
-pub fn observation_limits() -> PortLimits {
-    PortLimits { max_publishers: 1, max_subscribers: 1, max_nodes: 2, buffer: 4 }
+/// A sensor's observation service in a run of `n` sensors, `targets` targets and `obstacles`
+/// obstacles: the world publishes, the sensor subscribes. Four samples buffered (lock-step
+/// needs one; under real-time pace the sensor takes the newest). The size bound holds every
+/// observation: fixed fields, every target, every obstacle, and a radio list of all others.
+pub fn observation_limits(n: usize, targets: usize, obstacles: usize) -> PortLimits {
+    let max_message_bytes = 128 + 40 * targets + 40 * obstacles + 4 * n;
+    PortLimits { max_publishers: 1, max_subscribers: 1, max_nodes: 2, buffer: 4, max_message_bytes }
 }
 
-/// A sensor's beacon service in a run of `n` sensors: the sensor publishes, up to
-/// `min(n − 1, 32)` neighbours subscribe; two samples buffered (the sensor drains every
-/// round, and a neighbour is at most one round ahead). Every send visits each subscriber slot,
-/// so the limit is kept small: 1.8 µs per send at 32, 3.3 µs at 64 (measured here).
-pub fn beacon_limits(n: usize) -> PortLimits {
-    let subscribers = n.saturating_sub(1).clamp(1, MAX_LISTENERS_PER_BEACON);
-    PortLimits { max_publishers: 1, max_subscribers: subscribers, max_nodes: subscribers + 1, buffer: 2 }
+/// A sensor's beacon service when at most `listeners` sensors listen to one sensor at once:
+/// the sensor publishes, they subscribe; two samples buffered (the sensor drains every round,
+/// and a neighbour is at most one round ahead). Every send visits each subscriber slot, so the
+/// limit is kept near what the run needs ([`listener_limit`]): 1.8 µs per send at 32, 3.3 µs
+/// at 64 (measured here).
+pub fn beacon_limits(listeners: usize) -> PortLimits {
+    let subscribers = listeners.max(1);
+    PortLimits {
+        max_publishers: 1,
+        max_subscribers: subscribers,
+        max_nodes: subscribers + 1,
+        buffer: 2,
+        max_message_bytes: MAX_ENVELOPE_BYTES,
+    }
+}
+
+/// The listener limit of a run of `n` sensors whose densest radio neighbourhood at the start has
+/// `most_neighbours` sensors: three times that plus 16 (flocks compress in gaps, and ports
+/// linger after a neighbour left: 23 listeners of one sensor were seen in the narrow gap,
+/// which starts with at most 7 neighbours), at least 32, at most `n − 1`.
+pub fn listener_limit(n: usize, most_neighbours: usize) -> usize {
+    (3 * most_neighbours + 16).max(32).min(n.saturating_sub(1)).max(1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_listener_limit_follows_the_density_within_bounds() {
+        assert_eq!(listener_limit(120, 6), 34);
+        assert_eq!(listener_limit(120, 2), 32);
+        assert_eq!(listener_limit(10, 6), 9);
+        assert_eq!(listener_limit(500, 60), 196);
+        assert_eq!(beacon_limits(20).max_subscribers, 20);
+    }
+
+    #[test]
+    fn the_observation_bound_holds_the_largest_observation() {
+        use flock_core::obstacle::{Circle, Obstacle};
+        use flock_proto::{codec, Observation, SensedTarget};
+        let (n, targets, obstacles) = (300, 3, 5);
+        let obs = Observation {
+            targets: vec![SensedTarget { id: 1, q: Default::default(), p: Default::default() }; targets],
+            obstacles: vec![Obstacle::Circle(Circle { centre: Default::default(), radius: 1.0 }); obstacles],
+            radio: (0..n as u32 - 1).collect(),
+            ..Observation::default()
+        };
+        assert!(codec::encoded_len(&obs) <= observation_limits(n, targets, obstacles).max_message_bytes);
+    }
 }

@@ -24,6 +24,10 @@ pub struct RunArgs {
     /// round; late sensors keep their newest control and count a deadline miss).
     #[arg(long, default_value = "lockstep", value_parser = Pace::parse)]
     pub pace: Pace,
+    /// Most sensors listening to one sensor's beacons at once (the subscriber limit of every
+    /// beacon service; `flock run` derives it from the initial states).
+    #[arg(long, default_value_t = 32)]
+    pub max_listeners: usize,
 }
 
 impl RunArgs {
@@ -37,15 +41,14 @@ fn parse_wait(name: &str) -> Result<WaitStrategy, String> {
     WaitStrategy::parse(name).ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
 }
 
-/// Logs `tracing` events to stderr (the launcher sends it to the process's log file); the
-/// level comes from `RUST_LOG`, `info` by default.
+/// Logs `tracing` events to stderr (the launcher sends it to the process's log file) at the
+/// level named by `RUST_LOG` (`error`, `warn`, `info`, `debug`, `trace`; `info` otherwise).
+/// A plain level rather than `tracing_subscriber::EnvFilter`: its regular-expression engine
+/// costs every one of hundreds of sensor processes about a megabyte of memory.
 pub fn init_logging() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .with_writer(std::io::stderr)
-        .with_ansi(false)
-        .init();
+    let level = std::env::var("RUST_LOG")
+        .ok()
+        .and_then(|v| v.parse::<tracing_subscriber::filter::LevelFilter>().ok())
+        .unwrap_or(tracing_subscriber::filter::LevelFilter::INFO);
+    tracing_subscriber::fmt().with_max_level(level).with_writer(std::io::stderr).with_ansi(false).init();
 }

@@ -7,7 +7,8 @@ use flock_ipc::{
 use flock_proto::{Beacon, Body, Destination, Envelope};
 use iceoryx2::prelude::*;
 
-const LIMITS: PortLimits = PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8 };
+const LIMITS: PortLimits =
+    PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8, max_message_bytes: 256 };
 
 /// A run no other test or test process uses; its files are removed when it is dropped, also
 /// when the test fails. Declare it before the nodes so that they are dropped first.

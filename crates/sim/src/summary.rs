@@ -63,6 +63,8 @@ pub struct MultiProcessReport {
     pub wait: String,
     /// `lockstep` or `realtime`.
     pub pace: String,
+    /// Subscriber limit of every beacon service.
+    pub max_listeners: usize,
     /// From the world's start to the greeting of the last sensor (s).
     pub startup_seconds: f64,
     /// Controls that missed their tick's deadline, over all sensors.

@@ -4,7 +4,7 @@
 use crate::cli::RunArgs;
 use crate::supervise::{Outcome, Role, Spawn, Supervisor};
 use anyhow::Context;
-use flock_ipc::{remove_run_files, RunId, WaitStrategy};
+use flock_ipc::{listener_limit, remove_run_files, RunId, WaitStrategy};
 use flock_report::create_run_directory;
 use flock_world::scenario::load;
 use std::path::{Path, PathBuf};
@@ -55,6 +55,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         shared.extend(["--set".to_string(), o.clone()]);
     }
     let n = scenario.sensors.count;
+    let listeners = match args.max_listeners {
+        Some(k) => k.max(1),
+        None => listener_limit(n, densest_neighbourhood(&scenario)?),
+    };
+    shared.extend(["--max-listeners".to_string(), listeners.to_string()]);
     tracing::info!(dir = %dir.display(), run = run_id.as_str(), sensors = n, "multi-process run starts");
     let started = Instant::now();
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
@@ -78,6 +83,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 world_pid.to_string(),
                 "--ports-record".to_string(),
                 logs.join(format!("agent-{id}.ports.csv")).display().to_string(),
+                "--stats".to_string(),
+                logs.join(format!("agent-{id}.json")).display().to_string(),
             ]);
             let log = logs.join(format!("agent-{id}.log"));
             supervisor.start(&Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args, log })?;
@@ -88,11 +95,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     tracing::info!(removed, "run files removed");
     let outcome = outcome?;
     let wall = started.elapsed().as_secs_f64();
-    finish(&dir, &outcome, wall, sim.quiet)
+    finish(&dir, &outcome, wall, n, sim.quiet)
 }
 
 /// Reports how the run ended; amends `summary.json` with the CPU the processes used.
-fn finish(dir: &Path, outcome: &Outcome, wall: f64, quiet: bool) -> anyhow::Result<()> {
+fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> anyhow::Result<()> {
     if outcome.interrupted {
         anyhow::bail!("interrupted; every process was stopped; {} is incomplete", dir.display());
     }
@@ -117,6 +124,7 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, quiet: bool) -> anyhow::Resu
         mp.insert("cpu_seconds_all_processes".into(), cpu.into());
         mp.insert("cpu_cores_busy".into(), (cpu / wall.max(1e-9)).into());
         mp.insert("processes_killed_at_end".into(), outcome.killed.into());
+        mp.insert("agents".into(), agent_figures(&dir.join("logs"), n));
     }
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", summary_path.display()))?;
@@ -132,6 +140,36 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, quiet: bool) -> anyhow::Resu
         anyhow::bail!("{} processes did not exit after the run and were killed", outcome.killed);
     }
     Ok(())
+}
+
+/// Peak memory and ports of the sensor processes, from the figures each wrote at its end.
+fn agent_figures(logs: &Path, n: usize) -> serde_json::Value {
+    let mut rss = Vec::new();
+    let (mut opened, mut opening_ms) = (0u64, 0.0);
+    for id in 0..n {
+        let Ok(text) = std::fs::read_to_string(logs.join(format!("agent-{id}.json"))) else { continue };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { continue };
+        rss.push(v["peak_rss_kb"].as_u64().unwrap_or(0));
+        opened += v["ports_opened"].as_u64().unwrap_or(0);
+        opening_ms += v["opening_ms"].as_f64().unwrap_or(0.0);
+    }
+    let reported = rss.len();
+    let max = rss.iter().copied().max().unwrap_or(0);
+    let mean = if reported > 0 { rss.iter().sum::<u64>() as f64 / reported as f64 } else { 0.0 };
+    serde_json::json!({
+        "reported": reported,
+        "peak_rss_kb_max": max,
+        "peak_rss_kb_mean": mean,
+        "ports_opened": opened,
+        "ms_opening_ports": opening_ms,
+    })
+}
+
+/// The largest number of radio neighbours of one sensor at tick 0.
+fn densest_neighbourhood(scenario: &flock_world::scenario::Scenario) -> anyhow::Result<usize> {
+    let initial = flock_world::initial::initial_states(scenario)?;
+    let world = flock_world::World::new(scenario.world_config(), &initial);
+    Ok(world.observations().iter().map(|o| o.radio.len()).max().unwrap_or(0))
 }
 
 /// CPU time (user + system) of every child process that has ended.
