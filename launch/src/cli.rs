@@ -75,11 +75,11 @@ pub struct RunArgs {
     #[command(flatten)]
     pub sim: SimArgs,
     /// How every process waits for its next message: event, poll or spin-then-block.
-    #[arg(long, default_value = "event")]
-    pub wait: String,
+    #[arg(long, default_value = "event", value_parser = parse_wait)]
+    pub wait: flock_ipc::WaitStrategy,
     /// lockstep (identical to `flock sim`) or realtime (dt of wall clock per round).
-    #[arg(long, default_value = "lockstep")]
-    pub pace: String,
+    #[arg(long, default_value = "lockstep", value_parser = flock_ipc::Pace::parse)]
+    pub pace: flock_ipc::Pace,
     /// Lock-step: the world checks a silent sensor's process after this long (ms).
     #[arg(long, default_value_t = 1000)]
     pub deadline_ms: u64,
@@ -91,6 +91,10 @@ pub struct RunArgs {
     /// launcher's process id and the time); 1–32 characters of a-z, 0-9 and -.
     #[arg(long)]
     pub run_id: Option<String>,
+}
+
+fn parse_wait(name: &str) -> Result<flock_ipc::WaitStrategy, String> {
+    flock_ipc::WaitStrategy::parse(name).ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
 }
 
 /// `flock validate`.
@@ -107,6 +111,41 @@ pub enum StudyCommand {
     /// Section 5.1 / Fig. 9: regular vs adaptive flocking through a narrow gap, on the same
     /// random initial states.
     NarrowGap(NarrowGapArgs),
+    /// The runtimes' speed side by side: `flock sim` and `flock run` under each wait strategy
+    /// (and pace) for each number of sensors.
+    Ipc(IpcStudyArgs),
+}
+
+/// `flock study ipc`.
+#[derive(Debug, Args)]
+pub struct IpcStudyArgs {
+    /// Numbers of sensors (the scenario's box is scaled to keep its density).
+    #[arg(long, value_delimiter = ',', default_value = "50,120")]
+    pub sensors: Vec<usize>,
+    /// Wait strategies of `flock run`.
+    #[arg(long, value_delimiter = ',', default_value = "event,poll,spin-then-block")]
+    pub waits: Vec<String>,
+    /// Paces of `flock run` (lockstep, realtime).
+    #[arg(long, value_delimiter = ',', default_value = "lockstep")]
+    pub paces: Vec<String>,
+    /// Runs of each combination.
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    /// Simulated seconds of each run.
+    #[arg(long, default_value_t = 2.0)]
+    pub duration: f64,
+    /// The scenario.
+    #[arg(long, default_value = "scenarios/free-space.toml")]
+    pub scenario: PathBuf,
+    /// Output directory (default: a fresh `runs/ipc-study-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Keep every run's directory (by default only the tables are kept).
+    #[arg(long)]
+    pub keep_runs: bool,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// `flock study narrow-gap`.

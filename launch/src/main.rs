@@ -15,6 +15,9 @@ const EXIT_BAD_INPUT: u8 = 2;
 /// Exit status of a multi-process run that completed although sensors died.
 const EXIT_SENSORS_DIED: u8 = 3;
 
+/// Exit status of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT).
+const EXIT_INTERRUPTED: u8 = 130;
+
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
     tracing_subscriber::fmt()
@@ -29,6 +32,7 @@ fn main() -> ExitCode {
         cli::Command::Run(a) => commands::run::run(a),
         cli::Command::Validate(a) => commands::validate::run(a),
         cli::Command::Study(cli::StudyCommand::NarrowGap(a)) => study::narrow_gap::run(a),
+        cli::Command::Study(cli::StudyCommand::Ipc(a)) => study::ipc::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -38,6 +42,8 @@ fn main() -> ExitCode {
                 ExitCode::from(EXIT_BAD_INPUT)
             } else if e.downcast_ref::<commands::run::SensorsDied>().is_some() {
                 ExitCode::from(EXIT_SENSORS_DIED)
+            } else if e.downcast_ref::<commands::run::Interrupted>().is_some() {
+                ExitCode::from(EXIT_INTERRUPTED)
             } else {
                 ExitCode::FAILURE
             }

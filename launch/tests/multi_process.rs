@@ -253,3 +253,97 @@ fn killing_the_world_makes_every_sensor_exit_within_a_second() {
     assert!(!Path::new(&dir).join("summary.json").exists(), "no summary for an incomplete run");
     assert_nothing_left(&guard);
 }
+
+#[test]
+fn sigterm_to_the_launcher_stops_every_process_and_removes_the_run_files() {
+    let tmp = TempDir::new("mp-term");
+    let guard = RunGuard::new("term");
+    let dir = tmp.arg("run");
+    let run = args(&[
+        "run",
+        "scenarios/free-space.toml",
+        "--quiet",
+        "--out",
+        &dir,
+        "--run-id",
+        &guard.run,
+        "--set",
+        "sensors.count=20",
+        "--set",
+        "duration=30",
+    ]);
+    let launched = launch(&run, tmp.path("run.err"));
+    wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
+    let launcher = launched.child.id() as i32;
+    nix::sys::signal::kill(nix::unistd::Pid::from_raw(launcher), nix::sys::signal::Signal::SIGTERM).expect("kill");
+    let (status, err) = launched.wait(WATCHDOG);
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted") && err.contains("incomplete"), "{err}");
+    assert!(!Path::new(&dir).join("summary.json").exists(), "an interrupted run has no summary");
+    assert_nothing_left(&guard);
+}
+
+#[test]
+fn realtime_pace_runs_on_the_wall_clock_and_counts_deadline_misses() {
+    let tmp = TempDir::new("mp-realtime");
+    let guard = RunGuard::new("realtime");
+    let dir = tmp.arg("run");
+    let run = args(&[
+        "run",
+        "scenarios/free-space.toml",
+        "--quiet",
+        "--out",
+        &dir,
+        "--run-id",
+        &guard.run,
+        "--pace",
+        "realtime",
+        "--set",
+        "sensors.count=10",
+        "--set",
+        "duration=0.5",
+    ]);
+    let (status, err) = launch(&run, tmp.path("run.err")).wait(WATCHDOG);
+    assert!(status.success(), "{err}");
+    let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");
+    assert_eq!(summary["multi_process"]["pace"], "realtime");
+    let misses = summary["multi_process"]["deadline_misses_total"].as_u64().expect("a count");
+    let by_sensor: u64 = summary["multi_process"]["deadline_misses"]
+        .as_object()
+        .expect("per sensor")
+        .values()
+        .map(|v| v.as_u64().expect("count"))
+        .sum();
+    assert_eq!(misses, by_sensor, "the total is the sum over sensors");
+    let wall = summary["wall_seconds"].as_f64().expect("wall");
+    assert!(wall >= 0.5, "251 ticks of 2 ms take at least 0.5 s of wall clock, took {wall}");
+    let rows = String::from_utf8(read(&dir, "trajectory.csv")).expect("utf-8").lines().count();
+    assert_eq!(rows, 1 + 10 * 251, "every tick recorded");
+    assert_nothing_left(&guard);
+}
+
+#[test]
+fn bad_options_fail_before_anything_starts() {
+    let tmp = TempDir::new("mp-bad");
+    let guard = RunGuard::new("bad");
+    let dir = tmp.arg("run");
+    let (status, err) =
+        launch(&args(&["run", "scenarios/free-space.toml", "--out", &dir, "--wait", "busy"]), tmp.path("a.err"))
+            .wait(WATCHDOG);
+    assert_eq!(status.code(), Some(2));
+    assert!(err.contains("busy") && err.contains("spin-then-block"), "{err}");
+    let (status, err) = launch(
+        &args(&["run", "scenarios/free-space.toml", "--out", &dir, "--run-id", &guard.run, "--set", "dt=-1"]),
+        tmp.path("b.err"),
+    )
+    .wait(WATCHDOG);
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(err.contains("dt = -1"), "{err}");
+    assert!(!Path::new(&dir).exists(), "no run directory for bad input");
+    let (status, err) =
+        launch(&args(&["run", "scenarios/free-space.toml", "--out", &dir, "--run-id", "Bad/Id"]), tmp.path("c.err"))
+            .wait(WATCHDOG);
+    assert_ne!(status.code(), Some(0));
+    assert!(err.contains("Bad/Id"), "{err}");
+    assert_nothing_left(&guard);
+}

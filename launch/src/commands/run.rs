@@ -4,11 +4,16 @@
 use crate::cli::RunArgs;
 use crate::supervise::{Outcome, Role, Spawn, Supervisor};
 use anyhow::Context;
-use flock_ipc::{listener_limit, remove_run_files, RunId, WaitStrategy};
+use flock_ipc::{listener_limit, remove_run_files, RunId};
 use flock_report::create_run_directory;
 use flock_world::scenario::load;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Ctrl-C or SIGTERM stopped the run (exit status 130).
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted; every process of the run was stopped; {0} is incomplete")]
+pub struct Interrupted(pub String);
 
 /// The run completed but sensors died on the way (exit status 3).
 #[derive(Debug, thiserror::Error)]
@@ -24,13 +29,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&sim.scenario.scenario, &overrides)?;
     flock_world::initial::initial_states(&scenario)?;
-    let wait = WaitStrategy::parse(&args.wait)
-        .ok_or_else(|| anyhow::anyhow!("--wait `{}`: use event, poll or spin-then-block", args.wait))?;
-    anyhow::ensure!(
-        matches!(args.pace.as_str(), "lockstep" | "realtime"),
-        "--pace `{}`: use lockstep or realtime",
-        args.pace
-    );
+    let wait = args.wait;
     let run_id = match &args.run_id {
         Some(id) => RunId::new(id)?,
         None => RunId::new(&default_run_id())?,
@@ -49,7 +48,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         "--wait".to_string(),
         wait.name().to_string(),
         "--pace".to_string(),
-        args.pace.clone(),
+        args.pace.name().to_string(),
     ];
     for o in &overrides {
         shared.extend(["--set".to_string(), o.clone()]);
@@ -101,7 +100,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 /// Reports how the run ended; amends `summary.json` with the CPU the processes used.
 fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> anyhow::Result<()> {
     if outcome.interrupted {
-        anyhow::bail!("interrupted; every process was stopped; {} is incomplete", dir.display());
+        return Err(Interrupted(dir.display().to_string()).into());
     }
     if !outcome.world_finished {
         let mut text = String::new();

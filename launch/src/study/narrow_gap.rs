@@ -10,7 +10,7 @@ use flock_report::{create_run_directory, RunRecorder, SeriesCollector};
 use flock_sim::RunSummary;
 use flock_world::scenario::{load, Scenario};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A regrown network's mean neighbour distance lies within this fraction of `d`.
 const REGROWTH_TOLERANCE: f64 = 0.05;
@@ -33,7 +33,7 @@ const CONTROLLERS: [&str; 2] = ["regular", "adaptive"];
 /// depend on the number of threads.
 pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
     let base = load(&args.scenario, &args.overrides)?;
-    let out = study_directory(args.out.as_deref())?;
+    let out = super::study_directory(args.out.as_deref(), "narrow-gap-study")?;
     let jobs: Vec<(&str, u64)> =
         CONTROLLERS.iter().flat_map(|&c| (0..args.trials).map(move |trial| (c, trial))).collect();
     let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
@@ -107,19 +107,6 @@ fn label(controller: &str) -> String {
         "regular" => "regular (20)".into(),
         _ => "adaptive (32)".into(),
     }
-}
-
-fn study_directory(out: Option<&Path>) -> anyhow::Result<PathBuf> {
-    let dir = match out {
-        Some(d) => d.to_path_buf(),
-        None => {
-            let stamp =
-                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
-            PathBuf::from("runs").join(format!("narrow-gap-study-{stamp}"))
-        }
-    };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(dir)
 }
 
 fn run_recorded(scenario: &Scenario, dir: &Path) -> anyhow::Result<(RunSummary, SeriesCollector)> {

@@ -1,0 +1,3 @@
+#!/bin/sh
+# 120 sensor processes follow a sine target in free space (the speed reference of docs/results.md).
+cd "$(dirname "$0")/../.." && cargo build --release -q -p flock-launch && exec target/release/flock run scenarios/free-space.toml "$@"
