@@ -32,6 +32,10 @@ pub struct WorldArgs {
     /// How long to wait for every sensor's greeting before giving up (s).
     #[arg(long, default_value_t = 120)]
     pub startup_timeout_s: u64,
+    /// When the launcher started (Unix time in microseconds), so that the start-up time in
+    /// `summary.json` covers spawning every process.
+    #[arg(long)]
+    pub launched_at_us: Option<u128>,
 }
 
 /// Runs the world process; the exit status says how it ended.
@@ -61,11 +65,15 @@ fn run(args: &WorldArgs) -> anyhow::Result<()> {
     let mut runtime = runtime::MultiProcessRuntime::new(&args.run.run_id()?, &scenario, &initial, options)?;
     tracing::info!(sensors = initial.len(), wait = args.run.wait.name(), pace = args.run.pace.name(), "world ready");
     runtime.await_greetings(Duration::from_secs(args.startup_timeout_s))?;
-    tracing::info!(seconds = runtime.startup_seconds(), "every sensor greeted; run starts");
+    let since_launch = args.launched_at_us.map(|t0| {
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros());
+        now.saturating_sub(t0) as f64 * 1e-6
+    });
+    tracing::info!(seconds = runtime.startup_seconds(), since_launch, "every sensor greeted; run starts");
     let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario)
         .with_context(|| format!("opening outputs in {}", args.out.display()))?;
     let mut summary = flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?;
-    summary.multi_process = Some(runtime.report());
+    summary.multi_process = Some(runtime.report(since_launch));
     recorder.finish(&summary).with_context(|| format!("writing outputs in {}", args.out.display()))?;
     tracing::info!(ticks_per_second = summary.ticks_per_second, deaths = summary.deaths.len(), "run finished");
     Ok(())

@@ -148,8 +148,9 @@ impl MultiProcessRuntime {
         self.startup.as_secs_f64()
     }
 
-    /// The multi-process part of the summary.
-    pub fn report(&self) -> MultiProcessReport {
+    /// The multi-process part of the summary; `since_launch`: seconds from the launcher's start
+    /// to the last greeting, if known.
+    pub fn report(&self, since_launch: Option<f64>) -> MultiProcessReport {
         let deadline_misses: BTreeMap<String, u64> = self
             .deadline_misses
             .iter()
@@ -162,6 +163,7 @@ impl MultiProcessRuntime {
             pace: self.options.pace.name().to_string(),
             max_listeners: self.options.max_listeners,
             startup_seconds: self.startup.as_secs_f64(),
+            launch_to_first_round_seconds: since_launch,
             deadline_misses_total: self.deadline_misses.iter().sum(),
             deadline_misses,
         }

@@ -65,8 +65,11 @@ pub struct MultiProcessReport {
     pub pace: String,
     /// Subscriber limit of every beacon service.
     pub max_listeners: usize,
-    /// From the world's start to the greeting of the last sensor (s).
+    /// From the creation of the world's ports to the greeting of the last sensor (s).
     pub startup_seconds: f64,
+    /// From the launcher's start (every process spawned, every port opened) to the greeting of
+    /// the last sensor, when the launcher said when it started (s).
+    pub launch_to_first_round_seconds: Option<f64>,
     /// Controls that missed their tick's deadline, over all sensors.
     pub deadline_misses_total: u64,
     /// Deadline misses per sensor (only sensors that missed one).

@@ -61,6 +61,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     shared.extend(["--max-listeners".to_string(), listeners.to_string()]);
     tracing::info!(dir = %dir.display(), run = run_id.as_str(), sensors = n, "multi-process run starts");
     let started = Instant::now();
+    let launched_at_us =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros());
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let outcome = runtime.block_on(async {
         let mut supervisor = Supervisor::new();
@@ -70,6 +72,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             dir.display().to_string(),
             "--deadline-ms".to_string(),
             args.deadline_ms.to_string(),
+            "--launched-at-us".to_string(),
+            launched_at_us.to_string(),
         ]);
         let world = Spawn { role: Role::World, program: world_bin, args: world_args, log: logs.join("world.log") };
         let world_pid = supervisor.start(&world)?;

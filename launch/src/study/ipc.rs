@@ -19,7 +19,7 @@ struct Measured {
     repeat: usize,
     ticks_per_second: f64,
     cpu_cores_busy: Option<f64>,
-    startup_seconds: Option<f64>,
+    launch_to_first_round_seconds: Option<f64>,
     launch_wall_seconds: Option<f64>,
     agent_peak_rss_kb_max: Option<f64>,
     deadline_misses: Option<f64>,
@@ -33,7 +33,7 @@ const COLUMNS: [&str; 11] = [
     "repeat",
     "ticks_per_second",
     "cpu_cores_busy",
-    "startup_seconds",
+    "launch_to_first_round_seconds",
     "launch_wall_seconds",
     "agent_peak_rss_kb_max",
     "deadline_misses",
@@ -128,7 +128,7 @@ fn measured(n: usize, runtime: &str, wait: &str, pace: &str, repeat: usize, s: &
         repeat,
         ticks_per_second: s["ticks_per_second"].as_f64().unwrap_or(0.0),
         cpu_cores_busy: mp["cpu_cores_busy"].as_f64(),
-        startup_seconds: mp["startup_seconds"].as_f64(),
+        launch_to_first_round_seconds: mp["launch_to_first_round_seconds"].as_f64(),
         launch_wall_seconds: mp["launch_wall_seconds"].as_f64(),
         agent_peak_rss_kb_max: mp["agents"]["peak_rss_kb_max"].as_f64(),
         deadline_misses: mp["deadline_misses_total"].as_f64(),
@@ -150,7 +150,7 @@ fn write_csv(path: &Path, rows: &[Measured]) -> anyhow::Result<()> {
             r.repeat.to_string(),
             format!("{:.3}", r.ticks_per_second),
             cell(r.cpu_cores_busy),
-            cell(r.startup_seconds),
+            cell(r.launch_to_first_round_seconds),
             cell(r.launch_wall_seconds),
             cell(r.agent_peak_rss_kb_max),
             cell(r.deadline_misses),
@@ -177,7 +177,7 @@ fn range(values: impl Iterator<Item = f64>, digits: usize) -> String {
 
 fn markdown(rows: &[Measured]) -> String {
     let mut t = String::from(
-        "| sensors | runtime | wait | pace | ticks/s | CPU cores busy | start-up (s) | launch to end (s) | sensor peak RSS (MB) | deadline misses |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| sensors | runtime | wait | pace | ticks/s | CPU cores busy | launch to round 0 (s) | launch to end (s) | sensor peak RSS (MB) | deadline misses |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut keys: Vec<(usize, String, String, String)> = Vec::new();
     for r in rows {
@@ -200,7 +200,7 @@ fn markdown(rows: &[Measured]) -> String {
             key.3,
             range(same.iter().map(|r| r.ticks_per_second), 0),
             range(same.iter().filter_map(|r| r.cpu_cores_busy), 2),
-            range(same.iter().filter_map(|r| r.startup_seconds), 2),
+            range(same.iter().filter_map(|r| r.launch_to_first_round_seconds), 2),
             range(same.iter().filter_map(|r| r.launch_wall_seconds), 2),
             range(same.iter().filter_map(|r| r.agent_peak_rss_kb_max.map(|k| k / 1024.0)), 1),
             range(same.iter().filter_map(|r| r.deadline_misses), 0),
