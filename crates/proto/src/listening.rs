@@ -40,6 +40,13 @@ impl ListeningSet {
         self.tick = tick;
         self.opened.clear();
         self.closed.clear();
+        // Usual case: the same neighbours as last round and none lingering.
+        if self.ports.len() == radio.len() && self.ports.iter().zip(radio).all(|(p, &id)| p.sender == id) {
+            for port in &mut self.ports {
+                port.last_in_range = tick;
+            }
+            return;
+        }
         self.scratch.clear();
         let (mut a, mut b) = (0, 0);
         while a < self.ports.len() || b < radio.len() {
