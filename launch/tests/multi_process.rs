@@ -31,6 +31,16 @@ fn run_both(tmp: &TempDir, guard: &RunGuard, scenario: &str, sets: &[&str], wait
     (sim_dir, run_dir)
 }
 
+/// `flock run scenarios/free-space.toml --quiet --out DIR --run-id RUN` with `sensors` sensors
+/// for `duration` seconds, then `extra`.
+fn free_space_run(dir: &str, run: &str, sensors: u32, duration: f64, extra: &[&str]) -> Vec<String> {
+    let (count, time) = (format!("sensors.count={sensors}"), format!("duration={duration}"));
+    let mut all = args(&["run", "scenarios/free-space.toml", "--quiet", "--out", dir, "--run-id", run]);
+    all.extend(args(&["--set", &count, "--set", &time]));
+    all.extend(args(extra));
+    all
+}
+
 fn read(dir: &str, name: &str) -> Vec<u8> {
     std::fs::read(Path::new(dir).join(name)).unwrap_or_else(|e| panic!("{dir}/{name}: {e}"))
 }
@@ -158,21 +168,7 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let tmp = TempDir::new("mp-kill");
     let guard = RunGuard::new("kill");
     let dir = tmp.arg("run");
-    let run = args(&[
-        "run",
-        "scenarios/free-space.toml",
-        "--quiet",
-        "--out",
-        &dir,
-        "--run-id",
-        &guard.run,
-        "--set",
-        "sensors.count=20",
-        "--set",
-        "duration=8",
-        "--deadline-ms",
-        "300",
-    ]);
+    let run = free_space_run(&dir, &guard.run, 20, 8.0, &["--deadline-ms", "300"]);
     let launched = launch(&run, tmp.path("run.err"));
     let world_log = Path::new(&dir).join("logs/world.log");
     wait_for_text(&world_log, "run starts", WATCHDOG);
@@ -213,13 +209,12 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let linger = 250;
     for id in (0..20u32).filter(|&i| i != victim) {
         let mut open = false;
-        for (tick, change, sender) in port_record(&dir, id).into_iter().filter(|r| r.2 == victim) {
+        for (tick, change, _) in port_record(&dir, id).into_iter().filter(|r| r.2 == victim) {
             assert!(change == "close" || tick <= died_at, "sensor {id} opened the dead sensor at tick {tick}");
             open = change == "open";
             if change == "close" && tick > died_at {
                 assert!(tick <= died_at + linger + 2, "sensor {id} closed the dead sensor late, at tick {tick}");
             }
-            let _ = sender;
         }
         assert!(!open, "sensor {id} still listened to the dead sensor at the end");
     }
@@ -230,19 +225,7 @@ fn killing_the_world_makes_every_sensor_exit_within_a_second() {
     let tmp = TempDir::new("mp-world");
     let guard = RunGuard::new("world");
     let dir = tmp.arg("run");
-    let run = args(&[
-        "run",
-        "scenarios/free-space.toml",
-        "--quiet",
-        "--out",
-        &dir,
-        "--run-id",
-        &guard.run,
-        "--set",
-        "sensors.count=20",
-        "--set",
-        "duration=8",
-    ]);
+    let run = free_space_run(&dir, &guard.run, 20, 8.0, &[]);
     let launched = launch(&run, tmp.path("run.err"));
     wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
     std::thread::sleep(Duration::from_millis(200));
@@ -260,19 +243,7 @@ fn sigterm_to_the_launcher_stops_every_process_and_removes_the_run_files() {
     let tmp = TempDir::new("mp-term");
     let guard = RunGuard::new("term");
     let dir = tmp.arg("run");
-    let run = args(&[
-        "run",
-        "scenarios/free-space.toml",
-        "--quiet",
-        "--out",
-        &dir,
-        "--run-id",
-        &guard.run,
-        "--set",
-        "sensors.count=20",
-        "--set",
-        "duration=30",
-    ]);
+    let run = free_space_run(&dir, &guard.run, 20, 30.0, &[]);
     let launched = launch(&run, tmp.path("run.err"));
     wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
     let launcher = launched.child.id() as i32;
@@ -289,21 +260,7 @@ fn realtime_pace_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let tmp = TempDir::new("mp-realtime");
     let guard = RunGuard::new("realtime");
     let dir = tmp.arg("run");
-    let run = args(&[
-        "run",
-        "scenarios/free-space.toml",
-        "--quiet",
-        "--out",
-        &dir,
-        "--run-id",
-        &guard.run,
-        "--pace",
-        "realtime",
-        "--set",
-        "sensors.count=10",
-        "--set",
-        "duration=0.5",
-    ]);
+    let run = free_space_run(&dir, &guard.run, 10, 0.5, &["--pace", "realtime"]);
     let (status, err) = launch(&run, tmp.path("run.err")).wait(WATCHDOG);
     assert!(status.success(), "{err}");
     let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");

@@ -254,15 +254,22 @@ impl MultiProcessRuntime {
                 deadline = Instant::now() + self.options.deadline;
                 continue;
             }
-            if self.pause(started, deadline)? {
-                let woken = std::mem::take(&mut self.woken);
-                self.poll(Some(&woken), tick)?;
-                self.woken = woken;
-            } else {
-                self.poll(None, tick)?;
-            }
+            self.wait_once(started, deadline, tick)?;
         }
         Ok(())
+    }
+
+    /// One step of waiting for controls of `tick`: block or yield, then read what came (after
+    /// a wake-up only the sensors that woke the world).
+    fn wait_once(&mut self, started: Instant, until: Instant, tick: u64) -> Result<(), RoundError> {
+        if self.pause(started, until)? {
+            let woken = std::mem::take(&mut self.woken);
+            self.poll(Some(&woken), tick)?;
+            self.woken = woken;
+            Ok(())
+        } else {
+            self.poll(None, tick)
+        }
     }
 
     fn wait_realtime(&mut self, tick: u64) -> Result<(), RoundError> {
@@ -272,13 +279,7 @@ impl MultiProcessRuntime {
         let started = Instant::now();
         self.poll(None, tick)?;
         while !self.missing.is_empty() && Instant::now() < due {
-            if self.pause(started, due)? {
-                let woken = std::mem::take(&mut self.woken);
-                self.poll(Some(&woken), tick)?;
-                self.woken = woken;
-            } else {
-                self.poll(None, tick)?;
-            }
+            self.wait_once(started, due, tick)?;
         }
         if let Some(left) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(left);
