@@ -22,6 +22,8 @@ pub enum Command {
     Run(RunArgs),
     /// Check a scenario file; exit status 2 with every error if it is invalid.
     Validate(ValidateArgs),
+    /// Remove the shared-memory files of runs that have no process left.
+    Clean(CleanArgs),
     /// Run one of the paper's studies.
     #[command(subcommand)]
     Study(StudyCommand),
@@ -95,6 +97,14 @@ pub struct RunArgs {
 
 fn parse_wait(name: &str) -> Result<flock_ipc::WaitStrategy, String> {
     flock_ipc::WaitStrategy::parse(name).ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
+}
+
+/// `flock clean`.
+#[derive(Debug, Args)]
+pub struct CleanArgs {
+    /// Only list what would be removed.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// `flock validate`.

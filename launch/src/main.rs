@@ -31,6 +31,7 @@ fn main() -> ExitCode {
         cli::Command::Sim(a) => commands::sim::run(a),
         cli::Command::Run(a) => commands::run::run(a),
         cli::Command::Validate(a) => commands::validate::run(a),
+        cli::Command::Clean(a) => commands::clean::run(a),
         cli::Command::Study(cli::StudyCommand::NarrowGap(a)) => study::narrow_gap::run(a),
         cli::Command::Study(cli::StudyCommand::Ipc(a)) => study::ipc::run(a),
     };

@@ -305,3 +305,24 @@ fn bad_options_fail_before_anything_starts() {
     assert!(err.contains("Bad/Id"), "{err}");
     assert_nothing_left(&guard);
 }
+
+#[test]
+fn when_the_launcher_is_killed_its_processes_exit_and_flock_clean_removes_the_files() {
+    let tmp = TempDir::new("mp-orphans");
+    let guard = RunGuard::new("orphans");
+    let dir = tmp.arg("run");
+    let run = free_space_run(&dir, &guard.run, 10, 30.0, &[]);
+    let launched = launch(&run, tmp.path("run.err"));
+    wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
+    sigkill(launched.child.id());
+    let _ = launched.wait(WATCHDOG);
+    let until = std::time::Instant::now() + Duration::from_secs(5);
+    while !processes_of(&guard.run).is_empty() {
+        assert!(std::time::Instant::now() < until, "processes outlived their launcher: {:?}", processes_of(&guard.run));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!files_of(&guard.run).is_empty(), "a killed launcher cannot clean up");
+    let (status, out) = launch(&args(&["clean"]), tmp.path("clean.err")).wait(WATCHDOG);
+    assert!(status.success(), "{out}");
+    assert_nothing_left(&guard);
+}

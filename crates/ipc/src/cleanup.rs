@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 const SHARED_MEMORY: &str = "/dev/shm";
 
 /// Removes every file of run `run` from the shared-memory folder and from iceoryx2's root
-/// folder; returns how many it removed. Call it only when no process of the run is alive.
+/// folder, and the node folders they leave empty; returns how many entries it removed. Call it
+/// only when no process of the run is alive.
 pub fn remove_run_files(run: &RunId) -> std::io::Result<usize> {
     let prefix = format!("flock_{}_", run.as_str());
     let config = run_config(run);
@@ -41,8 +42,42 @@ fn remove_matching(dir: &Path, prefix: &str, recurse: bool) -> std::io::Result<u
             std::fs::remove_file(&path)?;
             removed += 1;
         } else if recurse && kind.is_dir() {
-            removed += remove_matching(&path, prefix, true)?;
+            let inside = remove_matching(&path, prefix, true)?;
+            removed += inside;
+            // A folder emptied of this run's files belonged to one of its nodes (iceoryx2
+            // names node folders by node id, without the prefix); another run's folder still
+            // holds that run's files.
+            if inside > 0 && std::fs::read_dir(&path)?.next().is_none() {
+                std::fs::remove_dir(&path)?;
+                removed += 1;
+            }
         }
     }
     Ok(removed)
+}
+
+/// The runs that have files in the shared-memory folder or iceoryx2's root folder, by id.
+pub fn runs_with_files() -> std::io::Result<Vec<RunId>> {
+    let mut runs: Vec<RunId> = Vec::new();
+    let root = PathBuf::from(crate::config::ROOT_PATH);
+    let mut stack = vec![PathBuf::from(SHARED_MEMORY), root];
+    while let Some(dir) = stack.pop() {
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(entries) => entries,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(e),
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let run = name.strip_prefix("flock_").and_then(|rest| rest.split_once('_')).map(|(id, _)| id);
+            match run.and_then(|id| RunId::new(id).ok()) {
+                Some(id) if !runs.contains(&id) => runs.push(id),
+                Some(_) => {}
+                None if dir != Path::new(SHARED_MEMORY) && entry.file_type()?.is_dir() => stack.push(entry.path()),
+                None => {}
+            }
+        }
+    }
+    runs.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+    Ok(runs)
 }

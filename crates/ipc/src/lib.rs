@@ -17,11 +17,11 @@ pub mod process;
 pub mod wait;
 pub mod wake;
 
-pub use cleanup::remove_run_files;
+pub use cleanup::{remove_run_files, runs_with_files};
 pub use config::{run_config, RunId, RunIdError};
 pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
 pub use limits::{beacon_limits, listener_limit, observation_limits};
-pub use liveness::{agent_node_name, alive_node_names, process_alive, WORLD_NODE_NAME};
+pub use liveness::{agent_node_name, alive_node_names, process_alive, processes_of_run, WORLD_NODE_NAME};
 pub use message_port::{
     EnvelopePublisher, EnvelopeSubscriber, MessagePublisher, MessageSubscriber, ObservationPublisher,
     ObservationSubscriber, PortError, PortLimits,

@@ -45,6 +45,23 @@ pub fn process_alive(pid: u32) -> bool {
     }
 }
 
+/// The ids of the live processes whose command line names run `run` (`--run <run>`), from
+/// `/proc`.
+pub fn processes_of_run(run: &RunId) -> Vec<u32> {
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else { return found };
+    for entry in entries.flatten() {
+        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
+        let Ok(raw) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let args: Vec<&[u8]> = raw.split(|&b| b == 0).collect();
+        let ours = args.windows(2).any(|w| w[0] == b"--run" && w[1] == run.as_str().as_bytes());
+        if ours && process_alive(pid) {
+            found.push(pid);
+        }
+    }
+    found
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -135,3 +135,19 @@ fn a_finished_run_leaves_no_files_after_clean_up() {
     assert!(remove_run_files(&run).expect("clean up") > 0);
     assert_eq!(left(), 0);
 }
+
+#[test]
+fn the_files_of_a_node_that_never_cleaned_up_are_removed_with_its_folder() {
+    let run = TestRun::new("crash");
+    let node = NodeBuilder::new().config(&run_config(&run.0)).create::<ipc::Service>().expect("node");
+    let folder = std::path::Path::new(flock_ipc::config::ROOT_PATH).join("nodes").join(node.id().value().to_string());
+    let mut publisher =
+        EnvelopePublisher::create(&node, &ServiceNames::new(run.0.clone()).beacon(1), &LIMITS).expect("publisher");
+    publisher.send(&beacon(1, 0.0)).expect("send");
+    // As after SIGKILL: nothing of the node or its port is dropped, so nothing is cleaned up.
+    std::mem::forget(publisher);
+    std::mem::forget(node);
+    assert!(folder.is_dir(), "iceoryx2 keeps a folder per node: {}", folder.display());
+    assert!(remove_run_files(&run.0).expect("clean up") > 0);
+    assert!(!folder.exists(), "the node's folder is removed with its files");
+}

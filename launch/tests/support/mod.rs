@@ -42,19 +42,12 @@ impl Drop for TempDir {
 
 /// The processes whose command line names run `run` (`--run <run>`), as `(pid, arguments)`.
 pub fn processes_of(run: &str) -> Vec<(u32, Vec<String>)> {
-    let mut found = Vec::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else { return found };
-    for entry in entries.flatten() {
-        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
-        let Ok(raw) = std::fs::read(entry.path().join("cmdline")) else { continue };
-        let args: Vec<String> =
-            raw.split(|&b| b == 0).filter(|a| !a.is_empty()).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
-        let ours = args.windows(2).any(|w| w[0] == "--run" && w[1] == run);
-        if ours && flock_ipc::process_alive(pid) {
-            found.push((pid, args));
-        }
-    }
-    found
+    let Ok(id) = flock_ipc::RunId::new(run) else { return Vec::new() };
+    let arguments = |pid: u32| {
+        let raw = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        raw.split(|&b| b == 0).filter(|a| !a.is_empty()).map(|a| String::from_utf8_lossy(a).into_owned()).collect()
+    };
+    flock_ipc::processes_of_run(&id).into_iter().map(|pid| (pid, arguments(pid))).collect()
 }
 
 /// Files of run `run` left in /dev/shm and in iceoryx2's folders.
