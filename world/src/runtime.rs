@@ -260,9 +260,10 @@ impl MultiProcessRuntime {
     }
 
     /// One step of waiting for controls of `tick`: block or yield, then read what came (after
-    /// a wake-up only the sensors that woke the world).
+    /// a wake-up only the sensors that woke the world; after a block that timed out, all that
+    /// are missing).
     fn wait_once(&mut self, started: Instant, until: Instant, tick: u64) -> Result<(), RoundError> {
-        if self.pause(started, until)? {
+        if self.pause(started, until)? && !self.woken.is_empty() {
             let woken = std::mem::take(&mut self.woken);
             self.poll(Some(&woken), tick)?;
             self.woken = woken;

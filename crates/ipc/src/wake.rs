@@ -89,9 +89,4 @@ impl WakeListener {
     pub fn wait(&self, timeout: Duration, mut woken: impl FnMut(usize)) -> Result<u64, PortError> {
         self.listener.timed_wait(|a| woken(a.id.as_value()), timeout).map_err(|e| transfer_error(&self.name, e))
     }
-
-    /// Takes pending wake-ups without blocking.
-    pub fn drain(&self, mut woken: impl FnMut(usize)) -> Result<u64, PortError> {
-        self.listener.try_wait(|a| woken(a.id.as_value())).map_err(|e| transfer_error(&self.name, e))
-    }
 }
