@@ -57,6 +57,7 @@ pub struct MultiProcessRuntime {
     deadline_misses: Vec<u64>,
     deaths: Vec<Death>,
     created: Instant,
+    parent: u32,
     startup: Duration,
     clock: Option<Instant>,
 }
@@ -112,6 +113,7 @@ impl MultiProcessRuntime {
             deadline_misses: vec![0; n],
             deaths: Vec::new(),
             created: Instant::now(),
+            parent: std::os::unix::process::parent_id(),
             startup: Duration::ZERO,
             clock: None,
         })
@@ -132,6 +134,9 @@ impl MultiProcessRuntime {
                         left -= 1;
                     }
                 }
+            }
+            if std::os::unix::process::parent_id() != self.parent {
+                anyhow::bail!("the launcher is gone");
             }
             if Instant::now() >= until {
                 let silent: Vec<usize> = (0..n).filter(|&i| !greeted[i]).take(20).collect();
@@ -303,8 +308,12 @@ impl MultiProcessRuntime {
     }
 
     /// A deadline passed with sensors still silent: those whose process is gone die now, the
-    /// others after `missed_deadlines` deadlines in a row.
+    /// others after `missed_deadlines` deadlines in a row. The run ends if the launcher is
+    /// gone (nobody would clean up or report).
     fn check_silent(&mut self) -> Result<(), RoundError> {
+        if std::os::unix::process::parent_id() != self.parent {
+            return Err(RoundError("the launcher is gone".to_string()));
+        }
         let (alive, reclaimed) = alive_node_names(&self.run).map_err(RoundError)?;
         if reclaimed > 0 {
             tracing::info!(reclaimed, "removed the resources of dead processes");

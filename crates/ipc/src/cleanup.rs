@@ -81,3 +81,25 @@ pub fn runs_with_files() -> std::io::Result<Vec<RunId>> {
     runs.sort_by(|a, b| a.as_str().cmp(b.as_str()));
     Ok(runs)
 }
+
+/// Removes the empty node folders in iceoryx2's root folder that are older than `min_age`
+/// (a live node's folder always holds its files; iceoryx2 names node folders by node id, so
+/// an empty one cannot be told apart by run); returns how many it removed.
+pub fn remove_empty_node_folders(min_age: std::time::Duration) -> std::io::Result<usize> {
+    let nodes = Path::new(crate::config::ROOT_PATH).join("nodes");
+    let entries = match std::fs::read_dir(&nodes) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(e),
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let old = entry.metadata()?.modified()?.elapsed().is_ok_and(|age| age >= min_age);
+        if old && path.is_dir() && std::fs::read_dir(&path)?.next().is_none() {
+            std::fs::remove_dir(&path)?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}

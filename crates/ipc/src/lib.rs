@@ -17,7 +17,7 @@ pub mod process;
 pub mod wait;
 pub mod wake;
 
-pub use cleanup::{remove_run_files, runs_with_files};
+pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
 pub use config::{run_config, RunId, RunIdError};
 pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
 pub use limits::{beacon_limits, listener_limit, observation_limits};

@@ -21,7 +21,8 @@ pub fn run(args: CleanArgs) -> anyhow::Result<()> {
         }
     }
     if !args.dry_run {
-        println!("{removed_runs} runs cleaned");
+        let folders = flock_ipc::remove_empty_node_folders(std::time::Duration::from_secs(60))?;
+        println!("{removed_runs} runs cleaned, {folders} empty node folders older than a minute removed");
     }
     Ok(())
 }
