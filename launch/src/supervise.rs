@@ -96,13 +96,16 @@ pub struct Supervisor {
     exits: mpsc::UnboundedReceiver<(Role, std::io::Result<ExitStatus>, PathBuf)>,
     sender: mpsc::UnboundedSender<(Role, std::io::Result<ExitStatus>, PathBuf)>,
     running: usize,
+    started_marker: PathBuf,
 }
 
 impl Supervisor {
-    /// Nothing started yet.
-    pub fn new() -> Self {
+    /// Nothing started yet. `started_marker` is a file the world creates when its rounds begin
+    /// (its `trajectory.csv`): a sensor that dies before it exists can never join, so the run
+    /// is stopped at once instead of the world waiting for the greeting until its timeout.
+    pub fn new(started_marker: PathBuf) -> Self {
         let (sender, exits) = mpsc::unbounded_channel();
-        Self { children: Vec::new(), exits, sender, running: 0 }
+        Self { children: Vec::new(), exits, sender, running: 0, started_marker }
     }
 
     /// Starts `spawn`; returns its pid.
@@ -173,6 +176,11 @@ impl Supervisor {
                                 let f = failure(role, status, &log);
                                 eprintln!("flock run: {f}");
                                 outcome.failures.push(f);
+                                if !self.started_marker.exists() && give_up_at.is_none() {
+                                    eprintln!("flock run: {role} died before the run started; stopping every process");
+                                    self.signal_all(Signal::SIGTERM);
+                                    give_up_at = Some((Instant::now() + TERM_GRACE, "stop after SIGTERM"));
+                                }
                             }
                         }
                     }

@@ -326,3 +326,43 @@ fn when_the_launcher_is_killed_its_processes_exit_and_flock_clean_removes_the_fi
     assert!(status.success(), "{out}");
     assert_nothing_left(&guard);
 }
+
+#[test]
+fn a_sensor_that_dies_before_the_run_starts_stops_the_run_at_once() {
+    let tmp = TempDir::new("mp-early");
+    let guard = RunGuard::new("early");
+    let bin = tmp.path("bin");
+    std::fs::create_dir_all(&bin).expect("bin dir");
+    let real = Path::new(env!("CARGO_BIN_EXE_flock-world"));
+    std::os::unix::fs::symlink(real, bin.join("flock-world")).expect("link the world");
+    let agent = bin.join("flock-agent");
+    std::fs::write(&agent, "#!/bin/sh\necho 'no sensor here' >&2\nexit 7\n").expect("fake agent");
+    std::fs::set_permissions(&agent, std::os::unix::fs::PermissionsExt::from_mode(0o755)).expect("chmod");
+    let dir = tmp.arg("run");
+    let run = free_space_run(&dir, &guard.run, 5, 1.0, &[]);
+    let file = std::fs::File::create(tmp.path("run.err")).expect("stderr file");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_flock"))
+        .args(&run)
+        .current_dir(support::workspace())
+        .env("FLOCK_BIN_DIR", &bin)
+        .stdout(std::process::Stdio::null())
+        .stderr(file)
+        .spawn()
+        .expect("flock starts");
+    let until = std::time::Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            break status;
+        }
+        if std::time::Instant::now() > until {
+            let _ = child.kill();
+            panic!("flock run still waits for sensors that died before the start");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let err = std::fs::read_to_string(tmp.path("run.err")).expect("stderr");
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("died (exit status 7)") && err.contains("no sensor here"), "{err}");
+    assert!(err.contains("died before the run started"), "{err}");
+    assert_nothing_left(&guard);
+}

@@ -65,7 +65,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros());
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let outcome = runtime.block_on(async {
-        let mut supervisor = Supervisor::new();
+        let mut supervisor = Supervisor::new(dir.join("trajectory.csv"));
         let mut world_args = shared.clone();
         world_args.extend([
             "--out".to_string(),
