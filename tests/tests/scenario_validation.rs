@@ -76,6 +76,14 @@ fn each_rule_has_its_own_message() {
         (&["metrics.tracking_threshold=0"], &["metrics.tracking_threshold = 0"]),
         (&["output.record_every=0"], &["output.record_every = 0"]),
         (&["output.snapshots=[9.0]"], &["output.snapshots[0] = 9", "duration"]),
+        (&["faults.loss=1.5"], &["faults.loss = 1.5", "probability"]),
+        (&["faults.duplicate=-0.1"], &["faults.duplicate = -0.1", "probability"]),
+        (&["faults.crashes=[{ sensor = 999, round = 5 }]"], &["faults.crashes[0].sensor = 999", "no such sensor"]),
+        (&["faults.crashes=[{ sensor = 1, round = 5, restart_round = 5 }]"], &["faults.crashes[0].restart_round = 5"]),
+        (
+            &["faults.partitions=[{ start_round = 9, end_round = 3, side = [0] }]"],
+            &["faults.partitions[0].end_round = 3", "exceed start_round"],
+        ),
     ];
     for (overrides, parts) in cases {
         assert_names(&error_for(overrides), parts);

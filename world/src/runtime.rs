@@ -9,7 +9,7 @@ use flock_ipc::{
     WORLD_NODE_NAME,
 };
 use flock_proto::{codec, AgentId, Control, MessageKind, TrafficTally};
-use flock_sim::{Death, MultiProcessReport, RoundError, Rounds};
+use flock_sim::{Death, MultiProcessReport, RoundError, Rounds, RuntimeEvent};
 use flock_world::initial::InitialState;
 use flock_world::scenario::Scenario;
 use flock_world::World;
@@ -378,7 +378,7 @@ impl Rounds for MultiProcessRuntime {
         &self.traffic
     }
 
-    fn take_deaths(&mut self, out: &mut Vec<Death>) {
-        out.append(&mut self.deaths);
+    fn take_events(&mut self, out: &mut Vec<RuntimeEvent>) {
+        out.extend(self.deaths.drain(..).map(RuntimeEvent::Died));
     }
 }

@@ -43,10 +43,18 @@ impl AgentStore {
         self.slot.iter().map(|&s| &self.agents[s as usize])
     }
 
-    /// Stores the sensors anew in the order of `ids` (every id once), copying each one with
-    /// its buffers so that their memory follows that order too.
+    /// Stores the sensors anew in the order of `ids` (each id at most once; those missing, such
+    /// as dead sensors, follow by increasing id), copying each one with its buffers so that
+    /// their memory follows that order too.
     pub fn relocate(&mut self, ids: impl Iterator<Item = AgentId>) {
-        let order: Vec<AgentId> = ids.collect();
+        let mut order: Vec<AgentId> = ids.collect();
+        if order.len() < self.agents.len() {
+            let mut listed = vec![false; self.agents.len()];
+            for &id in &order {
+                listed[id as usize] = true;
+            }
+            order.extend((0..self.agents.len() as AgentId).filter(|&id| !listed[id as usize]));
+        }
         debug_assert_eq!(order.len(), self.agents.len());
         let agents: Vec<SensorAgent> = order.iter().map(|&id| self.get(id).clone()).collect();
         for (k, &id) in order.iter().enumerate() {

@@ -1,6 +1,6 @@
 //! Events of a run (`events.jsonl`): targets appearing and disappearing, formation,
-//! connectivity lost and regained, contact with obstacles, sensors declared dead. Later issues
-//! add elections, splits, merges and faults.
+//! connectivity lost and regained, contact with obstacles, sensors declared dead, faults of the
+//! schedule (restarts, partitions). Later issues add elections, splits and merges.
 
 use flock_core::metrics::NetworkMetrics;
 use serde::Serialize;
@@ -55,6 +55,23 @@ pub enum EventKind {
         sensor: u32,
         /// Why.
         reason: String,
+    },
+    /// A crashed sensor started again with a fresh state (fault schedule).
+    SensorRestarted {
+        /// The sensor.
+        sensor: u32,
+    },
+    /// A partition of the fault schedule began: no message crosses between `side` and the rest.
+    PartitionStarted {
+        /// Its index in the scenario's `faults.partitions`.
+        partition: usize,
+        /// The sensors on one side.
+        side: Vec<u32>,
+    },
+    /// A partition ended.
+    PartitionEnded {
+        /// Its index.
+        partition: usize,
     },
 }
 

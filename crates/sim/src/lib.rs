@@ -7,6 +7,7 @@
 pub mod agent_store;
 pub mod bus;
 pub mod events;
+pub mod faults;
 pub mod rounds;
 pub mod run;
 pub mod runtime;
@@ -14,7 +15,8 @@ pub mod summary;
 
 pub use agent_store::AgentStore;
 pub use events::{Event, EventKind};
-pub use rounds::{Death, RoundError, Rounds};
+pub use faults::{FaultCounts, FaultLayer};
+pub use rounds::{Death, RoundError, Rounds, RuntimeEvent};
 pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;
 pub use summary::{DeathRecord, MultiProcessReport, RunSummary, SummaryBuilder};

@@ -19,6 +19,27 @@ pub struct Death {
     pub reason: String,
 }
 
+/// Something the runtime did to its sensors, for `events.jsonl`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RuntimeEvent {
+    /// A sensor was declared dead.
+    Died(Death),
+    /// A crashed sensor started again with a fresh state.
+    Restarted(AgentId),
+    /// Partition `index` of the fault schedule began (`side`: its sensors).
+    PartitionStarted {
+        /// Its index in the scenario.
+        index: usize,
+        /// The sensors on one side.
+        side: Vec<AgentId>,
+    },
+    /// Partition `index` ended.
+    PartitionEnded {
+        /// Its index in the scenario.
+        index: usize,
+    },
+}
+
 /// One lock-step round at a time: the world's observations go out, every live sensor decides,
 /// then the world integrates.
 pub trait Rounds {
@@ -41,6 +62,11 @@ pub trait Rounds {
     /// control (zero for a dead sensor).
     fn round_traffic(&self) -> &[TrafficTally];
 
-    /// Appends the sensors declared dead since the last call to `out`.
-    fn take_deaths(&mut self, out: &mut Vec<Death>);
+    /// Appends what happened to sensors since the last call to `out`.
+    fn take_events(&mut self, out: &mut Vec<RuntimeEvent>);
+
+    /// What the fault layer did, if the runtime has one.
+    fn fault_counts(&self) -> Option<crate::faults::FaultCounts> {
+        None
+    }
 }

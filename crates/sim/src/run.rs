@@ -2,7 +2,7 @@
 //! events, and the summary. Output files are the observer's business (crate `flock-report`).
 
 use crate::events::{Event, EventDetector, EventKind};
-use crate::rounds::{Death, RoundError, Rounds};
+use crate::rounds::{RoundError, Rounds, RuntimeEvent};
 use crate::runtime::InProcessRuntime;
 use crate::summary::{DeathRecord, RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
@@ -65,7 +65,8 @@ pub fn run(
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, RunError> {
     let initial = initial_states(scenario)?;
-    let mut runtime = InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial);
+    let mut runtime = InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial)
+        .with_faults(crate::faults::FaultLayer::new(&scenario.faults, scenario.seed));
     run_rounds(scenario, &mut runtime, "in-process", observer, progress)
 }
 
@@ -86,7 +87,7 @@ pub fn run_rounds(
     let mut events = Vec::new();
     let mut ranges = Vec::new();
     let mut groups = Vec::new();
-    let mut deaths: Vec<Death> = Vec::new();
+    let mut happened: Vec<RuntimeEvent> = Vec::new();
     let mut died = Vec::new();
     let mut traffic = TrafficTally::default();
     let started = Instant::now();
@@ -102,15 +103,21 @@ pub fn run_rounds(
         let t = world.time();
         let targets: Vec<u32> = world.active_targets().iter().map(|x| x.id).collect();
         events.clear();
-        deaths.clear();
-        runtime.take_deaths(&mut deaths);
-        for death in &deaths {
-            died.push(DeathRecord { sensor: death.sensor, tick, reason: death.reason.clone() });
-            events.push(Event {
-                tick,
-                t,
-                kind: EventKind::SensorDied { sensor: death.sensor, reason: death.reason.clone() },
-            });
+        happened.clear();
+        runtime.take_events(&mut happened);
+        for h in happened.drain(..) {
+            let kind = match h {
+                RuntimeEvent::Died(death) => {
+                    died.push(DeathRecord { sensor: death.sensor, tick, reason: death.reason.clone() });
+                    EventKind::SensorDied { sensor: death.sensor, reason: death.reason }
+                }
+                RuntimeEvent::Restarted(sensor) => EventKind::SensorRestarted { sensor },
+                RuntimeEvent::PartitionStarted { index, side } => {
+                    EventKind::PartitionStarted { partition: index, side }
+                }
+                RuntimeEvent::PartitionEnded { index } => EventKind::PartitionEnded { partition: index },
+            };
+            events.push(Event { tick, t, kind });
         }
         let (world, controls) = (runtime.world(), runtime.controls());
         detector.observe(tick, t, &targets, &metrics, &mut events);
@@ -141,6 +148,7 @@ pub fn run_rounds(
     let mut summary =
         builder.finish(identity, &traffic, Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() });
     summary.deaths = died;
+    summary.faults = runtime.fault_counts();
     Ok(summary)
 }
 

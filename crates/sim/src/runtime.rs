@@ -2,7 +2,8 @@
 
 use crate::agent_store::AgentStore;
 use crate::bus::MessageBus;
-use crate::rounds::{Death, RoundError, Rounds};
+use crate::faults::{FaultCounts, FaultLayer};
+use crate::rounds::{Death, RoundError, Rounds, RuntimeEvent};
 use flock_proto::{codec, AgentId, Control, Envelope, MessageKind, SensorAgent, SensorConfig, TrafficTally};
 use flock_world::initial::InitialState;
 use flock_world::{World, WorldConfig};
@@ -22,26 +23,68 @@ pub struct InProcessRuntime {
     by_id: Vec<Control>,
     traffic: Vec<TrafficTally>,
     inbox: Vec<Envelope>,
+    offered: Vec<Envelope>,
     outbox: Vec<Envelope>,
+    config: std::sync::Arc<SensorConfig>,
+    faults: Option<FaultLayer>,
+    events: Vec<RuntimeEvent>,
 }
 
 impl InProcessRuntime {
     /// Sensors `0..n` in the given initial states, all with `sensor`'s configuration.
     pub fn new(world: WorldConfig, sensor: SensorConfig, initial: &[InitialState]) -> Self {
         let n = initial.len();
+        let config = std::sync::Arc::new(sensor);
         Self {
             world: World::new(world, initial),
-            agents: {
-                let shared = std::sync::Arc::new(sensor);
-                AgentStore::new((0..n).map(|i| SensorAgent::new(i as AgentId, shared.clone())).collect())
-            },
+            agents: AgentStore::new((0..n).map(|i| SensorAgent::new(i as AgentId, config.clone())).collect()),
             rounds: 0,
             bus: MessageBus::new(n),
             controls: Vec::with_capacity(n),
             by_id: vec![Control::default(); n],
             traffic: vec![TrafficTally::default(); n],
             inbox: Vec::new(),
+            offered: Vec::new(),
             outbox: Vec::new(),
+            config,
+            faults: None,
+            events: Vec::new(),
+        }
+    }
+
+    /// The same runtime with a fault layer between the bus and the receivers (`None`: none).
+    pub fn with_faults(mut self, faults: Option<FaultLayer>) -> Self {
+        self.faults = faults;
+        self
+    }
+
+    /// Crashes, restarts and partitions of the fault schedule that begin in round `tick`.
+    fn apply_schedule(&mut self, tick: u64) {
+        let Some(faults) = &mut self.faults else { return };
+        let crashes: Vec<AgentId> = faults.crashes_at(tick).collect();
+        let restarts: Vec<AgentId> = faults.restarts_at(tick).collect();
+        for id in crashes {
+            if self.world.mark_dead(id) {
+                faults.count_crash(false);
+                self.traffic[id as usize] = TrafficTally::default();
+                let reason = "crashed (fault schedule)".to_string();
+                self.events.push(RuntimeEvent::Died(Death { sensor: id, reason }));
+            }
+        }
+        for id in restarts {
+            if self.world.revive(id) {
+                faults.count_crash(true);
+                *self.agents.get_mut(id) = SensorAgent::new(id, self.config.clone());
+                self.events.push(RuntimeEvent::Restarted(id));
+            }
+        }
+        for (index, p) in faults.partitions().iter().enumerate() {
+            if p.start_round == tick {
+                self.events.push(RuntimeEvent::PartitionStarted { index, side: p.side.clone() });
+            }
+            if p.end_round == tick {
+                self.events.push(RuntimeEvent::PartitionEnded { index });
+            }
         }
     }
 
@@ -55,11 +98,20 @@ impl InProcessRuntime {
             self.agents.relocate(self.world.observations().iter().map(|o| o.id));
         }
         self.rounds += 1;
+        let tick = self.world.tick();
+        self.apply_schedule(tick);
         for obs in self.world.observations() {
             let agent = self.agents.get_mut(obs.id);
             let id = agent.id();
             self.inbox.clear();
-            self.bus.deliver(id, &obs.radio, &mut self.inbox);
+            match &mut self.faults {
+                None => self.bus.deliver(id, &obs.radio, &mut self.inbox),
+                Some(faults) => {
+                    self.offered.clear();
+                    self.bus.deliver(id, &obs.radio, &mut self.offered);
+                    faults.pass(tick, id, &self.offered, &mut self.inbox);
+                }
+            }
             self.outbox.clear();
             let control = agent.step(obs, &self.inbox, &mut self.outbox);
             self.bus.publish(id, &self.outbox);
@@ -115,5 +167,11 @@ impl Rounds for InProcessRuntime {
         &self.traffic
     }
 
-    fn take_deaths(&mut self, _out: &mut Vec<Death>) {}
+    fn take_events(&mut self, out: &mut Vec<RuntimeEvent>) {
+        out.append(&mut self.events);
+    }
+
+    fn fault_counts(&self) -> Option<FaultCounts> {
+        self.faults.as_ref().map(FaultLayer::counts)
+    }
 }

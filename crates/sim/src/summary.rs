@@ -51,6 +51,9 @@ pub struct RunSummary {
     pub ticks_per_second: f64,
     /// Sensors the runtime declared dead, in order.
     pub deaths: Vec<DeathRecord>,
+    /// What the fault layer did (absent without faults).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<crate::faults::FaultCounts>,
     /// How the multi-process runtime ran (absent in process).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multi_process: Option<MultiProcessReport>,
@@ -164,6 +167,7 @@ impl SummaryBuilder {
             agent_steps_per_second: if timing.stepping_seconds > 0.0 { rounds / timing.stepping_seconds } else { 0.0 },
             ticks_per_second: if timing.wall_seconds > 0.0 { ticks / timing.wall_seconds } else { 0.0 },
             deaths: Vec::new(),
+            faults: None,
             multi_process: None,
         }
     }

@@ -112,6 +112,18 @@ impl World {
         was_live
     }
 
+    /// Brings sensor `id` back to life (a restart of the fault schedule): it gets observations
+    /// and is in radio lists again, from the current tick's observations on. Returns whether it
+    /// was dead.
+    pub fn revive(&mut self, id: AgentId) -> bool {
+        let was_dead = (id as usize) < self.live.len() && !self.is_live(id);
+        if was_dead {
+            self.live[id as usize] = true;
+            self.observe();
+        }
+        was_dead
+    }
+
     /// The observation of every live sensor for the current tick, in spatial order (sensors
     /// near each other come together, which keeps a runtime's memory accesses local); each
     /// names its sensor in `id`.

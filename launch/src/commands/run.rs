@@ -29,6 +29,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&sim.scenario.scenario, &overrides)?;
     flock_world::initial::initial_states(&scenario)?;
+    anyhow::ensure!(
+        !scenario.faults.any(),
+        "{}: the [faults] table is injected by the in-process runtime only; run it with `flock sim`",
+        sim.scenario.scenario.display()
+    );
     let wait = args.wait;
     let run_id = match &args.run_id {
         Some(id) => RunId::new(id)?,

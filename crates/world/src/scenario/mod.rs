@@ -2,12 +2,14 @@
 //! (docs/scenario.md). Load with [`load`]; every error names the file, the field and the value.
 
 mod error;
+mod faults;
 mod load;
 mod overrides;
 mod resolve;
 mod validate;
 
 pub use error::{ScenarioError, ValidationError};
+pub use faults::{CrashSpec, FaultsSpec, PartitionSpec};
 pub use load::{from_toml_str, load};
 pub use overrides::apply_override;
 pub use validate::validate;
@@ -76,6 +78,13 @@ pub struct Scenario {
     /// What the run records.
     #[serde(default)]
     pub output: OutputSpec,
+    /// Faults the in-process runtime injects (none by default).
+    #[serde(default, skip_serializing_if = "is_default_faults")]
+    pub faults: FaultsSpec,
+}
+
+fn is_default_faults(f: &FaultsSpec) -> bool {
+    *f == FaultsSpec::default()
 }
 
 /// The sensors: how many and where they start.

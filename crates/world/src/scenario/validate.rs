@@ -3,6 +3,34 @@
 use super::{ObstacleSpec, Scenario, ValidationError};
 use crate::target::TargetPath;
 
+fn validate_faults(v: &mut Rules, s: &Scenario) {
+    let f = &s.faults;
+    for (name, p) in [("faults.loss", f.loss), ("faults.duplicate", f.duplicate)] {
+        if !(0.0..=1.0).contains(&p) {
+            v.fail(name, p, "must be a probability in [0, 1]");
+        }
+    }
+    let n = s.sensors.count as u64;
+    for (k, p) in f.partitions.iter().enumerate() {
+        if p.start_round >= p.end_round {
+            v.fail(&format!("faults.partitions[{k}].end_round"), p.end_round, "must exceed start_round");
+        }
+        for &id in &p.side {
+            if id as u64 >= n {
+                v.fail(&format!("faults.partitions[{k}].side"), id, format!("no such sensor (0..{n})"));
+            }
+        }
+    }
+    for (k, c) in f.crashes.iter().enumerate() {
+        if c.sensor as u64 >= n {
+            v.fail(&format!("faults.crashes[{k}].sensor"), c.sensor, format!("no such sensor (0..{n})"));
+        }
+        if c.restart_round.is_some_and(|r| r <= c.round) {
+            v.fail(&format!("faults.crashes[{k}].restart_round"), c.restart_round.unwrap_or(0), "must exceed round");
+        }
+    }
+}
+
 /// Every broken rule of `s` (empty: valid).
 pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     let mut v = Rules::default();
@@ -13,6 +41,7 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
         v.fail("duration", s.duration, "more than 10⁹ ticks at this dt");
     }
     v.at_least("beacon_timeout_rounds", s.beacon_timeout_rounds as f64, 1.0);
+    validate_faults(&mut v, s);
 
     v.at_least("sensors.count", s.sensors.count as f64, 1.0);
     v.non_negative("sensors.max_initial_speed", s.sensors.max_initial_speed);
