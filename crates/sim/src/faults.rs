@@ -128,6 +128,11 @@ impl FaultLayer {
         }
     }
 
+    /// Drops delayed copies due before `round` that nobody took (their receiver was dead).
+    pub fn forget_before(&mut self, round: u64) {
+        self.delayed = self.delayed.split_off(&(round, 0));
+    }
+
     /// The partitions of the schedule.
     pub fn partitions(&self) -> &[flock_world::scenario::PartitionSpec] {
         &self.spec.partitions
