@@ -70,4 +70,6 @@ fn the_summary_reports_the_totals() {
     assert_eq!(summary.bytes_by_kind["control"], 60 * codec::CONTROL_WIRE_BYTES as u64);
     assert_eq!(summary.bytes_total, summary.bytes_by_kind.values().sum::<u64>());
     assert_eq!(summary.bytes_by_kind["beacon"] % 60, 0);
+    assert_eq!(summary.groups.len(), 1, "one target, one group");
+    assert_eq!((summary.groups[0].target, summary.groups[0].size), (0, 10));
 }

@@ -19,4 +19,4 @@ pub use faults::{FaultCounts, FaultLayer};
 pub use rounds::{Death, RoundError, Rounds, RuntimeEvent};
 pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;
-pub use summary::{DeathRecord, MultiProcessReport, RunSummary, SummaryBuilder};
+pub use summary::{DeathRecord, GroupSummary, MultiProcessReport, RunSummary, SummaryBuilder};

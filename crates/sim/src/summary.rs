@@ -31,6 +31,8 @@ pub struct RunSummary {
     pub min_obstacle_clearance: Option<f64>,
     /// Mean edge length at the last tick.
     pub final_mean_neighbour_distance: Option<f64>,
+    /// Every group at the last tick, by target id.
+    pub groups: Vec<GroupSummary>,
     /// Messages the runtime carried: observations, envelopes between sensors, controls.
     pub messages_total: u64,
     /// Messages carried, by kind.
@@ -77,6 +79,21 @@ pub struct MultiProcessReport {
     pub deadline_misses_total: u64,
     /// Deadline misses per sensor (only sensors that missed one).
     pub deadline_misses: BTreeMap<String, u64>,
+}
+
+/// A group of sensors (those tracking one target) at the end of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupSummary {
+    /// The target the group tracks.
+    pub target: u32,
+    /// Its sensors.
+    pub size: usize,
+    /// Whether the group's own neighbour graph is connected.
+    pub connected: bool,
+    /// Variance of the lengths of the group's edges (the formation measure).
+    pub formation_variance: f64,
+    /// Distance of the group's centre from its target; `null` while the target is absent.
+    pub tracking_error: Option<f64>,
 }
 
 /// A sensor declared dead.
@@ -158,6 +175,17 @@ impl SummaryBuilder {
             min_pair_distance: self.min_pair,
             min_obstacle_clearance: self.min_clearance,
             final_mean_neighbour_distance: last.mean_neighbour_distance,
+            groups: last
+                .groups
+                .iter()
+                .map(|g| GroupSummary {
+                    target: g.target,
+                    size: g.size,
+                    connected: g.connectivity >= 1.0,
+                    formation_variance: g.edge_length_variance,
+                    tracking_error: g.tracking_error,
+                })
+                .collect(),
             messages_total: messages_by_kind.values().sum(),
             messages_by_kind,
             bytes_total: bytes_by_kind.values().sum(),
