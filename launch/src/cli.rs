@@ -77,7 +77,7 @@ pub struct RunArgs {
     #[command(flatten)]
     pub sim: SimArgs,
     /// How every process waits for its next message: event, poll or spin-then-block.
-    #[arg(long, default_value = "event", value_parser = parse_wait)]
+    #[arg(long, default_value = "event", value_parser = flock_ipc::WaitStrategy::parse)]
     pub wait: flock_ipc::WaitStrategy,
     /// lockstep (identical to `flock sim`) or realtime (dt of wall clock per round).
     #[arg(long, default_value = "lockstep", value_parser = flock_ipc::Pace::parse)]
@@ -93,10 +93,6 @@ pub struct RunArgs {
     /// launcher's process id and the time); 1–32 characters of a-z, 0-9 and -.
     #[arg(long)]
     pub run_id: Option<String>,
-}
-
-fn parse_wait(name: &str) -> Result<flock_ipc::WaitStrategy, String> {
-    flock_ipc::WaitStrategy::parse(name).ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
 }
 
 /// `flock clean`.
@@ -133,11 +129,11 @@ pub struct IpcStudyArgs {
     #[arg(long, value_delimiter = ',', default_value = "50,120")]
     pub sensors: Vec<usize>,
     /// Wait strategies of `flock run`.
-    #[arg(long, value_delimiter = ',', default_value = "event,poll,spin-then-block")]
-    pub waits: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "event,poll,spin-then-block", value_parser = flock_ipc::WaitStrategy::parse)]
+    pub waits: Vec<flock_ipc::WaitStrategy>,
     /// Paces of `flock run` (lockstep, realtime).
-    #[arg(long, value_delimiter = ',', default_value = "lockstep")]
-    pub paces: Vec<String>,
+    #[arg(long, value_delimiter = ',', default_value = "lockstep", value_parser = flock_ipc::Pace::parse)]
+    pub paces: Vec<flock_ipc::Pace>,
     /// Runs of each combination.
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,

@@ -18,7 +18,7 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// How to wait for messages: event, poll or spin-then-block.
-    #[arg(long, default_value = "event", value_parser = parse_wait)]
+    #[arg(long, default_value = "event", value_parser = WaitStrategy::parse)]
     pub wait: WaitStrategy,
     /// lockstep (every round waits for every live sensor) or realtime (dt of wall clock per
     /// round; late sensors keep their newest control and count a deadline miss).
@@ -35,10 +35,6 @@ impl RunArgs {
     pub fn run_id(&self) -> Result<RunId, RunIdError> {
         RunId::new(&self.run)
     }
-}
-
-fn parse_wait(name: &str) -> Result<WaitStrategy, String> {
-    WaitStrategy::parse(name).ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
 }
 
 /// Logs `tracing` events to stderr (the launcher sends it to the process's log file) at the

@@ -27,9 +27,12 @@ impl WaitStrategy {
         }
     }
 
-    /// The strategy named `name`.
-    pub fn parse(name: &str) -> Option<Self> {
-        [WaitStrategy::Event, WaitStrategy::Poll, WaitStrategy::SpinThenBlock].into_iter().find(|s| s.name() == name)
+    /// The strategy named `name` (also the command-line parser of `--wait`).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        [WaitStrategy::Event, WaitStrategy::Poll, WaitStrategy::SpinThenBlock]
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| format!("`{name}`: use event, poll or spin-then-block"))
     }
 
     /// Whether senders notify the event service after sending.
@@ -65,9 +68,9 @@ mod tests {
     #[test]
     fn names_round_trip_and_spinning_ends_in_blocking() {
         for s in [WaitStrategy::Event, WaitStrategy::Poll, WaitStrategy::SpinThenBlock] {
-            assert_eq!(WaitStrategy::parse(s.name()), Some(s));
+            assert_eq!(WaitStrategy::parse(s.name()), Ok(s));
         }
-        assert_eq!(WaitStrategy::parse("busy"), None);
+        assert!(WaitStrategy::parse("busy").is_err());
         let now = Instant::now();
         assert_eq!(WaitStrategy::SpinThenBlock.next_step(now), Step::Yield);
         let long_ago = now - Duration::from_millis(5);

@@ -236,7 +236,11 @@ mod tests {
             got
         };
         assert_eq!(run(&[40, 41, 42]), run(&[42, 40, 41]));
-        let other = FaultLayer::new(&FaultsSpec { seed: Some(6), ..spec.clone() }, 5).expect("faults");
-        assert_ne!(other.seed, 5);
+        let mut other = FaultLayer::new(&FaultsSpec { seed: Some(6), ..spec.clone() }, 5).expect("faults");
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        layer(spec.clone()).pass(2, 40, &offered, &mut a);
+        other.pass(2, 40, &offered, &mut b);
+        let senders = |inbox: &[Envelope]| inbox.iter().map(|e| e.from).collect::<Vec<_>>();
+        assert_ne!(senders(&a), senders(&b), "another fault seed draws other faults");
     }
 }

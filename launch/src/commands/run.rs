@@ -28,7 +28,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         overrides.push(format!("output.record_every={k}"));
     }
     let scenario = load(&sim.scenario.scenario, &overrides)?;
-    flock_world::initial::initial_states(&scenario)?;
+    let initial = flock_world::initial::initial_states(&scenario)?;
     anyhow::ensure!(
         !scenario.faults.any(),
         "{}: the [faults] table is injected by the in-process runtime only; run it with `flock sim`",
@@ -61,7 +61,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let n = scenario.sensors.count;
     let listeners = match args.max_listeners {
         Some(k) => k.max(1),
-        None => listener_limit(n, densest_neighbourhood(&scenario)?),
+        None => listener_limit(n, densest_neighbourhood(&scenario, &initial)),
     };
     shared.extend(["--max-listeners".to_string(), listeners.to_string()]);
     tracing::info!(dir = %dir.display(), run = run_id.as_str(), sensors = n, "multi-process run starts");
@@ -174,10 +174,12 @@ fn agent_figures(logs: &Path, n: usize) -> serde_json::Value {
 }
 
 /// The largest number of radio neighbours of one sensor at tick 0.
-fn densest_neighbourhood(scenario: &flock_world::scenario::Scenario) -> anyhow::Result<usize> {
-    let initial = flock_world::initial::initial_states(scenario)?;
-    let world = flock_world::World::new(scenario.world_config(), &initial);
-    Ok(world.observations().iter().map(|o| o.radio.len()).max().unwrap_or(0))
+fn densest_neighbourhood(
+    scenario: &flock_world::scenario::Scenario,
+    initial: &[flock_world::initial::InitialState],
+) -> usize {
+    let world = flock_world::World::new(scenario.world_config(), initial);
+    world.observations().iter().map(|o| o.radio.len()).max().unwrap_or(0)
 }
 
 /// CPU time (user + system) of every child process that has ended.

@@ -55,10 +55,10 @@ pub fn run(args: IpcStudyArgs) -> anyhow::Result<()> {
             let dir = out.join(format!("sim-n{n}-{repeat}"));
             let summary = launch(&flock, "sim", &args.scenario, &sets, &[], &dir)?;
             rows.push(measured(n, "in-process", "-", "lockstep", repeat, &summary));
-            for wait in &args.waits {
-                for pace in &args.paces {
+            for wait in args.waits.iter().map(|w| w.name()) {
+                for pace in args.paces.iter().map(|p| p.name()) {
                     let dir = out.join(format!("run-n{n}-{wait}-{pace}-{repeat}"));
-                    let extra = ["--wait".to_string(), wait.clone(), "--pace".to_string(), pace.clone()];
+                    let extra = ["--wait".to_string(), wait.to_string(), "--pace".to_string(), pace.to_string()];
                     let summary = launch(&flock, "run", &args.scenario, &sets, &extra, &dir)?;
                     let row = measured(n, "multi-process", wait, pace, repeat, &summary);
                     if !args.quiet {
