@@ -84,9 +84,11 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
     let gone = || std::os::unix::process::parent_id() != parent || args.world_pid.is_some_and(|p| !process_alive(p));
     let (mut inbox, mut outbox) = (Vec::new(), Vec::new());
     let mut greeting = true;
+    // Greet (and look around) at once.
+    let mut checked = Instant::now() - CHECK_EVERY;
     tracing::info!(id = args.id, sensors = n, wait = wait.name(), "sensor ready");
     loop {
-        let Some(obs) = next_observation(&mut ports, wait, args.id, &mut greeting, &gone)? else {
+        let Some(obs) = next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? else {
             neighbours.flush()?;
             return Ok(Ending::WorldGone);
         };
@@ -149,28 +151,21 @@ fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPor
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-/// Waits for the next observation (the newest, if several are waiting). Before the first one
-/// it repeats its greeting every [`CHECK_EVERY`], so the world learns that this sensor's ports
-/// are open whenever it starts listening. `None` when the world or the launcher is gone.
+/// Waits for the next observation (the newest, if several are waiting). Every [`CHECK_EVERY`]
+/// of wall clock (`checked`: the last time, kept across rounds, so a busy sensor looks too) it
+/// checks that the world and the launcher are still there, and before the first observation
+/// it repeats its greeting, so the world learns that this sensor's ports are open whenever it
+/// starts listening. `None` when the world or the launcher is gone.
 fn next_observation(
     ports: &mut Ports,
     wait: WaitStrategy,
     id: u32,
     greeting: &mut bool,
+    checked: &mut Instant,
     gone: &dyn Fn() -> bool,
 ) -> anyhow::Result<Option<Observation>> {
     let started = Instant::now();
-    // Greet at once; otherwise look around only after a while without news.
-    let mut checked = if *greeting { started - CHECK_EVERY } else { started };
     loop {
-        let mut newest = None;
-        while let Some((obs, _)) = ports.observation.receive()? {
-            newest = Some(obs);
-        }
-        if let Some(obs) = newest {
-            *greeting = false;
-            return Ok(Some(obs));
-        }
         if checked.elapsed() >= CHECK_EVERY {
             if gone() {
                 return Ok(None);
@@ -178,7 +173,15 @@ fn next_observation(
             if *greeting {
                 ports.control.send(ControlSample::hello(id))?;
             }
-            checked = Instant::now();
+            *checked = Instant::now();
+        }
+        let mut newest = None;
+        while let Some((obs, _)) = ports.observation.receive()? {
+            newest = Some(obs);
+        }
+        if let Some(obs) = newest {
+            *greeting = false;
+            return Ok(Some(obs));
         }
         match (wait.next_step(started), &ports.tick) {
             (Step::Block, Some(listener)) => {

@@ -315,7 +315,8 @@ fn when_the_launcher_is_killed_its_processes_exit_and_flock_clean_removes_the_fi
     let tmp = TempDir::new("mp-orphans");
     let guard = RunGuard::new("orphans");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, &guard.run, 10, 30.0, &[]);
+    // Long enough that the run cannot end by itself within the 5 s allowed below.
+    let run = free_space_run(&dir, &guard.run, 10, 300.0, &[]);
     let launched = launch(&run, tmp.path("run.err"));
     wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
     sigkill(launched.child.id());

@@ -349,6 +349,9 @@ impl MultiProcessRuntime {
 impl Rounds for MultiProcessRuntime {
     fn sense_and_decide(&mut self) -> Result<(), RoundError> {
         let tick = self.world.tick();
+        if std::os::unix::process::parent_id() != self.parent {
+            return Err(RoundError("the launcher is gone".to_string()));
+        }
         self.publish_observations()?;
         match self.options.pace {
             Pace::Lockstep => self.wait_lockstep(tick)?,
