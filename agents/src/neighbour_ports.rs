@@ -49,17 +49,13 @@ impl NeighbourPorts {
         radio: &[AgentId],
         inbox: &mut Vec<Envelope>,
     ) -> Result<(), PortError> {
-        let mut kept = 0;
-        for i in 0..self.early.len() {
-            let envelope = self.early[i];
+        for envelope in std::mem::take(&mut self.early) {
             if envelope.sent_round() >= tick {
-                self.early[kept] = envelope;
-                kept += 1;
+                self.early.push(envelope);
             } else if envelope.sent_round() >= oldest {
                 inbox.push(envelope);
             }
         }
-        self.early.truncate(kept);
         for sender in radio {
             let Some(port) = self.ports.get_mut(sender) else { continue };
             while let Some((envelope, _)) = port.receive()? {

@@ -32,12 +32,24 @@ fn config(controller: ControllerKind) -> Arc<SensorConfig> {
         port_linger_rounds: 50,
         extrapolate_beacons: true,
         group: 0,
+        partition: flock_proto::PartitionMethod::Sggp,
+        sggp: flock_proto::SggpConfig::for_network(1),
     })
 }
 
 fn beacon_envelope(id: u32, q: Vec2, p: Vec2, d_alpha: f64) -> Envelope {
-    let b =
-        Beacon { id, round: 1, t: 0.0, q: q.into(), p: p.into(), d_alpha, r_alpha: d_alpha * 1.3, r: 8.0, group: 0 };
+    let b = Beacon {
+        id,
+        round: 1,
+        t: 0.0,
+        q: q.into(),
+        p: p.into(),
+        d_alpha,
+        r_alpha: d_alpha * 1.3,
+        r: 8.0,
+        group: 0,
+        sggp: None,
+    };
     Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
 }
 
@@ -55,6 +67,7 @@ fn observation(obstacle: bool) -> Observation {
             Vec::new()
         },
         radio: Vec::new(),
+        assignment: None,
     }
 }
 

@@ -33,17 +33,7 @@ fn sensors_and_bus_agree_on_messages_and_bytes() {
     let beacon = Envelope {
         from: 0,
         to: Destination::Broadcast,
-        body: Body::Beacon(Beacon {
-            id: 0,
-            round: 0,
-            t: 0.0,
-            q: [0.0; 2],
-            p: [0.0; 2],
-            d_alpha: 0.0,
-            r_alpha: 0.0,
-            r: 0.0,
-            group: 0,
-        }),
+        body: Body::Beacon(Beacon { d_alpha: 0.0, r_alpha: 0.0, r: 0.0, ..Beacon::resting(0, 0) }),
     };
     assert_eq!(carried.bytes(MessageKind::Beacon), sent * codec::encoded_len(&beacon) as u64);
 }

@@ -1,7 +1,8 @@
 //! Controls from a sensor to the world: a fixed-size `#[repr(C)]` sample sent zero-copy.
 
 use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
-use flock_proto::{codec, AgentId, Control, MessageKind, TrafficTally};
+use flock_proto::sggp::{Phase, SessionId};
+use flock_proto::{codec, AgentId, Control, MessageKind, SggpStatus, TrafficTally};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -27,8 +28,69 @@ pub struct ControlSample {
     pub desired_distance: f64,
     /// Its active range.
     pub active_range: f64,
+    /// Its SGGP state.
+    pub sggp: StatusSample,
     /// Messages and bytes the sensor sent this round, by [`MessageKind::ALL`] index.
     pub sent: [[u32; 2]; MessageKind::ALL.len()],
+}
+
+/// [`SggpStatus`] as plain fixed-size data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct StatusSample {
+    /// The session's epoch.
+    pub epoch: u64,
+    /// Its donor group.
+    pub donor: u32,
+    /// Its receiver group.
+    pub receiver: u32,
+    /// Its part.
+    pub part: u16,
+    /// The attempt.
+    pub attempt: u16,
+    /// The phase (0 electing, 1 growing, 2 done).
+    pub phase: u8,
+    /// Bit 0: in a session; bit 1: the seed of this attempt.
+    pub flags: u8,
+    /// Padding (zero).
+    pub padding: [u8; 2],
+}
+
+impl StatusSample {
+    fn new(status: &SggpStatus) -> Self {
+        let s = status.session.unwrap_or(SessionId { epoch: 0, part: 0, donor: 0, receiver: 0 });
+        let phase = match status.phase {
+            Phase::Electing => 0,
+            Phase::Growing => 1,
+            Phase::Done => 2,
+        };
+        let flags = u8::from(status.session.is_some()) | (u8::from(status.seed) << 1);
+        Self {
+            epoch: s.epoch,
+            donor: s.donor,
+            receiver: s.receiver,
+            part: s.part,
+            attempt: status.attempt,
+            phase,
+            flags,
+            padding: [0; 2],
+        }
+    }
+
+    fn status(&self) -> SggpStatus {
+        let session = (self.flags & 1 != 0).then_some(SessionId {
+            epoch: self.epoch,
+            part: self.part,
+            donor: self.donor,
+            receiver: self.receiver,
+        });
+        let phase = match self.phase {
+            0 => Phase::Electing,
+            1 => Phase::Growing,
+            _ => Phase::Done,
+        };
+        SggpStatus { session, attempt: self.attempt, phase, seed: self.flags & 2 != 0 }
+    }
 }
 
 const _: () = assert!(std::mem::size_of::<ControlSample>() == codec::CONTROL_WIRE_BYTES);
@@ -48,6 +110,7 @@ impl ControlSample {
             u: [control.u.x, control.u.y],
             desired_distance: control.desired_distance,
             active_range: control.active_range,
+            sggp: StatusSample::new(&control.sggp),
             sent: counts,
         }
     }
@@ -64,6 +127,7 @@ impl ControlSample {
             desired_distance: self.desired_distance,
             active_range: self.active_range,
             group: self.group,
+            sggp: self.sggp.status(),
         }
     }
 

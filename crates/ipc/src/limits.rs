@@ -3,8 +3,9 @@
 
 use crate::message_port::PortLimits;
 
-/// Largest beacon or protocol message on the wire (a beacon is 93 bytes).
-pub const MAX_ENVELOPE_BYTES: usize = 256;
+/// Largest beacon or protocol message on the wire (a beacon is 94 bytes without and about 170
+/// with an SGGP digest; an SGGP count grows by 5 bytes per key of its subtree).
+pub const MAX_ENVELOPE_BYTES: usize = 1024;
 
 /// A sensor's observation service in a run of `n` sensors, `targets` targets and `obstacles`
 /// obstacles: the world publishes, the sensor subscribes. Four samples buffered (lock-step
@@ -16,8 +17,9 @@ pub fn observation_limits(n: usize, targets: usize, obstacles: usize) -> PortLim
 }
 
 /// A sensor's beacon service when at most `listeners` sensors listen to one sensor at once:
-/// the sensor publishes, they subscribe; two samples buffered (the sensor drains every round,
-/// and a neighbour is at most one round ahead). Every send visits each subscriber slot, so the
+/// the sensor publishes, they subscribe; two rounds of envelopes buffered (a beacon and at most
+/// [`flock_proto::sggp::messages::MAX_PER_ROUND`] protocol messages per round; the sensor drains
+/// every round, and a neighbour is at most one round ahead). Every send visits each subscriber slot, so the
 /// limit is kept near what the run needs ([`listener_limit`]): 1.8 µs per send at 32, 3.3 µs
 /// at 64 (measured here).
 pub fn beacon_limits(listeners: usize) -> PortLimits {
@@ -26,7 +28,7 @@ pub fn beacon_limits(listeners: usize) -> PortLimits {
         max_publishers: 1,
         max_subscribers: subscribers,
         max_nodes: subscribers + 1,
-        buffer: 2,
+        buffer: 2 * (1 + flock_proto::sggp::messages::MAX_PER_ROUND),
         max_message_bytes: MAX_ENVELOPE_BYTES,
     }
 }

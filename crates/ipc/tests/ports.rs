@@ -8,7 +8,7 @@ use flock_proto::{Beacon, Body, Destination, Envelope};
 use iceoryx2::prelude::*;
 
 const LIMITS: PortLimits =
-    PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8, max_message_bytes: 256 };
+    PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8, max_message_bytes: 512 };
 
 /// A run no other test or test process uses; its files are removed when it is dropped, also
 /// when the test fails. Declare it before the nodes so that they are dropped first.
@@ -37,8 +37,29 @@ fn node(run: &TestRun) -> Node<ipc::Service> {
 }
 
 fn beacon(id: u32, x: f64) -> Envelope {
-    let b = Beacon { id, round: 5, t: 0.01, q: [x, -x], p: [1.5, 2.5], d_alpha: 14.0, r_alpha: 18.0, r: 8.4, group: 0 };
+    let b = Beacon {
+        id,
+        round: 5,
+        t: 0.01,
+        q: [x, -x],
+        p: [1.5, 2.5],
+        d_alpha: 14.0,
+        r_alpha: 18.0,
+        r: 8.4,
+        group: 0,
+        sggp: None,
+    };
     Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
+}
+
+/// An SGGP count of a deep subtree, addressed: the largest kind of protocol message.
+fn count(id: u32) -> Envelope {
+    use flock_proto::sggp::tally::{Key, Side, Tally};
+    use flock_proto::sggp::{Count, SessionId};
+    let cells = (0..40).map(|p| (Key { potential: p - 20, side: Side::Both }, 3)).collect();
+    let session = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
+    let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, tally: Tally { cells, relays: 0 } };
+    Envelope { from: id, to: Destination::To(4), body: Body::Protocol(flock_proto::ProtocolMessage::Count(count)) }
 }
 
 #[test]
@@ -48,12 +69,12 @@ fn envelopes_round_trip_exactly() {
     let name = ServiceNames::new(run.0.clone()).beacon(3);
     let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
     let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
-    let sent = [beacon(3, 0.1 + 0.2), beacon(3, -1e-300)];
+    let sent = [beacon(3, 0.1 + 0.2), beacon(3, -1e-300), count(3)];
     for e in &sent {
-        assert_eq!(publisher.send(e).expect("send"), 93);
+        assert_eq!(publisher.send(e).expect("send"), flock_proto::codec::encoded_len(e));
     }
     let mut got = Vec::new();
-    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 2);
+    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 3);
     assert_eq!(got, sent);
     got.clear();
     assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 0, "each sample is received once");

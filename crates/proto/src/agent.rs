@@ -1,16 +1,17 @@
 //! `SensorAgent`: one mobile sensor's whole logic behind one call, [`SensorAgent::step`].
 
 use crate::beacon::Beacon;
-use crate::config::{ControllerKind, GradientBump, SensorConfig};
+use crate::config::{ControllerKind, GradientBump, PartitionMethod, SensorConfig};
 use crate::consensus::local_average;
 use crate::envelope::{Body, Destination, Envelope};
 use crate::listening::ListeningSet;
 use crate::neighbours::NeighbourTable;
 use crate::observation::{Control, Observation};
+use crate::sggp::{Peer, Sggp, SggpInput};
 use crate::traffic::TrafficCounters;
 use crate::{AgentId, TargetId};
 use flock_core::control::{
-    alpha_term, beta_term, navigation_term, shrunk_spacing, AdaptiveSpacing, AlphaShape, BetaShape,
+    alpha_repulsion, alpha_term, beta_term, navigation_term, shrunk_spacing, AdaptiveSpacing, AlphaShape, BetaShape,
 };
 use flock_core::params::FlockingParams;
 use flock_core::Vec2;
@@ -21,7 +22,9 @@ use std::sync::Arc;
 pub struct SensorAgent {
     id: AgentId,
     config: Arc<SensorConfig>,
-    group: TargetId,
+    sggp: Sggp,
+    /// Scratch: this round's neighbours as the protocol sees them.
+    peers: Vec<Peer>,
     /// The world tick of the last observation.
     round: u64,
     neighbours: NeighbourTable,
@@ -37,7 +40,8 @@ impl SensorAgent {
     pub fn new(id: AgentId, config: Arc<SensorConfig>) -> Self {
         Self {
             id,
-            group: config.group,
+            sggp: Sggp::new(id, config.group, config.sggp),
+            peers: Vec::new(),
             round: 0,
             neighbours: NeighbourTable::default(),
             listening: ListeningSet::default(),
@@ -55,7 +59,12 @@ impl SensorAgent {
 
     /// The target this sensor's group tracks.
     pub fn group(&self) -> TargetId {
-        self.group
+        self.sggp.group()
+    }
+
+    /// The sensor's SGGP state machine.
+    pub fn sggp(&self) -> &Sggp {
+        &self.sggp
     }
 
     /// Current `(d_i^α, r_i^α, r_i)`; the nominal values under the regular law.
@@ -93,17 +102,42 @@ impl SensorAgent {
         self.round = obs.tick;
         self.listening.update(obs.tick, &obs.radio, self.config.port_linger_rounds);
         let (me, listening) = (self.id, &self.listening);
-        let heard = inbox.iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
-        let beacons = heard.filter_map(|e| match e.body {
-            Body::Beacon(beacon) if beacon.id == e.from => Some(beacon),
-            Body::Beacon(_) => None,
+        let heard = || inbox.iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
+        let beacons = heard().filter_map(|e| match &e.body {
+            Body::Beacon(beacon) if beacon.id == e.from => Some(*beacon),
+            _ => None,
         });
         self.neighbours.hear_all(beacons, self.round);
-        self.neighbours.expire(self.round, self.config.beacon_timeout_rounds);
+        let cfg = &*self.config;
+        self.neighbours.expire(self.round, cfg.beacon_timeout_rounds.max(cfg.sggp.presence_rounds));
+
+        match (cfg.partition, obs.assignment) {
+            (_, Some(group)) => self.sggp.assign(group),
+            (PartitionMethod::Sggp, None) => {
+                let start = outbox.len();
+                collect_peers(&self.neighbours, cfg, self.spacing.r, obs, &mut self.peers);
+                let input = SggpInput { round: self.round, q: obs.q, targets: &obs.targets, peers: &self.peers };
+                let messages = heard().filter_map(|e| match &e.body {
+                    Body::Protocol(m) => Some((e.from, m)),
+                    Body::Beacon(_) => None,
+                });
+                self.sggp.step(&input, messages, outbox);
+                for envelope in &outbox[start..] {
+                    self.traffic.record(envelope.kind());
+                }
+            }
+            (PartitionMethod::Rs, None) => {}
+        }
 
         let u = self.control(obs);
         self.broadcast_beacon(obs, outbox);
-        Control { u, desired_distance: self.desired_distance(), active_range: self.spacing.r, group: self.group }
+        Control {
+            u,
+            desired_distance: self.desired_distance(),
+            active_range: self.spacing.r,
+            group: self.sggp.group(),
+            sggp: self.sggp.status(),
+        }
     }
 
     fn control(&mut self, obs: &Observation) -> Vec2 {
@@ -138,18 +172,22 @@ impl SensorAgent {
         };
         let range2 = self.spacing.r * self.spacing.r;
         let neighbours = &self.neighbours;
+        let group = self.sggp.group();
         let active = || perceive(neighbours, cfg, obs).filter(move |n| n.dist2 <= range2);
-        self.active_neighbours = active().count();
+        let kin = move || active().filter(move |n| n.group == group);
+        self.active_neighbours = kin().count();
         let weak = self.active_neighbours < cfg.gains.weak_neighbours;
         let (alpha_gains, target_gains) = match (cfg.controller, weak) {
             (ControllerKind::Adaptive, true) => (cfg.gains.alpha_weak, cfg.gains.target_weak),
             _ => (cfg.gains.alpha, cfg.gains.target),
         };
-        let alpha = alpha_term(&q, &p, active().map(|n| (n.q, n.p)), &alpha_shape, alpha_gains);
+        let alpha = alpha_term(&q, &p, kin().map(|n| (n.q, n.p)), &alpha_shape, alpha_gains);
+        let others = active().filter(|n| n.group != group).map(|n| n.q);
+        let alpha = alpha + alpha_repulsion(&q, others, &alpha_shape, alpha_gains.c1);
         let navigation = obs
             .targets
             .iter()
-            .find(|t| t.id == self.group)
+            .find(|t| t.id == group)
             .map(|t| navigation_term(&q, &p, &t.q, &t.p, target_gains, cfg.navigation))
             .unwrap_or_else(Vec2::zeros);
         alpha + beta.force + navigation
@@ -165,7 +203,8 @@ impl SensorAgent {
             d_alpha: self.spacing.d_alpha,
             r_alpha: self.spacing.r_alpha,
             r: self.spacing.r,
-            group: self.group,
+            group: self.sggp.group(),
+            sggp: self.sggp.digest(),
         };
         let envelope = Envelope { from: self.id, to: Destination::Broadcast, body: Body::Beacon(beacon) };
         self.traffic.record(envelope.kind());
@@ -181,17 +220,47 @@ fn perceive<'a>(
     obs: &'a Observation,
 ) -> impl Iterator<Item = Perceived> + 'a {
     let extrapolate = config.extrapolate_beacons;
-    table.iter().map(move |h| {
+    let (round, timeout) = (obs.tick, config.beacon_timeout_rounds);
+    table.iter().filter(move |h| round.saturating_sub(h.heard_in) <= timeout).map(move |h| {
         let b = &h.beacon;
-        let (sent, p) = (Vec2::from(b.q), Vec2::from(b.p));
-        let q = if extrapolate { sent + p * (obs.t - b.t) } else { sent };
+        let q = predicted(b, obs.t, extrapolate);
         Perceived {
             q,
-            p,
+            p: Vec2::from(b.p),
             dist2: (q - obs.q).norm_squared(),
             spacing: AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r },
+            group: b.group,
         }
     })
+}
+
+/// This round's neighbours for the protocol: heard within the presence window, still in radio
+/// range, and within the active range `range`, by id.
+fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs: &Observation, peers: &mut Vec<Peer>) {
+    let presence = config.sggp.presence_rounds;
+    peers.clear();
+    let fresh = table.iter().filter(|h| obs.tick.saturating_sub(h.heard_in) <= presence);
+    for h in fresh {
+        let b = &h.beacon;
+        if obs.radio.binary_search(&b.id).is_err() {
+            continue;
+        }
+        let q = predicted(b, obs.t, config.extrapolate_beacons);
+        if (q - obs.q).norm_squared() <= range * range {
+            peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp });
+        }
+    }
+}
+
+/// Where the sender of `b` is at time `t`: its position as sent, or predicted over the delay
+/// with its velocity when `extrapolate`.
+fn predicted(b: &Beacon, t: f64, extrapolate: bool) -> Vec2 {
+    let (sent, p) = (Vec2::from(b.q), Vec2::from(b.p));
+    if extrapolate {
+        sent + p * (t - b.t)
+    } else {
+        sent
+    }
 }
 
 /// A neighbour as this sensor perceives it this round.
@@ -205,6 +274,8 @@ struct Perceived {
     dist2: f64,
     /// The neighbour's consensus values.
     spacing: AdaptiveSpacing,
+    /// The neighbour's group.
+    group: TargetId,
 }
 
 /// Shapes of the α and β terms, derived once from the parameters.

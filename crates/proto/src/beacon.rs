@@ -1,10 +1,11 @@
 //! The beacon: the state a sensor broadcasts to its radio neighbours every round.
 
+use crate::sggp::Digest;
 use crate::{AgentId, TargetId};
 use serde::{Deserialize, Serialize};
 
-/// A sensor's broadcast state of one round. Fixed size and plain data, so the multi-process
-/// runtime can send it zero-copy. Neighbours use it for the α term and the consensus (25).
+/// A sensor's broadcast state of one round, plain data of bounded size. Neighbours use it for
+/// the α term and the consensus (25), and read the SGGP digest from it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Beacon {
     /// Sender.
@@ -25,4 +26,14 @@ pub struct Beacon {
     pub r: f64,
     /// The target the sender's group tracks.
     pub group: TargetId,
+    /// The sender's state in an SGGP session, while it is in one.
+    pub sggp: Option<Digest>,
+}
+
+impl Beacon {
+    /// The beacon of sensor `id` in `round` at rest at the origin, with unit spacings, group 0
+    /// and no session: a plain value for tests and examples.
+    pub fn resting(id: AgentId, round: u64) -> Self {
+        Self { id, round, t: 0.0, q: [0.0; 2], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0, sggp: None }
+    }
 }

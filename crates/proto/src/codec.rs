@@ -13,12 +13,12 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// Version of the wire format; bumped on any change of a message's shape or meaning.
-pub const WIRE_VERSION: u8 = 2;
+pub const WIRE_VERSION: u8 = 3;
 
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
-/// id, group, u, desired distance, active range, the round's traffic); the in-process runtime
-/// counts the same.
-pub const CONTROL_WIRE_BYTES: usize = 48 + 8 * crate::traffic::MessageKind::ALL.len();
+/// id, group, u, desired distance, active range, the SGGP status, the round's traffic); the
+/// in-process runtime counts the same.
+pub const CONTROL_WIRE_BYTES: usize = 72 + 8 * crate::traffic::MessageKind::ALL.len();
 
 /// The types that travel through [`encode`] and [`decode`].
 pub trait WireMessage: Serialize + DeserializeOwned + sealed::Sealed {}
@@ -106,6 +106,7 @@ mod tests {
                     r_alpha: x[6],
                     r: -x[5],
                     group,
+                    sggp: None,
                 }),
             },
         )
@@ -178,6 +179,7 @@ mod tests {
                 targets,
                 obstacles,
                 radio,
+                assignment: None,
             })
     }
 
@@ -207,7 +209,18 @@ mod tests {
     }
 
     fn envelope_with(id: u32, x: f64) -> Envelope {
-        let b = Beacon { id, round: id as u64, t: x, q: [x; 2], p: [x; 2], d_alpha: x, r_alpha: x, r: x, group: id };
+        let b = Beacon {
+            id,
+            round: id as u64,
+            t: x,
+            q: [x; 2],
+            p: [x; 2],
+            d_alpha: x,
+            r_alpha: x,
+            r: x,
+            group: id,
+            sggp: None,
+        };
         Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
     }
 }

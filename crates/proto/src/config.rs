@@ -1,6 +1,7 @@
 //! What a sensor is configured with before the run: parameters, gains and named choices of
 //! the control law (PAPER-NOTES.md lists each decision).
 
+use crate::sggp::SggpConfig;
 use crate::TargetId;
 use flock_core::control::Navigation;
 use flock_core::params::{FlockingParams, Gains};
@@ -45,6 +46,18 @@ impl Default for AdaptiveOptions {
     }
 }
 
+/// How the network divides when targets appear and disappear.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PartitionMethod {
+    /// The seed growing graph partition, run by the sensors (project default).
+    #[default]
+    Sggp,
+    /// Random selection, the paper's baseline: the world assigns a seeded random choice of
+    /// sensors to the new group (no protocol; for comparison only).
+    Rs,
+}
+
 /// Everything a sensor is told before the run starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorConfig {
@@ -70,4 +83,8 @@ pub struct SensorConfig {
     pub extrapolate_beacons: bool,
     /// The target this sensor's group tracks at the start.
     pub group: TargetId,
+    /// How groups split and merge.
+    pub partition: PartitionMethod,
+    /// The SGGP protocol's tuning (with the network's nominal size).
+    pub sggp: SggpConfig,
 }

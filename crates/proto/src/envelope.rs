@@ -1,6 +1,7 @@
 //! Envelopes: every message between sensors, addressed or broadcast.
 
 use crate::beacon::Beacon;
+use crate::sggp::ProtocolMessage;
 use crate::traffic::MessageKind;
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
@@ -14,15 +15,17 @@ pub enum Destination {
     To(AgentId),
 }
 
-/// The content of a message. Protocol messages (SGGP) add variants here.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// The content of a message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Body {
     /// The sender's state of the round.
     Beacon(Beacon),
+    /// An SGGP message (docs/protocol.md).
+    Protocol(ProtocolMessage),
 }
 
 /// A message as the runtimes carry it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Envelope {
     /// Sender.
     pub from: AgentId,
@@ -35,15 +38,19 @@ pub struct Envelope {
 impl Envelope {
     /// The traffic category of this message.
     pub fn kind(&self) -> MessageKind {
-        match self.body {
+        match &self.body {
             Body::Beacon(_) => MessageKind::Beacon,
+            Body::Protocol(ProtocolMessage::Count(_)) => MessageKind::Count,
+            Body::Protocol(ProtocolMessage::Grow(_)) => MessageKind::Grow,
+            Body::Protocol(ProtocolMessage::Grown(_)) => MessageKind::Grown,
         }
     }
 
     /// The sender's round (world tick) in which it sent this envelope.
     pub fn sent_round(&self) -> u64 {
-        match self.body {
+        match &self.body {
             Body::Beacon(beacon) => beacon.round,
+            Body::Protocol(message) => message.sent_round(),
         }
     }
 

@@ -4,7 +4,7 @@
 //! [`Envelope`]s it received (its radio neighbours' beacons of the previous round), and returns
 //! its [`Control`] while appending its own outgoing envelopes to an outbox. It never touches a
 //! socket, a clock or a thread, so the in-process and the multi-process runtime run exactly the
-//! same logic. The SGGP machine of the next issues lives here too, fed by the same inbox.
+//! same logic. The SGGP machine ([`sggp`]) lives here too, fed by the same inbox.
 
 pub mod agent;
 pub mod beacon;
@@ -15,14 +15,16 @@ pub mod envelope;
 pub mod listening;
 pub mod neighbours;
 pub mod observation;
+pub mod sggp;
 pub mod traffic;
 
 pub use agent::SensorAgent;
 pub use beacon::Beacon;
-pub use config::{AdaptiveOptions, ControllerKind, GradientBump, SensorConfig};
+pub use config::{AdaptiveOptions, ControllerKind, GradientBump, PartitionMethod, SensorConfig};
 pub use envelope::{Body, Destination, Envelope};
 pub use listening::ListeningSet;
 pub use observation::{Control, Observation, SensedTarget};
+pub use sggp::{ProtocolMessage, SggpConfig, SggpStatus};
 pub use traffic::{MessageKind, TrafficCounters, TrafficTally};
 
 /// Identifies a sensor; ids are dense, `0..n`.

@@ -87,7 +87,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn beacon(id: AgentId, round: u64) -> Beacon {
-        Beacon { id, round, t: 0.0, q: [id as f64, 0.0], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0 }
+        Beacon { q: [id as f64, 0.0], ..Beacon::resting(id, round) }
     }
 
     proptest! {

@@ -1,5 +1,6 @@
 //! What the world tells one sensor each round, and what the sensor answers.
 
+use crate::sggp::SggpStatus;
 use crate::{AgentId, TargetId};
 use flock_core::obstacle::Obstacle;
 use flock_core::Vec2;
@@ -37,6 +38,9 @@ pub struct Observation {
     pub obstacles: Vec<Obstacle<2>>,
     /// Sensors within physical radio range, by increasing id.
     pub radio: Vec<AgentId>,
+    /// Under the random-selection baseline only: the group the world assigns this sensor to
+    /// in this round (`None` under SGGP, where the sensors decide themselves).
+    pub assignment: Option<TargetId>,
 }
 
 /// What a sensor sends the world each round: the acceleration `u_i` it commands for the
@@ -51,4 +55,6 @@ pub struct Control {
     pub active_range: f64,
     /// The target its group tracks.
     pub group: TargetId,
+    /// Its SGGP state (for the runtime's checker and the summary).
+    pub sggp: SggpStatus,
 }

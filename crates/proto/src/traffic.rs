@@ -15,11 +15,27 @@ pub enum MessageKind {
     Beacon,
     /// A sensor's control to the world.
     Control,
+    /// SGGP: a son's count to its father.
+    Count,
+    /// SGGP: a father's growth message to its sons.
+    Grow,
+    /// SGGP: a son's report that the growth below it finished.
+    Grown,
 }
 
 impl MessageKind {
     /// Every kind, in a fixed order (for tables and CSV columns).
-    pub const ALL: [MessageKind; 3] = [MessageKind::Observation, MessageKind::Beacon, MessageKind::Control];
+    pub const ALL: [MessageKind; 6] = [
+        MessageKind::Observation,
+        MessageKind::Beacon,
+        MessageKind::Control,
+        MessageKind::Count,
+        MessageKind::Grow,
+        MessageKind::Grown,
+    ];
+
+    /// The kinds of the SGGP protocol's messages.
+    pub const PROTOCOL: [MessageKind; 3] = [MessageKind::Count, MessageKind::Grow, MessageKind::Grown];
 
     /// Stable name used in output files.
     pub fn name(self) -> &'static str {
@@ -27,6 +43,9 @@ impl MessageKind {
             MessageKind::Observation => "observation",
             MessageKind::Beacon => "beacon",
             MessageKind::Control => "control",
+            MessageKind::Count => "count",
+            MessageKind::Grow => "grow",
+            MessageKind::Grown => "grown",
         }
     }
 
@@ -95,5 +114,15 @@ impl TrafficTally {
     /// Messages of every kind.
     pub fn messages_total(&self) -> u64 {
         self.messages.iter().sum()
+    }
+
+    /// Messages of the SGGP protocol (all its kinds).
+    pub fn protocol_messages(&self) -> u64 {
+        MessageKind::PROTOCOL.iter().map(|&k| self.messages(k)).sum()
+    }
+
+    /// Bytes of the SGGP protocol's messages.
+    pub fn protocol_bytes(&self) -> u64 {
+        MessageKind::PROTOCOL.iter().map(|&k| self.bytes(k)).sum()
     }
 }

@@ -65,7 +65,7 @@ impl RunRecorder {
             scene: SceneData { obstacles: scenario.obstacles(), ..SceneData::default() },
             group_ids,
         };
-        writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i")?;
+        writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i,group")?;
         let mut header = String::from(
             "tick,t,connectivity,components,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
         );
@@ -101,7 +101,7 @@ impl RunRecorder {
             let mut line = CsvLine::new(&mut self.line);
             line.cell(view.tick).cell(view.t).cell(i);
             line.cell(q[i].x).cell(q[i].y).cell(p[i].x).cell(p[i].y);
-            line.cell(control.desired_distance).cell(control.active_range);
+            line.cell(control.desired_distance).cell(control.active_range).cell(control.group);
             self.trajectory.write_all(line.finish().as_bytes())?;
         }
         Ok(())

@@ -87,6 +87,8 @@ mod tests {
             port_linger_rounds: 50,
             extrapolate_beacons: true,
             group: 0,
+            partition: flock_proto::PartitionMethod::Sggp,
+            sggp: flock_proto::SggpConfig::for_network(1),
         });
         let mut store = AgentStore::new((0..5).map(|i| SensorAgent::new(i, config.clone())).collect());
         store.relocate([3, 1, 4, 0, 2].into_iter());

@@ -52,7 +52,7 @@ impl MessageBus {
     pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
         for &sender in radio {
             let range = self.delivering_from[sender as usize].range();
-            inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)));
+            inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)).cloned());
         }
     }
 
@@ -71,7 +71,7 @@ mod tests {
     use flock_proto::{Beacon, Body, Destination};
 
     fn beacon_from(id: AgentId) -> Envelope {
-        let b = Beacon { id, round: 1, t: 0.0, q: [0.0; 2], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0 };
+        let b = Beacon::resting(id, 1);
         Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
     }
 

@@ -1,6 +1,7 @@
 //! Events of a run (`events.jsonl`): targets appearing and disappearing, formation,
 //! connectivity lost and regained, contact with obstacles, sensors declared dead, faults of the
-//! schedule (restarts, partitions). Later issues add elections, splits and merges.
+//! schedule (restarts, partitions), SGGP seeds and the end of each split and merge, and
+//! violated invariants.
 
 use flock_core::metrics::NetworkMetrics;
 use serde::Serialize;
@@ -72,6 +73,45 @@ pub enum EventKind {
     PartitionEnded {
         /// Its index.
         partition: usize,
+    },
+    /// A seed won its election and began the growth of a session.
+    SeedActed {
+        /// The session's epoch (tick of its target event).
+        epoch: u64,
+        /// Its part (merges).
+        part: u16,
+        /// The donor group.
+        donor: u32,
+        /// The receiver group.
+        receiver: u32,
+        /// The attempt.
+        attempt: u16,
+        /// The seed.
+        seed: u32,
+    },
+    /// No sensor is in the session any more: a split, or a part of a merge, is over.
+    SessionDone {
+        /// The session's epoch.
+        epoch: u64,
+        /// Its part.
+        part: u16,
+        /// The donor group.
+        donor: u32,
+        /// The receiver group.
+        receiver: u32,
+        /// Sensors that moved from donor to receiver.
+        moved: usize,
+        /// Rounds since the event.
+        rounds: u64,
+        /// Protocol messages sent in it.
+        protocol_messages: u64,
+    },
+    /// An SGGP invariant was violated ([`crate::invariants`]).
+    InvariantViolated {
+        /// Which.
+        rule: String,
+        /// What was seen.
+        detail: String,
     },
 }
 

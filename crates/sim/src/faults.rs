@@ -112,10 +112,10 @@ impl FaultLayer {
                 let span = self.spec.max_delay_rounds + 1;
                 let delay = (self.draw(round, from, receiver, nth, Draw::Delay(copy)) * span as f64) as u64;
                 if delay == 0 {
-                    inbox.push(*envelope);
+                    inbox.push(envelope.clone());
                 } else {
                     self.counts.delayed += 1;
-                    self.delayed.entry((round + delay.min(span - 1), receiver)).or_default().push(*envelope);
+                    self.delayed.entry((round + delay.min(span - 1), receiver)).or_default().push(envelope.clone());
                 }
             }
         }
@@ -170,8 +170,7 @@ mod tests {
     use flock_world::scenario::PartitionSpec;
 
     fn beacon(from: AgentId, round: u64) -> Envelope {
-        let b =
-            Beacon { id: from, round, t: 0.0, q: [0.0; 2], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0 };
+        let b = Beacon::resting(from, round);
         Envelope { from, to: Destination::Broadcast, body: Body::Beacon(b) }
     }
 

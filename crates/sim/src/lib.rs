@@ -1,22 +1,27 @@
 //! The in-process runtime: the world and every sensor in one process, driven in lock-step
 //! rounds exactly as DESIGN.md describes (a message sent in round k is acted on in round
 //! k + 1), deterministic for a scenario and seed. Used by tests, studies with very many
-//! sensors, and (next issues) fault campaigns: the [`bus::MessageBus`] is where a fault layer
-//! sits between senders and receivers.
+//! sensors, and fault campaigns: the [`faults::FaultLayer`] sits between the
+//! [`bus::MessageBus`] and the receivers. The run loop ([`run::run_rounds`]) also follows the
+//! SGGP sessions ([`sessions`]) and checks their invariants ([`invariants`]) for both runtimes.
 
 pub mod agent_store;
 pub mod bus;
 pub mod events;
 pub mod faults;
+pub mod invariants;
 pub mod rounds;
 pub mod run;
 pub mod runtime;
+pub mod sessions;
 pub mod summary;
 
 pub use agent_store::AgentStore;
 pub use events::{Event, EventKind};
 pub use faults::{FaultCounts, FaultLayer};
+pub use invariants::{InvariantChecker, Violation};
 pub use rounds::{Death, RoundError, Rounds, RuntimeEvent};
 pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;
+pub use sessions::{SessionSummary, SessionTracker};
 pub use summary::{DeathRecord, GroupSummary, MultiProcessReport, RunSummary, SummaryBuilder};

@@ -2,8 +2,10 @@
 //! events, and the summary. Output files are the observer's business (crate `flock-report`).
 
 use crate::events::{Event, EventDetector, EventKind};
+use crate::invariants::{InvariantChecker, RoundFacts};
 use crate::rounds::{RoundError, Rounds, RuntimeEvent};
 use crate::runtime::InProcessRuntime;
+use crate::sessions::SessionTracker;
 use crate::summary::{DeathRecord, RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
@@ -90,6 +92,11 @@ pub fn run_rounds(
     let mut happened: Vec<RuntimeEvent> = Vec::new();
     let mut died = Vec::new();
     let mut traffic = TrafficTally::default();
+    let mut sessions = SessionTracker::default();
+    let mut checker = InvariantChecker::default();
+    let mut session_events = Vec::new();
+    let mut previous_targets: Vec<u32> = Vec::new();
+    let sggp = scenario.partition == flock_proto::PartitionMethod::Sggp;
     let started = Instant::now();
     let mut stepping = std::time::Duration::ZERO;
     let failed = |tick| move |error| RunError::Runtime { tick, error };
@@ -121,6 +128,45 @@ pub fn run_rounds(
         }
         let (world, controls) = (runtime.world(), runtime.controls());
         detector.observe(tick, t, &targets, &metrics, &mut events);
+        let live: Vec<bool> = (0..controls.len()).map(|i| world.is_live(i as u32)).collect();
+        if tick > 0 {
+            for &gone in previous_targets.iter().filter(|g| !targets.contains(g)) {
+                if let [only] = targets.as_slice() {
+                    sessions.direct_merge(tick, gone, *only);
+                }
+            }
+        }
+        previous_targets.clone_from(&targets);
+        session_events.clear();
+        sessions.observe(
+            tick,
+            &targets,
+            world.positions(),
+            controls,
+            runtime.round_traffic(),
+            &live,
+            &mut session_events,
+        );
+        let open: Vec<_> = sessions.open().copied().collect();
+        let facts = RoundFacts {
+            sggp,
+            n: sensors,
+            targets: &targets,
+            controls,
+            live: &live,
+            positions: world.positions(),
+            open: &open,
+        };
+        let mut violations = checker.check(tick, &facts);
+        if tick == steps {
+            violations.extend(checker.check_end(tick, &targets, controls, &live));
+        }
+        events.extend(session_events.drain(..).map(|kind| Event { tick, t, kind }));
+        events.extend(violations.into_iter().map(|v| Event {
+            tick,
+            t,
+            kind: EventKind::InvariantViolated { rule: v.rule.to_string(), detail: v.detail },
+        }));
         builder.observe(t, &metrics);
         for tally in runtime.round_traffic() {
             traffic.add(tally);
@@ -148,6 +194,10 @@ pub fn run_rounds(
     let mut summary =
         builder.finish(identity, &traffic, Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() });
     summary.deaths = died;
+    let (splits, merges) = sessions.finish();
+    summary.splits = splits;
+    summary.merges = merges;
+    summary.invariant_violations = checker.into_violations();
     summary.faults = runtime.fault_counts();
     Ok(summary)
 }

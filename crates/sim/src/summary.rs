@@ -51,6 +51,12 @@ pub struct RunSummary {
     /// `(steps + 1) / wall_seconds`: ticks per second of the whole run loop (real time at the
     /// default dt = 0.002 s is 500).
     pub ticks_per_second: f64,
+    /// Every split (per donor group of a target's appearance): seed, rounds, messages.
+    pub splits: Vec<crate::sessions::SessionSummary>,
+    /// Every merge (per part of a target's disappearance).
+    pub merges: Vec<crate::sessions::SessionSummary>,
+    /// Violated SGGP invariants (empty: none).
+    pub invariant_violations: Vec<crate::invariants::Violation>,
     /// Sensors the runtime declared dead, in order.
     pub deaths: Vec<DeathRecord>,
     /// What the fault layer did (absent without faults).
@@ -194,6 +200,9 @@ impl SummaryBuilder {
             stepping_seconds: timing.stepping_seconds,
             agent_steps_per_second: if timing.stepping_seconds > 0.0 { rounds / timing.stepping_seconds } else { 0.0 },
             ticks_per_second: if timing.wall_seconds > 0.0 { ticks / timing.wall_seconds } else { 0.0 },
+            splits: Vec::new(),
+            merges: Vec::new(),
+            invariant_violations: Vec::new(),
             deaths: Vec::new(),
             faults: None,
             multi_process: None,

@@ -5,6 +5,7 @@
 pub mod initial;
 pub mod integrator;
 pub mod radio;
+pub mod random_selection;
 pub mod scenario;
 pub mod target;
 mod world;

@@ -6,7 +6,7 @@ use crate::radio::Radio;
 use crate::target::{ScriptedTarget, TargetVelocity};
 use flock_core::obstacle::Obstacle;
 use flock_core::Vec2;
-use flock_proto::{AgentId, Control, Observation, SensedTarget};
+use flock_proto::{AgentId, Control, Observation, PartitionMethod, SensedTarget, TargetId};
 
 /// Everything the world needs to know of the scenario.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +25,10 @@ pub struct WorldConfig {
     pub radio_range: f64,
     /// Obstacle detection range `r'`.
     pub detection_range: f64,
+    /// How groups split and merge; under [`PartitionMethod::Rs`] the world assigns groups.
+    pub partition: PartitionMethod,
+    /// Seed of the random-selection baseline's choices.
+    pub seed: u64,
 }
 
 /// The braking gain of a dead sensor's body (1/s): it gets `u = −BRAKE_GAIN · p`, so its speed
@@ -46,6 +50,10 @@ pub struct World {
     live: Vec<bool>,
     any_dead: bool,
     targets: Vec<SensedTarget>,
+    /// Each sensor's group as its last control reported it.
+    groups: Vec<TargetId>,
+    /// The baseline's assignments of this tick, by sensor id.
+    assigned: Vec<(AgentId, TargetId)>,
 }
 
 impl World {
@@ -63,6 +71,8 @@ impl World {
             live: vec![true; initial.len()],
             any_dead: false,
             targets: Vec::new(),
+            groups: vec![0; initial.len()],
+            assigned: Vec::new(),
             config,
         };
         world.observe();
@@ -156,6 +166,9 @@ impl World {
         self.applied.fill(false);
         for &(id, control) in controls {
             let i = id as usize;
+            if i < self.groups.len() {
+                self.groups[i] = control.group;
+            }
             if i < self.q.len() && self.live[i] && !self.applied[i] {
                 self.applied[i] = true;
                 self.config.integrator.advance(&mut self.q[i], &mut self.p[i], &control.u, dt);
@@ -173,7 +186,24 @@ impl World {
 
     fn observe(&mut self) {
         let (tick, t) = (self.tick, self.time());
+        let before: Vec<TargetId> = self.targets.iter().map(|x| x.id).collect();
         self.update_targets();
+        self.assigned.clear();
+        if self.config.partition == PartitionMethod::Rs && tick > 0 {
+            let after: Vec<TargetId> = self.targets.iter().map(|x| x.id).collect();
+            if after != before {
+                let n = self.q.len();
+                self.assigned = crate::random_selection::assignments(
+                    self.config.seed,
+                    tick,
+                    n,
+                    &before,
+                    &after,
+                    &self.groups,
+                    &self.live,
+                );
+            }
+        }
         let range = self.config.radio_range;
         self.radio.update(&self.q, range);
         let live = &self.live;
@@ -196,6 +226,7 @@ impl World {
             obs.p = self.p[i];
             obs.targets.clear();
             obs.targets.extend_from_slice(&self.targets);
+            obs.assignment = self.assigned.binary_search_by_key(&id, |a| a.0).ok().map(|k| self.assigned[k].1);
             obs.obstacles.clear();
             let q = self.q[i];
             let r = self.config.detection_range;

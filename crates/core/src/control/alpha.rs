@@ -44,6 +44,25 @@ pub fn alpha_term<const D: usize>(
     gradient * gains.c1 + consensus * gains.c2
 }
 
+/// The repulsive half of the α gradient, `c₁ Σ_j min(φ_α, 0) n_ij`, towards neighbours of
+/// another group: sensors of different groups keep apart (no collisions) but neither attract
+/// nor match velocities, so groups can separate.
+pub fn alpha_repulsion<const D: usize>(
+    q_i: &VecN<D>,
+    others: impl Iterator<Item = VecN<D>>,
+    shape: &AlphaShape,
+    c1: f64,
+) -> VecN<D> {
+    let mut gradient = VecN::<D>::zeros();
+    for q_j in others {
+        let z = q_j - q_i;
+        let z_sigma = sigma_norm(&z, shape.epsilon);
+        let phi = phi_alpha(z_sigma, shape.gradient_range, shape.spacing, shape.h, &shape.sigmoid);
+        gradient += sigma_gradient(&z, shape.epsilon) * phi.min(0.0);
+    }
+    gradient * c1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,6 +90,16 @@ mod tests {
             let fi = alpha_term(&qi, &pi, std::iter::once((qj, pj)), &shape(), g);
             let fj = alpha_term(&qj, &pj, std::iter::once((qi, pi)), &shape(), g);
             prop_assert!((fi + fj).norm() < 1e-9);
+        }
+
+        #[test]
+        fn repulsion_pushes_apart_within_the_spacing_and_never_attracts(dist in 0.5f64..20.0, ang in 0.0f64..6.3) {
+            let dir = Vec2::new(ang.cos(), ang.sin());
+            let f = alpha_repulsion(&Vec2::zeros(), std::iter::once(dir * dist), &shape(), 1.0);
+            prop_assert!(f.dot(&dir) <= 1e-12, "pulls towards the other sensor: {f:?}");
+            if dist < 6.9 {
+                prop_assert!(f.dot(&dir) < 0.0);
+            }
         }
 
         #[test]

@@ -7,6 +7,6 @@ pub mod beta;
 pub mod navigation;
 
 pub use adaptive::{shrunk_spacing, AdaptiveSpacing};
-pub use alpha::{alpha_term, AlphaShape};
+pub use alpha::{alpha_repulsion, alpha_term, AlphaShape};
 pub use beta::{beta_term, BetaShape, BetaTerm};
 pub use navigation::{navigation_term, Navigation};

@@ -18,7 +18,7 @@ use crate::integrator::Integrator;
 use crate::target::{ScriptedTarget, TargetVelocity};
 use flock_core::control::Navigation;
 use flock_core::params::FlockingParams;
-use flock_proto::{AdaptiveOptions, ControllerKind};
+use flock_proto::{AdaptiveOptions, ControllerKind, PartitionMethod};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -78,6 +78,12 @@ pub struct Scenario {
     /// What the run records.
     #[serde(default)]
     pub output: OutputSpec,
+    /// How groups split and merge when targets appear and disappear.
+    #[serde(default)]
+    pub partition: PartitionMethod,
+    /// Tuning of the SGGP protocol.
+    #[serde(default)]
+    pub sggp: SggpSpec,
     /// Faults the in-process runtime injects (none by default).
     #[serde(default, skip_serializing_if = "is_default_faults")]
     pub faults: FaultsSpec,
@@ -181,6 +187,32 @@ pub enum ObstacleSpec {
         /// Normal towards free space.
         normal: [f64; 2],
     },
+}
+
+/// Tuning of the SGGP protocol (docs/protocol.md explains each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SggpSpec {
+    /// An attempt not finished after this many rounds is given up for a new one.
+    pub attempt_rounds: u64,
+    /// An unacknowledged protocol message is sent again after this many rounds.
+    pub retry_rounds: u64,
+    /// A sensor keeps saying that a session is done for this many rounds.
+    pub linger_rounds: u64,
+    /// A neighbour not heard for more than this many rounds no longer takes part.
+    pub presence_rounds: u64,
+}
+
+impl Default for SggpSpec {
+    fn default() -> Self {
+        let c = flock_proto::SggpConfig::for_network(0);
+        Self {
+            attempt_rounds: c.attempt_rounds,
+            retry_rounds: c.retry_rounds,
+            linger_rounds: c.linger_rounds,
+            presence_rounds: c.presence_rounds,
+        }
+    }
 }
 
 /// Thresholds of the metrics (the paper gives none).

@@ -5,7 +5,7 @@ use crate::world::WorldConfig;
 use flock_core::obstacle::{Circle, Obstacle, Wall};
 use flock_core::params::{GainPair, Gains};
 use flock_core::Vec2;
-use flock_proto::SensorConfig;
+use flock_proto::{SensorConfig, SggpConfig};
 
 impl Scenario {
     /// The gains with every default filled in (`c₂ = 2√c₁`, weak gains = normal gains).
@@ -42,7 +42,32 @@ impl Scenario {
             extrapolate_beacons: self.extrapolate_beacons,
             port_linger_rounds: self.radio.port_linger_rounds,
             group: self.initial_group(),
+            partition: self.partition,
+            sggp: SggpConfig {
+                network_size: self.sensors.count,
+                attempt_rounds: self.sggp.attempt_rounds,
+                retry_rounds: self.sggp.retry_rounds,
+                linger_rounds: self.sggp.linger_rounds,
+                presence_rounds: self.sggp.presence_rounds,
+            },
         }
+    }
+
+    /// The ticks at which targets appear (after the start) or disappear, in order, with the
+    /// index of the target in `targets`.
+    pub fn target_events(&self) -> Vec<(u64, usize)> {
+        let tick = |t: f64| (t / self.dt - 1e-9).ceil().max(0.0) as u64;
+        let mut events: Vec<(u64, usize)> = Vec::new();
+        for (i, t) in self.targets.iter().enumerate() {
+            if t.appear > 0.0 {
+                events.push((tick(t.appear), i));
+            }
+            if let Some(end) = t.disappear {
+                events.push((tick(end), i));
+            }
+        }
+        events.sort_unstable();
+        events
     }
 
     /// The obstacles as the math crate models them.
@@ -70,6 +95,8 @@ impl Scenario {
             target_velocity: self.target_velocity,
             radio_range: self.radio_range(),
             detection_range: self.flocking.r_prime,
+            partition: self.partition,
+            seed: self.seed,
         }
     }
 }

@@ -142,6 +142,24 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
         }
     }
 
+    if s.dt > 0.0 && s.targets.iter().all(|t| t.appear.is_finite() && t.disappear.is_none_or(f64::is_finite)) {
+        for pair in s.target_events().windows(2) {
+            if pair[0].0 == pair[1].0 {
+                let (a, b) = (pair[0].1, pair[1].1);
+                v.fail(
+                    &format!("targets[{b}]"),
+                    format!("an event at tick {}", pair[1].0),
+                    format!("targets[{a}] has an event in the same tick; one target may appear or disappear per tick"),
+                );
+            }
+        }
+    }
+    let p = &s.sggp;
+    v.at_least("sggp.attempt_rounds", p.attempt_rounds as f64, 10.0);
+    v.at_least("sggp.retry_rounds", p.retry_rounds as f64, 1.0);
+    v.at_least("sggp.linger_rounds", p.linger_rounds as f64, 1.0);
+    v.at_least("sggp.presence_rounds", p.presence_rounds as f64, 1.0);
+
     for (i, o) in s.obstacles.iter().enumerate() {
         let at = format!("obstacles[{i}]");
         match o {

@@ -1,0 +1,226 @@
+//! Seed election with extinction, and the count tree it builds. Every sensor of the session's
+//! domain keeps the best candidate it has heard of (the border sensor nearest the new target,
+//! ties to the smaller id) and the anchor (the border sensor farthest from it, ties to the
+//! smaller id). Both waves spread one hop per round; the seed's wave builds a tree (each
+//! sensor's father: its neighbour of the lowest id among those one generation nearer the
+//! seed), the anchor's gives every sensor its hops from the anchor. Counts flow back up the
+//! tree; a candidate wins only when every sensor of the domain has agreed on it and counted,
+//! and its count is more than half of the donor's nominal size. A beaten candidate's wave dies
+//! out, because the sensors next to a better one never agree with it.
+
+use crate::sggp::session::{heard_bit, Candidate, Digest, Phase, SessionId};
+use crate::sggp::tally::{potential, Key, Side, Tally};
+use crate::sggp::Peer;
+use crate::AgentId;
+use std::collections::BTreeMap;
+
+/// A generation not yet known.
+pub const UNKNOWN_GENERATION: u16 = u16::MAX;
+
+/// One sensor's election state in one attempt.
+#[derive(Debug, Clone)]
+pub struct Election {
+    /// Its own candidacy (a border sensor of the donor), fixed for the attempt.
+    pub candidate: Option<Candidate>,
+    /// The best candidate heard of.
+    pub best: Option<Candidate>,
+    /// The anchor heard of (the farthest candidate).
+    pub far: Option<Candidate>,
+    /// Its generation in the best candidate's tree.
+    pub generation: u16,
+    /// Its hops from the anchor.
+    pub far_generation: u16,
+    /// Its father in that tree.
+    pub parent: Option<AgentId>,
+    /// Whether its count is sent (its place in the tree is then fixed).
+    pub locked: bool,
+    /// Counts received, by sender, for the current best.
+    pub counts: BTreeMap<AgentId, Tally>,
+    /// Its children when it counted, by id.
+    pub children: Vec<AgentId>,
+    /// Its own count (the tally of its subtree), once locked.
+    pub tally: Tally,
+    /// Its growth key (`None`: a relay), once locked.
+    pub key: Option<Key>,
+    /// Round in which it last sent its count.
+    pub count_sent: Option<u64>,
+    /// A count arrived after this sensor counted: it must count again.
+    pub recount: bool,
+}
+
+/// What the election asks of the sensor this round.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ElectionStep {
+    /// Nothing to send.
+    Wait,
+    /// Send this tally to the father.
+    Count(AgentId, Tally),
+    /// This sensor is the candidate and has won with this count.
+    Won(Tally),
+}
+
+/// Whether `a` is farther than `b` (the anchor's order: larger distance, then smaller id).
+fn farther(a: &Candidate, b: &Candidate) -> bool {
+    a.distance > b.distance || (a.distance == b.distance && a.id < b.id)
+}
+
+fn farthest(a: Option<Candidate>, b: Option<Candidate>) -> Option<Candidate> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if farther(&y, &x) { y } else { x }),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+impl Election {
+    /// A fresh attempt with the sensor's own candidacy.
+    pub fn new(candidate: Option<Candidate>) -> Self {
+        Self {
+            candidate,
+            best: candidate,
+            far: candidate,
+            generation: UNKNOWN_GENERATION,
+            far_generation: UNKNOWN_GENERATION,
+            parent: None,
+            locked: false,
+            counts: BTreeMap::new(),
+            children: Vec::new(),
+            tally: Tally::default(),
+            key: None,
+            count_sent: None,
+            recount: false,
+        }
+    }
+
+    /// One round of the election for sensor `me` among the domain `peers` (their digests),
+    /// `counting_me`: whether `me` is a donor sensor (counted) or a relay, `quorum`: the count
+    /// the seed needs to win (more than half the donor's nominal size).
+    pub fn step(
+        &mut self,
+        me: AgentId,
+        session: SessionId,
+        attempt: u16,
+        peers: &[&Peer],
+        counting_me: bool,
+        quorum: usize,
+    ) -> ElectionStep {
+        let digest_of = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
+        let digests: Vec<(AgentId, Digest)> = peers.iter().filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
+        let best = digests.iter().fold(self.best, |a, (_, d)| Candidate::best(a, d.best));
+        let far = digests.iter().fold(self.far, |a, (_, d)| farthest(a, d.far));
+        // The two waves are independent: a new best restarts the tree, a new anchor the hops
+        // from it; either restarts the count.
+        if best != self.best || far != self.far {
+            self.locked = false;
+            self.counts.clear();
+            self.children.clear();
+            self.count_sent = None;
+            if best != self.best {
+                self.generation = UNKNOWN_GENERATION;
+                self.parent = None;
+            }
+            if far != self.far {
+                self.far_generation = UNKNOWN_GENERATION;
+            }
+            self.best = best;
+            self.far = far;
+        }
+        let (Some(best), Some(far)) = (self.best, self.far) else { return ElectionStep::Wait };
+        // Count again when the count sent no longer holds: the father is gone (crashed, or out
+        // of range) and took it along, a child is gone, or a child counted anew (it lost its
+        // own father, or its subtree changed). Not once this sensor has won.
+        let present = |id: &AgentId| peers.iter().any(|p| p.id == *id);
+        let stale = self.parent.is_some_and(|f| !present(&f)) || !self.children.iter().all(present) || self.recount;
+        if self.locked && stale && best.id != me {
+            self.locked = false;
+            self.recount = false;
+            self.counts.retain(|id, _| present(id));
+        }
+        if !self.locked {
+            if best.id == me {
+                self.generation = 0;
+                self.parent = None;
+            } else {
+                let nearest = digests
+                    .iter()
+                    .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
+                    .min_by_key(|(id, d)| (d.generation, *id));
+                self.parent = nearest.map(|(id, _)| *id);
+                self.generation = nearest.map_or(UNKNOWN_GENERATION, |(_, d)| d.generation + 1);
+            }
+            self.far_generation = if far.id == me {
+                0
+            } else {
+                digests
+                    .iter()
+                    .filter(|(_, d)| d.far == Some(far))
+                    .map(|(_, d)| d.far_generation)
+                    .filter(|&g| g != UNKNOWN_GENERATION)
+                    .min()
+                    .map_or(UNKNOWN_GENERATION, |g| g + 1)
+            };
+        }
+        if self.locked || self.generation == UNKNOWN_GENERATION || self.far_generation == UNKNOWN_GENERATION {
+            return ElectionStep::Wait;
+        }
+        let mut children = Vec::new();
+        for peer in peers {
+            let Some(d) = digest_of(peer) else { return ElectionStep::Wait };
+            if d.best != Some(best) || d.far != Some(far) || d.far_generation == UNKNOWN_GENERATION {
+                return ElectionStep::Wait;
+            }
+            if d.parent == Some(me) {
+                if !self.counts.contains_key(&peer.id) {
+                    return ElectionStep::Wait;
+                }
+                children.push(peer.id);
+            } else if !d.locked && d.generation > self.generation {
+                return ElectionStep::Wait;
+            }
+        }
+        let level = potential(self.generation, self.far_generation);
+        let levels = || digests.iter().map(|(_, d)| potential(d.generation, d.far_generation));
+        let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
+        let key = counting_me.then_some(Key { potential: level, side });
+        let tally = Tally::of(key, children.iter().map(|c| &self.counts[c]));
+        if best.id == me && tally.reached() < quorum {
+            return ElectionStep::Wait;
+        }
+        self.locked = true;
+        self.key = key;
+        self.children = children;
+        self.tally = tally.clone();
+        match self.parent {
+            Some(father) if best.id != me => ElectionStep::Count(father, tally),
+            _ => ElectionStep::Won(tally),
+        }
+    }
+
+    /// Takes a count from `from` for candidate `seed` and anchor `anchor` (ignored unless they
+    /// are the ones this sensor holds).
+    pub fn hear_count(&mut self, from: AgentId, seed: AgentId, anchor: AgentId, tally: &Tally) {
+        if self.best.is_some_and(|b| b.id == seed) && self.far.is_some_and(|f| f.id == anchor) {
+            let changed = self.counts.insert(from, tally.clone()).is_none_or(|old| old != *tally);
+            if self.locked && changed {
+                self.recount = true;
+            }
+        }
+    }
+
+    /// The mask of senders whose counts this sensor holds.
+    pub fn heard(&self) -> u64 {
+        self.counts.keys().fold(0, |mask, &id| mask | heard_bit(id))
+    }
+
+    /// Whether the count sent to the father should go again this round: the father's digest
+    /// (`father`) shows it still electing the same candidate without this sensor's count
+    /// after `retry` rounds, or `16·retry` rounds passed anyway (a mask bit shared by two ids).
+    pub fn count_again(&self, me: AgentId, round: u64, father: Option<&Digest>, retry: u64) -> bool {
+        let (Some(sent), Some(father)) = (self.count_sent, father) else { return false };
+        if father.phase != Phase::Electing || father.best != self.best {
+            return false;
+        }
+        let since = round.saturating_sub(sent);
+        (father.heard & heard_bit(me) == 0 && since >= retry) || since >= 16 * retry
+    }
+}

@@ -1,0 +1,529 @@
+//! [`Sggp`]: one sensor's side of the seed growing graph partition, driven only by its
+//! observation (its position and the targets), what its neighbours' beacons say (their group
+//! and digest), the addressed messages it received, and its own round counter.
+
+use crate::envelope::{Body, Destination, Envelope};
+use crate::sggp::border::{candidacy, is_border};
+use crate::sggp::election::{Election, ElectionStep};
+use crate::sggp::growth::{cut_for, share_among_sons, SonTree};
+use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
+use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
+use crate::sggp::session::{heard_bit, Digest, Phase, SessionId};
+use crate::sggp::tally::Tally;
+use crate::sggp::{Peer, SggpConfig, SggpStatus};
+use crate::{AgentId, SensedTarget, TargetId};
+use flock_core::Vec2;
+use std::collections::BTreeSet;
+
+/// What the sensor knows this round, as the protocol needs it.
+#[derive(Debug, Clone, Copy)]
+pub struct SggpInput<'a> {
+    /// The sensor's round (world tick).
+    pub round: u64,
+    /// Its position.
+    pub q: Vec2,
+    /// The targets it senses, by id.
+    pub targets: &'a [SensedTarget],
+    /// Its neighbours within its active range that it hears, by id.
+    pub peers: &'a [Peer],
+}
+
+/// One sensor's SGGP state.
+#[derive(Debug, Clone)]
+pub struct Sggp {
+    me: AgentId,
+    config: SggpConfig,
+    group: TargetId,
+    /// Target ids of the last observation (`None` before the first).
+    targets: Option<Vec<TargetId>>,
+    /// Whether the sensor began after the run's first round (a restart): it takes the group
+    /// of its nearest neighbour once it hears one.
+    adopt_group: bool,
+    session: Option<Session>,
+    /// The newest session this sensor saw done, and until when it keeps saying so.
+    finished: Option<(SessionId, u16)>,
+    linger_until: u64,
+    /// The session and attempt this sensor won as seed in the current round, if any.
+    won: Option<(SessionId, u16)>,
+}
+
+#[derive(Debug, Clone)]
+struct Session {
+    id: SessionId,
+    plan: SessionPlan,
+    started: u64,
+    /// Whether this sensor joined the receiver in this session (it then relays later attempts).
+    joined: bool,
+    attempt: u16,
+    phase: Phase,
+    election: Election,
+    growth: Option<Growth>,
+    seed: bool,
+    /// The seed's count of donor sensors when it won.
+    won_total: usize,
+}
+
+#[derive(Debug, Clone)]
+struct Growth {
+    father: Option<AgentId>,
+    message: Grow,
+    sent: u64,
+    grown: BTreeSet<AgentId>,
+    reported: Option<u64>,
+}
+
+impl Sggp {
+    /// A sensor of group `group` that has heard nothing yet.
+    pub fn new(me: AgentId, group: TargetId, config: SggpConfig) -> Self {
+        Self {
+            me,
+            config,
+            group,
+            targets: None,
+            adopt_group: false,
+            session: None,
+            finished: None,
+            linger_until: 0,
+            won: None,
+        }
+    }
+
+    /// The group (target) this sensor belongs to.
+    pub fn group(&self) -> TargetId {
+        self.group
+    }
+
+    /// Moves the sensor to `group` (the partition baseline's assignment, from outside).
+    pub fn assign(&mut self, group: TargetId) {
+        self.group = group;
+        self.session = None;
+    }
+
+    /// What the runtime's checker reads of this sensor.
+    pub fn status(&self) -> SggpStatus {
+        match (&self.session, self.won) {
+            (Some(s), _) => SggpStatus { session: Some(s.id), attempt: s.attempt, phase: s.phase, seed: s.seed },
+            (None, Some((id, attempt))) => SggpStatus { session: Some(id), attempt, phase: Phase::Done, seed: true },
+            (None, None) => SggpStatus::default(),
+        }
+    }
+
+    /// The digest this sensor's beacon carries this round.
+    pub fn digest(&self) -> Option<Digest> {
+        match &self.session {
+            Some(s) => Some(Digest {
+                session: s.id,
+                attempt: s.attempt,
+                phase: s.phase,
+                best: s.election.best,
+                generation: s.election.generation,
+                parent: s.election.parent,
+                locked: s.election.locked,
+                far: s.election.far,
+                far_generation: s.election.far_generation,
+                heard: match s.phase {
+                    Phase::Electing => s.election.heard(),
+                    _ => s.growth.as_ref().map_or(0, |g| g.grown.iter().fold(0, |m, &id| m | heard_bit(id))),
+                },
+            }),
+            None => self.finished.filter(|_| self.linger_until > 0).map(|(session, attempt)| Digest {
+                session,
+                attempt,
+                phase: Phase::Done,
+                best: None,
+                generation: 0,
+                parent: None,
+                locked: true,
+                far: None,
+                far_generation: 0,
+                heard: 0,
+            }),
+        }
+    }
+
+    /// One round: notice target events, follow the neighbours' digests, act on `messages`
+    /// (addressed to this sensor, with their senders) and append what to send to `outbox`.
+    pub fn step<'m>(
+        &mut self,
+        input: &SggpInput<'_>,
+        messages: impl Iterator<Item = (AgentId, &'m ProtocolMessage)>,
+        outbox: &mut Vec<Envelope>,
+    ) {
+        self.won = None;
+        let ids: Vec<TargetId> = input.targets.iter().map(|t| t.id).collect();
+        match self.targets.replace(ids.clone()) {
+            None => self.adopt_group = input.round > 0,
+            Some(before) if before != ids => self.on_targets_changed(&before, &ids, input),
+            Some(_) => {}
+        }
+        if self.adopt_group {
+            if let Some(nearest) = input.peers.iter().min_by(|a, b| {
+                (a.q - input.q).norm_squared().total_cmp(&(b.q - input.q).norm_squared()).then(a.id.cmp(&b.id))
+            }) {
+                self.group = nearest.group;
+                self.adopt_group = false;
+            }
+        }
+        self.follow_digests(input, &ids);
+        if self.linger_until > 0 && input.round >= self.linger_until {
+            self.linger_until = 0;
+        }
+        let Some(mut session) = self.session.take() else { return };
+        for (from, message) in messages {
+            self.hear(&mut session, from, message, input);
+        }
+        self.advance(&mut session, input, outbox);
+        if session.phase == Phase::Done {
+            self.finish(session, input);
+        } else {
+            self.session = Some(session);
+        }
+    }
+
+    /// A target appeared or vanished between two observations: the epoch of this round.
+    fn on_targets_changed(&mut self, before: &[TargetId], after: &[TargetId], input: &SggpInput<'_>) {
+        let epoch = input.round;
+        let appeared = after.iter().find(|t| !before.contains(t));
+        let vanished = before.iter().find(|t| !after.contains(t));
+        if let Some(&new) = appeared {
+            let id = SessionId { epoch, part: 0, donor: self.group, receiver: new };
+            self.start(id, input);
+        } else if let Some(&gone) = vanished {
+            if gone != self.group {
+                return;
+            }
+            match merge_start(epoch, self.config.network_size, after, gone) {
+                MergeStart::Stay => {}
+                MergeStart::Join(group) => {
+                    self.group = group;
+                    self.session = None;
+                }
+                MergeStart::Grow(id) => self.start(id, input),
+            }
+        }
+    }
+
+    /// Begins session `id` if it fits the targets now tracked and this sensor takes part.
+    fn start(&mut self, id: SessionId, input: &SggpInput<'_>) {
+        let targets: Vec<TargetId> = input.targets.iter().map(|t| t.id).collect();
+        let Some(plan) = plan(&id, self.config.network_size, &targets) else { return };
+        let mut session = Session {
+            id,
+            plan,
+            started: input.round,
+            joined: false,
+            attempt: 0,
+            phase: Phase::Electing,
+            election: Election::new(None),
+            growth: None,
+            seed: false,
+            won_total: 0,
+        };
+        self.begin_attempt(&mut session, 0, input);
+        self.session = Some(session);
+    }
+
+    fn begin_attempt(&self, session: &mut Session, attempt: u16, input: &SggpInput<'_>) {
+        session.attempt = attempt;
+        session.phase = Phase::Electing;
+        session.growth = None;
+        session.seed = false;
+        let donor = self.group == session.id.donor && !session.joined;
+        let candidate = (donor && is_border(input.peers, self.group))
+            .then(|| candidacy(self.me, input.q, input.targets, session.id.receiver))
+            .flatten();
+        session.election = Election::new(candidate);
+    }
+
+    /// Joins a newer session a neighbour is in (also after a restart), or keeps saying that a
+    /// finished session is done while a neighbour still works on it.
+    fn follow_digests(&mut self, input: &SggpInput<'_>, targets: &[TargetId]) {
+        let current = self.session.as_ref().map(|s| s.id).or(self.finished.map(|f| f.0));
+        let newest = input
+            .peers
+            .iter()
+            .filter_map(|p| p.digest)
+            .filter(|d| d.session.donor == self.group && current.is_none_or(|c| d.session.is_newer_than(&c)))
+            .map(|d| d.session)
+            .max();
+        if let Some(id) = newest {
+            if plan(&id, self.config.network_size, targets).is_some() {
+                self.start(id, input);
+            }
+        }
+        if let Some((finished, _)) = self.finished {
+            let behind =
+                input.peers.iter().filter_map(|p| p.digest).any(|d| d.session == finished && d.phase != Phase::Done);
+            if behind && self.session.is_none() {
+                self.linger_until = input.round + self.config.linger_rounds;
+            }
+        }
+    }
+
+    fn hear(&self, session: &mut Session, from: AgentId, message: &ProtocolMessage, input: &SggpInput<'_>) {
+        if message.session() != session.id || message.attempt() != session.attempt {
+            return;
+        }
+        match message {
+            ProtocolMessage::Count(count) => {
+                if session.phase != Phase::Done {
+                    session.election.hear_count(from, count.seed, count.anchor, &count.tally);
+                }
+            }
+            ProtocolMessage::Grow(grow) => {
+                let Some(&(_, quota)) = grow.sons.iter().find(|(id, _)| *id == self.me) else { return };
+                if session.phase == Phase::Electing && session.election.best.is_some_and(|b| b.id == grow.seed) {
+                    session.phase = Phase::Growing;
+                    session.growth = Some(Growth {
+                        father: Some(from),
+                        message: grow.clone(),
+                        sent: 0,
+                        grown: BTreeSet::new(),
+                        reported: None,
+                    });
+                    let _ = (quota, input);
+                } else if let Some(g) = session.growth.as_mut() {
+                    // The father asks again: it has not seen this sensor grow; report anew.
+                    if g.father == Some(from) && g.reported.is_some() {
+                        g.reported = Some(0);
+                    }
+                }
+            }
+            ProtocolMessage::Grown(_) => {
+                if let Some(g) = session.growth.as_mut() {
+                    g.grown.insert(from);
+                }
+            }
+        }
+    }
+
+    fn advance(&mut self, session: &mut Session, input: &SggpInput<'_>, outbox: &mut Vec<Envelope>) {
+        let round = input.round;
+        let id = session.id;
+        let of_session = |d: &Digest| d.session == id;
+        if input.peers.iter().filter_map(|p| p.digest).any(|d| of_session(&d) && d.phase == Phase::Done) {
+            session.phase = Phase::Done;
+            return;
+        }
+        let newest_attempt = input.peers.iter().filter_map(|p| p.digest).filter(of_session).map(|d| d.attempt).max();
+        let deadline = session.started + (session.attempt as u64 + 1) * self.config.attempt_rounds;
+        if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
+            self.begin_attempt(session, a, input);
+        } else if round >= deadline {
+            self.begin_attempt(session, session.attempt + 1, input);
+        }
+        let domain: Vec<&Peer> = input
+            .peers
+            .iter()
+            .filter(|p| p.group == id.donor || (p.group == id.receiver && p.digest.is_some_and(|d| of_session(&d))))
+            .collect();
+        let member = self.group == id.donor;
+        if session.phase == Phase::Electing && (member || session.joined) {
+            let quorum = session.plan.base / 2 + 1;
+            match session.election.step(self.me, id, session.attempt, &domain, member, quorum) {
+                ElectionStep::Wait => {}
+                ElectionStep::Count(father, tally) => {
+                    session.election.count_sent = Some(round);
+                    send(outbox, self.me, Destination::To(father), self.count(session, round, tally));
+                }
+                ElectionStep::Won(tally) => self.win(session, &tally, input, &domain, outbox),
+            }
+            let father = session.election.parent.and_then(|f| domain.iter().find(|p| p.id == f)).and_then(|p| p.digest);
+            if session.phase == Phase::Electing
+                && session.election.count_again(
+                    self.me,
+                    round,
+                    father.as_ref().filter(|d| of_session(d)),
+                    self.config.retry_rounds,
+                )
+            {
+                session.election.count_sent = Some(round);
+                if let Some(f) = session.election.parent {
+                    let count = self.count(session, round, session.election.tally.clone());
+                    send(outbox, self.me, Destination::To(f), count);
+                }
+            }
+        }
+        if session.phase == Phase::Growing {
+            self.recount_late(session, input, &domain, outbox);
+            self.grow(session, input, &domain, outbox);
+        }
+    }
+
+    /// A count that arrives after the growth began (a sensor lost its father to a crash and
+    /// counted again through this one) goes on up to the seed, which then knows that its
+    /// donor still holds more than it keeps ([`Sggp::grow`] begins another attempt).
+    fn recount_late(&self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], outbox: &mut Vec<Envelope>) {
+        let election = &mut session.election;
+        if !election.recount {
+            return;
+        }
+        election.recount = false;
+        let me = self.me;
+        let children: Vec<AgentId> = election
+            .counts
+            .keys()
+            .copied()
+            .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(|d| d.parent == Some(me))))
+            .collect();
+        election.tally = Tally::of(election.key, children.iter().map(|c| &election.counts[c]));
+        election.children = children;
+        if let (Some(father), false) = (election.parent, session.seed) {
+            let count = self.count(session, input.round, session.election.tally.clone());
+            send(outbox, self.me, Destination::To(father), count);
+        }
+    }
+
+    /// This sensor's count message of `tally` in `round`.
+    fn count(&self, session: &Session, round: u64, tally: Tally) -> ProtocolMessage {
+        let (seed, anchor) = (self.best_id(session), self.anchor_id(session));
+        ProtocolMessage::Count(Count { session: session.id, attempt: session.attempt, round, seed, anchor, tally })
+    }
+
+    fn best_id(&self, session: &Session) -> AgentId {
+        session.election.best.map_or(self.me, |b| b.id)
+    }
+
+    fn anchor_id(&self, session: &Session) -> AgentId {
+        session.election.far.map_or(self.me, |f| f.id)
+    }
+
+    /// The seed won with `tally`: it gives away what it counted above the plan's keep.
+    fn win(
+        &mut self,
+        session: &mut Session,
+        tally: &Tally,
+        input: &SggpInput<'_>,
+        domain: &[&Peer],
+        outbox: &mut Vec<Envelope>,
+    ) {
+        let give = tally.total().saturating_sub(session.plan.keep);
+        session.seed = true;
+        session.won_total = tally.total();
+        self.won = Some((session.id, session.attempt));
+        let Some((cut, quota)) = cut_for(tally, give) else {
+            session.phase = Phase::Done;
+            return;
+        };
+        let grow = Grow {
+            session: session.id,
+            attempt: session.attempt,
+            round: input.round,
+            seed: self.me,
+            cut,
+            sons: vec![(self.me, quota)],
+        };
+        session.phase = Phase::Growing;
+        session.growth = Some(Growth { father: None, message: grow, sent: 0, grown: BTreeSet::new(), reported: None });
+        self.grow(session, input, domain, outbox);
+    }
+
+    /// Growing: join if admitted, pass the growth on to the sons, report when all have grown.
+    fn grow(&mut self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], outbox: &mut Vec<Envelope>) {
+        let round = input.round;
+        let (id, attempt, retry) = (session.id, session.attempt, self.config.retry_rounds);
+        let Some(growth) = session.growth.as_mut() else { return };
+        if growth.sent == 0 {
+            let cut = growth.message.cut;
+            let quota = growth.message.sons.iter().find(|(s, _)| *s == self.me).map_or(0, |&(_, q)| q as usize);
+            let donor = self.group == id.donor && !session.joined;
+            let key = session.election.key.filter(|_| donor);
+            let admitted = key.is_some_and(|k| k < cut || (k == cut && quota >= 1));
+            if admitted {
+                self.group = id.receiver;
+                session.joined = true;
+            }
+            let receiver_q = input.targets.iter().find(|t| t.id == id.receiver).map(|t| t.q);
+            let mut sons: Vec<SonTree<'_>> = session
+                .election
+                .children
+                .iter()
+                .filter_map(|c| {
+                    let tally = session.election.counts.get(c)?;
+                    let q = domain.iter().find(|p| p.id == *c).map(|p| p.q);
+                    let distance = match (q, receiver_q) {
+                        (Some(q), Some(t)) => (q - t).norm(),
+                        _ => f64::INFINITY,
+                    };
+                    Some(SonTree { id: *c, distance, tally })
+                })
+                .collect();
+            let own = usize::from(admitted && key == Some(cut));
+            let mut shares = share_among_sons(cut, quota - own, &mut sons);
+            shares.truncate(MAX_SONS);
+            growth.message = Grow { session: id, attempt, round, seed: growth.message.seed, cut, sons: shares };
+            growth.sent = round.max(1);
+            if !growth.message.sons.is_empty() {
+                send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
+            }
+        }
+        let sons: Vec<AgentId> = growth.message.sons.iter().map(|s| s.0).collect();
+        let all_grown = sons.iter().all(|s| growth.grown.contains(s));
+        if !all_grown && round.saturating_sub(growth.sent) >= retry {
+            let waiting = sons.iter().any(|s| {
+                !growth.grown.contains(s)
+                    && domain
+                        .iter()
+                        .find(|p| p.id == *s)
+                        .and_then(|p| p.digest)
+                        .is_none_or(|d| d.session != id || d.attempt != attempt || d.phase == Phase::Electing)
+            });
+            if waiting || round.saturating_sub(growth.sent) >= 16 * retry {
+                growth.message.round = round;
+                growth.sent = round;
+                send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
+            }
+        }
+        if !all_grown {
+            return;
+        }
+        let Some(father) = growth.father else {
+            // The seed: done, unless late counts show donor sensors it did not know of when it
+            // won; then another attempt gives them.
+            if session.election.tally.total() > session.won_total {
+                let next = session.attempt + 1;
+                self.begin_attempt(session, next, input);
+            } else {
+                session.phase = Phase::Done;
+            }
+            return;
+        };
+        let father_digest = domain.iter().find(|p| p.id == father).and_then(|p| p.digest);
+        let acknowledged =
+            father_digest.is_some_and(|d| d.session == id && d.attempt == attempt && d.heard & heard_bit(self.me) != 0);
+        let again = match growth.reported {
+            None => true,
+            Some(sent) => {
+                let since = round.saturating_sub(sent);
+                (!acknowledged && since >= retry) || since >= 16 * retry
+            }
+        };
+        if again && !(acknowledged && growth.reported.is_some()) {
+            growth.reported = Some(round);
+            send(
+                outbox,
+                self.me,
+                Destination::To(father),
+                ProtocolMessage::Grown(Grown { session: id, attempt, round }),
+            );
+        }
+    }
+
+    /// The session is done: merges go on with their next part or the remainder's switch.
+    fn finish(&mut self, session: Session, input: &SggpInput<'_>) {
+        self.finished = Some((session.id, session.attempt));
+        self.linger_until = input.round + self.config.linger_rounds;
+        if self.group != session.id.donor {
+            return;
+        }
+        if let Some(next) = session.plan.next {
+            self.start(next, input);
+        } else if let Some(remainder) = session.plan.remainder {
+            self.group = remainder;
+        }
+    }
+}
+
+fn send(outbox: &mut Vec<Envelope>, from: AgentId, to: Destination, message: ProtocolMessage) {
+    outbox.push(Envelope { from, to, body: Body::Protocol(message) });
+}

@@ -1,0 +1,109 @@
+//! What a session asks of its donor, derived from its id, the network's nominal size and the
+//! targets now tracked, so any sensor that learns of a session (also one that restarted after
+//! the event) knows the same numbers.
+
+use crate::sggp::quota::{merge_parts, split_share};
+use crate::sggp::SessionId;
+use crate::TargetId;
+
+/// The numbers of one session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SessionPlan {
+    /// The donor's nominal size when the session begins; a seed acts only on a count of more
+    /// than half of it (two disjoint parts of the donor can never both win).
+    pub base: usize,
+    /// The donor's nominal size after the session: the seed gives away whatever it counted
+    /// above this.
+    pub keep: usize,
+    /// In a merge, the next part (its receiver and session) once this one is done; `None`
+    /// after a split and after the last grown part.
+    pub next: Option<SessionId>,
+    /// In a merge, the group that the donor's remaining sensors join when the last grown
+    /// part is done.
+    pub remainder: Option<TargetId>,
+}
+
+/// The plan of `session` when `targets` (sorted) are tracked by `n` sensors; `None` if the
+/// session does not fit them (a stale id).
+pub fn plan(session: &SessionId, n: usize, targets: &[TargetId]) -> Option<SessionPlan> {
+    if targets.contains(&session.donor) {
+        if session.part != 0 || !targets.contains(&session.receiver) {
+            return None;
+        }
+        let before: Vec<TargetId> = targets.iter().copied().filter(|&t| t != session.receiver).collect();
+        let share = split_share(n, &before, session.receiver, session.donor)?;
+        return Some(SessionPlan { base: share.before, keep: share.keep, next: None, remainder: None });
+    }
+    let mut before = targets.to_vec();
+    before.push(session.donor);
+    before.sort_unstable();
+    let parts = merge_parts(n, &before, session.donor);
+    let grown = parts.len().checked_sub(1)?;
+    let j = session.part as usize;
+    if j >= grown || parts[j].0 != session.receiver {
+        return None;
+    }
+    let sizes = |from: usize| parts[from..].iter().map(|p| p.1).sum::<usize>();
+    let next = (j + 1 < grown).then(|| SessionId { part: session.part + 1, receiver: parts[j + 1].0, ..*session });
+    let remainder = (j + 1 == grown).then(|| parts[grown].0);
+    Some(SessionPlan { base: sizes(j), keep: sizes(j + 1), next, remainder })
+}
+
+/// What the sensors of group `group` do when target `vanished` is gone and `targets` remain
+/// (sorted) with `n` sensors in all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MergeStart {
+    /// No target is left: the group keeps its name and has nothing to track.
+    Stay,
+    /// One group is left: everyone joins it at once.
+    Join(TargetId),
+    /// Several are left: the first grown part begins.
+    Grow(SessionId),
+}
+
+/// How a merge begins for the group of `vanished` (epoch `epoch`).
+pub fn merge_start(epoch: u64, n: usize, targets: &[TargetId], vanished: TargetId) -> MergeStart {
+    match targets {
+        [] => MergeStart::Stay,
+        [only] => MergeStart::Join(*only),
+        _ => {
+            let mut before = targets.to_vec();
+            before.push(vanished);
+            before.sort_unstable();
+            let parts = merge_parts(n, &before, vanished);
+            MergeStart::Grow(SessionId { epoch, part: 0, donor: vanished, receiver: parts[0].0 })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_split_of_one_group_into_halves() {
+        let s = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
+        assert_eq!(plan(&s, 120, &[1, 2]), Some(SessionPlan { base: 120, keep: 60, next: None, remainder: None }));
+        assert_eq!(plan(&s, 120, &[1]), None);
+    }
+
+    #[test]
+    fn a_merge_into_two_groups_grows_one_part_and_the_rest_joins_the_other() {
+        let start = merge_start(4200, 120, &[1, 3], 2);
+        let MergeStart::Grow(s) = start else { panic!("{start:?}") };
+        assert_eq!(s, SessionId { epoch: 4200, part: 0, donor: 2, receiver: 1 });
+        assert_eq!(plan(&s, 120, &[1, 3]), Some(SessionPlan { base: 40, keep: 20, next: None, remainder: Some(3) }));
+        assert_eq!(merge_start(4200, 120, &[1], 2), MergeStart::Join(1));
+    }
+
+    #[test]
+    fn a_merge_into_three_groups_has_two_grown_parts() {
+        let MergeStart::Grow(s) = merge_start(9, 120, &[1, 2, 4], 3) else { panic!() };
+        let first = plan(&s, 120, &[1, 2, 4]).expect("the first part fits");
+        assert_eq!((first.base, first.keep, first.remainder), (30, 20, None));
+        let second = first.next.expect("a second part");
+        assert_eq!(second.receiver, 2);
+        let p2 = plan(&second, 120, &[1, 2, 4]).expect("the second part fits");
+        assert_eq!((p2.base, p2.keep, p2.remainder, p2.next), (20, 10, Some(4), None));
+    }
+}

@@ -1,0 +1,180 @@
+//! The invariant checker: every round, the runtime checks the SGGP safety properties of
+//! DESIGN.md ("Faults") on ground truth and on what the sensors report, and records each
+//! violation (`events.jsonl`, `summary.json` `invariant_violations`). It reads; it never steers.
+//!
+//! - `two-seeds`: two sensors acted as seed in one attempt of a session, or two live sensors
+//!   at once in one session.
+//! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
+//!   its share of `n` (no sensor is ever counted into two groups, so this is how a double
+//!   admission would show).
+//! - `donor-disconnected`: while a split runs, the donor group's live sensors, connected
+//!   when it began, fall apart (a merge dissolves its donor on purpose) (checked whenever a sensor changes group; an edge wherever
+//!   either of two sensors is within the other's active range, as in the metrics).
+//! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
+
+use flock_core::components::UnionFind;
+use flock_core::Vec2;
+use flock_proto::sggp::quota::shares;
+use flock_proto::sggp::SessionId;
+use flock_proto::{Control, TargetId};
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// One violated invariant.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Violation {
+    /// The tick.
+    pub tick: u64,
+    /// Which invariant (`two-seeds`, `group-overfull`, `donor-disconnected`, `no-group`).
+    pub rule: &'static str,
+    /// What was seen.
+    pub detail: String,
+}
+
+/// What the checker reads of one round.
+#[derive(Debug, Clone, Copy)]
+pub struct RoundFacts<'a> {
+    /// Whether the sensors run SGGP (the baseline's groups are the world's choice).
+    pub sggp: bool,
+    /// The network's nominal size.
+    pub n: usize,
+    /// The tracked targets, by id.
+    pub targets: &'a [TargetId],
+    /// Every sensor's control, by id.
+    pub controls: &'a [Control],
+    /// Whether each sensor lives.
+    pub live: &'a [bool],
+    /// Every sensor's position.
+    pub positions: &'a [Vec2],
+    /// The sessions running.
+    pub open: &'a [SessionId],
+}
+
+/// Components of the live members of `group` (edge: either within the other's active range).
+fn components(q: &[Vec2], controls: &[Control], live: &[bool], group: TargetId) -> usize {
+    let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == group).collect();
+    let mut sets = UnionFind::new(members.len());
+    for (a, &i) in members.iter().enumerate() {
+        for (b, &j) in members.iter().enumerate().skip(a + 1) {
+            let range = controls[i].active_range.max(controls[j].active_range);
+            if (q[i] - q[j]).norm_squared() <= range * range {
+                sets.union(a, b);
+            }
+        }
+    }
+    sets.components()
+}
+
+/// The checker's memory between rounds.
+#[derive(Debug, Default)]
+pub struct InvariantChecker {
+    seeds: BTreeMap<(SessionId, u16), BTreeSet<u32>>,
+    donor_connected_at_start: BTreeMap<SessionId, bool>,
+    last_groups: Vec<TargetId>,
+    reported: BTreeSet<(SessionId, &'static str)>,
+    overfull_reported: BTreeSet<(u64, TargetId)>,
+    violations: Vec<Violation>,
+}
+
+impl InvariantChecker {
+    /// Checks round `tick` of `round`; returns the new violations.
+    pub fn check(&mut self, tick: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
+        let RoundFacts { sggp, n, targets, controls, live, positions, open } = *round;
+        let mut new = Vec::new();
+        let is_live = |i: usize| live.get(i).copied().unwrap_or(false);
+        let mut acting: BTreeMap<SessionId, Vec<u32>> = BTreeMap::new();
+        for (i, c) in controls.iter().enumerate() {
+            let (Some(session), true) = (c.sggp.session, c.sggp.seed) else { continue };
+            let seeds = self.seeds.entry((session, c.sggp.attempt)).or_default();
+            seeds.insert(i as u32);
+            let (several, seeds) = (seeds.len() > 1, format!("{seeds:?}"));
+            if several && self.reported.insert((session, "two-seeds")) {
+                new.push(self.violation(
+                    tick,
+                    "two-seeds",
+                    format!("{session:?} attempt {}: seeds {seeds}", c.sggp.attempt),
+                ));
+            }
+            if is_live(i) {
+                acting.entry(session).or_default().push(i as u32);
+            }
+        }
+        for (session, ids) in acting {
+            if ids.len() > 1 && self.reported.insert((session, "two-seeds")) {
+                new.push(self.violation(tick, "two-seeds", format!("{session:?}: live seeds {ids:?} at once")));
+            }
+        }
+        if sggp {
+            let mut size: BTreeMap<TargetId, usize> = BTreeMap::new();
+            for (i, c) in controls.iter().enumerate() {
+                if is_live(i) {
+                    *size.entry(c.group).or_default() += 1;
+                }
+            }
+            let receivers: BTreeSet<TargetId> = open.iter().map(|s| s.receiver).collect();
+            for (target, share) in shares(n, targets).into_iter().filter(|(t, _)| receivers.contains(t)) {
+                let have = size.get(&target).copied().unwrap_or(0);
+                let epoch_of_targets = targets.len() as u64;
+                if have > share && self.overfull_reported.insert((epoch_of_targets, target)) {
+                    new.push(self.violation(
+                        tick,
+                        "group-overfull",
+                        format!("group {target}: {have} sensors, share {share}"),
+                    ));
+                }
+            }
+        }
+        let changed = self.last_groups.len() != controls.len()
+            || controls.iter().zip(&self.last_groups).any(|(c, &g)| c.group != g);
+        self.last_groups.clear();
+        self.last_groups.extend(controls.iter().map(|c| c.group));
+        for &session in open.iter().filter(|s| targets.contains(&s.donor)) {
+            let fresh = !self.donor_connected_at_start.contains_key(&session);
+            if !fresh && !changed {
+                continue;
+            }
+            let now = components(positions, controls, live, session.donor) <= 1;
+            let at_start = *self.donor_connected_at_start.entry(session).or_insert(now);
+            if at_start && !now && self.reported.insert((session, "donor-disconnected")) {
+                new.push(self.violation(
+                    tick,
+                    "donor-disconnected",
+                    format!("{session:?}: group {} fell apart", session.donor),
+                ));
+            }
+        }
+        new
+    }
+
+    /// The end of the run: every live sensor must be in a tracked target's group.
+    pub fn check_end(
+        &mut self,
+        tick: u64,
+        targets: &[TargetId],
+        controls: &[Control],
+        live: &[bool],
+    ) -> Vec<Violation> {
+        if targets.is_empty() {
+            return Vec::new();
+        }
+        let lost: Vec<u32> = (0..controls.len())
+            .filter(|&i| live.get(i).copied().unwrap_or(false) && !targets.contains(&controls[i].group))
+            .map(|i| i as u32)
+            .collect();
+        if lost.is_empty() {
+            return Vec::new();
+        }
+        vec![self.violation(tick, "no-group", format!("sensors {lost:?} track no present target"))]
+    }
+
+    fn violation(&mut self, tick: u64, rule: &'static str, detail: String) -> Violation {
+        let v = Violation { tick, rule, detail };
+        self.violations.push(v.clone());
+        v
+    }
+
+    /// Every violation of the run.
+    pub fn into_violations(self) -> Vec<Violation> {
+        self.violations
+    }
+}
