@@ -120,6 +120,11 @@ pub enum StudyCommand {
     /// The runtimes' speed side by side: `flock sim` and `flock run` under each wait strategy
     /// (and pace) for each number of sensors.
     Ipc(IpcStudyArgs),
+    /// Table 1 (Section 5.2.1): Case 1 split by SGGP and by random selection on the same
+    /// random initial states; D_tt, t_T, t_F per group and method.
+    Table1(Table1Args),
+    /// Case 1 under random fault schedules: safety violations, completion, sizes.
+    Faults(FaultsArgs),
 }
 
 /// `flock study ipc`.
@@ -170,6 +175,59 @@ pub struct NarrowGapArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Threads to run trials on (default: one per core). The outputs do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `flock study table1`.
+#[derive(Debug, Args)]
+pub struct Table1Args {
+    /// Random initial states (run i uses the scenario's seed + i), each with both methods.
+    #[arg(long, default_value_t = 50)]
+    pub runs: u64,
+    /// Output directory (default: a fresh `runs/table1-study-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The scenario to study.
+    #[arg(long, default_value = "scenarios/case1-split.toml")]
+    pub scenario: PathBuf,
+    /// Override a field of the scenario for both methods; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Threads to run on (default: one per core). The outputs do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `flock study faults`.
+#[derive(Debug, Args)]
+pub struct FaultsArgs {
+    /// Random fault schedules to run.
+    #[arg(long, default_value_t = 1000)]
+    pub schedules: u64,
+    /// Seed of the study: schedule i has a seed derived from it and i.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run only the schedule of this fault seed (printed in faults.csv) and keep its run
+    /// directory: a failing schedule replays from its seed alone.
+    #[arg(long)]
+    pub only: Option<u64>,
+    /// Output directory (default: a fresh `runs/faults-study-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The scenario (its split is the one studied).
+    #[arg(long, default_value = "scenarios/case1-split.toml")]
+    pub scenario: PathBuf,
+    /// Override a field of the scenario; repeatable (the study sets `duration=4` by default).
+    #[arg(long = "set", value_name = "KEY=VALUE", default_value = "duration=4")]
+    pub overrides: Vec<String>,
+    /// Threads to run on (default: one per core). The outputs do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
     /// No progress output.

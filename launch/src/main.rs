@@ -34,6 +34,8 @@ fn main() -> ExitCode {
         cli::Command::Clean(a) => commands::clean::run(a),
         cli::Command::Study(cli::StudyCommand::NarrowGap(a)) => study::narrow_gap::run(a),
         cli::Command::Study(cli::StudyCommand::Ipc(a)) => study::ipc::run(a),
+        cli::Command::Study(cli::StudyCommand::Table1(a)) => study::table1::run(a),
+        cli::Command::Study(cli::StudyCommand::Faults(a)) => study::faults::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -33,6 +33,7 @@ fn config(controller: ControllerKind) -> Arc<SensorConfig> {
         extrapolate_beacons: true,
         group: 0,
         partition: flock_proto::PartitionMethod::Sggp,
+        across_groups: flock_proto::AcrossGroups::Full,
         sggp: flock_proto::SggpConfig::for_network(1),
     })
 }

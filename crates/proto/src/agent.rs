@@ -1,7 +1,7 @@
 //! `SensorAgent`: one mobile sensor's whole logic behind one call, [`SensorAgent::step`].
 
 use crate::beacon::Beacon;
-use crate::config::{ControllerKind, GradientBump, PartitionMethod, SensorConfig};
+use crate::config::{AcrossGroups, ControllerKind, GradientBump, PartitionMethod, SensorConfig};
 use crate::consensus::local_average;
 use crate::envelope::{Body, Destination, Envelope};
 use crate::listening::ListeningSet;
@@ -173,8 +173,11 @@ impl SensorAgent {
         let range2 = self.spacing.r * self.spacing.r;
         let neighbours = &self.neighbours;
         let group = self.sggp.group();
+        // (34): the α term over every neighbour, whatever its group (only the navigation term
+        // follows the sensor's own group), unless neighbours of other groups only repel.
+        let full = cfg.across_groups == AcrossGroups::Full;
         let active = || perceive(neighbours, cfg, obs).filter(move |n| n.dist2 <= range2);
-        let kin = move || active().filter(move |n| n.group == group);
+        let kin = move || active().filter(move |n| full || n.group == group);
         self.active_neighbours = kin().count();
         let weak = self.active_neighbours < cfg.gains.weak_neighbours;
         let (alpha_gains, target_gains) = match (cfg.controller, weak) {
@@ -182,7 +185,7 @@ impl SensorAgent {
             _ => (cfg.gains.alpha, cfg.gains.target),
         };
         let alpha = alpha_term(&q, &p, kin().map(|n| (n.q, n.p)), &alpha_shape, alpha_gains);
-        let others = active().filter(|n| n.group != group).map(|n| n.q);
+        let others = active().filter(|n| !full && n.group != group).map(|n| n.q);
         let alpha = alpha + alpha_repulsion(&q, others, &alpha_shape, alpha_gains.c1);
         let navigation = obs
             .targets

@@ -58,6 +58,18 @@ pub enum PartitionMethod {
     Rs,
 }
 
+/// How a sensor's α term treats neighbours of another group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum AcrossGroups {
+    /// As every other neighbour: (34) sums the α term over all neighbours (project default).
+    #[default]
+    Full,
+    /// Repulsion only (no attraction, no velocity matching): groups keep apart without
+    /// holding on to each other.
+    Repulsive,
+}
+
 /// Everything a sensor is told before the run starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorConfig {
@@ -85,6 +97,8 @@ pub struct SensorConfig {
     pub group: TargetId,
     /// How groups split and merge.
     pub partition: PartitionMethod,
+    /// How the α term treats neighbours of another group.
+    pub across_groups: AcrossGroups,
     /// The SGGP protocol's tuning (with the network's nominal size).
     pub sggp: SggpConfig,
 }

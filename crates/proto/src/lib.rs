@@ -20,7 +20,7 @@ pub mod traffic;
 
 pub use agent::SensorAgent;
 pub use beacon::Beacon;
-pub use config::{AdaptiveOptions, ControllerKind, GradientBump, PartitionMethod, SensorConfig};
+pub use config::{AcrossGroups, AdaptiveOptions, ControllerKind, GradientBump, PartitionMethod, SensorConfig};
 pub use envelope::{Body, Destination, Envelope};
 pub use listening::ListeningSet;
 pub use observation::{Control, Observation, SensedTarget};

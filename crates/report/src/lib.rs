@@ -10,4 +10,4 @@ pub mod run_dir;
 
 pub use collector::SeriesCollector;
 pub use recorder::RunRecorder;
-pub use run_dir::{create_run_directory, write_json};
+pub use run_dir::{create_run_directory, write_json, write_scenario};

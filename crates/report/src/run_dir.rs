@@ -23,9 +23,15 @@ pub fn create_run_directory(out: Option<&Path>, scenario: &Scenario) -> std::io:
         }
     };
     std::fs::create_dir_all(&dir)?;
-    let text = toml::to_string(scenario).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join("scenario.toml"), text)?;
+    write_scenario(&dir.join("scenario.toml"), scenario)?;
     Ok(dir)
+}
+
+/// Writes `scenario` resolved (every default filled in) as TOML to `path`: `flock sim` runs it
+/// again exactly.
+pub fn write_scenario(path: &Path, scenario: &Scenario) -> std::io::Result<()> {
+    let text = toml::to_string(scenario).map_err(std::io::Error::other)?;
+    std::fs::write(path, text)
 }
 
 /// Writes `value` as pretty JSON to `path`.

@@ -88,6 +88,7 @@ mod tests {
             extrapolate_beacons: true,
             group: 0,
             partition: flock_proto::PartitionMethod::Sggp,
+            across_groups: flock_proto::AcrossGroups::Full,
             sggp: flock_proto::SggpConfig::for_network(1),
         });
         let mut store = AgentStore::new((0..5).map(|i| SensorAgent::new(i, config.clone())).collect());

@@ -1,8 +1,12 @@
-//! Studies: many runs, one table, figures. The paper's narrow gap, and the runtimes' speed.
+//! Studies: many runs, one table, figures. The paper's narrow gap and Table 1, SGGP under
+//! faults, and the runtimes' speed.
 
+pub mod faults;
 pub mod ipc;
 pub mod narrow_gap;
 mod obstacles_passed;
+mod split_metrics;
+pub mod table1;
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -19,4 +23,25 @@ fn study_directory(out: Option<&Path>, name: &str) -> anyhow::Result<PathBuf> {
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     Ok(dir)
+}
+
+/// `f` of every job, spread over `workers` threads (default: one per core), in the jobs'
+/// order: the results do not depend on the number of threads.
+fn parallel<J: Sync, R: Send>(jobs: &[J], workers: Option<usize>, f: impl Fn(&J) -> R + Sync) -> Vec<R> {
+    let workers = workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<R>>> = jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers.min(jobs.len()) {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(job) = jobs.get(k) else { break };
+                let result = f(job);
+                if let Ok(mut slot) = results[k].lock() {
+                    *slot = Some(result);
+                }
+            });
+        }
+    });
+    results.into_iter().filter_map(|slot| slot.into_inner().ok().flatten()).collect()
 }

@@ -36,35 +36,23 @@ pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
     let out = super::study_directory(args.out.as_deref(), "narrow-gap-study")?;
     let jobs: Vec<(&str, u64)> =
         CONTROLLERS.iter().flat_map(|&c| (0..args.trials).map(move |trial| (c, trial))).collect();
-    let workers = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<TrialResult>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..workers.min(jobs.len()) {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(controller, trial)) = jobs.get(k) else { break };
-                let result = run_trial(&args, &base, &out, controller, trial);
-                if let (Ok((row, _)), false) = (&result, args.quiet) {
-                    eprintln!(
-                        "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
-                        row.passed_gap,
-                        row.summary.min_connectivity_after_formation,
-                        row.summary.final_tracking_error,
-                        row.summary.final_mean_neighbour_distance
-                    );
-                }
-                if let Ok(mut slot) = results[k].lock() {
-                    *slot = Some(result);
-                }
-            });
+    let results = super::parallel(&jobs, args.jobs, |&(controller, trial)| {
+        let result = run_trial(&args, &base, &out, controller, trial);
+        if let (Ok((row, _)), false) = (&result, args.quiet) {
+            eprintln!(
+                "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
+                row.passed_gap,
+                row.summary.min_connectivity_after_formation,
+                row.summary.final_tracking_error,
+                row.summary.final_mean_neighbour_distance
+            );
         }
+        result
     });
+    anyhow::ensure!(results.len() == jobs.len(), "a trial did not run");
     let mut rows = Vec::new();
     let mut sums: Vec<Vec<Sums>> = vec![Vec::new(); CONTROLLERS.len()];
-    for (slot, (controller, _)) in results.into_iter().zip(&jobs) {
-        let result = slot.into_inner().ok().flatten().unwrap_or_else(|| Err(anyhow::anyhow!("a trial did not run")));
+    for (result, (controller, _)) in results.into_iter().zip(&jobs) {
         let (row, series) = result?;
         let law = CONTROLLERS.iter().position(|c| c == controller).unwrap_or(0);
         accumulate(&mut sums[law], series.points());

@@ -18,7 +18,7 @@ use crate::integrator::Integrator;
 use crate::target::{ScriptedTarget, TargetVelocity};
 use flock_core::control::Navigation;
 use flock_core::params::FlockingParams;
-use flock_proto::{AdaptiveOptions, ControllerKind, PartitionMethod};
+use flock_proto::{AcrossGroups, AdaptiveOptions, ControllerKind, PartitionMethod};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -84,6 +84,9 @@ pub struct Scenario {
     /// Tuning of the SGGP protocol.
     #[serde(default)]
     pub sggp: SggpSpec,
+    /// How the α term treats neighbours of another group (`full`, as (34); `repulsive`).
+    #[serde(default)]
+    pub across_groups: AcrossGroups,
     /// Faults the in-process runtime injects (none by default).
     #[serde(default, skip_serializing_if = "is_default_faults")]
     pub faults: FaultsSpec,

@@ -43,6 +43,7 @@ impl Scenario {
             port_linger_rounds: self.radio.port_linger_rounds,
             group: self.initial_group(),
             partition: self.partition,
+            across_groups: self.across_groups,
             sggp: SggpConfig {
                 network_size: self.sensors.count,
                 attempt_rounds: self.sggp.attempt_rounds,

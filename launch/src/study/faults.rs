@@ -1,0 +1,266 @@
+//! `flock study faults`: Case 1 under many random fault schedules (loss, delay, duplicates,
+//! reordering, crashes, some of the seed during its election or growth). One row per schedule
+//! in `faults.csv`; `faults.md` sums them up. Every schedule is a pure function of its own seed
+//! (`--only SEED` runs that one schedule again and keeps its run directory), and the scenario of
+//! every schedule that broke an invariant or did not complete is written to `failures/`.
+
+use crate::cli::FaultsArgs;
+use anyhow::Context;
+use flock_report::{create_run_directory, RunRecorder};
+use flock_sim::{RunObserver, RunSummary, TickView};
+use flock_world::scenario::{load, CrashSpec, FaultsSpec, Scenario};
+use std::fmt::Write as _;
+
+/// The largest rates a schedule draws.
+const MAX_LOSS: f64 = 0.3;
+const MAX_DUPLICATE: f64 = 0.2;
+const MAX_DELAY: u64 = 5;
+/// At most this fraction of the sensors crashes.
+const MAX_CRASHED: f64 = 0.1;
+/// Rounds after the split event in which crashes fall (election and growth take about 50).
+const CRASH_WINDOW: u64 = 80;
+
+/// A fault schedule drawn from `seed` for `n` sensors, a split at tick `split` whose seed
+/// sensor (without faults) is `seed_sensor`.
+pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<u32>) -> FaultsSpec {
+    let mut draws = Draws(seed);
+    let crashes_max = ((n as f64) * MAX_CRASHED).floor() as u64;
+    let count = draws.below(crashes_max + 1);
+    let mut crashes: Vec<CrashSpec> = Vec::new();
+    if let (Some(s), true) = (seed_sensor, draws.unit() < 0.25) {
+        crashes.push(CrashSpec { sensor: s, round: split + draws.below(CRASH_WINDOW / 2), restart_round: None });
+    }
+    while (crashes.len() as u64) < count {
+        let sensor = draws.below(n as u64) as u32;
+        if crashes.iter().any(|c| c.sensor == sensor) {
+            continue;
+        }
+        let round = split + draws.below(CRASH_WINDOW);
+        let restart_round = (draws.unit() < 0.3).then(|| round + 50 + draws.below(150));
+        crashes.push(CrashSpec { sensor, round, restart_round });
+    }
+    FaultsSpec {
+        seed: Some(seed),
+        loss: draws.unit() * MAX_LOSS,
+        duplicate: draws.unit() * MAX_DUPLICATE,
+        max_delay_rounds: draws.below(MAX_DELAY + 1),
+        reorder: draws.unit() < 0.5,
+        partitions: Vec::new(),
+        crashes,
+    }
+}
+
+/// splitmix64: the study's own stream of draws.
+struct Draws(u64);
+
+impl Draws {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        if n == 0 {
+            0
+        } else {
+            self.next() % n
+        }
+    }
+}
+
+/// Keeps nothing of a run but its summary.
+struct Discard;
+
+impl RunObserver for Discard {
+    fn on_tick(&mut self, _: &TickView<'_>) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// One schedule's outcome.
+#[derive(Debug, Clone)]
+struct Row {
+    index: u64,
+    faults: FaultsSpec,
+    seed_crashed: bool,
+    completed: bool,
+    rounds: Option<u64>,
+    attempts: u16,
+    violations: usize,
+    sizes: Vec<(u32, usize)>,
+    crashed: usize,
+    within_crashed: bool,
+    protocol_messages: u64,
+}
+
+/// Runs the study.
+pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
+    let base = load(&args.scenario, &args.overrides)?;
+    let Some(&(split, _)) = base.target_events().first() else {
+        anyhow::bail!("{}: no target appears after the start, so nothing splits", args.scenario.display());
+    };
+    let out = super::study_directory(args.out.as_deref(), "faults-study")?;
+    let clean = flock_sim::run(&base, &mut Discard, &mut |_| {})?;
+    let seed_sensor = clean.splits.first().and_then(|s| s.seed);
+    let n = base.sensors.count;
+    if let Some(only) = args.only {
+        let scenario = with_faults(&base, schedule(only, n, split, seed_sensor));
+        let dir = create_run_directory(Some(&out.join(format!("schedule-{only}"))), &scenario)?;
+        let mut recorder = RunRecorder::create(&dir, &scenario)?;
+        let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {})?;
+        recorder.finish(&summary)?;
+        let row = row(only, &scenario, &summary, seed_sensor);
+        println!("{}", csv_header());
+        println!("{}", csv_line(&row));
+        println!("run directory: {}", dir.display());
+        return Ok(());
+    }
+    let seeds: Vec<(u64, u64)> = (0..args.schedules).map(|i| (i, schedule_seed(args.seed, i))).collect();
+    let started = std::time::Instant::now();
+    let results = super::parallel(&seeds, args.jobs, |&(index, seed)| {
+        let scenario = with_faults(&base, schedule(seed, n, split, seed_sensor));
+        let summary = flock_sim::run(&scenario, &mut Discard, &mut |_| {})?;
+        let r = row(index, &scenario, &summary, seed_sensor);
+        if !args.quiet && (index + 1) % 100 == 0 {
+            eprintln!("{} schedules run", index + 1);
+        }
+        if r.violations > 0 || !r.completed {
+            let dir = out.join("failures");
+            std::fs::create_dir_all(&dir)?;
+            flock_report::write_scenario(&dir.join(format!("schedule-{seed}.toml")), &scenario)?;
+        }
+        Ok::<Row, anyhow::Error>(r)
+    });
+    let mut rows = Vec::new();
+    for r in results {
+        rows.push(r?);
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    let mut text = csv_header() + "\n";
+    for r in &rows {
+        text += &(csv_line(r) + "\n");
+    }
+    std::fs::write(out.join("faults.csv"), text).context("writing faults.csv")?;
+    let table = markdown(&rows, &base, args.seed, seconds);
+    std::fs::write(out.join("faults.md"), &table).context("writing faults.md")?;
+    println!("{table}");
+    println!("study directory: {}", out.display());
+    Ok(())
+}
+
+/// The seed of schedule `index` of a study with seed `study`.
+pub fn schedule_seed(study: u64, index: u64) -> u64 {
+    let mut d = Draws(study ^ index.wrapping_mul(0xD6E8_FEB8_6659_FD93));
+    d.next()
+}
+
+fn with_faults(base: &Scenario, faults: FaultsSpec) -> Scenario {
+    let mut s = base.clone();
+    s.faults = faults;
+    s
+}
+
+fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<u32>) -> Row {
+    let split = summary.splits.first();
+    let crashed: Vec<u32> =
+        scenario.faults.crashes.iter().filter(|c| c.restart_round.is_none()).map(|c| c.sensor).collect();
+    let sizes: Vec<(u32, usize)> = summary.groups.iter().map(|g| (g.target, g.size)).collect();
+    let n = scenario.sensors.count;
+    let mut targets: Vec<u32> = scenario.targets.iter().map(|t| t.id).collect();
+    targets.sort_unstable();
+    let shares = flock_proto::sggp::quota::shares(n, &targets);
+    let off: usize = shares
+        .iter()
+        .map(|&(t, share)| share.abs_diff(sizes.iter().find(|s| s.0 == t).map_or(0, |s| s.1)))
+        .sum::<usize>()
+        / 2;
+    Row {
+        index,
+        faults: scenario.faults.clone(),
+        seed_crashed: scenario.faults.crashes.iter().any(|c| Some(c.sensor) == seed_sensor),
+        completed: split.is_some_and(|s| s.rounds_to_done.is_some()),
+        rounds: split.and_then(|s| s.rounds_to_complete),
+        attempts: split.map_or(0, |s| s.attempts),
+        violations: summary.invariant_violations.len(),
+        sizes,
+        crashed: crashed.len(),
+        within_crashed: off <= crashed.len(),
+        protocol_messages: split.map_or(0, |s| s.protocol_messages),
+    }
+}
+
+fn csv_header() -> String {
+    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,group_sizes,sizes_within_crashed,protocol_messages".into()
+}
+
+fn csv_line(r: &Row) -> String {
+    let crashes: Vec<String> = r
+        .faults
+        .crashes
+        .iter()
+        .map(|c| match c.restart_round {
+            Some(back) => format!("{}@{}-{}", c.sensor, c.round, back),
+            None => format!("{}@{}", c.sensor, c.round),
+        })
+        .collect();
+    let sizes: Vec<String> = r.sizes.iter().map(|(t, s)| format!("{t}:{s}")).collect();
+    format!(
+        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{}",
+        r.index,
+        r.faults.seed.unwrap_or(0),
+        r.faults.loss,
+        r.faults.duplicate,
+        r.faults.max_delay_rounds,
+        r.faults.reorder,
+        crashes.join(" "),
+        r.crashed,
+        r.seed_crashed,
+        r.completed,
+        r.rounds.map_or(String::new(), |x| x.to_string()),
+        r.attempts,
+        r.violations,
+        sizes.join(" "),
+        r.within_crashed,
+        r.protocol_messages
+    )
+}
+
+fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
+    let n = rows.len().max(1);
+    let count = |f: &dyn Fn(&Row) -> bool| rows.iter().filter(|r| f(r)).count();
+    let percent = |k: usize| 100.0 * k as f64 / n as f64;
+    let completed = count(&|r| r.completed);
+    let within = count(&|r| r.within_crashed);
+    let violations: usize = rows.iter().map(|r| r.violations).sum();
+    let with_violation = count(&|r| r.violations > 0);
+    let seed_crashed = count(&|r| r.seed_crashed);
+    let mut rounds: Vec<u64> = rows.iter().filter_map(|r| r.rounds).collect();
+    rounds.sort_unstable();
+    let quantile = |q: f64| rounds.get(((rounds.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0);
+    let mut t = String::new();
+    let _ = writeln!(t, "`{}` under {} random fault schedules (study seed {seed}; loss ≤ {MAX_LOSS}, duplicates ≤ {MAX_DUPLICATE}, delay ≤ {MAX_DELAY} rounds, reordering in half, up to {:.0} % of the sensors crashing within {CRASH_WINDOW} rounds of the split, the fault-free seed among them in about a quarter; {:.0} s on this machine).\n", base.name, rows.len(), MAX_CRASHED * 100.0, seconds);
+    let _ = writeln!(t, "| figure | value |\n| --- | --- |");
+    let _ = writeln!(t, "| invariant violations | {violations} (in {with_violation} schedules) |");
+    let _ = writeln!(t, "| splits completed | {completed} ({:.2} %) |", percent(completed));
+    let _ = writeln!(
+        t,
+        "| final sizes off the shares by no more than the sensors crashed for good | {within} ({:.2} %) |",
+        percent(within)
+    );
+    let _ = writeln!(t, "| schedules that crashed the seed | {seed_crashed} |");
+    let _ = writeln!(
+        t,
+        "| rounds to complete: median, 90 %, 99 %, max | {}, {}, {}, {} |",
+        quantile(0.5),
+        quantile(0.9),
+        quantile(0.99),
+        rounds.last().copied().unwrap_or(0)
+    );
+    let _ = writeln!(t, "| attempts > 1 | {} |", count(&|r| r.attempts > 1));
+    t
+}
