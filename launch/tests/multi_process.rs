@@ -76,6 +76,20 @@ fn the_narrow_gap_runs_byte_identical_to_flock_sim() {
 }
 
 #[test]
+fn case_1_splits_byte_identical_to_flock_sim_over_shared_memory() {
+    let tmp = TempDir::new("mp-case1");
+    let guard = RunGuard::new("case1");
+    let (sim, run) = run_both(&tmp, &guard, "scenarios/case1-split.toml", &["duration=1.6"], "event");
+    assert_same_outputs(&sim, &run);
+    let summary: serde_json::Value = serde_json::from_slice(&read(&run, "summary.json")).expect("summary");
+    let split = &summary["splits"][0];
+    assert_eq!((split["moved"].as_u64(), split["attempts"].as_u64()), (Some(60), Some(1)), "{split}");
+    assert!(split["protocol_messages"].as_u64().is_some_and(|m| m > 0), "protocol messages over iceoryx2");
+    assert_eq!(summary["invariant_violations"], serde_json::json!([]));
+    assert_nothing_left(&guard);
+}
+
+#[test]
 fn free_space_runs_byte_identical_with_every_wait_strategy() {
     let tmp = TempDir::new("mp-free");
     for wait in ["event", "poll", "spin-then-block"] {

@@ -237,8 +237,8 @@ fn perceive<'a>(
     })
 }
 
-/// This round's neighbours for the protocol: heard within the presence window, still in radio
-/// range, and within the active range `range`, by id.
+/// This round's neighbours for the protocol: those heard within the presence window and still
+/// in radio range, by id, marked near when within the active range `range`.
 fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs: &Observation, peers: &mut Vec<Peer>) {
     let presence = config.sggp.presence_rounds;
     peers.clear();
@@ -249,9 +249,8 @@ fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs:
             continue;
         }
         let q = predicted(b, obs.t, config.extrapolate_beacons);
-        if (q - obs.q).norm_squared() <= range * range {
-            peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp });
-        }
+        let near = (q - obs.q).norm_squared() <= range * range;
+        peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp, near });
     }
 }
 

@@ -170,7 +170,7 @@ fn run(net: &Network, target: Vec2, links: Links, crash: &[(AgentId, u64)], seed
             let peers: Vec<Peer> = net.edges[i]
                 .iter()
                 .filter(|&&j| alive[j])
-                .map(|&j| Peer { id: j as AgentId, q: net.q[j], group: groups[j], digest: digests[j] })
+                .map(|&j| Peer { id: j as AgentId, q: net.q[j], group: groups[j], digest: digests[j], near: true })
                 .collect();
             let inbox: Vec<&Envelope> = arrived.iter().filter(|f| f.1 == i).map(|f| &f.3).collect();
             let messages_in = inbox.iter().filter_map(|e| match &e.body {

@@ -2,7 +2,10 @@
 
 use crate::collector::SeriesCollector;
 use crate::csv::CsvLine;
-use crate::figures::{draw_series_figure, draw_snapshot_figure, Frame, LabelledSeries, SceneData};
+use crate::figures::{
+    draw_groups_figure, draw_series_figure, draw_snapshot_figure, Frame, GroupPoint, GroupSeries, LabelledSeries,
+    SceneData,
+};
 use crate::replay::{frame_interval, write_replay, ReplayFrame};
 use crate::run_dir::write_json;
 use flock_core::Vec2;
@@ -24,6 +27,8 @@ pub struct RunRecorder {
     record_every: u64,
     snapshot_ticks: Vec<u64>,
     group_ids: Vec<u32>,
+    /// Every group's samples for the groups figure, by target id.
+    groups: Vec<GroupSeries>,
     trajectory: BufWriter<File>,
     metrics: BufWriter<File>,
     traffic: BufWriter<File>,
@@ -64,6 +69,7 @@ impl RunRecorder {
             replay: Vec::new(),
             scene: SceneData { obstacles: scenario.obstacles(), ..SceneData::default() },
             group_ids,
+            groups: Vec::new(),
         };
         writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i,group")?;
         let mut header = String::from(
@@ -129,6 +135,20 @@ impl RunRecorder {
 
     fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         self.series.on_tick(view)?;
+        if self.series.samples(view.tick) {
+            for g in view.metrics.groups.iter().filter(|g| g.size > 0) {
+                let point = GroupPoint {
+                    t: view.t,
+                    size: g.size as f64,
+                    tracking_error: g.tracking_error.unwrap_or(f64::NAN),
+                    connectivity: g.connectivity,
+                };
+                match self.groups.iter_mut().find(|s| s.target == g.target) {
+                    Some(series) => series.points.push(point),
+                    None => self.groups.push(GroupSeries { target: g.target, points: vec![point] }),
+                }
+            }
+        }
         let targets: Vec<(u32, Vec2)> = view.world.active_targets().iter().map(|x| (x.id, x.q)).collect();
         for &(id, q) in &targets {
             match self.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
@@ -170,6 +190,10 @@ impl RunRecorder {
         write_json(&self.dir.join("summary.json"), summary)?;
         draw_snapshot_figure(&self.dir, "snapshots", &self.title, &self.scene)?;
         write_replay(&self.dir, &self.title, &self.scene, &self.replay)?;
+        if self.group_ids.len() > 1 {
+            self.groups.sort_by_key(|g| g.target);
+            draw_groups_figure(&self.dir, "groups", &self.title, &self.groups)?;
+        }
         let series = [LabelledSeries { label: String::new(), points: self.series.into_points() }];
         draw_series_figure(&self.dir, "timeseries", &self.title, &series)
     }

@@ -7,8 +7,9 @@
 //! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
 //!   its share of `n` (no sensor is ever counted into two groups, so this is how a double
 //!   admission would show).
-//! - `donor-disconnected`: while a split runs, the donor group's live sensors, connected
-//!   when it began, fall apart (a merge dissolves its donor on purpose) (checked whenever a sensor changes group; an edge wherever
+//! - `donor-disconnected`: when a split ends, the donor group's live sensors, connected when
+//!   it began, are apart (a merge dissolves its donor on purpose; while the growth runs, the
+//!   sensors about to leave may be cut off for a round or two) (checked whenever a sensor changes group; an edge wherever
 //!   either of two sensors is within the other's active range, as in the metrics).
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
 
@@ -48,6 +49,8 @@ pub struct RoundFacts<'a> {
     pub positions: &'a [Vec2],
     /// The sessions running.
     pub open: &'a [SessionId],
+    /// The sessions that ended in this round.
+    pub ended: &'a [SessionId],
 }
 
 /// Components of the live members of `group` (edge: either within the other's active range).
@@ -70,7 +73,6 @@ fn components(q: &[Vec2], controls: &[Control], live: &[bool], group: TargetId) 
 pub struct InvariantChecker {
     seeds: BTreeMap<(SessionId, u16), BTreeSet<u32>>,
     donor_connected_at_start: BTreeMap<SessionId, bool>,
-    last_groups: Vec<TargetId>,
     reported: BTreeSet<(SessionId, &'static str)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
     violations: Vec<Violation>,
@@ -79,7 +81,7 @@ pub struct InvariantChecker {
 impl InvariantChecker {
     /// Checks round `tick` of `round`; returns the new violations.
     pub fn check(&mut self, tick: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
-        let RoundFacts { sggp, n, targets, controls, live, positions, open } = *round;
+        let RoundFacts { sggp, n, targets, controls, live, positions, open, ended } = *round;
         let mut new = Vec::new();
         let is_live = |i: usize| live.get(i).copied().unwrap_or(false);
         let mut acting: BTreeMap<SessionId, Vec<u32>> = BTreeMap::new();
@@ -124,18 +126,14 @@ impl InvariantChecker {
                 }
             }
         }
-        let changed = self.last_groups.len() != controls.len()
-            || controls.iter().zip(&self.last_groups).any(|(c, &g)| c.group != g);
-        self.last_groups.clear();
-        self.last_groups.extend(controls.iter().map(|c| c.group));
         for &session in open.iter().filter(|s| targets.contains(&s.donor)) {
-            let fresh = !self.donor_connected_at_start.contains_key(&session);
-            if !fresh && !changed {
-                continue;
-            }
-            let now = components(positions, controls, live, session.donor) <= 1;
-            let at_start = *self.donor_connected_at_start.entry(session).or_insert(now);
-            if at_start && !now && self.reported.insert((session, "donor-disconnected")) {
+            self.donor_connected_at_start
+                .entry(session)
+                .or_insert_with(|| components(positions, controls, live, session.donor) <= 1);
+        }
+        for &session in ended.iter().filter(|s| targets.contains(&s.donor)) {
+            let at_start = self.donor_connected_at_start.get(&session).copied().unwrap_or(false);
+            if at_start && components(positions, controls, live, session.donor) > 1 {
                 new.push(self.violation(
                     tick,
                     "donor-disconnected",

@@ -138,7 +138,7 @@ pub fn run_rounds(
         }
         previous_targets.clone_from(&targets);
         session_events.clear();
-        sessions.observe(
+        let ended = sessions.observe(
             tick,
             &targets,
             world.positions(),
@@ -156,6 +156,7 @@ pub fn run_rounds(
             live: &live,
             positions: world.positions(),
             open: &open,
+            ended: &ended,
         };
         let mut violations = checker.check(tick, &facts);
         if tick == steps {

@@ -60,7 +60,8 @@ struct Tracked {
 
 impl SessionTracker {
     /// The sessions of round `tick`: `controls` and `traffic` by sensor id, `live[i]` whether
-    /// sensor `i` lives. Appends seed and completion events to `events`.
+    /// sensor `i` lives. Appends seed and completion events to `events`; returns the sessions
+    /// that ended in this round.
     #[allow(clippy::too_many_arguments)]
     pub fn observe(
         &mut self,
@@ -71,7 +72,7 @@ impl SessionTracker {
         traffic: &[TrafficTally],
         live: &[bool],
         events: &mut Vec<EventKind>,
-    ) {
+    ) -> Vec<SessionId> {
         if self.groups.len() != controls.len() {
             self.groups = controls.iter().map(|c| c.group).collect();
         }
@@ -127,7 +128,7 @@ impl SessionTracker {
         };
         let finished: Vec<SessionId> =
             self.open.iter().filter(|(id, t)| t.last_seen < tick || !active(id)).map(|(id, _)| *id).collect();
-        for id in finished {
+        for &id in &finished {
             if let Some(mut tracked) = self.open.remove(&id) {
                 tracked.summary.rounds_to_done = Some(tick - id.epoch);
                 events.push(EventKind::SessionDone {
@@ -142,6 +143,7 @@ impl SessionTracker {
                 self.closed.push(tracked.summary);
             }
         }
+        finished
     }
 
     /// A merge into the one group left needs no session: the runtime records it from the

@@ -153,10 +153,11 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The seed of schedule `index` of a study with seed `study`.
+/// The seed of schedule `index` of a study with seed `study` (53 bits: it stays exact in TOML,
+/// JSON and spreadsheets).
 pub fn schedule_seed(study: u64, index: u64) -> u64 {
     let mut d = Draws(study ^ index.wrapping_mul(0xD6E8_FEB8_6659_FD93));
-    d.next()
+    d.next() >> 11
 }
 
 fn with_faults(base: &Scenario, faults: FaultsSpec) -> Scenario {

@@ -10,7 +10,7 @@ pub const INTERIOR_NEIGHBOURS: usize = 6;
 
 /// Whether a sensor of group `group` with these `peers` is a border sensor.
 pub fn is_border(peers: &[Peer], group: TargetId) -> bool {
-    peers.iter().filter(|p| p.group == group).count() < INTERIOR_NEIGHBOURS
+    peers.iter().filter(|p| p.near && p.group == group).count() < INTERIOR_NEIGHBOURS
 }
 
 /// Sensor `me` at `q` as a candidate for a session towards `receiver`: its distance to that

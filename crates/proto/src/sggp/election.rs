@@ -92,7 +92,8 @@ impl Election {
         }
     }
 
-    /// One round of the election for sensor `me` among the domain `peers` (their digests),
+    /// One round of the election for sensor `me` among the domain `peers` (their digests; the
+    /// near ones are its neighbours, the others only keep tree edges and carry counts),
     /// `counting_me`: whether `me` is a donor sensor (counted) or a relay, `quorum`: the count
     /// the seed needs to win (more than half the donor's nominal size).
     pub fn step(
@@ -106,6 +107,8 @@ impl Election {
     ) -> ElectionStep {
         let digest_of = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
         let digests: Vec<(AgentId, Digest)> = peers.iter().filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
+        let near: Vec<(AgentId, Digest)> =
+            peers.iter().filter(|p| p.near).filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
         let best = digests.iter().fold(self.best, |a, (_, d)| Candidate::best(a, d.best));
         let far = digests.iter().fold(self.far, |a, (_, d)| farthest(a, d.far));
         // The two waves are independent: a new best restarts the tree, a new anchor the hops
@@ -127,10 +130,16 @@ impl Election {
         }
         let (Some(best), Some(far)) = (self.best, self.far) else { return ElectionStep::Wait };
         // Count again when the count sent no longer holds: the father is gone (crashed, or out
-        // of range) and took it along, a child is gone, or a child counted anew (it lost its
-        // own father, or its subtree changed). Not once this sensor has won.
+        // of range) and took it along, a son is gone or counts through another father now, or
+        // a son counted anew (it lost its own father, or its subtree changed). Not once this
+        // sensor has won.
+        // Tree edges hold while the other end is heard at all (in radio range), not only
+        // within the active range, so that the tree does not flicker with the range.
         let present = |id: &AgentId| peers.iter().any(|p| p.id == *id);
-        let stale = self.parent.is_some_and(|f| !present(&f)) || !self.children.iter().all(present) || self.recount;
+        let still_son = |id: &AgentId| {
+            present(id) && digests.iter().find(|(p, _)| p == id).is_none_or(|(_, d)| d.parent == Some(me))
+        };
+        let stale = self.parent.is_some_and(|f| !present(&f)) || !self.children.iter().all(still_son) || self.recount;
         if self.locked && stale && best.id != me {
             self.locked = false;
             self.recount = false;
@@ -141,7 +150,7 @@ impl Election {
                 self.generation = 0;
                 self.parent = None;
             } else {
-                let nearest = digests
+                let nearest = near
                     .iter()
                     .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
                     .min_by_key(|(id, d)| (d.generation, *id));
@@ -151,8 +160,7 @@ impl Election {
             self.far_generation = if far.id == me {
                 0
             } else {
-                digests
-                    .iter()
+                near.iter()
                     .filter(|(_, d)| d.far == Some(far))
                     .map(|(_, d)| d.far_generation)
                     .filter(|&g| g != UNKNOWN_GENERATION)
@@ -165,6 +173,16 @@ impl Election {
         }
         let mut children = Vec::new();
         for peer in peers {
+            if !peer.near {
+                // A sensor that hears this one within its own range may count through it.
+                if let Some(d) = digest_of(peer).filter(|d| d.parent == Some(me) && d.best == Some(best)) {
+                    if !self.counts.contains_key(&peer.id) || d.far != Some(far) {
+                        return ElectionStep::Wait;
+                    }
+                    children.push(peer.id);
+                }
+                continue;
+            }
             let Some(d) = digest_of(peer) else { return ElectionStep::Wait };
             if d.best != Some(best) || d.far != Some(far) || d.far_generation == UNKNOWN_GENERATION {
                 return ElectionStep::Wait;
@@ -179,7 +197,7 @@ impl Election {
             }
         }
         let level = potential(self.generation, self.far_generation);
-        let levels = || digests.iter().map(|(_, d)| potential(d.generation, d.far_generation));
+        let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
         let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
         let key = counting_me.then_some(Key { potential: level, side });
         let tally = Tally::of(key, children.iter().map(|c| &self.counts[c]));

@@ -24,7 +24,8 @@ pub struct SggpInput<'a> {
     pub q: Vec2,
     /// The targets it senses, by id.
     pub targets: &'a [SensedTarget],
-    /// Its neighbours within its active range that it hears, by id.
+    /// The neighbours it hears (in radio range, heard lately), by id; [`Peer::near`] marks
+    /// those within its active range, its neighbours in the paper's sense.
     pub peers: &'a [Peer],
 }
 

@@ -37,6 +37,9 @@ pub struct Peer {
     pub group: TargetId,
     /// Its digest of a session, if it is in one.
     pub digest: Option<Digest>,
+    /// Whether it is within the sensor's active range (a neighbour in the paper's sense); the
+    /// others are heard but only keep the tree's edges and carry counts.
+    pub near: bool,
 }
 
 /// How the protocol is tuned (scenario table `[partition]`).

@@ -6,7 +6,7 @@ pub mod series;
 pub mod snapshots;
 mod style;
 
-pub use series::{draw_series_figure, LabelledSeries, SeriesPoint};
+pub use series::{draw_groups_figure, draw_series_figure, GroupPoint, GroupSeries, LabelledSeries, SeriesPoint};
 pub use snapshots::{draw_snapshot_figure, neighbour_links, Frame, SceneData};
 
 use plotters::coord::Shift;

@@ -1,4 +1,5 @@
-//! Time series of velocity mismatch, connectivity and tracking error (paper Figs. 8 and 9).
+//! Time series of velocity mismatch, connectivity and tracking error (paper Figs. 8 and 9), and
+//! of every group's tracking error and size (Figs. 12(b), 12(c) and 13).
 
 use super::render_both;
 use super::style::{colour, LABEL_SIZE};
@@ -31,7 +32,29 @@ pub struct LabelledSeries {
     pub points: Vec<SeriesPoint>,
 }
 
-type Metric = fn(&SeriesPoint) -> f64;
+/// One group at one sample time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroupPoint {
+    /// Time (s).
+    pub t: f64,
+    /// Sensors in the group.
+    pub size: f64,
+    /// `‖q̄ − q_mt‖` of the group (`NaN` while its target is absent).
+    pub tracking_error: f64,
+    /// C(t) of the group's own graph.
+    pub connectivity: f64,
+}
+
+/// A group's series, named by its target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupSeries {
+    /// The target id.
+    pub target: u32,
+    /// Samples by increasing time (only while the group has sensors).
+    pub points: Vec<GroupPoint>,
+}
+
+type Metric<P> = fn(&P) -> f64;
 
 /// How a panel's vertical axis is scaled.
 #[derive(Clone, Copy, PartialEq)]
@@ -44,29 +67,60 @@ enum Scale {
     Fit,
 }
 
-const PANELS: [(&str, Metric, Scale); 4] = [
+const PANELS: [(&str, Metric<SeriesPoint>, Scale); 4] = [
     ("velocity mismatch", |p| p.velocity_mismatch, Scale::FromZero),
     ("connectivity C(t)", |p| p.connectivity, Scale::Unit),
     ("tracking error |q̄ − q_mt|", |p| p.tracking_error, Scale::FromZero),
     ("mean neighbour distance", |p| p.mean_neighbour_distance, Scale::Fit),
 ];
 
+const GROUP_PANELS: [(&str, Metric<GroupPoint>, Scale); 3] = [
+    ("tracking error of the group", |p| p.tracking_error, Scale::FromZero),
+    ("sensors in the group", |p| p.size, Scale::FromZero),
+    ("connectivity of the group", |p| p.connectivity, Scale::Unit),
+];
+
 /// Writes `<stem>.png` and `<stem>.svg`: one panel per metric over time, one line per series.
 pub fn draw_series_figure(dir: &Path, stem: &str, title: &str, series: &[LabelledSeries]) -> std::io::Result<()> {
-    render_both(dir, stem, (1100, 1250), true, |root| draw(root, title, series), |root| draw(root, title, series))
+    let lines: Vec<(String, &[SeriesPoint])> = series.iter().map(|s| (s.label.clone(), s.points.as_slice())).collect();
+    render_both(
+        dir,
+        stem,
+        (1100, 1250),
+        true,
+        |root| draw(root, title, &lines, &PANELS, |p| p.t),
+        |root| draw(root, title, &lines, &PANELS, |p| p.t),
+    )
 }
 
-fn draw<DB: DrawingBackend>(
+/// Writes `<stem>.png` and `<stem>.svg`: each group's tracking error, size and connectivity
+/// over time, one line per group (the paper's Figs. 12(b), 12(c) and 13(b), 13(c) together).
+pub fn draw_groups_figure(dir: &Path, stem: &str, title: &str, groups: &[GroupSeries]) -> std::io::Result<()> {
+    let lines: Vec<(String, &[GroupPoint])> =
+        groups.iter().map(|g| (format!("group {}", g.target), g.points.as_slice())).collect();
+    render_both(
+        dir,
+        stem,
+        (1100, 1000),
+        true,
+        |root| draw(root, title, &lines, &GROUP_PANELS, |p| p.t),
+        |root| draw(root, title, &lines, &GROUP_PANELS, |p| p.t),
+    )
+}
+
+fn draw<DB: DrawingBackend, P>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-    series: &[LabelledSeries],
+    series: &[(String, &[P])],
+    panel_list: &[(&str, Metric<P>, Scale)],
+    time: fn(&P) -> f64,
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
-    let panels = root.split_evenly((PANELS.len(), 1));
-    let t_max = series.iter().flat_map(|s| s.points.last()).map(|p| p.t).fold(0.0, f64::max).max(1e-9);
-    for (area, (name, metric, scale)) in panels.iter().zip(PANELS) {
-        let values = series.iter().flat_map(|s| s.points.iter().map(metric)).filter(|v| v.is_finite());
+    let panels = root.split_evenly((panel_list.len(), 1));
+    let t_max = series.iter().flat_map(|s| s.1.last()).map(time).fold(0.0, f64::max).max(1e-9);
+    for (area, &(name, metric, scale)) in panels.iter().zip(panel_list) {
+        let values = series.iter().flat_map(|s| s.1.iter().map(metric)).filter(|v| v.is_finite());
         let (min, max) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
         let (min, max) = if min <= max { (min, max) } else { (0.0, 1.0) };
         let (lo, hi) = match scale {
@@ -90,16 +144,16 @@ fn draw<DB: DrawingBackend>(
         for (i, s) in series.iter().enumerate() {
             let c = colour(i);
             let line = LineSeries::new(
-                s.points.iter().filter(|p| metric(p).is_finite()).map(|p| (p.t, metric(p))),
+                s.1.iter().filter(|p| metric(p).is_finite()).map(|p| (time(p), metric(p))),
                 c.stroke_width(2),
             );
             chart
                 .draw_series(line)
                 .map_err(err)?
-                .label(s.label.clone())
+                .label(s.0.clone())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         }
-        if series.len() > 1 || !series.iter().all(|s| s.label.is_empty()) {
+        if series.len() > 1 || !series.iter().all(|s| s.0.is_empty()) {
             chart
                 .configure_series_labels()
                 .border_style(BLACK)
