@@ -55,7 +55,22 @@ pub struct RoundFacts<'a> {
 
 /// Components of the live members of `group` (edge: either within the other's active range).
 fn components(q: &[Vec2], controls: &[Control], live: &[bool], group: TargetId) -> usize {
-    let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == group).collect();
+    linked(q, controls, live, &[group]).0
+}
+
+/// Whether the donor of `session` is apart only because of the sensors it gave: its live
+/// sensors form more components alone than they do together with the receiver's. (A donor that
+/// crashes cut in two is apart either way: that is no violation of the split.)
+fn cut_by_the_split(q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> bool {
+    let (alone, _) = linked(q, controls, live, &[session.donor]);
+    let (_, donor_roots) = linked(q, controls, live, &[session.donor, session.receiver]);
+    alone > donor_roots
+}
+
+/// Components of the live members of `groups` (edge: either within the other's active range),
+/// and how many distinct components hold a member of the first group.
+fn linked(q: &[Vec2], controls: &[Control], live: &[bool], groups: &[TargetId]) -> (usize, usize) {
+    let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && groups.contains(&controls[i].group)).collect();
     let mut sets = UnionFind::new(members.len());
     for (a, &i) in members.iter().enumerate() {
         for (b, &j) in members.iter().enumerate().skip(a + 1) {
@@ -65,7 +80,9 @@ fn components(q: &[Vec2], controls: &[Control], live: &[bool], group: TargetId) 
             }
         }
     }
-    sets.components()
+    let first: BTreeSet<usize> =
+        (0..members.len()).filter(|&a| controls[members[a]].group == groups[0]).map(|a| sets.find(a)).collect();
+    (sets.components(), first.len())
 }
 
 /// The checker's memory between rounds.
@@ -133,7 +150,7 @@ impl InvariantChecker {
         }
         for &session in ended.iter().filter(|s| targets.contains(&s.donor)) {
             let at_start = self.donor_connected_at_start.get(&session).copied().unwrap_or(false);
-            if at_start && components(positions, controls, live, session.donor) > 1 {
+            if at_start && cut_by_the_split(positions, controls, live, session) {
                 new.push(self.violation(
                     tick,
                     "donor-disconnected",

@@ -320,6 +320,8 @@ impl Sggp {
             .collect();
         let member = self.group == id.donor;
         if session.phase == Phase::Electing && (member || session.joined) {
+            // A majority of the donor's nominal size (relays, the sensors earlier attempts moved,
+            // count too while they are still near): two disjoint parts can never both win.
             let quorum = session.plan.base / 2 + 1;
             match session.election.step(self.me, id, session.attempt, &domain, member, quorum) {
                 ElectionStep::Wait => {}
