@@ -165,21 +165,12 @@ pub struct NarrowGapArgs {
     /// Number of random initial states (trial i uses seed + i).
     #[arg(long, default_value_t = 10)]
     pub trials: u64,
-    /// Output directory (default: a fresh `runs/narrow-gap-study-<time>/`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
     /// The scenario to study.
     #[arg(long, default_value = "scenarios/narrow-gap.toml")]
     pub scenario: PathBuf,
-    /// Override a field of the scenario for both controllers; repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
-    /// Threads to run trials on (default: one per core). The outputs do not depend on it.
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// No progress output.
-    #[arg(long)]
-    pub quiet: bool,
+    /// What every study takes.
+    #[command(flatten)]
+    pub options: StudyOptions,
 }
 
 /// `flock study table1`.
@@ -188,21 +179,12 @@ pub struct Table1Args {
     /// Random initial states (run i uses the scenario's seed + i), each with both methods.
     #[arg(long, default_value_t = 50)]
     pub runs: u64,
-    /// Output directory (default: a fresh `runs/table1-study-<time>/`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
     /// The scenario to study.
     #[arg(long, default_value = "scenarios/case1-split.toml")]
     pub scenario: PathBuf,
-    /// Override a field of the scenario for both methods; repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
-    /// Threads to run on (default: one per core). The outputs do not depend on it.
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// No progress output.
-    #[arg(long)]
-    pub quiet: bool,
+    /// What every study takes.
+    #[command(flatten)]
+    pub options: StudyOptions,
 }
 
 /// `flock study faults`.
@@ -218,14 +200,22 @@ pub struct FaultsArgs {
     /// directory: a failing schedule replays from its seed alone.
     #[arg(long)]
     pub only: Option<u64>,
-    /// Output directory (default: a fresh `runs/faults-study-<time>/`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
     /// The scenario (its split is the one studied).
     #[arg(long, default_value = "scenarios/case1-split.toml")]
     pub scenario: PathBuf,
-    /// Override a field of the scenario; repeatable (the study sets `duration=4` by default).
-    #[arg(long = "set", value_name = "KEY=VALUE", default_value = "duration=4")]
+    /// What every study takes.
+    #[command(flatten)]
+    pub options: StudyOptions,
+}
+
+/// The options every study of many in-process runs takes.
+#[derive(Debug, Args)]
+pub struct StudyOptions {
+    /// Output directory (default: a fresh `runs/<study>-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a field of the scenario in every run; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Threads to run on (default: one per core). The outputs do not depend on it.
     #[arg(long)]

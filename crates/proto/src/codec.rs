@@ -208,6 +208,31 @@ mod tests {
         assert_eq!(decode::<Envelope>(&[]), Err(DecodeError::Empty));
     }
 
+    #[test]
+    fn a_digest_adds_68_bytes_to_a_beacon_and_round_trips() {
+        use crate::sggp::{Candidate, Digest, Phase, SessionId};
+        let plain = envelope_with(3, 1.5);
+        let Body::Beacon(mut beacon) = plain.body.clone() else { unreachable!("a beacon") };
+        let best = Some(Candidate { distance: 12.5, id: 7 });
+        beacon.sggp = Some(Digest {
+            session: SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 },
+            attempt: 1,
+            phase: Phase::Growing,
+            best,
+            generation: 4,
+            parent: Some(9),
+            locked: true,
+            far: best,
+            far_generation: 11,
+            heard: 1 << 9,
+        });
+        let with = Envelope { body: Body::Beacon(beacon), ..plain.clone() };
+        assert_eq!(encoded_len(&with), encoded_len(&plain) + 68);
+        let mut bytes = Vec::new();
+        encode(&with, &mut bytes);
+        assert_eq!(decode::<Envelope>(&bytes), Ok(with));
+    }
+
     fn envelope_with(id: u32, x: f64) -> Envelope {
         let b = Beacon {
             id,

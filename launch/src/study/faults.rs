@@ -100,11 +100,14 @@ struct Row {
 
 /// Runs the study.
 pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
-    let base = load(&args.scenario, &args.overrides)?;
+    // 4 s by default: the split is at 1.26 s and an attempt lasts at most 0.6 s.
+    let mut overrides = vec!["duration=4".to_string()];
+    overrides.extend(args.options.overrides.iter().cloned());
+    let base = load(&args.scenario, &overrides)?;
     let Some(&(split, _)) = base.target_events().first() else {
         anyhow::bail!("{}: no target appears after the start, so nothing splits", args.scenario.display());
     };
-    let out = super::study_directory(args.out.as_deref(), "faults-study")?;
+    let out = super::study_directory(args.options.out.as_deref(), "faults-study")?;
     let clean = flock_sim::run(&base, &mut Discard, &mut |_| {})?;
     let seed_sensor = clean.splits.first().and_then(|s| s.seed);
     let n = base.sensors.count;
@@ -122,11 +125,11 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     }
     let seeds: Vec<(u64, u64)> = (0..args.schedules).map(|i| (i, schedule_seed(args.seed, i))).collect();
     let started = std::time::Instant::now();
-    let results = super::parallel(&seeds, args.jobs, |&(index, seed)| {
+    let results = super::parallel(&seeds, args.options.jobs, |&(index, seed)| {
         let scenario = with_faults(&base, schedule(seed, n, split, seed_sensor));
         let summary = flock_sim::run(&scenario, &mut Discard, &mut |_| {})?;
         let r = row(index, &scenario, &summary, seed_sensor);
-        if !args.quiet && (index + 1) % 100 == 0 {
+        if !args.options.quiet && (index + 1) % 100 == 0 {
             eprintln!("{} schedules run", index + 1);
         }
         if r.violations > 0 || !r.completed {

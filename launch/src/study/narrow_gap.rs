@@ -32,13 +32,13 @@ const CONTROLLERS: [&str; 2] = ["regular", "adaptive"];
 /// Runs the study: every trial of both laws, spread over `--jobs` threads; the outputs do not
 /// depend on the number of threads.
 pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
-    let base = load(&args.scenario, &args.overrides)?;
-    let out = super::study_directory(args.out.as_deref(), "narrow-gap-study")?;
+    let base = load(&args.scenario, &args.options.overrides)?;
+    let out = super::study_directory(args.options.out.as_deref(), "narrow-gap-study")?;
     let jobs: Vec<(&str, u64)> =
         CONTROLLERS.iter().flat_map(|&c| (0..args.trials).map(move |trial| (c, trial))).collect();
-    let results = super::parallel(&jobs, args.jobs, |&(controller, trial)| {
+    let results = super::parallel(&jobs, args.options.jobs, |&(controller, trial)| {
         let result = run_trial(&args, &base, &out, controller, trial);
-        if let (Ok((row, _)), false) = (&result, args.quiet) {
+        if let (Ok((row, _)), false) = (&result, args.options.quiet) {
             eprintln!(
                 "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
                 row.passed_gap,
@@ -78,7 +78,7 @@ type TrialResult = anyhow::Result<(TrialRow, SeriesCollector)>;
 
 /// One trial of one law; trial 0 is written out as a full run directory.
 fn run_trial(args: &NarrowGapArgs, base: &Scenario, out: &Path, controller: &str, trial: u64) -> TrialResult {
-    let mut overrides = args.overrides.clone();
+    let mut overrides = args.options.overrides.clone();
     overrides.push(format!("controller={controller}"));
     overrides.push(format!("seed={}", base.seed + trial));
     let scenario = load(&args.scenario, &overrides)?;

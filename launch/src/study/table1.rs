@@ -24,12 +24,12 @@ struct Row {
 
 /// Runs the study.
 pub fn run(args: Table1Args) -> anyhow::Result<()> {
-    let base = load(&args.scenario, &args.overrides)?;
-    let out = super::study_directory(args.out.as_deref(), "table1-study")?;
+    let base = load(&args.scenario, &args.options.overrides)?;
+    let out = super::study_directory(args.options.out.as_deref(), "table1-study")?;
     let jobs: Vec<(&'static str, u64)> = (0..args.runs).flat_map(|r| METHODS.iter().map(move |&m| (m, r))).collect();
-    let results = super::parallel(&jobs, args.jobs, |&(method, run)| {
-        let rows = run_one(&args.scenario, &args.overrides, &base, method, run);
-        if let (Ok(rows), false) = (&rows, args.quiet) {
+    let results = super::parallel(&jobs, args.options.jobs, |&(method, run)| {
+        let rows = run_one(&args.scenario, &args.options.overrides, &base, method, run);
+        if let (Ok(rows), false) = (&rows, args.options.quiet) {
             for r in rows {
                 let f = &r.figures;
                 eprintln!(

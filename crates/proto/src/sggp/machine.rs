@@ -171,7 +171,7 @@ impl Sggp {
         }
         let Some(mut session) = self.session.take() else { return };
         for (from, message) in messages {
-            self.hear(&mut session, from, message, input);
+            self.hear(&mut session, from, message);
         }
         self.advance(&mut session, input, outbox);
         if session.phase == Phase::Done {
@@ -261,7 +261,7 @@ impl Sggp {
         }
     }
 
-    fn hear(&self, session: &mut Session, from: AgentId, message: &ProtocolMessage, input: &SggpInput<'_>) {
+    fn hear(&self, session: &mut Session, from: AgentId, message: &ProtocolMessage) {
         if message.session() != session.id || message.attempt() != session.attempt {
             return;
         }
@@ -272,7 +272,9 @@ impl Sggp {
                 }
             }
             ProtocolMessage::Grow(grow) => {
-                let Some(&(_, quota)) = grow.sons.iter().find(|(id, _)| *id == self.me) else { return };
+                if !grow.sons.iter().any(|(id, _)| *id == self.me) {
+                    return;
+                }
                 if session.phase == Phase::Electing && session.election.best.is_some_and(|b| b.id == grow.seed) {
                     session.phase = Phase::Growing;
                     session.growth = Some(Growth {
@@ -282,7 +284,6 @@ impl Sggp {
                         grown: BTreeSet::new(),
                         reported: None,
                     });
-                    let _ = (quota, input);
                 } else if let Some(g) = session.growth.as_mut() {
                     // The father asks again: it has not seen this sensor grow; report anew.
                     if g.father == Some(from) && g.reported.is_some() {
