@@ -52,13 +52,14 @@ fn beacon(id: u32, x: f64) -> Envelope {
     Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
 }
 
-/// An SGGP count of a deep subtree, addressed: the largest kind of protocol message.
+/// An SGGP count of a subtree of 40 sensors, addressed: the largest kind of protocol message.
 fn count(id: u32) -> Envelope {
     use flock_proto::sggp::tally::{Key, Side, Tally};
     use flock_proto::sggp::{Count, SessionId};
-    let cells = (0..40).map(|p| (Key { potential: p - 20, side: Side::Both }, 3)).collect();
+    let members = (0..40).map(|id| (id * 3, Key { potential: id as i16 - 20, side: Side::Both })).collect();
     let session = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
-    let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, tally: Tally { cells, relays: 0 } };
+    let count =
+        Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, tally: Tally { members, relays: vec![7, 8] } };
     Envelope { from: id, to: Destination::To(4), body: Body::Protocol(flock_proto::ProtocolMessage::Count(count)) }
 }
 

@@ -200,7 +200,7 @@ impl Election {
         let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
         let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
         let key = counting_me.then_some(Key { potential: level, side });
-        let tally = Tally::of(key, children.iter().map(|c| &self.counts[c]));
+        let tally = Tally::of(me, key, children.iter().map(|c| &self.counts[c]));
         if best.id == me && tally.reached() < quorum {
             return ElectionStep::Wait;
         }

@@ -1,79 +1,65 @@
 //! Growth: where the seed cuts the order of keys so that the new group has exactly the size
-//! asked, and how each father shares the sensors of the last key among its sons (the paper's
-//! counting number CN, here the quota each father hands down).
+//! asked, and which sensors of the last key it admits (the paper's counting number CN: the seed
+//! knows every counted sensor, so it names them; the running count is exact).
 
 use crate::sggp::tally::{Key, Tally};
 use crate::AgentId;
 
-/// The key `threshold` and how many sensors of it are admitted, so that the sensors of smaller
-/// keys plus that many make `k`, for the seed's `tally`. `None` if `k` is 0 or more than all.
-pub fn cut_for(tally: &Tally, k: usize) -> Option<(Key, u16)> {
+/// The key `cut` and the sensors of that key that are admitted (the smallest ids; any choice
+/// within one key keeps both groups connected), so that the sensors of smaller keys plus those
+/// make `k`, for the seed's `tally`. `None` if `k` is 0 or more than all.
+pub fn cut_for(tally: &Tally, k: usize) -> Option<(Key, Vec<AgentId>)> {
     let mut below = 0usize;
-    for &(key, count) in &tally.cells {
-        if k > 0 && below + count as usize >= k {
-            return Some((key, (k - below) as u16));
+    for (key, count) in tally.cells() {
+        if k > 0 && below + count >= k {
+            let mut at: Vec<AgentId> = tally.members.iter().filter(|m| m.1 == key).map(|m| m.0).collect();
+            at.truncate(k - below);
+            return Some((key, at));
         }
-        below += count as usize;
+        below += count;
     }
     None
 }
 
-/// A son of a father in the count tree, as the father knows it from the son's count.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SonTree<'a> {
-    /// The son.
-    pub id: AgentId,
-    /// Its distance to the receiver's target (sons nearer the target are served first).
-    pub distance: f64,
-    /// Its subtree's count.
-    pub tally: &'a Tally,
-}
-
-/// The growth message of a father whose subtree admits `quota` sensors of key `threshold`
-/// besides every sensor of a smaller key (its own share already taken): every son whose
-/// subtree admits someone, with the son's quota. Sons are served nearest the target first,
-/// then by id.
-pub fn share_among_sons(threshold: Key, mut quota: usize, sons: &mut [SonTree<'_>]) -> Vec<(AgentId, u16)> {
-    sons.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.id.cmp(&b.id)));
-    let mut out = Vec::new();
-    for son in sons.iter() {
-        let take = son.tally.count_at(threshold).min(quota);
-        quota -= take;
-        if take > 0 || son.tally.any_below(threshold) {
-            out.push((son.id, take as u16));
-        }
-    }
-    out
+/// The sons a father names in its growth message: those whose subtree holds a sensor of a key
+/// below `cut` or one of `admitted` (sorted) of key `cut`.
+pub fn sons_to_grow<'a>(
+    cut: Key,
+    admitted: &[AgentId],
+    sons: impl Iterator<Item = (AgentId, &'a Tally)>,
+) -> Vec<AgentId> {
+    sons.filter(|(_, tally)| tally.admits_any(cut, admitted)).map(|(id, _)| id).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
     use crate::sggp::tally::Side;
 
     fn key(p: i16) -> Key {
         Key { potential: p, side: Side::Both }
     }
 
-    fn tally(cells: &[(i16, u16)]) -> Tally {
-        Tally { cells: cells.iter().map(|&(p, c)| (key(p), c)).collect(), relays: 0 }
+    fn tally(members: &[(AgentId, i16)]) -> Tally {
+        let mut members: Vec<(AgentId, Key)> = members.iter().map(|&(id, p)| (id, key(p))).collect();
+        members.sort();
+        Tally { members, relays: Vec::new() }
     }
 
     #[test]
-    fn the_cut_admits_whole_keys_then_part_of_one() {
-        let t = tally(&[(-9, 1), (-7, 3), (-5, 6), (-5 + 1, 9)]);
-        assert_eq!(cut_for(&t, 6), Some((key(-5), 2)));
-        assert_eq!(cut_for(&t, 4), Some((key(-7), 3)));
+    fn the_cut_admits_whole_keys_then_the_first_of_one() {
+        let t = tally(&[(1, -9), (2, -7), (3, -7), (4, -5), (5, -5), (6, -5)]);
+        assert_eq!(cut_for(&t, 5), Some((key(-5), vec![4, 5])));
+        assert_eq!(cut_for(&t, 3), Some((key(-7), vec![2, 3])));
         assert_eq!(cut_for(&t, 40), None);
         assert_eq!(cut_for(&t, 0), None);
     }
 
     #[test]
-    fn the_last_key_goes_to_the_sons_nearest_the_target() {
-        let (a, b) = (tally(&[(-4, 1), (-2, 2)]), tally(&[(-4, 1), (-2, 2)]));
-        let mut sons = vec![SonTree { id: 4, distance: 10.0, tally: &a }, SonTree { id: 9, distance: 5.0, tally: &b }];
-        assert_eq!(share_among_sons(key(-2), 3, &mut sons), vec![(9, 2), (4, 1)]);
-        assert_eq!(share_among_sons(key(-4), 1, &mut sons), vec![(9, 1)]);
+    fn only_sons_with_someone_to_admit_are_named() {
+        let (a, b) = (tally(&[(4, -4), (8, -2)]), tally(&[(9, -2)]));
+        let sons = [(4, &a), (9, &b)];
+        assert_eq!(sons_to_grow(key(-2), &[8], sons.iter().copied()), vec![4]);
+        assert_eq!(sons_to_grow(key(-2), &[8, 9], sons.iter().copied()), vec![4, 9]);
     }
 }

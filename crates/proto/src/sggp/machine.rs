@@ -5,7 +5,7 @@
 use crate::envelope::{Body, Destination, Envelope};
 use crate::sggp::border::{candidacy, is_border};
 use crate::sggp::election::{Election, ElectionStep};
-use crate::sggp::growth::{cut_for, share_among_sons, SonTree};
+use crate::sggp::growth::{cut_for, sons_to_grow};
 use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
 use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
 use crate::sggp::session::{heard_bit, Digest, Phase, SessionId};
@@ -272,7 +272,7 @@ impl Sggp {
                 }
             }
             ProtocolMessage::Grow(grow) => {
-                if !grow.sons.iter().any(|(id, _)| *id == self.me) {
+                if !grow.sons.contains(&self.me) {
                     return;
                 }
                 if session.phase == Phase::Electing && session.election.best.is_some_and(|b| b.id == grow.seed) {
@@ -370,7 +370,7 @@ impl Sggp {
             .copied()
             .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(|d| d.parent == Some(me))))
             .collect();
-        election.tally = Tally::of(election.key, children.iter().map(|c| &election.counts[c]));
+        election.tally = Tally::of(me, election.key, children.iter().map(|c| &election.counts[c]));
         election.children = children;
         if let (Some(father), false) = (election.parent, session.seed) {
             let count = self.count(session, input.round, session.election.tally.clone());
@@ -405,7 +405,7 @@ impl Sggp {
         session.seed = true;
         session.won_total = tally.total();
         self.won = Some((session.id, session.attempt));
-        let Some((cut, quota)) = cut_for(tally, give) else {
+        let Some((cut, admitted)) = cut_for(tally, give) else {
             session.phase = Phase::Done;
             return;
         };
@@ -415,7 +415,8 @@ impl Sggp {
             round: input.round,
             seed: self.me,
             cut,
-            sons: vec![(self.me, quota)],
+            admitted,
+            sons: vec![self.me],
         };
         session.phase = Phase::Growing;
         session.growth = Some(Growth { father: None, message: grow, sent: 0, grown: BTreeSet::new(), reported: None });
@@ -428,40 +429,27 @@ impl Sggp {
         let (id, attempt, retry) = (session.id, session.attempt, self.config.retry_rounds);
         let Some(growth) = session.growth.as_mut() else { return };
         if growth.sent == 0 {
-            let cut = growth.message.cut;
-            let quota = growth.message.sons.iter().find(|(s, _)| *s == self.me).map_or(0, |&(_, q)| q as usize);
+            let (cut, admitted_at_cut) = (growth.message.cut, growth.message.admitted.clone());
             let donor = self.group == id.donor && !session.joined;
             let key = session.election.key.filter(|_| donor);
-            let admitted = key.is_some_and(|k| k < cut || (k == cut && quota >= 1));
+            let admitted =
+                key.is_some_and(|k| k < cut || (k == cut && admitted_at_cut.binary_search(&self.me).is_ok()));
             if admitted {
                 self.group = id.receiver;
                 session.joined = true;
             }
-            let receiver_q = input.targets.iter().find(|t| t.id == id.receiver).map(|t| t.q);
-            let mut sons: Vec<SonTree<'_>> = session
-                .election
-                .children
-                .iter()
-                .filter_map(|c| {
-                    let tally = session.election.counts.get(c)?;
-                    let q = domain.iter().find(|p| p.id == *c).map(|p| p.q);
-                    let distance = match (q, receiver_q) {
-                        (Some(q), Some(t)) => (q - t).norm(),
-                        _ => f64::INFINITY,
-                    };
-                    Some(SonTree { id: *c, distance, tally })
-                })
-                .collect();
-            let own = usize::from(admitted && key == Some(cut));
-            let mut shares = share_among_sons(cut, quota - own, &mut sons);
-            shares.truncate(MAX_SONS);
-            growth.message = Grow { session: id, attempt, round, seed: growth.message.seed, cut, sons: shares };
+            let counts = &session.election.counts;
+            let sons = session.election.children.iter().filter_map(|c| counts.get(c).map(|t| (*c, t)));
+            let mut sons = sons_to_grow(cut, &admitted_at_cut, sons);
+            sons.truncate(MAX_SONS);
+            let seed = growth.message.seed;
+            growth.message = Grow { session: id, attempt, round, seed, cut, admitted: admitted_at_cut, sons };
             growth.sent = round.max(1);
             if !growth.message.sons.is_empty() {
                 send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
             }
         }
-        let sons: Vec<AgentId> = growth.message.sons.iter().map(|s| s.0).collect();
+        let sons: Vec<AgentId> = growth.message.sons.clone();
         let all_grown = sons.iter().all(|s| growth.grown.contains(s));
         if !all_grown && round.saturating_sub(growth.sent) >= retry {
             let waiting = sons.iter().any(|s| {

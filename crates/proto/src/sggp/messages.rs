@@ -21,9 +21,10 @@ pub enum ProtocolMessage {
     /// growth key ([`crate::sggp::tally`]). The running count (the paper's CN) is the sum of
     /// these up the tree.
     Count(Count),
-    /// Father to sons: the seed has won; each named son joins the new group (or passes the
-    /// growth on), with its share of the last generation (CN) and, implicitly, its direct
-    /// brothers (DB: the other sons named).
+    /// Father to sons: the seed has won; each named son joins the new group if its key is
+    /// below the cut or it is among the admitted of the cut key (CN: the seed's exact count
+    /// decides them), and passes the growth on; its direct brothers (DB) are the other sons
+    /// named.
     Grow(Grow),
     /// Son to father: the growth below the son has finished.
     Grown(Grown),
@@ -89,8 +90,11 @@ pub struct Grow {
     /// The last key admitted: every donor sensor of a smaller key joins, and of this one only
     /// as many as the quotas say.
     pub cut: Key,
-    /// The sons and how many sensors of key `cut` each one's subtree admits.
-    pub sons: Vec<(AgentId, u16)>,
+    /// The sensors of key `cut` that are admitted, by id (the seed's choice, nearest the
+    /// target first; passed on unchanged).
+    pub admitted: Vec<AgentId>,
+    /// The sons that pass the growth on or join (DB: each son's direct brothers are the others).
+    pub sons: Vec<AgentId>,
 }
 
 /// See [`ProtocolMessage::Grown`].

@@ -10,6 +10,7 @@
 //! [`Side`]: first the sensors that have a neighbour of a lower level but none of a higher one
 //! (only the new group can hold them), last those with a higher neighbour but no lower one.
 
+use crate::AgentId;
 use serde::{Deserialize, Serialize};
 
 /// Which levels a sensor's neighbours reach, in admission order within a level.
@@ -73,53 +74,63 @@ pub fn potential(seed_hops: u16, anchor_hops: u16) -> i16 {
     (seed_hops as i32 - anchor_hops as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16
 }
 
-/// How many donor sensors of a subtree have each key, by increasing key.
+/// The donor sensors of a subtree, each with its key, and its relays: sets of ids, so that a
+/// sensor counted through two fathers (the tree changed under late messages) counts once.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Tally {
-    /// `(key, count)` by increasing key, counts positive.
-    pub cells: Vec<(Key, u16)>,
-    /// Relays of the subtree: sensors that joined the receiver in an earlier attempt of the
-    /// session. They are not given again, but they count towards the seed's quorum (the donor
-    /// and its given sensors together are never more than its nominal size).
-    pub relays: u16,
+    /// `(id, key)` of every donor sensor, by id.
+    pub members: Vec<(AgentId, Key)>,
+    /// Relays, by id: sensors that joined the receiver in an earlier attempt of the session.
+    /// They are not given again, but they count towards the seed's quorum (the donor and its
+    /// given sensors together are never more than its nominal size).
+    pub relays: Vec<AgentId>,
 }
 
 impl Tally {
-    /// The tally of a sensor with key `own` (`None`: a relay, not counted) over its children's.
-    pub fn of<'a>(own: Option<Key>, children: impl Iterator<Item = &'a Tally>) -> Self {
-        let mut all: std::collections::BTreeMap<Key, u16> = std::collections::BTreeMap::new();
-        let mut relays = u16::from(own.is_none());
-        if let Some(key) = own {
-            all.insert(key, 1);
-        }
-        for child in children {
-            relays = relays.saturating_add(child.relays);
-            for &(key, count) in &child.cells {
-                let slot = all.entry(key).or_insert(0);
-                *slot = slot.saturating_add(count);
+    /// The tally of sensor `me` with key `own` (`None`: a relay) over its children's.
+    pub fn of<'a>(me: AgentId, own: Option<Key>, children: impl Iterator<Item = &'a Tally>) -> Self {
+        let mut members: std::collections::BTreeMap<AgentId, Key> = std::collections::BTreeMap::new();
+        let mut relays: std::collections::BTreeSet<AgentId> = std::collections::BTreeSet::new();
+        match own {
+            Some(key) => {
+                members.insert(me, key);
+            }
+            None => {
+                relays.insert(me);
             }
         }
-        Tally { cells: all.into_iter().collect(), relays }
+        for child in children {
+            for &(id, key) in &child.members {
+                members.entry(id).or_insert(key);
+            }
+            relays.extend(child.relays.iter().copied());
+        }
+        relays.retain(|id| !members.contains_key(id));
+        Tally { members: members.into_iter().collect(), relays: relays.into_iter().collect() }
     }
 
     /// Donor sensors and relays: what the quorum counts.
     pub fn reached(&self) -> usize {
-        self.total() + self.relays as usize
+        self.members.len() + self.relays.len()
     }
 
     /// Donor sensors in all.
     pub fn total(&self) -> usize {
-        self.cells.iter().map(|c| c.1 as usize).sum()
+        self.members.len()
     }
 
-    /// Donor sensors of key `key`.
-    pub fn count_at(&self, key: Key) -> usize {
-        self.cells.binary_search_by_key(&key, |c| c.0).map_or(0, |i| self.cells[i].1 as usize)
+    /// `(key, count)` by increasing key.
+    pub fn cells(&self) -> Vec<(Key, usize)> {
+        let mut counts: std::collections::BTreeMap<Key, usize> = std::collections::BTreeMap::new();
+        for &(_, key) in &self.members {
+            *counts.entry(key).or_insert(0) += 1;
+        }
+        counts.into_iter().collect()
     }
 
-    /// Whether a donor sensor's key is smaller than `key`.
-    pub fn any_below(&self, key: Key) -> bool {
-        self.cells.first().is_some_and(|c| c.0 < key)
+    /// Whether a donor sensor's key is smaller than `key`, or `key` and among `admitted`.
+    pub fn admits_any(&self, key: Key, admitted: &[AgentId]) -> bool {
+        self.members.iter().any(|&(id, k)| k < key || (k == key && admitted.binary_search(&id).is_ok()))
     }
 }
 
@@ -128,17 +139,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tallies_merge_by_key() {
+    fn tallies_are_sets_so_a_sensor_counted_twice_counts_once() {
         let key = |p: i16, side: Side| Key { potential: p, side };
-        let a = Tally::of(Some(key(-3, Side::Both)), std::iter::empty());
-        let b = Tally::of(Some(key(-3, Side::Both)), std::iter::empty());
-        let relay = Tally::of(None, std::iter::empty());
-        let father = Tally::of(Some(key(-5, Side::Higher)), [a, b, relay].iter());
-        assert_eq!(father.cells, vec![(key(-5, Side::Higher), 1), (key(-3, Side::Both), 2)]);
+        let a = Tally::of(4, Some(key(-3, Side::Both)), std::iter::empty());
+        let b = Tally::of(5, Some(key(-3, Side::Both)), std::iter::empty());
+        let relay = Tally::of(6, None, std::iter::empty());
+        let father = Tally::of(1, Some(key(-5, Side::Higher)), [a.clone(), b, relay, a].iter());
         assert_eq!(father.total(), 3);
         assert_eq!(father.reached(), 4);
-        assert_eq!(father.count_at(key(-3, Side::Both)), 2);
-        assert!(father.any_below(key(-3, Side::Both)) && !father.any_below(key(-5, Side::Higher)));
+        assert_eq!(father.cells(), vec![(key(-5, Side::Higher), 1), (key(-3, Side::Both), 2)]);
+        assert!(father.admits_any(key(-3, Side::Both), &[]));
+        assert!(!Tally::of(7, Some(key(2, Side::Lower)), std::iter::empty()).admits_any(key(2, Side::Lower), &[]));
+        assert!(Tally::of(7, Some(key(2, Side::Lower)), std::iter::empty()).admits_any(key(2, Side::Lower), &[7]));
         assert!(key(-3, Side::Lower) < key(-3, Side::Higher) && key(-4, Side::Higher) < key(-3, Side::Lower));
         assert_eq!(potential(2, 7), -5);
         assert_eq!(Side::of(true, false), Side::Lower);
