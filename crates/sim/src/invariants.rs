@@ -133,8 +133,8 @@ impl InvariantChecker {
             let receivers: BTreeSet<TargetId> = open.iter().map(|s| s.receiver).collect();
             for (target, share) in shares(n, targets).into_iter().filter(|(t, _)| receivers.contains(t)) {
                 let have = size.get(&target).copied().unwrap_or(0);
-                let epoch_of_targets = targets.len() as u64;
-                if have > share && self.overfull_reported.insert((epoch_of_targets, target)) {
+                // Reported once per group and number of targets (a share changes with it).
+                if have > share && self.overfull_reported.insert((targets.len() as u64, target)) {
                     new.push(self.violation(
                         tick,
                         "group-overfull",
