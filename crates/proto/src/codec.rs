@@ -209,7 +209,7 @@ mod tests {
     }
 
     #[test]
-    fn a_digest_adds_68_bytes_to_a_beacon_and_round_trips() {
+    fn a_digest_adds_69_bytes_to_a_beacon_and_round_trips() {
         use crate::sggp::{Candidate, Digest, Phase, SessionId};
         let plain = envelope_with(3, 1.5);
         let Body::Beacon(mut beacon) = plain.body.clone() else { unreachable!("a beacon") };
@@ -221,13 +221,13 @@ mod tests {
             best,
             generation: 4,
             parent: Some(9),
-            locked: true,
+            counted: 3,
             far: best,
             far_generation: 11,
             heard: 1 << 9,
         });
         let with = Envelope { body: Body::Beacon(beacon), ..plain.clone() };
-        assert_eq!(encoded_len(&with), encoded_len(&plain) + 68);
+        assert_eq!(encoded_len(&with), encoded_len(&plain) + 69);
         let mut bytes = Vec::new();
         encode(&with, &mut bytes);
         assert_eq!(decode::<Envelope>(&bytes), Ok(with));

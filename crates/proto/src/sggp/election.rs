@@ -34,14 +34,25 @@ pub struct Election {
     pub parent: Option<AgentId>,
     /// Whether its count is sent (its place in the tree is then fixed).
     pub locked: bool,
-    /// Counts received, by sender, for the current best.
+    /// Counts received, by sender, for the current best and anchor. All of them go into this
+    /// sensor's own count, also those of former sons (they vanished, or count through another
+    /// father now): counts only grow, and a sensor counted twice counts once.
     pub counts: BTreeMap<AgentId, Tally>,
+    /// The number of each count held, by sender.
+    pub numbers: BTreeMap<AgentId, u16>,
+    /// The newest count number each sender's digest announced.
+    pub announced: BTreeMap<AgentId, u16>,
+    /// The number of this sensor's own last count (0: none yet in this attempt).
+    pub number: u16,
     /// Its children when it counted, by id.
     pub children: Vec<AgentId>,
     /// Its own count (the tally of its subtree), once locked.
     pub tally: Tally,
-    /// Its growth key (`None`: a relay), once locked.
+    /// Its growth key (`None`: a relay), fixed when it first counts in this attempt (the key
+    /// the seed knows it by, whatever happens to the tree later).
     pub key: Option<Key>,
+    /// Whether [`Election::key`] is fixed.
+    pub keyed: bool,
     /// Round in which it last sent its count.
     pub count_sent: Option<u64>,
     /// A count arrived after this sensor counted: it must count again.
@@ -84,9 +95,13 @@ impl Election {
             parent: None,
             locked: false,
             counts: BTreeMap::new(),
+            numbers: BTreeMap::new(),
+            announced: BTreeMap::new(),
+            number: 0,
             children: Vec::new(),
             tally: Tally::default(),
             key: None,
+            keyed: false,
             count_sent: None,
             recount: false,
         }
@@ -116,8 +131,11 @@ impl Election {
         if best != self.best || far != self.far {
             self.locked = false;
             self.counts.clear();
+            self.numbers.clear();
+            self.announced.clear();
             self.children.clear();
             self.count_sent = None;
+            self.keyed = false;
             if best != self.best {
                 self.generation = UNKNOWN_GENERATION;
                 self.parent = None;
@@ -129,21 +147,36 @@ impl Election {
             self.far = far;
         }
         let (Some(best), Some(far)) = (self.best, self.far) else { return ElectionStep::Wait };
+        for (id, d) in &digests {
+            if d.best == Some(best) && d.far == Some(far) && d.counted > 0 {
+                let seen = self.announced.entry(*id).or_insert(0);
+                *seen = (*seen).max(d.counted);
+            }
+        }
+        // Whether this sensor holds the count `d` says its sender holds to.
+        let holds = |id: &AgentId, d: &Digest| d.counted != 0 && self.numbers.get(id) == Some(&d.counted);
         // Count again when the count sent no longer holds: the father is gone (crashed, or out
         // of range) and took it along, a son is gone or counts through another father now, or
         // a son counted anew (it lost its own father, or its subtree changed). Not once this
         // sensor has won.
         // Tree edges hold while the other end is heard at all (in radio range), not only
         // within the active range, so that the tree does not flicker with the range.
+        // A son that unlocked (it counts again) or a new son makes this sensor count again as
+        // well, so that the recount reaches the seed before it wins whenever it can.
         let present = |id: &AgentId| peers.iter().any(|p| p.id == *id);
         let still_son = |id: &AgentId| {
-            present(id) && digests.iter().find(|(p, _)| p == id).is_none_or(|(_, d)| d.parent == Some(me))
+            present(id)
+                && digests.iter().find(|(p, _)| p == id).is_none_or(|(p, d)| d.parent == Some(me) && holds(p, d))
         };
-        let stale = self.parent.is_some_and(|f| !present(&f)) || !self.children.iter().all(still_son) || self.recount;
+        let new_son =
+            digests.iter().any(|(id, d)| d.parent == Some(me) && d.best == Some(best) && !self.children.contains(id));
+        let stale = self.parent.is_some_and(|f| !present(&f))
+            || !self.children.iter().all(still_son)
+            || new_son
+            || self.recount;
         if self.locked && stale && best.id != me {
             self.locked = false;
             self.recount = false;
-            self.counts.retain(|id, _| present(id));
         }
         if !self.locked {
             if best.id == me {
@@ -176,7 +209,7 @@ impl Election {
             if !peer.near {
                 // A sensor that hears this one within its own range may count through it.
                 if let Some(d) = digest_of(peer).filter(|d| d.parent == Some(me) && d.best == Some(best)) {
-                    if !self.counts.contains_key(&peer.id) || d.far != Some(far) {
+                    if !holds(&peer.id, &d) || d.far != Some(far) {
                         return ElectionStep::Wait;
                     }
                     children.push(peer.id);
@@ -188,24 +221,26 @@ impl Election {
                 return ElectionStep::Wait;
             }
             if d.parent == Some(me) {
-                if !self.counts.contains_key(&peer.id) {
+                if !holds(&peer.id, &d) {
                     return ElectionStep::Wait;
                 }
                 children.push(peer.id);
-            } else if !d.locked && d.generation > self.generation {
+            } else if d.counted == 0 && d.generation > self.generation {
                 return ElectionStep::Wait;
             }
         }
         let level = potential(self.generation, self.far_generation);
         let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
         let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
-        let key = counting_me.then_some(Key { potential: level, side });
-        let tally = Tally::of(me, key, children.iter().map(|c| &self.counts[c]));
+        let key = if self.keyed { self.key } else { counting_me.then_some(Key { potential: level, side }) };
+        let tally = self.tally_of(me, key, &present);
         if best.id == me && tally.reached() < quorum {
             return ElectionStep::Wait;
         }
         self.locked = true;
+        self.number += 1;
         self.key = key;
+        self.keyed = true;
         self.children = children;
         self.tally = tally.clone();
         match self.parent {
@@ -214,20 +249,32 @@ impl Election {
         }
     }
 
-    /// Takes a count from `from` for candidate `seed` and anchor `anchor` (ignored unless they
-    /// are the ones this sensor holds).
-    pub fn hear_count(&mut self, from: AgentId, seed: AgentId, anchor: AgentId, tally: &Tally) {
-        if self.best.is_some_and(|b| b.id == seed) && self.far.is_some_and(|f| f.id == anchor) {
-            let changed = self.counts.insert(from, tally.clone()).is_none_or(|old| old != *tally);
-            if self.locked && changed {
-                self.recount = true;
-            }
+    /// The count of sensor `me` with key `key` over every count it holds (those of senders no
+    /// longer `present` as held: [`Tally::held`]).
+    pub fn tally_of(&self, me: AgentId, key: Option<Key>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
+        Tally::of(me, key, self.counts.iter().map(|(id, count)| (count, present(id))))
+    }
+
+    /// Takes count number `number` from `from` for candidate `seed` and anchor `anchor`
+    /// (ignored unless they are the ones this sensor holds, or older than the one it has).
+    pub fn hear_count(&mut self, from: AgentId, seed: AgentId, anchor: AgentId, number: u16, tally: &Tally) {
+        let ours = self.best.is_some_and(|b| b.id == seed) && self.far.is_some_and(|f| f.id == anchor);
+        if !ours || self.numbers.get(&from).is_some_and(|&n| n >= number) {
+            return;
+        }
+        self.numbers.insert(from, number);
+        let changed = self.counts.insert(from, tally.clone()).is_none_or(|old| old != *tally);
+        if self.locked && changed {
+            self.recount = true;
         }
     }
 
-    /// The mask of senders whose counts this sensor holds.
+    /// The mask of senders whose newest count (as their digests announce it) this sensor holds.
     pub fn heard(&self) -> u64 {
-        self.counts.keys().fold(0, |mask, &id| mask | heard_bit(id))
+        self.numbers
+            .iter()
+            .filter(|(id, n)| self.announced.get(id).is_none_or(|a| a <= n))
+            .fold(0, |mask, (&id, _)| mask | heard_bit(id))
     }
 
     /// Whether the count sent to the father should go again this round: the father's digest

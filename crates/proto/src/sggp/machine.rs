@@ -5,7 +5,7 @@
 use crate::envelope::{Body, Destination, Envelope};
 use crate::sggp::border::{candidacy, is_border};
 use crate::sggp::election::{Election, ElectionStep};
-use crate::sggp::growth::{cut_for, sons_to_grow};
+use crate::sggp::growth::{admitted, sons_to_grow};
 use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
 use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
 use crate::sggp::session::{heard_bit, Digest, Phase, SessionId};
@@ -64,12 +64,21 @@ struct Session {
     won_total: usize,
 }
 
+/// A sensor's part in the growth of one attempt, from the first `Grow` it heard (or its win).
 #[derive(Debug, Clone)]
 struct Growth {
+    /// The father that named it (`None`: the seed, or a sensor that only overheard a `Grow`;
+    /// it then only passes the admission on).
     father: Option<AgentId>,
+    /// Its own `Grow` (the seed's admission, its sons).
     message: Grow,
+    /// Round it last sent its `Grow` (0: not yet).
     sent: u64,
+    /// Round it learnt of the growth.
+    since: u64,
+    /// Sons that reported `Grown`.
     grown: BTreeSet<AgentId>,
+    /// Round it last reported `Grown` to its father.
     reported: Option<u64>,
 }
 
@@ -118,8 +127,12 @@ impl Sggp {
                 phase: s.phase,
                 best: s.election.best,
                 generation: s.election.generation,
-                parent: s.election.parent,
-                locked: s.election.locked,
+                // Growing, the father is the one that named it (none: it only overheard).
+                parent: match &s.growth {
+                    Some(g) => g.father,
+                    None => s.election.parent,
+                },
+                counted: if s.election.locked { s.election.number } else { 0 },
                 far: s.election.far,
                 far_generation: s.election.far_generation,
                 heard: match s.phase {
@@ -134,7 +147,7 @@ impl Sggp {
                 best: None,
                 generation: 0,
                 parent: None,
-                locked: true,
+                counted: 0,
                 far: None,
                 far_generation: 0,
                 heard: 0,
@@ -171,7 +184,7 @@ impl Sggp {
         }
         let Some(mut session) = self.session.take() else { return };
         for (from, message) in messages {
-            self.hear(&mut session, from, message);
+            self.hear(&mut session, input.round, from, message);
         }
         self.advance(&mut session, input, outbox);
         if session.phase == Phase::Done {
@@ -261,34 +274,52 @@ impl Sggp {
         }
     }
 
-    fn hear(&self, session: &mut Session, from: AgentId, message: &ProtocolMessage) {
+    /// Joins the receiver if this sensor is a donor sensor of the session among `admitted`.
+    fn admit(&mut self, session: &mut Session, admitted: &[AgentId]) {
+        let donor = self.group == session.id.donor && !session.joined;
+        if donor && admitted.binary_search(&self.me).is_ok() {
+            self.group = session.id.receiver;
+            session.joined = true;
+        }
+    }
+
+    fn hear(&mut self, session: &mut Session, round: u64, from: AgentId, message: &ProtocolMessage) {
         if message.session() != session.id || message.attempt() != session.attempt {
             return;
         }
         match message {
             ProtocolMessage::Count(count) => {
                 if session.phase != Phase::Done {
-                    session.election.hear_count(from, count.seed, count.anchor, &count.tally);
+                    session.election.hear_count(from, count.seed, count.anchor, count.number, &count.tally);
                 }
             }
             ProtocolMessage::Grow(grow) => {
-                if !grow.sons.contains(&self.me) {
-                    return;
-                }
-                if session.phase == Phase::Electing && session.election.best.is_some_and(|b| b.id == grow.seed) {
-                    session.phase = Phase::Growing;
-                    session.growth = Some(Growth {
-                        father: Some(from),
-                        message: grow.clone(),
-                        sent: 0,
-                        grown: BTreeSet::new(),
-                        reported: None,
-                    });
-                } else if let Some(g) = session.growth.as_mut() {
-                    // The father asks again: it has not seen this sensor grow; report anew.
-                    if g.father == Some(from) && g.reported.is_some() {
+                self.admit(session, &grow.admitted);
+                // Any `Grow` of the attempt tells of the seed's win (only one seed wins an
+                // attempt); being named in it makes the sender this sensor's father in the
+                // growth, which then passes it on to its own sons and reports back.
+                let named = grow.sons.contains(&self.me).then_some(from);
+                match session.growth.as_mut() {
+                    None if session.phase == Phase::Electing => {
+                        session.phase = Phase::Growing;
+                        session.growth = Some(Growth {
+                            father: named,
+                            message: grow.clone(),
+                            sent: 0,
+                            since: round,
+                            grown: BTreeSet::new(),
+                            reported: None,
+                        });
+                    }
+                    Some(g) if g.father.is_none() && named.is_some() && !session.seed => {
+                        g.father = named;
+                        g.sent = 0;
+                    }
+                    Some(g) if g.father.is_some() && g.father == named && g.reported.is_some() => {
+                        // The father asks again: it has not seen this sensor grow; report anew.
                         g.reported = Some(0);
                     }
+                    _ => {}
                 }
             }
             ProtocolMessage::Grown(_) => {
@@ -370,8 +401,9 @@ impl Sggp {
             .copied()
             .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(|d| d.parent == Some(me))))
             .collect();
-        election.tally = Tally::of(me, election.key, children.iter().map(|c| &election.counts[c]));
+        election.tally = election.tally_of(me, election.key, &|id| input.peers.iter().any(|p| p.id == *id));
         election.children = children;
+        election.number += 1;
         if let (Some(father), false) = (election.parent, session.seed) {
             let count = self.count(session, input.round, session.election.tally.clone());
             send(outbox, self.me, Destination::To(father), count);
@@ -381,7 +413,16 @@ impl Sggp {
     /// This sensor's count message of `tally` in `round`.
     fn count(&self, session: &Session, round: u64, tally: Tally) -> ProtocolMessage {
         let (seed, anchor) = (self.best_id(session), self.anchor_id(session));
-        ProtocolMessage::Count(Count { session: session.id, attempt: session.attempt, round, seed, anchor, tally })
+        let number = session.election.number;
+        ProtocolMessage::Count(Count {
+            session: session.id,
+            attempt: session.attempt,
+            round,
+            seed,
+            anchor,
+            number,
+            tally,
+        })
     }
 
     fn best_id(&self, session: &Session) -> AgentId {
@@ -405,7 +446,7 @@ impl Sggp {
         session.seed = true;
         session.won_total = tally.total();
         self.won = Some((session.id, session.attempt));
-        let Some((cut, admitted)) = cut_for(tally, give) else {
+        let Some(admitted) = admitted(tally, give) else {
             session.phase = Phase::Done;
             return;
         };
@@ -414,59 +455,81 @@ impl Sggp {
             attempt: session.attempt,
             round: input.round,
             seed: self.me,
-            cut,
             admitted,
             sons: vec![self.me],
         };
         session.phase = Phase::Growing;
-        session.growth = Some(Growth { father: None, message: grow, sent: 0, grown: BTreeSet::new(), reported: None });
+        let since = input.round;
+        session.growth =
+            Some(Growth { father: None, message: grow, sent: 0, since, grown: BTreeSet::new(), reported: None });
         self.grow(session, input, domain, outbox);
     }
 
-    /// Growing: join if admitted, pass the growth on to the sons, report when all have grown.
+    /// Growing: join if admitted, pass the growth on to the sons, report when all have grown;
+    /// and tell admitted neighbours that are still waiting (their father is gone, or they
+    /// count through a sensor the growth does not pass) by broadcasting the admission again.
     fn grow(&mut self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], outbox: &mut Vec<Envelope>) {
         let round = input.round;
-        let (id, attempt, retry) = (session.id, session.attempt, self.config.retry_rounds);
+        let (id, attempt, retry, me) = (session.id, session.attempt, self.config.retry_rounds, self.me);
         let Some(growth) = session.growth.as_mut() else { return };
+        let passes_on = growth.father.is_some() || session.seed;
+        let counts = &session.election.counts;
+        let sons = session.election.children.iter().filter_map(|c| counts.get(c).map(|t| (*c, t)));
+        let mut sons = if passes_on { sons_to_grow(&growth.message.admitted, sons) } else { Vec::new() };
+        sons.truncate(MAX_SONS);
+        let waiting_admitted = domain.iter().any(|p| {
+            p.group == id.donor
+                && growth.message.admitted.binary_search(&p.id).is_ok()
+                && p.digest.is_some_and(|d| d.session == id && d.attempt <= attempt)
+        });
+        let since_sent = round.saturating_sub(growth.sent);
+        let mut broadcast = false;
         if growth.sent == 0 {
-            let (cut, admitted_at_cut) = (growth.message.cut, growth.message.admitted.clone());
-            let donor = self.group == id.donor && !session.joined;
-            let key = session.election.key.filter(|_| donor);
-            let admitted =
-                key.is_some_and(|k| k < cut || (k == cut && admitted_at_cut.binary_search(&self.me).is_ok()));
-            if admitted {
-                self.group = id.receiver;
-                session.joined = true;
-            }
-            let counts = &session.election.counts;
-            let sons = session.election.children.iter().filter_map(|c| counts.get(c).map(|t| (*c, t)));
-            let mut sons = sons_to_grow(cut, &admitted_at_cut, sons);
-            sons.truncate(MAX_SONS);
-            let seed = growth.message.seed;
-            growth.message = Grow { session: id, attempt, round, seed, cut, admitted: admitted_at_cut, sons };
+            growth.message = Grow { round, sons, ..growth.message.clone() };
+            broadcast = !growth.message.sons.is_empty();
             growth.sent = round.max(1);
-            if !growth.message.sons.is_empty() {
-                send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
-            }
-        }
-        let sons: Vec<AgentId> = growth.message.sons.clone();
-        let all_grown = sons.iter().all(|s| growth.grown.contains(s));
-        if !all_grown && round.saturating_sub(growth.sent) >= retry {
-            let waiting = sons.iter().any(|s| {
+        } else if sons.iter().any(|s| !growth.message.sons.contains(s)) {
+            // A late count brought a son with someone to admit (its subtree lost its father
+            // and counts through this sensor now): the growth goes there too.
+            growth.message.sons = sons;
+            broadcast = true;
+        } else if since_sent >= retry {
+            let sons = &growth.message.sons;
+            let son_waiting = sons.iter().any(|s| {
                 !growth.grown.contains(s)
-                    && domain
-                        .iter()
-                        .find(|p| p.id == *s)
-                        .and_then(|p| p.digest)
-                        .is_none_or(|d| d.session != id || d.attempt != attempt || d.phase == Phase::Electing)
+                    && domain.iter().find(|p| p.id == *s).and_then(|p| p.digest).is_none_or(|d| {
+                        d.session != id || d.attempt != attempt || d.phase == Phase::Electing || d.parent != Some(me)
+                    })
             });
-            if waiting || round.saturating_sub(growth.sent) >= 16 * retry {
-                growth.message.round = round;
-                growth.sent = round;
-                send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
-            }
+            let unreported = sons.iter().any(|s| !growth.grown.contains(s)) && since_sent >= 16 * retry;
+            broadcast = son_waiting || unreported;
         }
-        if !all_grown {
+        if !broadcast && waiting_admitted && round.saturating_sub(growth.since) >= retry && since_sent >= retry {
+            broadcast = true;
+        }
+        if broadcast {
+            growth.message.round = round;
+            growth.sent = round;
+            send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
+        }
+        let admitted = growth.message.admitted.clone();
+        self.admit(session, &admitted);
+        let Some(growth) = session.growth.as_mut() else { return };
+        if !passes_on {
+            return;
+        }
+        // A named son that vanished (crashed, or out of radio range), or that grows under
+        // another father that named it too, is not waited for.
+        let elsewhere = |s: &AgentId| match input.peers.iter().find(|p| p.id == *s) {
+            None => true,
+            Some(p) => p.digest.is_some_and(|d| {
+                d.session == id
+                    && d.attempt == attempt
+                    && d.phase != Phase::Electing
+                    && d.parent.is_some_and(|f| f != me)
+            }),
+        };
+        if !growth.message.sons.iter().all(|s| growth.grown.contains(s) || elsewhere(s)) {
             return;
         }
         let Some(father) = growth.father else {

@@ -1,7 +1,7 @@
 //! The addressed SGGP messages. Everything else a sensor says about a session travels in the
 //! digest of its beacon ([`crate::sggp::Digest`]).
 
-use crate::sggp::tally::{Key, Tally};
+use crate::sggp::tally::Tally;
 use crate::sggp::SessionId;
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
@@ -21,10 +21,9 @@ pub enum ProtocolMessage {
     /// growth key ([`crate::sggp::tally`]). The running count (the paper's CN) is the sum of
     /// these up the tree.
     Count(Count),
-    /// Father to sons: the seed has won; each named son joins the new group if its key is
-    /// below the cut or it is among the admitted of the cut key (CN: the seed's exact count
-    /// decides them), and passes the growth on; its direct brothers (DB) are the other sons
-    /// named.
+    /// Father to sons: the seed has won; each named son joins the new group if it is among
+    /// the admitted (CN: the seed's exact count decides them), and passes the growth on; its
+    /// direct brothers (DB) are the other sons named.
     Grow(Grow),
     /// Son to father: the growth below the son has finished.
     Grown(Grown),
@@ -72,6 +71,8 @@ pub struct Count {
     pub seed: AgentId,
     /// The anchor its keys were measured from (a count for another anchor is ignored).
     pub anchor: AgentId,
+    /// Which count of the sender's this is (from 1; [`crate::sggp::Digest::counted`]).
+    pub number: u16,
     /// Donor sensors of the subtree by growth key.
     pub tally: Tally,
 }
@@ -87,11 +88,9 @@ pub struct Grow {
     pub round: u64,
     /// The seed that won.
     pub seed: AgentId,
-    /// The last key admitted: every donor sensor of a smaller key joins, and of this one only
-    /// as many as the quotas say.
-    pub cut: Key,
-    /// The sensors of key `cut` that are admitted, by id (the seed's choice, nearest the
-    /// target first; passed on unchanged).
+    /// The donor sensors admitted to the new group, by id (the seed's choice of the smallest
+    /// growth keys; passed on unchanged). A donor sensor that hears its id in any `Grow` of
+    /// its attempt joins, named as a son or not.
     pub admitted: Vec<AgentId>,
     /// The sons that pass the growth on or join (DB: each son's direct brothers are the others).
     pub sons: Vec<AgentId>,

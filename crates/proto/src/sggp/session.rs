@@ -87,8 +87,10 @@ pub struct Digest {
     pub generation: u16,
     /// The neighbour it counts through (its father in the tree); `None` for the seed itself.
     pub parent: Option<AgentId>,
-    /// Whether it has sent its count to its parent (its place in the tree is then fixed).
-    pub locked: bool,
+    /// The number of the count it sent its parent and holds to (its place in the tree is then
+    /// fixed), counting from 1 in the attempt; 0 while it is not counted (it counts again). A
+    /// father waits until it holds that count.
+    pub counted: u16,
     /// The anchor it knows (the candidate farthest from the target).
     pub far: Option<Candidate>,
     /// Its hops from the anchor.

@@ -12,6 +12,7 @@
 
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
 
 /// Which levels a sensor's neighbours reach, in admission order within a level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -84,13 +85,22 @@ pub struct Tally {
     /// They are not given again, but they count towards the seed's quorum (the donor and its
     /// given sensors together are never more than its nominal size).
     pub relays: Vec<AgentId>,
+    /// The ids of `members` and `relays` known only from counts of senders that vanished
+    /// (crashed, or out of radio range), by id. They still count for the sizes (the rest of
+    /// such a subtree is most likely still there, counting again through other fathers,
+    /// perhaps too late for the seed), but not for the quorum: a part cut off by a partition
+    /// must not win with the sensors on the other side.
+    pub held: Vec<AgentId>,
 }
 
 impl Tally {
-    /// The tally of sensor `me` with key `own` (`None`: a relay) over its children's.
-    pub fn of<'a>(me: AgentId, own: Option<Key>, children: impl Iterator<Item = &'a Tally>) -> Self {
-        let mut members: std::collections::BTreeMap<AgentId, Key> = std::collections::BTreeMap::new();
-        let mut relays: std::collections::BTreeSet<AgentId> = std::collections::BTreeSet::new();
+    /// The tally of sensor `me` with key `own` (`None`: a relay) over the counts it holds:
+    /// `(count, whether its sender is still present)`.
+    pub fn of<'a>(me: AgentId, own: Option<Key>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
+        let mut members: BTreeMap<AgentId, Key> = BTreeMap::new();
+        let mut relays: BTreeSet<AgentId> = BTreeSet::new();
+        // An id is held if every count that names it is held (its sender vanished).
+        let mut vouched: BTreeSet<AgentId> = BTreeSet::from([me]);
         match own {
             Some(key) => {
                 members.insert(me, key);
@@ -99,38 +109,45 @@ impl Tally {
                 relays.insert(me);
             }
         }
-        for child in children {
-            for &(id, key) in &child.members {
+        for (count, present) in counts {
+            for &(id, key) in &count.members {
                 members.entry(id).or_insert(key);
             }
-            relays.extend(child.relays.iter().copied());
+            relays.extend(count.relays.iter().copied());
+            if present {
+                let ids = count.members.iter().map(|m| m.0).chain(count.relays.iter().copied());
+                vouched.extend(ids.filter(|id| count.held.binary_search(id).is_err()));
+            }
         }
         relays.retain(|id| !members.contains_key(id));
-        Tally { members: members.into_iter().collect(), relays: relays.into_iter().collect() }
+        let held = members.keys().chain(relays.iter()).copied().filter(|id| !vouched.contains(id)).collect();
+        let mut held: Vec<AgentId> = held;
+        held.sort_unstable();
+        Tally { members: members.into_iter().collect(), relays: relays.into_iter().collect(), held }
     }
 
-    /// Donor sensors and relays: what the quorum counts.
+    /// Donor sensors and relays, live ones only: what the quorum counts.
     pub fn reached(&self) -> usize {
-        self.members.len() + self.relays.len()
+        self.members.len() + self.relays.len() - self.held.len()
     }
 
-    /// Donor sensors in all.
+    /// Donor sensors in all (held ones too): what the sizes count.
     pub fn total(&self) -> usize {
         self.members.len()
     }
 
     /// `(key, count)` by increasing key.
     pub fn cells(&self) -> Vec<(Key, usize)> {
-        let mut counts: std::collections::BTreeMap<Key, usize> = std::collections::BTreeMap::new();
+        let mut counts: BTreeMap<Key, usize> = BTreeMap::new();
         for &(_, key) in &self.members {
             *counts.entry(key).or_insert(0) += 1;
         }
         counts.into_iter().collect()
     }
 
-    /// Whether a donor sensor's key is smaller than `key`, or `key` and among `admitted`.
-    pub fn admits_any(&self, key: Key, admitted: &[AgentId]) -> bool {
-        self.members.iter().any(|&(id, k)| k < key || (k == key && admitted.binary_search(&id).is_ok()))
+    /// Whether one of its donor sensors is among `admitted` (sorted).
+    pub fn admits_any(&self, admitted: &[AgentId]) -> bool {
+        self.members.iter().any(|(id, _)| admitted.binary_search(id).is_ok())
     }
 }
 
@@ -144,15 +161,31 @@ mod tests {
         let a = Tally::of(4, Some(key(-3, Side::Both)), std::iter::empty());
         let b = Tally::of(5, Some(key(-3, Side::Both)), std::iter::empty());
         let relay = Tally::of(6, None, std::iter::empty());
-        let father = Tally::of(1, Some(key(-5, Side::Higher)), [a.clone(), b, relay, a].iter());
+        let counts = [(&a, true), (&b, true), (&relay, true), (&a, true)];
+        let father = Tally::of(1, Some(key(-5, Side::Higher)), counts.into_iter());
         assert_eq!(father.total(), 3);
         assert_eq!(father.reached(), 4);
+        assert!(father.held.is_empty());
         assert_eq!(father.cells(), vec![(key(-5, Side::Higher), 1), (key(-3, Side::Both), 2)]);
-        assert!(father.admits_any(key(-3, Side::Both), &[]));
-        assert!(!Tally::of(7, Some(key(2, Side::Lower)), std::iter::empty()).admits_any(key(2, Side::Lower), &[]));
-        assert!(Tally::of(7, Some(key(2, Side::Lower)), std::iter::empty()).admits_any(key(2, Side::Lower), &[7]));
+        assert!(father.admits_any(&[2, 5]));
+        assert!(!father.admits_any(&[2, 6]));
         assert!(key(-3, Side::Lower) < key(-3, Side::Higher) && key(-4, Side::Higher) < key(-3, Side::Lower));
         assert_eq!(potential(2, 7), -5);
         assert_eq!(Side::of(true, false), Side::Lower);
+    }
+
+    #[test]
+    fn a_vanished_senders_count_still_sizes_but_does_not_make_the_quorum() {
+        let key = Key { potential: 0, side: Side::Both };
+        let son = Tally::of(4, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
+        let other = Tally::of(5, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
+        // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
+        let father = Tally::of(1, Some(key), [(&son, false)].into_iter());
+        assert_eq!((father.total(), father.reached(), father.held.clone()), (3, 1, vec![4, 8]));
+        let both = Tally::of(1, Some(key), [(&son, false), (&other, true)].into_iter());
+        assert_eq!((both.total(), both.reached(), both.held.clone()), (4, 3, vec![4]));
+        // Held stays held one level up, even through a present sender.
+        let grandfather = Tally::of(0, Some(key), [(&father, true)].into_iter());
+        assert_eq!((grandfather.total(), grandfather.reached(), grandfather.held), (4, 2, vec![4, 8]));
     }
 }
