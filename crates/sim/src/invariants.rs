@@ -7,10 +7,12 @@
 //! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
 //!   its share of `n` (no sensor is ever counted into two groups, so this is how a double
 //!   admission would show).
-//! - `donor-disconnected`: when a split ends, the donor group's live sensors, connected when
-//!   it began, are apart (a merge dissolves its donor on purpose; while the growth runs, the
-//!   sensors about to leave may be cut off for a round or two) (checked whenever a sensor changes group; an edge wherever
-//!   either of two sensors is within the other's active range, as in the metrics).
+//! - `donor-disconnected`: when a split ends, the sensors it left in the donor are apart
+//!   although they are together with those it gave (the split cut the donor, not a crash:
+//!   counted over the donor's sensors when the split began, connected then, and up all along;
+//!   a merge dissolves its donor on purpose; while the growth runs, sensors about to leave may
+//!   be cut off for a round or two). An edge wherever either of two sensors is within the
+//!   other's active range, as in the metrics.
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
 
 use flock_core::components::UnionFind;
@@ -53,24 +55,9 @@ pub struct RoundFacts<'a> {
     pub ended: &'a [SessionId],
 }
 
-/// Components of the live members of `group` (edge: either within the other's active range).
-fn components(q: &[Vec2], controls: &[Control], live: &[bool], group: TargetId) -> usize {
-    linked(q, controls, live, &[group]).0
-}
-
-/// Whether the donor of `session` is apart only because of the sensors it gave: its live
-/// sensors form more components alone than they do together with the receiver's. (A donor that
-/// crashes cut in two is apart either way: that is no violation of the split.)
-fn cut_by_the_split(q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> bool {
-    let (alone, _) = linked(q, controls, live, &[session.donor]);
-    let (_, donor_roots) = linked(q, controls, live, &[session.donor, session.receiver]);
-    alone > donor_roots
-}
-
-/// Components of the live members of `groups` (edge: either within the other's active range),
-/// and how many distinct components hold a member of the first group.
-fn linked(q: &[Vec2], controls: &[Control], live: &[bool], groups: &[TargetId]) -> (usize, usize) {
-    let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && groups.contains(&controls[i].group)).collect();
+/// Components among `members` (edge: either within the other's active range), and how many
+/// distinct components hold a member for which `counted` holds.
+fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(usize) -> bool) -> (usize, usize) {
     let mut sets = UnionFind::new(members.len());
     for (a, &i) in members.iter().enumerate() {
         for (b, &j) in members.iter().enumerate().skip(a + 1) {
@@ -80,16 +67,49 @@ fn linked(q: &[Vec2], controls: &[Control], live: &[bool], groups: &[TargetId]) 
             }
         }
     }
-    let first: BTreeSet<usize> =
-        (0..members.len()).filter(|&a| controls[members[a]].group == groups[0]).map(|a| sets.find(a)).collect();
-    (sets.components(), first.len())
+    let roots: BTreeSet<usize> = (0..members.len()).filter(|&a| counted(members[a])).map(|a| sets.find(a)).collect();
+    (sets.components(), roots.len())
+}
+
+/// What the checker follows of one split while it runs: the donor's live sensors when it began
+/// (the sensors that take part), whether they were connected then, and those of them that
+/// went down at some point since (a crashed and restarted sensor is a new sensor, somewhere
+/// behind, that took no part).
+#[derive(Debug)]
+struct SplitWatch {
+    connected_at_start: bool,
+    members: Vec<usize>,
+    went_down: BTreeSet<usize>,
+}
+
+impl SplitWatch {
+    fn new(q: &[Vec2], controls: &[Control], live: &[bool], donor: TargetId) -> Self {
+        let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == donor).collect();
+        let connected_at_start = linked(q, controls, &members, |_| true).0 <= 1;
+        Self { connected_at_start, members, went_down: BTreeSet::new() }
+    }
+
+    /// Whether the split cut its donor: the sensors that took part, are up all along and stay
+    /// in the donor form more components alone than together with those the split gave.
+    fn cut(&self, q: &[Vec2], controls: &[Control], session: SessionId) -> bool {
+        let up: Vec<usize> = self.members.iter().copied().filter(|i| !self.went_down.contains(i)).collect();
+        let kept: Vec<usize> = up.iter().copied().filter(|&i| controls[i].group == session.donor).collect();
+        let with_given: Vec<usize> = up
+            .iter()
+            .copied()
+            .filter(|&i| controls[i].group == session.donor || controls[i].group == session.receiver)
+            .collect();
+        let (alone, _) = linked(q, controls, &kept, |_| true);
+        let (_, kept_roots) = linked(q, controls, &with_given, |i| controls[i].group == session.donor);
+        alone > kept_roots
+    }
 }
 
 /// The checker's memory between rounds.
 #[derive(Debug, Default)]
 pub struct InvariantChecker {
     seeds: BTreeMap<(SessionId, u16), BTreeSet<u32>>,
-    donor_connected_at_start: BTreeMap<SessionId, bool>,
+    splits: BTreeMap<SessionId, SplitWatch>,
     reported: BTreeSet<(SessionId, &'static str)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
     violations: Vec<Violation>,
@@ -144,13 +164,14 @@ impl InvariantChecker {
             }
         }
         for &session in open.iter().filter(|s| targets.contains(&s.donor)) {
-            self.donor_connected_at_start
-                .entry(session)
-                .or_insert_with(|| components(positions, controls, live, session.donor) <= 1);
+            let watch =
+                self.splits.entry(session).or_insert_with(|| SplitWatch::new(positions, controls, live, session.donor));
+            let down: Vec<usize> = watch.members.iter().copied().filter(|&i| !is_live(i)).collect();
+            watch.went_down.extend(down);
         }
         for &session in ended.iter().filter(|s| targets.contains(&s.donor)) {
-            let at_start = self.donor_connected_at_start.get(&session).copied().unwrap_or(false);
-            if at_start && cut_by_the_split(positions, controls, live, session) {
+            let Some(watch) = self.splits.get(&session) else { continue };
+            if watch.connected_at_start && watch.cut(positions, controls, session) {
                 new.push(self.violation(
                     tick,
                     "donor-disconnected",
@@ -191,5 +212,64 @@ impl InvariantChecker {
     /// Every violation of the run.
     pub fn into_violations(self) -> Vec<Violation> {
         self.violations
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flock_proto::sggp::SggpStatus;
+
+    const SPLIT: SessionId = SessionId { epoch: 10, part: 0, donor: 1, receiver: 2 };
+
+    /// The rules the checker reports over a split of a line of five sensors 5 apart (active
+    /// range 6: neighbours only), all of group 1, through three rounds: the split begins with
+    /// everyone live, in the second round the sensors `down` are not, in the third the split
+    /// ends with `given` in group 2 and the sensors `dead` not live.
+    fn split(given: &[usize], down: &[usize], dead: &[usize]) -> Vec<&'static str> {
+        let q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let control = Control {
+            u: Vec2::zeros(),
+            desired_distance: 5.0,
+            active_range: 6.0,
+            group: 1,
+            sggp: SggpStatus::default(),
+        };
+        let mut controls = vec![control; 5];
+        let mut checker = InvariantChecker::default();
+        let live = |off: &[usize]| -> Vec<bool> { (0..5).map(|i| !off.contains(&i)).collect() };
+        let round = |controls: &[Control], live: &[bool], ended: &[SessionId], checker: &mut InvariantChecker, tick| {
+            let facts =
+                RoundFacts { sggp: true, n: 5, targets: &[1, 2], controls, live, positions: &q, open: &[SPLIT], ended };
+            checker.check(tick, &facts);
+        };
+        round(&controls, &live(&[]), &[], &mut checker, 10);
+        round(&controls, &live(down), &[], &mut checker, 11);
+        for &i in given {
+            controls[i].group = 2;
+        }
+        round(&controls, &live(dead), &[SPLIT], &mut checker, 12);
+        checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    #[test]
+    fn a_split_that_gives_the_donors_bridge_cuts_it() {
+        assert_eq!(split(&[2], &[], &[]), vec!["donor-disconnected"]);
+        assert!(split(&[4], &[], &[]).is_empty());
+        assert!(split(&[3, 4], &[], &[]).is_empty());
+    }
+
+    #[test]
+    fn a_crashed_bridge_is_no_fault_of_the_split() {
+        assert!(split(&[], &[2], &[2]).is_empty());
+        assert!(split(&[4], &[2], &[2]).is_empty());
+    }
+
+    #[test]
+    fn a_restarted_sensor_took_no_part_in_the_split() {
+        // Sensor 4 restarts: it is behind the given sensor 3, but it is a new sensor.
+        assert!(split(&[3], &[4], &[]).is_empty());
+        // Up all along, it would be cut off by the split.
+        assert_eq!(split(&[3], &[], &[]), vec!["donor-disconnected"]);
     }
 }

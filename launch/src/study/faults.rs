@@ -93,8 +93,14 @@ struct Row {
     attempts: u16,
     violations: usize,
     sizes: Vec<(u32, usize)>,
+    /// Sensors that crashed (restarted or not), and those that stayed down.
     crashed: usize,
+    crashed_for_good: usize,
+    /// Whether the final sizes are off the shares by no more than `crashed`, and than
+    /// `crashed_for_good` (a restarted sensor comes back with nothing and takes the group of
+    /// its nearest neighbour).
     within_crashed: bool,
+    within_crashed_for_good: bool,
     protocol_messages: u64,
 }
 
@@ -171,7 +177,8 @@ fn with_faults(base: &Scenario, faults: FaultsSpec) -> Scenario {
 
 fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<u32>) -> Row {
     let split = summary.splits.first();
-    let crashed: Vec<u32> =
+    let crashed: std::collections::BTreeSet<u32> = scenario.faults.crashes.iter().map(|c| c.sensor).collect();
+    let for_good: std::collections::BTreeSet<u32> =
         scenario.faults.crashes.iter().filter(|c| c.restart_round.is_none()).map(|c| c.sensor).collect();
     let sizes: Vec<(u32, usize)> = summary.groups.iter().map(|g| (g.target, g.size)).collect();
     let n = scenario.sensors.count;
@@ -193,13 +200,15 @@ fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Optio
         violations: summary.invariant_violations.len(),
         sizes,
         crashed: crashed.len(),
+        crashed_for_good: for_good.len(),
         within_crashed: off <= crashed.len(),
+        within_crashed_for_good: off <= for_good.len(),
         protocol_messages: split.map_or(0, |s| s.protocol_messages),
     }
 }
 
 fn csv_header() -> String {
-    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,group_sizes,sizes_within_crashed,protocol_messages".into()
+    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,group_sizes,sizes_within_crashed,sizes_within_crashed_for_good,protocol_messages".into()
 }
 
 fn csv_line(r: &Row) -> String {
@@ -214,7 +223,7 @@ fn csv_line(r: &Row) -> String {
         .collect();
     let sizes: Vec<String> = r.sizes.iter().map(|(t, s)| format!("{t}:{s}")).collect();
     format!(
-        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.index,
         r.faults.seed.unwrap_or(0),
         r.faults.loss,
@@ -223,6 +232,7 @@ fn csv_line(r: &Row) -> String {
         r.faults.reorder,
         crashes.join(" "),
         r.crashed,
+        r.crashed_for_good,
         r.seed_crashed,
         r.completed,
         r.rounds.map_or(String::new(), |x| x.to_string()),
@@ -230,6 +240,7 @@ fn csv_line(r: &Row) -> String {
         r.violations,
         sizes.join(" "),
         r.within_crashed,
+        r.within_crashed_for_good,
         r.protocol_messages
     )
 }
@@ -240,6 +251,7 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let percent = |k: usize| 100.0 * k as f64 / n as f64;
     let completed = count(&|r| r.completed);
     let within = count(&|r| r.within_crashed);
+    let within_for_good = count(&|r| r.within_crashed_for_good);
     let violations: usize = rows.iter().map(|r| r.violations).sum();
     let with_violation = count(&|r| r.violations > 0);
     let seed_crashed = count(&|r| r.seed_crashed);
@@ -253,8 +265,13 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let _ = writeln!(t, "| splits completed | {completed} ({:.2} %) |", percent(completed));
     let _ = writeln!(
         t,
-        "| final sizes off the shares by no more than the sensors crashed for good | {within} ({:.2} %) |",
+        "| final sizes off the shares by no more than the sensors that crashed | {within} ({:.2} %) |",
         percent(within)
+    );
+    let _ = writeln!(
+        t,
+        "| … by no more than those that crashed for good (not restarted) | {within_for_good} ({:.2} %) |",
+        percent(within_for_good)
     );
     let _ = writeln!(t, "| schedules that crashed the seed | {seed_crashed} |");
     let _ = writeln!(
