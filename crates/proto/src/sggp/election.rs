@@ -48,15 +48,21 @@ pub struct Election {
     pub children: Vec<AgentId>,
     /// Its own count (the tally of its subtree), once locked.
     pub tally: Tally,
-    /// Its growth key (`None`: a relay), fixed when it first counts in this attempt (the key
-    /// the seed knows it by, whatever happens to the tree later).
+    /// Its growth key (`None`: a relay), measured when it last counted.
     pub key: Option<Key>,
-    /// Whether [`Election::key`] is fixed.
-    pub keyed: bool,
     /// Round in which it last sent its count.
     pub count_sent: Option<u64>,
     /// A count arrived after this sensor counted: it must count again.
     pub recount: bool,
+}
+
+/// What a candidate needs to end the election (see [`Election::step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Thresholds {
+    /// What the donor keeps: the candidate wins with more live donor sensors counted.
+    pub keep: usize,
+    /// The live donor sensors counted that let it end the session with nothing to give.
+    pub to_end: usize,
 }
 
 /// What the election asks of the sensor this round.
@@ -68,6 +74,9 @@ pub enum ElectionStep {
     Count(AgentId, Tally),
     /// This sensor is the candidate and has won with this count.
     Won(Tally),
+    /// This sensor is the candidate and the donor holds no more than it keeps: the session
+    /// ends, nothing moves.
+    Nothing,
 }
 
 /// Whether `a` is farther than `b` (the anchor's order: larger distance, then smaller id).
@@ -101,7 +110,6 @@ impl Election {
             children: Vec::new(),
             tally: Tally::default(),
             key: None,
-            keyed: false,
             count_sent: None,
             recount: false,
         }
@@ -109,8 +117,14 @@ impl Election {
 
     /// One round of the election for sensor `me` among the domain `peers` (their digests; the
     /// near ones are its neighbours, the others only keep tree edges and carry counts),
-    /// `counting_me`: whether `me` is a donor sensor (counted) or a relay, `quorum`: the count
-    /// the seed needs to win (more than half the donor's nominal size).
+    /// `counting_me`: whether `me` is a donor sensor (counted) or a relay, `thresholds.keep`:
+    /// what the donor keeps. The candidate wins when more than `keep` live donor sensors are counted:
+    /// the plans keep at least half of the donor less one (`2·(keep + 1) > base`), so two
+    /// disjoint parts of it can never both win. If the donor holds no more than it keeps,
+    /// there is nothing to give and the session ends without a seed, once at least `thresholds.to_end`
+    /// live donor sensors are counted (a majority of the donor's nominal size, so that a
+    /// pocket cut off from the rest does not end the session for everyone; none once an
+    /// earlier attempt of the session was won, when the donor may hold less than that).
     pub fn step(
         &mut self,
         me: AgentId,
@@ -118,8 +132,9 @@ impl Election {
         attempt: u16,
         peers: &[&Peer],
         counting_me: bool,
-        quorum: usize,
+        thresholds: Thresholds,
     ) -> ElectionStep {
+        let Thresholds { keep, to_end } = thresholds;
         let digest_of = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
         let digests: Vec<(AgentId, Digest)> = peers.iter().filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
         let near: Vec<(AgentId, Digest)> =
@@ -135,7 +150,6 @@ impl Election {
             self.announced.clear();
             self.children.clear();
             self.count_sent = None;
-            self.keyed = false;
             if best != self.best {
                 self.generation = UNKNOWN_GENERATION;
                 self.parent = None;
@@ -178,28 +192,33 @@ impl Election {
             self.locked = false;
             self.recount = false;
         }
+        // Hops from the seed and from the anchor, as the neighbours' digests say now (a
+        // neighbour that vanished, or one whose hops changed, changes them: the keys stay
+        // hop distances in the graph as it is when the seed wins). A locked sensor whose hops
+        // changed counts again; its father stays while it is present.
+        let nearest = near
+            .iter()
+            .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
+            .min_by_key(|(id, d)| (d.generation, *id));
+        let generation =
+            if best.id == me { 0 } else { nearest.map_or(UNKNOWN_GENERATION, |(_, d)| d.generation.saturating_add(1)) };
+        let far_generation = if far.id == me {
+            0
+        } else {
+            near.iter()
+                .filter(|(_, d)| d.far == Some(far))
+                .map(|(_, d)| d.far_generation)
+                .filter(|&g| g != UNKNOWN_GENERATION)
+                .min()
+                .map_or(UNKNOWN_GENERATION, |g| g.saturating_add(1))
+        };
+        if self.locked && best.id != me && (generation > self.generation || far_generation > self.far_generation) {
+            self.locked = false;
+        }
         if !self.locked {
-            if best.id == me {
-                self.generation = 0;
-                self.parent = None;
-            } else {
-                let nearest = near
-                    .iter()
-                    .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
-                    .min_by_key(|(id, d)| (d.generation, *id));
-                self.parent = nearest.map(|(id, _)| *id);
-                self.generation = nearest.map_or(UNKNOWN_GENERATION, |(_, d)| d.generation + 1);
-            }
-            self.far_generation = if far.id == me {
-                0
-            } else {
-                near.iter()
-                    .filter(|(_, d)| d.far == Some(far))
-                    .map(|(_, d)| d.far_generation)
-                    .filter(|&g| g != UNKNOWN_GENERATION)
-                    .min()
-                    .map_or(UNKNOWN_GENERATION, |g| g + 1)
-            };
+            self.parent = if best.id == me { None } else { nearest.map(|(id, _)| *id) };
+            self.generation = generation;
+            self.far_generation = far_generation;
         }
         if self.locked || self.generation == UNKNOWN_GENERATION || self.far_generation == UNKNOWN_GENERATION {
             return ElectionStep::Wait;
@@ -232,19 +251,22 @@ impl Election {
         let level = potential(self.generation, self.far_generation);
         let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
         let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
-        let key = if self.keyed { self.key } else { counting_me.then_some(Key { potential: level, side }) };
+        let key = counting_me.then_some(Key { potential: level, side });
         let tally = self.tally_of(me, key, &present);
-        if best.id == me && tally.reached() < quorum {
+        // Held sensors (known only through vanished senders) may be gone: they size the gift
+        // but never make the majority; the candidate waits for them to count again.
+        let nothing_to_give = tally.total() <= keep;
+        if best.id == me && ((!nothing_to_give && tally.live() <= keep) || (nothing_to_give && tally.live() < to_end)) {
             return ElectionStep::Wait;
         }
         self.locked = true;
         self.number += 1;
         self.key = key;
-        self.keyed = true;
         self.children = children;
         self.tally = tally.clone();
         match self.parent {
             Some(father) if best.id != me => ElectionStep::Count(father, tally),
+            _ if nothing_to_give => ElectionStep::Nothing,
             _ => ElectionStep::Won(tally),
         }
     }

@@ -4,7 +4,7 @@
 
 use crate::envelope::{Body, Destination, Envelope};
 use crate::sggp::border::{candidacy, is_border};
-use crate::sggp::election::{Election, ElectionStep};
+use crate::sggp::election::{Election, ElectionStep, Thresholds};
 use crate::sggp::growth::{admitted, sons_to_grow};
 use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
 use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
@@ -62,6 +62,8 @@ struct Session {
     seed: bool,
     /// The seed's count of donor sensors when it won.
     won_total: usize,
+    /// Whether this sensor learnt that an attempt of this session was won.
+    won_before: bool,
 }
 
 /// A sensor's part in the growth of one attempt, from the first `Grow` it heard (or its win).
@@ -232,6 +234,7 @@ impl Sggp {
             growth: None,
             seed: false,
             won_total: 0,
+            won_before: false,
         };
         self.begin_attempt(&mut session, 0, input);
         self.session = Some(session);
@@ -302,6 +305,7 @@ impl Sggp {
                 match session.growth.as_mut() {
                     None if session.phase == Phase::Electing => {
                         session.phase = Phase::Growing;
+                        session.won_before = true;
                         session.growth = Some(Growth {
                             father: named,
                             message: grow.clone(),
@@ -311,8 +315,14 @@ impl Sggp {
                             reported: None,
                         });
                     }
-                    Some(g) if g.father.is_none() && named.is_some() && !session.seed => {
+                    Some(g)
+                        if g.message.admitted.is_empty()
+                            || (g.father.is_none() && named.is_some() && !session.seed) =>
+                    {
+                        // Told of the win by a digest only, or named after it overheard: the
+                        // admission and the father come with this message.
                         g.father = named;
+                        g.message = grow.clone();
                         g.sent = 0;
                     }
                     Some(g) if g.father.is_some() && g.father == named && g.reported.is_some() => {
@@ -342,6 +352,14 @@ impl Sggp {
         let deadline = session.started + (session.attempt as u64 + 1) * self.config.attempt_rounds;
         if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
             self.begin_attempt(session, a, input);
+        } else if let Some(growth) = &session.growth {
+            // The attempt was won: it ends when the seed says so, or `attempt_rounds` after
+            // this sensor learnt of the win (the seed crashed, or a son it waits for is cut
+            // off); whatever the growth moved stays moved.
+            if round >= growth.since + self.config.attempt_rounds {
+                session.phase = Phase::Done;
+                return;
+            }
         } else if round >= deadline {
             self.begin_attempt(session, session.attempt + 1, input);
         }
@@ -350,13 +368,35 @@ impl Sggp {
             .iter()
             .filter(|p| p.group == id.donor || (p.group == id.receiver && p.digest.is_some_and(|d| of_session(&d))))
             .collect();
+        // A neighbour in the growth of this attempt: the seed has won. Learning it from the
+        // digests (free, one hop a round), the whole donor knows the attempt is won and does
+        // not start another; the admission itself comes in a `Grow`.
+        let won = |d: &Digest| of_session(d) && d.attempt == session.attempt && d.phase == Phase::Growing;
+        if session.phase == Phase::Electing && domain.iter().filter_map(|p| p.digest).any(|d| won(&d)) {
+            let seed = session.election.best.map_or(self.me, |b| b.id);
+            let told =
+                Grow { session: id, attempt: session.attempt, round, seed, admitted: Vec::new(), sons: Vec::new() };
+            session.phase = Phase::Growing;
+            session.won_before = true;
+            session.growth = Some(Growth {
+                father: None,
+                message: told,
+                sent: 0,
+                since: round,
+                grown: BTreeSet::new(),
+                reported: None,
+            });
+        }
         let member = self.group == id.donor;
         if session.phase == Phase::Electing && (member || session.joined) {
-            // A majority of the donor's nominal size (relays, the sensors earlier attempts moved,
-            // count too while they are still near): two disjoint parts can never both win.
-            let quorum = session.plan.base / 2 + 1;
-            match session.election.step(self.me, id, session.attempt, &domain, member, quorum) {
+            let to_end = if session.won_before { 0 } else { session.plan.base / 2 + 1 };
+            let thresholds = Thresholds { keep: session.plan.keep, to_end };
+            match session.election.step(self.me, id, session.attempt, &domain, member, thresholds) {
                 ElectionStep::Wait => {}
+                ElectionStep::Nothing => {
+                    session.phase = Phase::Done;
+                    return;
+                }
                 ElectionStep::Count(father, tally) => {
                     session.election.count_sent = Some(round);
                     send(outbox, self.me, Destination::To(father), self.count(session, round, tally));
@@ -459,6 +499,7 @@ impl Sggp {
             sons: vec![self.me],
         };
         session.phase = Phase::Growing;
+        session.won_before = true;
         let since = input.round;
         session.growth =
             Some(Growth { father: None, message: grow, sent: 0, since, grown: BTreeSet::new(), reported: None });

@@ -106,4 +106,38 @@ mod tests {
         let p2 = plan(&second, 120, &[1, 2, 4]).expect("the second part fits");
         assert_eq!((p2.base, p2.keep, p2.remainder, p2.next), (20, 10, Some(4), None));
     }
+
+    /// The election's safety rests on this: a donor part wins only with more than `keep` live
+    /// sensors, so two disjoint parts could both win only if `base ≥ 2·(keep + 1)`.
+    #[test]
+    fn every_plan_keeps_at_least_half_of_the_donor_less_one() {
+        let mut checked = 0;
+        for n in 2..=300usize {
+            for m in 1..=5u32 {
+                let tracked: Vec<TargetId> = (1..=m).collect();
+                // A split: target m + 1 appears; every group gives.
+                let mut after = tracked.clone();
+                after.push(m + 1);
+                for donor in 1..=m {
+                    let s = SessionId { epoch: 1, part: 0, donor, receiver: m + 1 };
+                    if let Some(p) = plan(&s, n, &after) {
+                        assert!(2 * (p.keep + 1) > p.base, "split n {n} m {m} donor {donor}: {p:?}");
+                        checked += 1;
+                    }
+                }
+                // A merge: target `gone` vanishes from m + 1; every grown part.
+                for gone in 1..=m + 1 {
+                    let left: Vec<TargetId> = (1..=m + 1).filter(|&t| t != gone).collect();
+                    let MergeStart::Grow(mut s) = merge_start(1, n, &left, gone) else { continue };
+                    while let Some(p) = plan(&s, n, &left) {
+                        assert!(2 * (p.keep + 1) > p.base, "merge n {n} gone {gone} part {}: {p:?}", s.part);
+                        checked += 1;
+                        let Some(next) = p.next else { break };
+                        s = next;
+                    }
+                }
+            }
+        }
+        assert!(checked > 3000, "{checked} plans checked");
+    }
 }

@@ -81,15 +81,14 @@ pub fn potential(seed_hops: u16, anchor_hops: u16) -> i16 {
 pub struct Tally {
     /// `(id, key)` of every donor sensor, by id.
     pub members: Vec<(AgentId, Key)>,
-    /// Relays, by id: sensors that joined the receiver in an earlier attempt of the session.
-    /// They are not given again, but they count towards the seed's quorum (the donor and its
-    /// given sensors together are never more than its nominal size).
+    /// Relays, by id: sensors that joined the receiver in an earlier attempt of the session
+    /// and pass counts on. They are not given again.
     pub relays: Vec<AgentId>,
     /// The ids of `members` and `relays` known only from counts of senders that vanished
     /// (crashed, or out of radio range), by id. They still count for the sizes (the rest of
     /// such a subtree is most likely still there, counting again through other fathers,
-    /// perhaps too late for the seed), but not for the quorum: a part cut off by a partition
-    /// must not win with the sensors on the other side.
+    /// perhaps too late for the seed), but not for the majority a seed needs: a part cut
+    /// off by a partition must not win with the sensors on the other side.
     pub held: Vec<AgentId>,
 }
 
@@ -109,6 +108,9 @@ impl Tally {
                 relays.insert(me);
             }
         }
+        // Keys measured lately (through present senders) first: a held key may be older.
+        let mut counts: Vec<(&Tally, bool)> = counts.collect();
+        counts.sort_by_key(|&(_, present)| !present);
         for (count, present) in counts {
             for &(id, key) in &count.members {
                 members.entry(id).or_insert(key);
@@ -126,9 +128,9 @@ impl Tally {
         Tally { members: members.into_iter().collect(), relays: relays.into_iter().collect(), held }
     }
 
-    /// Donor sensors and relays, live ones only: what the quorum counts.
-    pub fn reached(&self) -> usize {
-        self.members.len() + self.relays.len() - self.held.len()
+    /// Donor sensors not held: those a seed may count on being there.
+    pub fn live(&self) -> usize {
+        self.members.iter().filter(|m| self.held.binary_search(&m.0).is_err()).count()
     }
 
     /// Donor sensors in all (held ones too): what the sizes count.
@@ -164,7 +166,7 @@ mod tests {
         let counts = [(&a, true), (&b, true), (&relay, true), (&a, true)];
         let father = Tally::of(1, Some(key(-5, Side::Higher)), counts.into_iter());
         assert_eq!(father.total(), 3);
-        assert_eq!(father.reached(), 4);
+        assert_eq!(father.live(), 3);
         assert!(father.held.is_empty());
         assert_eq!(father.cells(), vec![(key(-5, Side::Higher), 1), (key(-3, Side::Both), 2)]);
         assert!(father.admits_any(&[2, 5]));
@@ -175,17 +177,17 @@ mod tests {
     }
 
     #[test]
-    fn a_vanished_senders_count_still_sizes_but_does_not_make_the_quorum() {
+    fn a_vanished_senders_count_still_sizes_but_does_not_make_the_majority() {
         let key = Key { potential: 0, side: Side::Both };
         let son = Tally::of(4, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
         let other = Tally::of(5, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
         // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
         let father = Tally::of(1, Some(key), [(&son, false)].into_iter());
-        assert_eq!((father.total(), father.reached(), father.held.clone()), (3, 1, vec![4, 8]));
+        assert_eq!((father.total(), father.live(), father.held.clone()), (3, 1, vec![4, 8]));
         let both = Tally::of(1, Some(key), [(&son, false), (&other, true)].into_iter());
-        assert_eq!((both.total(), both.reached(), both.held.clone()), (4, 3, vec![4]));
+        assert_eq!((both.total(), both.live(), both.held.clone()), (4, 3, vec![4]));
         // Held stays held one level up, even through a present sender.
         let grandfather = Tally::of(0, Some(key), [(&father, true)].into_iter());
-        assert_eq!((grandfather.total(), grandfather.reached(), grandfather.held), (4, 2, vec![4, 8]));
+        assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![4, 8]));
     }
 }
