@@ -38,7 +38,8 @@ pub struct Sggp {
     /// Target ids of the last observation (`None` before the first).
     targets: Option<Vec<TargetId>>,
     /// Whether the sensor began after the run's first round (a restart): it takes the group
-    /// of its nearest neighbour once it hears one.
+    /// of its nearest neighbour once it hears one (the donor instead, if that group is
+    /// receiving in a session).
     adopt_group: bool,
     session: Option<Session>,
     /// The newest session this sensor saw done, and until when it keeps saying so.
@@ -176,7 +177,12 @@ impl Sggp {
             if let Some(nearest) = input.peers.iter().min_by(|a, b| {
                 (a.q - input.q).norm_squared().total_cmp(&(b.q - input.q).norm_squared()).then(a.id.cmp(&b.id))
             }) {
-                self.group = nearest.group;
+                // Never into a group that is receiving in a session: only the seed admits
+                // into it. Then the session's donor, where it takes part like any other.
+                self.group = match nearest.digest {
+                    Some(d) if d.session.receiver == nearest.group => d.session.donor,
+                    _ => nearest.group,
+                };
                 self.adopt_group = false;
             }
         }
