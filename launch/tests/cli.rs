@@ -183,3 +183,25 @@ fn narrow_gap_study_reproduces_section_5_1() {
         std::fs::read(serial.join("trial-0-adaptive/trajectory.csv")).expect("trajectory")
     );
 }
+
+#[test]
+fn a_fault_schedule_replays_from_its_seed_alone() {
+    let tmp = TempDir::new("cli-faults");
+    let (study, one) = (tmp.arg("study"), tmp.arg("one"));
+    let short = ["--set", "duration=1.5", "--quiet"];
+    let o = flock(&[&["study", "faults", "--schedules", "2", "--seed", "3", "--out", &study][..], &short[..]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(tmp.path("study/faults.csv")).expect("faults.csv");
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    assert!(rows[0].starts_with("schedule,fault_seed,") && rows[0].contains(",violated_rules,"), "{}", rows[0]);
+    assert!(std::fs::read_to_string(tmp.path("study/faults.md")).expect("faults.md").contains("splits completed"));
+    // The second schedule again, from its fault seed alone: the same row (but its index).
+    let second: Vec<&str> = rows[2].split(',').collect();
+    let o = flock(&[&["study", "faults", "--only", second[1], "--out", &one][..], &short[..]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let again: Vec<&str> = out.lines().nth(1).expect("a row").split(',').collect();
+    assert_eq!(again[0], second[1]);
+    assert_eq!(again[1..], second[1..], "{out}");
+}

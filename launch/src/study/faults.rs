@@ -92,6 +92,8 @@ struct Row {
     rounds: Option<u64>,
     attempts: u16,
     violations: usize,
+    /// The rules violated, by name, with how often.
+    rules: std::collections::BTreeMap<&'static str, usize>,
     sizes: Vec<(u32, usize)>,
     /// Sensors that crashed (restarted or not), and those that stayed down.
     crashed: usize,
@@ -198,6 +200,10 @@ fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Optio
         rounds: split.and_then(|s| s.rounds_to_complete),
         attempts: split.map_or(0, |s| s.attempts),
         violations: summary.invariant_violations.len(),
+        rules: summary.invariant_violations.iter().fold(std::collections::BTreeMap::new(), |mut m, v| {
+            *m.entry(v.rule).or_insert(0) += 1;
+            m
+        }),
         sizes,
         crashed: crashed.len(),
         crashed_for_good: for_good.len(),
@@ -208,7 +214,7 @@ fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Optio
 }
 
 fn csv_header() -> String {
-    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,group_sizes,sizes_within_crashed,sizes_within_crashed_for_good,protocol_messages".into()
+    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,violated_rules,group_sizes,sizes_within_crashed,sizes_within_crashed_for_good,protocol_messages".into()
 }
 
 fn csv_line(r: &Row) -> String {
@@ -223,7 +229,7 @@ fn csv_line(r: &Row) -> String {
         .collect();
     let sizes: Vec<String> = r.sizes.iter().map(|(t, s)| format!("{t}:{s}")).collect();
     format!(
-        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.index,
         r.faults.seed.unwrap_or(0),
         r.faults.loss,
@@ -238,6 +244,7 @@ fn csv_line(r: &Row) -> String {
         r.rounds.map_or(String::new(), |x| x.to_string()),
         r.attempts,
         r.violations,
+        r.rules.iter().map(|(rule, k)| format!("{rule}:{k}")).collect::<Vec<_>>().join(" "),
         sizes.join(" "),
         r.within_crashed,
         r.within_crashed_for_good,
@@ -261,7 +268,15 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "`{}` under {} random fault schedules (study seed {seed}; loss ≤ {MAX_LOSS}, duplicates ≤ {MAX_DUPLICATE}, delay ≤ {MAX_DELAY} rounds, reordering in half, up to {:.0} % of the sensors crashing within {CRASH_WINDOW} rounds of the split, the fault-free seed among them in about a quarter; {:.0} s on this machine).\n", base.name, rows.len(), MAX_CRASHED * 100.0, seconds);
     let _ = writeln!(t, "| figure | value |\n| --- | --- |");
-    let _ = writeln!(t, "| invariant violations | {violations} (in {with_violation} schedules) |");
+    let mut by_rule: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+    for r in rows {
+        for (rule, k) in &r.rules {
+            *by_rule.entry(rule).or_insert(0) += k;
+        }
+    }
+    let by_rule: Vec<String> = by_rule.iter().map(|(rule, k)| format!("{rule} {k}")).collect();
+    let by_rule = if by_rule.is_empty() { String::new() } else { format!(": {}", by_rule.join(", ")) };
+    let _ = writeln!(t, "| invariant violations | {violations} (in {with_violation} schedules){by_rule} |");
     let _ = writeln!(t, "| splits completed | {completed} ({:.2} %) |", percent(completed));
     let _ = writeln!(
         t,
