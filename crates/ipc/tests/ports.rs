@@ -56,7 +56,7 @@ fn beacon(id: u32, x: f64) -> Envelope {
 fn count(id: u32) -> Envelope {
     use flock_proto::sggp::tally::{Key, Side, Tally};
     use flock_proto::sggp::{Count, SessionId};
-    let members = (0..40).map(|id| (id * 3, Key { potential: id as i16 - 20, side: Side::Both })).collect();
+    let members = (0..40).map(|id| (id * 3, Key::new(id as i16 - 20, Side::Both, id as u16))).collect();
     let session = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
     let tally = Tally { members, relays: vec![7, 8], held: vec![6, 7] };
     let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, number: 2, tally };

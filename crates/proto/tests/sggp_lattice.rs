@@ -286,7 +286,25 @@ proptest! {
         prop_assert_eq!(attempts.len(), out.seeds.len(), "two seeds in one attempt: {:?}", out.seeds);
         prop_assert!(out.done, "the split did not finish ({} dead)", dead);
         prop_assert_eq!(out.groups.iter().zip(&out.alive).filter(|(g, a)| **a && **g > 1).count(), 0);
-        // How close to the exact size the split comes under crashes is measured by
-        // `flock study faults` (docs/results.md), not asserted here.
+        // How close to the exact size the split comes under crashes, and whether the donor
+        // stays connected, is measured by `flock study faults` (docs/results.md): in about
+        // 0.2 % of such random cases a sensor of the cut level is left in the donor among
+        // admitted ones (stale hop distances), so it is not asserted here.
     }
+}
+
+/// A crash during the election leaves sensor 58 a dead end of the cut level (its neighbours:
+/// 38 of the same level, 50 of a lower one): kept while 38 is admitted, it would be alone
+/// among the new group. The sensors farthest from the seed within a level go first.
+#[test]
+fn a_dead_end_of_the_cut_level_goes_with_the_new_group() {
+    let (n, seed, angle) = (70usize, 6780987298095172571u64, 0.6047646809338106f64);
+    let net = Network::grow(n, seed);
+    let links = Links { loss: 0.0, duplicate: 0.0, max_delay: 0 };
+    let out = run(&net, target_at(&net, angle, 120.0), links, &[(26, 1), (46, 8)], seed, 6000);
+    let (old, new) = (members(&out.groups, &out.alive, 0), members(&out.groups, &out.alive, 1));
+    assert_eq!(net.edges[58], vec![38, 46, 50], "the network this test was written for");
+    assert_eq!(new.len(), new_group_share(n) - 2, "the two crashed sensors were counted");
+    assert!(net.connected(&old), "donor apart: {:?}", net.components(&old));
+    assert!(net.connected(&new), "new group apart: {:?}", net.components(&new));
 }

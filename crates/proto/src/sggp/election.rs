@@ -251,7 +251,7 @@ impl Election {
         let level = potential(self.generation, self.far_generation);
         let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
         let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
-        let key = counting_me.then_some(Key { potential: level, side });
+        let key = counting_me.then_some(Key::new(level, side, self.generation));
         let tally = self.tally_of(me, key, &present);
         // Held sensors (known only through vanished senders) may be gone: they size the gift
         // but never make the majority; the candidate waits for them to count again.

@@ -31,7 +31,7 @@ mod tests {
     use crate::sggp::tally::{Key, Side};
 
     fn key(p: i16) -> Key {
-        Key { potential: p, side: Side::Both }
+        Key::new(p, Side::Both, 0)
     }
 
     fn tally(members: &[(AgentId, i16)]) -> Tally {

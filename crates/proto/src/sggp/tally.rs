@@ -39,26 +39,38 @@ impl Side {
     }
 }
 
-/// The growth order of a donor sensor: smaller first. On the wire: three bytes.
+/// The growth order of a donor sensor: smaller first. On the wire: five bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(into = "(i16, u8)", try_from = "(i16, u8)")]
+#[serde(into = "(i16, u8, u16)", try_from = "(i16, u8, u16)")]
 pub struct Key {
     /// Its level, `d_s − d_f`.
     pub potential: i16,
     /// Its side within the level.
     pub side: Side,
+    /// `u16::MAX − d_s`: within a level and side, the sensors farthest from the seed go first.
+    /// Such a sensor is most often a dead end of the level (all its paths to either side run
+    /// back through the level), and kept while a neighbour of the same level goes, it would
+    /// be left alone among admitted ones.
+    pub remoteness: u16,
 }
 
-impl From<Key> for (i16, u8) {
-    fn from(key: Key) -> Self {
-        (key.potential, key.side as u8)
+impl Key {
+    /// The key of a sensor at level `potential` and `side`, `seed_hops` from the seed.
+    pub fn new(potential: i16, side: Side, seed_hops: u16) -> Self {
+        Key { potential, side, remoteness: u16::MAX - seed_hops }
     }
 }
 
-impl TryFrom<(i16, u8)> for Key {
+impl From<Key> for (i16, u8, u16) {
+    fn from(key: Key) -> Self {
+        (key.potential, key.side as u8, key.remoteness)
+    }
+}
+
+impl TryFrom<(i16, u8, u16)> for Key {
     type Error = String;
 
-    fn try_from((potential, side): (i16, u8)) -> Result<Self, String> {
+    fn try_from((potential, side, remoteness): (i16, u8, u16)) -> Result<Self, String> {
         let side = match side {
             0 => Side::Lower,
             1 => Side::Both,
@@ -66,7 +78,7 @@ impl TryFrom<(i16, u8)> for Key {
             3 => Side::Higher,
             other => return Err(format!("no side {other}")),
         };
-        Ok(Key { potential, side })
+        Ok(Key { potential, side, remoteness })
     }
 }
 
@@ -159,7 +171,7 @@ mod tests {
 
     #[test]
     fn tallies_are_sets_so_a_sensor_counted_twice_counts_once() {
-        let key = |p: i16, side: Side| Key { potential: p, side };
+        let key = |p: i16, side: Side| Key::new(p, side, 3);
         let a = Tally::of(4, Some(key(-3, Side::Both)), std::iter::empty());
         let b = Tally::of(5, Some(key(-3, Side::Both)), std::iter::empty());
         let relay = Tally::of(6, None, std::iter::empty());
@@ -172,13 +184,15 @@ mod tests {
         assert!(father.admits_any(&[2, 5]));
         assert!(!father.admits_any(&[2, 6]));
         assert!(key(-3, Side::Lower) < key(-3, Side::Higher) && key(-4, Side::Higher) < key(-3, Side::Lower));
+        assert!(Key::new(-3, Side::Lower, 9) < Key::new(-3, Side::Lower, 8), "farther from the seed first");
+        assert!(Key::new(-3, Side::Lower, 2) < Key::new(-3, Side::Both, 9));
         assert_eq!(potential(2, 7), -5);
         assert_eq!(Side::of(true, false), Side::Lower);
     }
 
     #[test]
     fn a_vanished_senders_count_still_sizes_but_does_not_make_the_majority() {
-        let key = Key { potential: 0, side: Side::Both };
+        let key = Key::new(0, Side::Both, 3);
         let son = Tally::of(4, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
         let other = Tally::of(5, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
         // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
