@@ -5,7 +5,7 @@
 //! sensor's father: its neighbour of the lowest id among those one generation nearer the
 //! seed), the anchor's gives every sensor its hops from the anchor. Counts flow back up the
 //! tree; a candidate wins only when every sensor of the domain has agreed on it and counted,
-//! and its count is more than half of the donor's nominal size. A beaten candidate's wave dies
+//! and it counts more live donor sensors than the donor keeps. A beaten candidate's wave dies
 //! out, because the sensors next to a better one never agree with it.
 
 use crate::sggp::session::{heard_bit, Candidate, Digest, Phase, SessionId};

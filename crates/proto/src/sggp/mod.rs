@@ -3,8 +3,8 @@
 //!
 //! - [`border`]: who may be a seed (fewer than six neighbours of its group).
 //! - [`election`]: the seed election with extinction and the count tree.
-//! - [`growth`]: the cut of the generations and the shares of the last one (the counting
-//!   number).
+//! - [`tally`]: the counts as sets of `(id, growth key)`.
+//! - [`growth`]: whom the seed admits (the counting number) and whom a father passes it on to.
 //! - [`plan`] and [`quota`]: what each split and merge moves.
 //! - [`machine`]: the sensor's state machine over all of them.
 

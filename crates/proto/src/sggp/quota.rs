@@ -23,7 +23,8 @@ pub fn share_of(n: usize, targets: &[TargetId], target: TargetId) -> usize {
 /// keeps. `None` if it gives nothing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SplitShare {
-    /// The donor's nominal size before the split (the quorum is a majority of it).
+    /// The donor's nominal size before the split (a session with nothing to give ends on a
+    /// majority of it).
     pub before: usize,
     /// The donor's nominal size after the split.
     pub keep: usize,

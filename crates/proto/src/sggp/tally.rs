@@ -8,7 +8,8 @@
 //! whatever the shape of the network (a plain hop count from the seed would cut off pockets of
 //! the donor at the network's border). Within the last, partly admitted level the order goes by
 //! [`Side`]: first the sensors that have a neighbour of a lower level but none of a higher one
-//! (only the new group can hold them), last those with a higher neighbour but no lower one.
+//! (only the new group can hold them), last those with a higher neighbour but no lower one;
+//! within a side, those farthest from the seed first (see [`Key::remoteness`]).
 
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
