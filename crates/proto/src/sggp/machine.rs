@@ -283,10 +283,10 @@ impl Sggp {
         }
     }
 
-    /// Joins the receiver if this sensor is a donor sensor of the session among `admitted`.
-    fn admit(&mut self, session: &mut Session, admitted: &[AgentId]) {
+    /// Joins the receiver if this sensor is a donor sensor of the session and `admitted`.
+    fn admit(&mut self, session: &mut Session, admitted: bool) {
         let donor = self.group == session.id.donor && !session.joined;
-        if donor && admitted.binary_search(&self.me).is_ok() {
+        if donor && admitted {
             self.group = session.id.receiver;
             session.joined = true;
         }
@@ -303,7 +303,7 @@ impl Sggp {
                 }
             }
             ProtocolMessage::Grow(grow) => {
-                self.admit(session, &grow.admitted);
+                self.admit(session, grow.admitted.binary_search(&self.me).is_ok());
                 // Any `Grow` of the attempt tells of the seed's win (only one seed wins an
                 // attempt); being named in it makes the sender this sensor's father in the
                 // growth, which then passes it on to its own sons and reports back.
@@ -559,8 +559,8 @@ impl Sggp {
             growth.sent = round;
             send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(growth.message.clone()));
         }
-        let admitted = growth.message.admitted.clone();
-        self.admit(session, &admitted);
+        let admitted = growth.message.admitted.binary_search(&me).is_ok();
+        self.admit(session, admitted);
         let Some(growth) = session.growth.as_mut() else { return };
         if !passes_on {
             return;
