@@ -151,15 +151,6 @@ impl Tally {
         self.members.len()
     }
 
-    /// `(key, count)` by increasing key.
-    pub fn cells(&self) -> Vec<(Key, usize)> {
-        let mut counts: BTreeMap<Key, usize> = BTreeMap::new();
-        for &(_, key) in &self.members {
-            *counts.entry(key).or_insert(0) += 1;
-        }
-        counts.into_iter().collect()
-    }
-
     /// Whether one of its donor sensors is among `admitted` (sorted).
     pub fn admits_any(&self, admitted: &[AgentId]) -> bool {
         self.members.iter().any(|(id, _)| admitted.binary_search(id).is_ok())
@@ -181,7 +172,7 @@ mod tests {
         assert_eq!(father.total(), 3);
         assert_eq!(father.live(), 3);
         assert!(father.held.is_empty());
-        assert_eq!(father.cells(), vec![(key(-5, Side::Higher), 1), (key(-3, Side::Both), 2)]);
+        assert_eq!(father.members.iter().map(|m| m.0).collect::<Vec<_>>(), vec![1, 4, 5]);
         assert!(father.admits_any(&[2, 5]));
         assert!(!father.admits_any(&[2, 6]));
         assert!(key(-3, Side::Lower) < key(-3, Side::Higher) && key(-4, Side::Higher) < key(-3, Side::Lower));
