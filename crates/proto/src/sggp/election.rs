@@ -170,13 +170,12 @@ impl Election {
         // Whether this sensor holds the count `d` says its sender holds to.
         let holds = |id: &AgentId, d: &Digest| d.counted != 0 && self.numbers.get(id) == Some(&d.counted);
         // Count again when the count sent no longer holds: the father is gone (crashed, or out
-        // of range) and took it along, a son is gone or counts through another father now, or
-        // a son counted anew (it lost its own father, or its subtree changed). Not once this
-        // sensor has won.
-        // Tree edges hold while the other end is heard at all (in radio range), not only
-        // within the active range, so that the tree does not flicker with the range.
-        // A son that unlocked (it counts again) or a new son makes this sensor count again as
-        // well, so that the recount reaches the seed before it wins whenever it can.
+        // of radio range), a son is gone, counts through another father now or counts again
+        // (its digest no longer shows the count held), or a new son names this sensor; so a
+        // recount climbs to the seed before it wins whenever the digests outrun the counts.
+        // Not once this sensor has won. Tree edges hold while the other end is heard at all
+        // (in radio range), not only within the active range, so the tree does not flicker
+        // with the range.
         let present = |id: &AgentId| peers.iter().any(|p| p.id == *id);
         let still_son = |id: &AgentId| {
             present(id)
@@ -192,10 +191,11 @@ impl Election {
             self.locked = false;
             self.recount = false;
         }
-        // Hops from the seed and from the anchor, as the neighbours' digests say now (a
-        // neighbour that vanished, or one whose hops changed, changes them: the keys stay
-        // hop distances in the graph as it is when the seed wins). A locked sensor whose hops
-        // changed counts again; its father stays while it is present.
+        // Hops from the seed and from the anchor, as the neighbours' digests say now. A counted
+        // sensor whose hops grew (a neighbour on its shortest path vanished) counts again with
+        // the new ones; shrinking hops are taken only when it counts anyway (following them
+        // made the hops oscillate under delays: docs/protocol.md). Its father stays while it
+        // is present.
         let nearest = near
             .iter()
             .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
