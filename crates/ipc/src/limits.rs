@@ -4,7 +4,7 @@
 use crate::message_port::PortLimits;
 
 /// Largest beacon or protocol message on the wire (a beacon is 94 bytes without and 162
-/// with an SGGP digest; an SGGP count grows by 9 bytes per sensor of its subtree).
+/// with an SGGP digest; an SGGP count grows by 11 bytes per sensor of its subtree).
 pub const MAX_ENVELOPE_BYTES: usize = 1024;
 
 /// A sensor's observation service in a run of `n` sensors, `targets` targets and `obstacles`

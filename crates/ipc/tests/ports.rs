@@ -52,11 +52,12 @@ fn beacon(id: u32, x: f64) -> Envelope {
     Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
 }
 
-/// An SGGP count of a subtree of 40 sensors, addressed: the largest kind of protocol message.
+/// An SGGP count of a subtree of 30 sensors, addressed: the largest kind of protocol message.
 fn count(id: u32) -> Envelope {
-    use flock_proto::sggp::tally::{Key, Side, Tally};
+    use flock_proto::sggp::tally::{Key, Member, Side, Tally};
     use flock_proto::sggp::{Count, SessionId};
-    let members = (0..40).map(|id| (id * 3, Key::new(id as i16 - 20, Side::Both, id as u16))).collect();
+    let key = |id: u32| Key::new(id as i16 - 20, Side::Both, id as u16);
+    let members = (0..30).map(|id| Member { id: id * 3, key: key(id), measured: id as u16 }).collect();
     let session = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
     let tally = Tally { members, relays: vec![7, 8], held: vec![6, 7] };
     let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, number: 2, tally };

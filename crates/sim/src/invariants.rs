@@ -90,18 +90,21 @@ impl SplitWatch {
     }
 
     /// Whether the split cut its donor: the sensors that took part, are up all along and stay
-    /// in the donor form more components alone than together with those the split gave.
-    fn cut(&self, q: &[Vec2], controls: &[Control], session: SessionId) -> bool {
-        let up: Vec<usize> = self.members.iter().copied().filter(|i| !self.went_down.contains(i)).collect();
-        let kept: Vec<usize> = up.iter().copied().filter(|&i| controls[i].group == session.donor).collect();
-        let with_given: Vec<usize> = up
-            .iter()
-            .copied()
-            .filter(|&i| controls[i].group == session.donor || controls[i].group == session.receiver)
-            .collect();
-        let (alone, _) = linked(q, controls, &kept, |_| true);
-        let (_, kept_roots) = linked(q, controls, &with_given, |i| controls[i].group == session.donor);
-        alone > kept_roots
+    /// in the donor lie in more components of the donor's live sensors than of the donor's
+    /// and the receiver's together. A restarted sensor need not be connected, but it links
+    /// those it lies between like any live donor sensor.
+    fn cut(&self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> bool {
+        let kept = |i: usize| {
+            controls[i].group == session.donor && self.members.binary_search(&i).is_ok() && !self.went_down.contains(&i)
+        };
+        let live_in = |groups: &[TargetId]| -> Vec<usize> {
+            (0..controls.len())
+                .filter(|&i| live.get(i).copied().unwrap_or(false) && groups.contains(&controls[i].group))
+                .collect()
+        };
+        let (_, alone) = linked(q, controls, &live_in(&[session.donor]), kept);
+        let (_, together) = linked(q, controls, &live_in(&[session.donor, session.receiver]), kept);
+        alone > together
     }
 }
 
@@ -171,7 +174,7 @@ impl InvariantChecker {
         }
         for &session in ended.iter().filter(|s| targets.contains(&s.donor)) {
             let Some(watch) = self.splits.get(&session) else { continue };
-            if watch.connected_at_start && watch.cut(positions, controls, session) {
+            if watch.connected_at_start && watch.cut(positions, controls, live, session) {
                 new.push(self.violation(
                     tick,
                     "donor-disconnected",
@@ -227,7 +230,12 @@ mod tests {
     /// everyone live, in the second round the sensors `down` are not, in the third the split
     /// ends with `given` in group 2 and the sensors `dead` not live.
     fn split(given: &[usize], down: &[usize], dead: &[usize]) -> Vec<&'static str> {
-        let q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let line: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        split_at(&line, given, down, dead)
+    }
+
+    /// [`split`] with the five sensors at `q`.
+    fn split_at(q: &[Vec2], given: &[usize], down: &[usize], dead: &[usize]) -> Vec<&'static str> {
         let control = Control {
             u: Vec2::zeros(),
             desired_distance: 5.0,
@@ -240,7 +248,7 @@ mod tests {
         let live = |off: &[usize]| -> Vec<bool> { (0..5).map(|i| !off.contains(&i)).collect() };
         let round = |controls: &[Control], live: &[bool], ended: &[SessionId], checker: &mut InvariantChecker, tick| {
             let facts =
-                RoundFacts { sggp: true, n: 5, targets: &[1, 2], controls, live, positions: &q, open: &[SPLIT], ended };
+                RoundFacts { sggp: true, n: 5, targets: &[1, 2], controls, live, positions: q, open: &[SPLIT], ended };
             checker.check(tick, &facts);
         };
         round(&controls, &live(&[]), &[], &mut checker, 10);
@@ -271,5 +279,18 @@ mod tests {
         assert!(split(&[3], &[4], &[]).is_empty());
         // Up all along, it would be cut off by the split.
         assert_eq!(split(&[3], &[], &[]), vec!["donor-disconnected"]);
+    }
+
+    #[test]
+    fn a_restarted_sensor_links_the_donor_like_any_live_donor_sensor() {
+        // 0 hangs off 1; 1, 2, 3, 4 form a ring. Sensor 4 goes; 3 then reaches 1 through 2.
+        let q = [(0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (10.0, 5.0), (5.0, 5.0)].map(|(x, y)| Vec2::new(x, y));
+        assert!(split_at(&q, &[4], &[], &[]).is_empty());
+        // 2 restarted: it still links 3 to 1.
+        assert!(split_at(&q, &[4], &[2], &[]).is_empty());
+        // 2 crashed for good: 3 hangs on the given 4 alone, so giving 4 took its last link.
+        assert_eq!(split_at(&q, &[4], &[2], &[2]), vec!["donor-disconnected"]);
+        // Giving 1 cuts 0 off.
+        assert_eq!(split_at(&q, &[1], &[], &[]), vec!["donor-disconnected"]);
     }
 }

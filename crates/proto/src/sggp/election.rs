@@ -192,10 +192,11 @@ impl Election {
             self.recount = false;
         }
         // Hops from the seed and from the anchor, as the neighbours' digests say now. A counted
-        // sensor whose hops grew (a neighbour on its shortest path vanished) counts again with
-        // the new ones; shrinking hops are taken only when it counts anyway (following them
-        // made the hops oscillate under delays: docs/protocol.md). Its father stays while it
-        // is present.
+        // sensor whose growth key changed (its hops, or the levels of its neighbours: a
+        // neighbour crashed, moved away or counted again) counts again with the new one, so
+        // the keys the seed holds are those of the graph as it is; the newest measurement of
+        // a sensor wins in every union of counts ([`Tally::of`]). Its father stays while it is
+        // present.
         let nearest = near
             .iter()
             .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
@@ -212,7 +213,18 @@ impl Election {
                 .min()
                 .map_or(UNKNOWN_GENERATION, |g| g.saturating_add(1))
         };
-        if self.locked && best.id != me && (generation > self.generation || far_generation > self.far_generation) {
+        // The growth key at hops `(seed, anchor)`: level, side among the neighbours' levels as
+        // their digests say now, hops from the seed.
+        let key_at = |seed_hops: u16, anchor_hops: u16| {
+            let level = potential(seed_hops, anchor_hops);
+            let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
+            Key::new(level, Side::of(levels().any(|l| l < level), levels().any(|l| l > level)), seed_hops)
+        };
+        let moved = match self.key {
+            Some(key) if counting_me => key != key_at(generation, far_generation),
+            _ => generation != self.generation || far_generation != self.far_generation,
+        };
+        if self.locked && best.id != me && moved {
             self.locked = false;
         }
         if !self.locked {
@@ -248,11 +260,9 @@ impl Election {
                 return ElectionStep::Wait;
             }
         }
-        let level = potential(self.generation, self.far_generation);
-        let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
-        let side = Side::of(levels().any(|l| l < level), levels().any(|l| l > level));
-        let key = counting_me.then_some(Key::new(level, side, self.generation));
-        let tally = self.tally_of(me, key, &present);
+        let key = counting_me.then(|| key_at(self.generation, self.far_generation));
+        // The key is measured for the count about to be sent (number + 1).
+        let tally = self.tally_of(me, key.map(|k| (k, self.number + 1)), &present);
         // Held sensors (known only through vanished senders) may be gone: they size the gift
         // but never make the majority; the candidate waits for them to count again.
         let nothing_to_give = tally.total() <= keep;
@@ -271,9 +281,10 @@ impl Election {
         }
     }
 
-    /// The count of sensor `me` with key `key` over every count it holds (those of senders no
-    /// longer `present` as held: [`Tally::held`]).
-    pub fn tally_of(&self, me: AgentId, key: Option<Key>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
+    /// The count of sensor `me` with key `key` (and the number of the count that measured it)
+    /// over every count it holds (those of senders no longer `present` as held:
+    /// [`Tally::held`]).
+    pub fn tally_of(&self, me: AgentId, key: Option<(Key, u16)>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
         Tally::of(me, key, self.counts.iter().map(|(id, count)| (count, present(id))))
     }
 

@@ -12,7 +12,7 @@ pub fn admitted(tally: &Tally, k: usize) -> Option<Vec<AgentId>> {
     if k == 0 || k > tally.total() {
         return None;
     }
-    let mut order: Vec<_> = tally.members.iter().map(|&(id, key)| (key, id)).collect();
+    let mut order: Vec<_> = tally.members.iter().map(|m| (m.key, m.id)).collect();
     order.sort_unstable();
     let mut chosen: Vec<AgentId> = order[..k].iter().map(|&(_, id)| id).collect();
     chosen.sort_unstable();
@@ -28,15 +28,15 @@ pub fn sons_to_grow<'a>(admitted: &[AgentId], sons: impl Iterator<Item = (AgentI
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sggp::tally::{Key, Side};
+    use crate::sggp::tally::{Key, Member, Side};
 
     fn key(p: i16) -> Key {
         Key::new(p, Side::Both, 0)
     }
 
     fn tally(members: &[(AgentId, i16)]) -> Tally {
-        let mut members: Vec<(AgentId, Key)> = members.iter().map(|&(id, p)| (id, key(p))).collect();
-        members.sort();
+        let mut members: Vec<Member> = members.iter().map(|&(id, p)| Member { id, key: key(p), measured: 1 }).collect();
+        members.sort_by_key(|m| m.id);
         Tally { members, relays: Vec::new(), held: Vec::new() }
     }
 

@@ -447,7 +447,9 @@ impl Sggp {
             .copied()
             .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(|d| d.parent == Some(me))))
             .collect();
-        election.tally = election.tally_of(me, election.key, &|id| input.peers.iter().any(|p| p.id == *id));
+        // Its own key is the one of its last count, measured for that count's number.
+        let own = election.key.map(|k| (k, election.number));
+        election.tally = election.tally_of(me, own, &|id| input.peers.iter().any(|p| p.id == *id));
         election.children = children;
         election.number += 1;
         if let (Some(father), false) = (election.parent, session.seed) {

@@ -18,12 +18,12 @@ use std::collections::{BTreeMap, BTreeSet};
 /// Which levels a sensor's neighbours reach, in admission order within a level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Side {
-    /// A neighbour of a lower level, none of a higher one.
-    Lower = 0,
-    /// Neighbours of both.
-    Both = 1,
     /// Neither.
-    Neither = 2,
+    Neither = 0,
+    /// A neighbour of a lower level, none of a higher one.
+    Lower = 1,
+    /// Neighbours of both.
+    Both = 2,
     /// A neighbour of a higher level, none of a lower one.
     Higher = 3,
 }
@@ -73,9 +73,9 @@ impl TryFrom<(i16, u8, u16)> for Key {
 
     fn try_from((potential, side, remoteness): (i16, u8, u16)) -> Result<Self, String> {
         let side = match side {
-            0 => Side::Lower,
-            1 => Side::Both,
-            2 => Side::Neither,
+            0 => Side::Neither,
+            1 => Side::Lower,
+            2 => Side::Both,
             3 => Side::Higher,
             other => return Err(format!("no side {other}")),
         };
@@ -88,12 +88,26 @@ pub fn potential(seed_hops: u16, anchor_hops: u16) -> i16 {
     (seed_hops as i32 - anchor_hops as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16
 }
 
+/// One donor sensor of a count: its growth key, as it measured it for its count number
+/// `measured`. A sensor counted along two paths (the tree changed under late messages or
+/// crashes) may reach a father with two keys; the newer measurement wins in every union, so a
+/// key measured before the hops changed never outlives the sensor's newer count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Member {
+    /// The sensor.
+    pub id: AgentId,
+    /// Its growth key.
+    pub key: Key,
+    /// The number of its own count that measured the key.
+    pub measured: u16,
+}
+
 /// The donor sensors of a subtree, each with its key, and its relays: sets of ids, so that a
 /// sensor counted through two fathers (the tree changed under late messages) counts once.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Tally {
-    /// `(id, key)` of every donor sensor, by id.
-    pub members: Vec<(AgentId, Key)>,
+    /// Every donor sensor, by id.
+    pub members: Vec<Member>,
     /// Relays, by id: sensors that joined the receiver in an earlier attempt of the session
     /// and pass counts on. They are not given again.
     pub relays: Vec<AgentId>,
@@ -106,31 +120,35 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// The tally of sensor `me` with key `own` (`None`: a relay) over the counts it holds:
-    /// `(count, whether its sender is still present)`.
-    pub fn of<'a>(me: AgentId, own: Option<Key>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
-        let mut members: BTreeMap<AgentId, Key> = BTreeMap::new();
+    /// The tally of sensor `me` with key `own` measured for its count number `measured`
+    /// (`None`: a relay) over the counts it holds: `(count, whether its sender is still
+    /// present)`.
+    pub fn of<'a>(me: AgentId, own: Option<(Key, u16)>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
+        let mut members: BTreeMap<AgentId, Member> = BTreeMap::new();
         let mut relays: BTreeSet<AgentId> = BTreeSet::new();
         // An id is held if every count that names it is held (its sender vanished).
         let mut vouched: BTreeSet<AgentId> = BTreeSet::from([me]);
         match own {
-            Some(key) => {
-                members.insert(me, key);
+            Some((key, measured)) => {
+                members.insert(me, Member { id: me, key, measured });
             }
             None => {
                 relays.insert(me);
             }
         }
-        // Keys measured lately (through present senders) first: a held key may be older.
+        // The newest measurement of each sensor; among equal ones, that of a present sender.
         let mut counts: Vec<(&Tally, bool)> = counts.collect();
         counts.sort_by_key(|&(_, present)| !present);
         for (count, present) in counts {
-            for &(id, key) in &count.members {
-                members.entry(id).or_insert(key);
+            for member in &count.members {
+                let held = members.entry(member.id).or_insert(*member);
+                if member.measured > held.measured && member.id != me {
+                    *held = *member;
+                }
             }
             relays.extend(count.relays.iter().copied());
             if present {
-                let ids = count.members.iter().map(|m| m.0).chain(count.relays.iter().copied());
+                let ids = count.members.iter().map(|m| m.id).chain(count.relays.iter().copied());
                 vouched.extend(ids.filter(|id| count.held.binary_search(id).is_err()));
             }
         }
@@ -138,12 +156,12 @@ impl Tally {
         let held = members.keys().chain(relays.iter()).copied().filter(|id| !vouched.contains(id)).collect();
         let mut held: Vec<AgentId> = held;
         held.sort_unstable();
-        Tally { members: members.into_iter().collect(), relays: relays.into_iter().collect(), held }
+        Tally { members: members.into_values().collect(), relays: relays.into_iter().collect(), held }
     }
 
     /// Donor sensors not held: those a seed may count on being there.
     pub fn live(&self) -> usize {
-        self.members.iter().filter(|m| self.held.binary_search(&m.0).is_err()).count()
+        self.members.iter().filter(|m| self.held.binary_search(&m.id).is_err()).count()
     }
 
     /// Donor sensors in all (held ones too): what the sizes count.
@@ -153,7 +171,7 @@ impl Tally {
 
     /// Whether one of its donor sensors is among `admitted` (sorted).
     pub fn admits_any(&self, admitted: &[AgentId]) -> bool {
-        self.members.iter().any(|(id, _)| admitted.binary_search(id).is_ok())
+        self.members.iter().any(|m| admitted.binary_search(&m.id).is_ok())
     }
 }
 
@@ -164,15 +182,15 @@ mod tests {
     #[test]
     fn tallies_are_sets_so_a_sensor_counted_twice_counts_once() {
         let key = |p: i16, side: Side| Key::new(p, side, 3);
-        let a = Tally::of(4, Some(key(-3, Side::Both)), std::iter::empty());
-        let b = Tally::of(5, Some(key(-3, Side::Both)), std::iter::empty());
+        let a = Tally::of(4, Some((key(-3, Side::Both), 1)), std::iter::empty());
+        let b = Tally::of(5, Some((key(-3, Side::Both), 1)), std::iter::empty());
         let relay = Tally::of(6, None, std::iter::empty());
         let counts = [(&a, true), (&b, true), (&relay, true), (&a, true)];
-        let father = Tally::of(1, Some(key(-5, Side::Higher)), counts.into_iter());
+        let father = Tally::of(1, Some((key(-5, Side::Higher), 1)), counts.into_iter());
         assert_eq!(father.total(), 3);
         assert_eq!(father.live(), 3);
         assert!(father.held.is_empty());
-        assert_eq!(father.members.iter().map(|m| m.0).collect::<Vec<_>>(), vec![1, 4, 5]);
+        assert_eq!(father.members.iter().map(|m| m.id).collect::<Vec<_>>(), vec![1, 4, 5]);
         assert!(father.admits_any(&[2, 5]));
         assert!(!father.admits_any(&[2, 6]));
         assert!(key(-3, Side::Lower) < key(-3, Side::Higher) && key(-4, Side::Higher) < key(-3, Side::Lower));
@@ -184,7 +202,7 @@ mod tests {
 
     #[test]
     fn a_vanished_senders_count_still_sizes_but_does_not_make_the_majority() {
-        let key = Key::new(0, Side::Both, 3);
+        let key = (Key::new(0, Side::Both, 3), 1);
         let son = Tally::of(4, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
         let other = Tally::of(5, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
         // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
@@ -195,5 +213,18 @@ mod tests {
         // Held stays held one level up, even through a present sender.
         let grandfather = Tally::of(0, Some(key), [(&father, true)].into_iter());
         assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![4, 8]));
+    }
+
+    #[test]
+    fn the_newest_measurement_of_a_sensor_wins_whatever_path_brought_it() {
+        let (old, new) = ((Key::new(9, Side::Lower, 19), 3), (Key::new(-5, Side::Both, 5), 4));
+        // Sensor 7 counted through 8 with an old key, then through 6 with its new one.
+        let via_8 = Tally::of(8, Some(old), [(&Tally::of(7, Some(old), std::iter::empty()), true)].into_iter());
+        let via_6 = Tally::of(6, Some(old), [(&Tally::of(7, Some(new), std::iter::empty()), true)].into_iter());
+        for counts in [[(&via_8, true), (&via_6, true)], [(&via_6, true), (&via_8, false)]] {
+            let seed = Tally::of(5, Some(old), counts.into_iter());
+            let seven = seed.members.iter().find(|m| m.id == 7).copied();
+            assert_eq!(seven.map(|m| (m.key, m.measured)), Some(new));
+        }
     }
 }
