@@ -7,9 +7,11 @@
 //! new group (it holds the seed) and what the donor keeps (it holds the anchor) connected,
 //! whatever the shape of the network (a plain hop count from the seed would cut off pockets of
 //! the donor at the network's border). Within the last, partly admitted level the order goes by
-//! [`Side`]: first the sensors that have a neighbour of a lower level but none of a higher one
-//! (only the new group can hold them), last those with a higher neighbour but no lower one;
-//! within a side, those farthest from the seed first (see [`Key::remoteness`]).
+//! [`Side`]: first the dead ends of the level (no neighbour of another level: they hang on
+//! same-level neighbours only), then the sensors that have a neighbour of a lower level but
+//! none of a higher one (only the new group can hold them), last those with a higher neighbour
+//! but no lower one; within a side, those farthest from the seed first (see
+//! [`Key::remoteness`]).
 
 use crate::AgentId;
 use serde::{Deserialize, Serialize};
@@ -18,7 +20,8 @@ use std::collections::{BTreeMap, BTreeSet};
 /// Which levels a sensor's neighbours reach, in admission order within a level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Side {
-    /// Neither.
+    /// Neither: a dead end of its level, admitted first (kept while its same-level
+    /// neighbours go, it would be left alone among admitted ones).
     Neither = 0,
     /// A neighbour of a lower level, none of a higher one.
     Lower = 1,
