@@ -139,7 +139,8 @@ impl Tally {
                 relays.insert(me);
             }
         }
-        // The newest measurement of each sensor; among equal ones, that of a present sender.
+        // The newest measurement of each sensor; among equal ones, that of a present sender. A
+        // sensor's own entry is the one it measured itself.
         let mut counts: Vec<(&Tally, bool)> = counts.collect();
         counts.sort_by_key(|&(_, present)| !present);
         for (count, present) in counts {
