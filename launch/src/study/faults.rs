@@ -9,6 +9,7 @@ use anyhow::Context;
 use flock_report::{create_run_directory, RunRecorder};
 use flock_sim::{RunObserver, RunSummary, TickView};
 use flock_world::scenario::{load, CrashSpec, FaultsSpec, Scenario};
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 /// The largest rates a schedule draws.
@@ -91,9 +92,8 @@ struct Row {
     completed: bool,
     rounds: Option<u64>,
     attempts: u16,
-    violations: usize,
     /// The rules violated, by name, with how often.
-    rules: std::collections::BTreeMap<&'static str, usize>,
+    rules: BTreeMap<&'static str, usize>,
     sizes: Vec<(u32, usize)>,
     /// Sensors that crashed (restarted or not), and those that stayed down.
     crashed: usize,
@@ -104,6 +104,13 @@ struct Row {
     within_crashed: bool,
     within_crashed_for_good: bool,
     protocol_messages: u64,
+}
+
+impl Row {
+    /// The invariant violations of the run.
+    fn violations(&self) -> usize {
+        self.rules.values().sum()
+    }
 }
 
 /// Runs the study.
@@ -140,7 +147,7 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
         if !args.options.quiet && (index + 1) % 100 == 0 {
             eprintln!("{} schedules run", index + 1);
         }
-        if r.violations > 0 || !r.completed {
+        if r.violations() > 0 || !r.completed {
             let dir = out.join("failures");
             std::fs::create_dir_all(&dir)?;
             flock_report::write_scenario(&dir.join(format!("schedule-{seed}.toml")), &scenario)?;
@@ -179,8 +186,8 @@ fn with_faults(base: &Scenario, faults: FaultsSpec) -> Scenario {
 
 fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<u32>) -> Row {
     let split = summary.splits.first();
-    let crashed: std::collections::BTreeSet<u32> = scenario.faults.crashes.iter().map(|c| c.sensor).collect();
-    let for_good: std::collections::BTreeSet<u32> =
+    let crashed: BTreeSet<u32> = scenario.faults.crashes.iter().map(|c| c.sensor).collect();
+    let for_good: BTreeSet<u32> =
         scenario.faults.crashes.iter().filter(|c| c.restart_round.is_none()).map(|c| c.sensor).collect();
     let sizes: Vec<(u32, usize)> = summary.groups.iter().map(|g| (g.target, g.size)).collect();
     let n = scenario.sensors.count;
@@ -199,8 +206,7 @@ fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Optio
         completed: split.is_some_and(|s| s.rounds_to_done.is_some()),
         rounds: split.and_then(|s| s.rounds_to_complete),
         attempts: split.map_or(0, |s| s.attempts),
-        violations: summary.invariant_violations.len(),
-        rules: summary.invariant_violations.iter().fold(std::collections::BTreeMap::new(), |mut m, v| {
+        rules: summary.invariant_violations.iter().fold(BTreeMap::new(), |mut m, v| {
             *m.entry(v.rule).or_insert(0) += 1;
             m
         }),
@@ -243,7 +249,7 @@ fn csv_line(r: &Row) -> String {
         r.completed,
         r.rounds.map_or(String::new(), |x| x.to_string()),
         r.attempts,
-        r.violations,
+        r.violations(),
         r.rules.iter().map(|(rule, k)| format!("{rule}:{k}")).collect::<Vec<_>>().join(" "),
         sizes.join(" "),
         r.within_crashed,
@@ -259,8 +265,8 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let completed = count(&|r| r.completed);
     let within = count(&|r| r.within_crashed);
     let within_for_good = count(&|r| r.within_crashed_for_good);
-    let violations: usize = rows.iter().map(|r| r.violations).sum();
-    let with_violation = count(&|r| r.violations > 0);
+    let violations: usize = rows.iter().map(Row::violations).sum();
+    let with_violation = count(&|r| r.violations() > 0);
     let seed_crashed = count(&|r| r.seed_crashed);
     let mut rounds: Vec<u64> = rows.iter().filter_map(|r| r.rounds).collect();
     rounds.sort_unstable();
@@ -268,7 +274,7 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "`{}` under {} random fault schedules (study seed {seed}; loss ≤ {MAX_LOSS}, duplicates ≤ {MAX_DUPLICATE}, delay ≤ {MAX_DELAY} rounds, reordering in half, up to {:.0} % of the sensors crashing within {CRASH_WINDOW} rounds of the split, the fault-free seed among them in about a quarter; {:.0} s on this machine).\n", base.name, rows.len(), MAX_CRASHED * 100.0, seconds);
     let _ = writeln!(t, "| figure | value |\n| --- | --- |");
-    let mut by_rule: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+    let mut by_rule: BTreeMap<&str, usize> = BTreeMap::new();
     for r in rows {
         for (rule, k) in &r.rules {
             *by_rule.entry(rule).or_insert(0) += k;

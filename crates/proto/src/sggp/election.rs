@@ -220,8 +220,9 @@ impl Election {
             let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
             Key::new(level, Side::of(levels().any(|l| l < level), levels().any(|l| l > level)), seed_hops)
         };
-        let moved = match self.key {
-            Some(key) if counting_me => key != key_at(generation, far_generation),
+        let key = counting_me.then(|| key_at(generation, far_generation));
+        let moved = match (self.key, key) {
+            (Some(counted), Some(now)) => counted != now,
             _ => generation != self.generation || far_generation != self.far_generation,
         };
         if self.locked && best.id != me && moved {
@@ -260,8 +261,8 @@ impl Election {
                 return ElectionStep::Wait;
             }
         }
-        let key = counting_me.then(|| key_at(self.generation, self.far_generation));
-        // The key is measured for the count about to be sent (number + 1).
+        // Not locked here, so `key` is the one at the hops just taken; it is measured for the
+        // count about to be sent (number + 1).
         let tally = self.tally_of(me, key.map(|k| (k, self.number + 1)), &present);
         // Held sensors (known only through vanished senders) may be gone: they size the gift
         // but never make the majority; the candidate waits for them to count again.

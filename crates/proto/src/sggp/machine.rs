@@ -85,6 +85,14 @@ struct Growth {
     reported: Option<u64>,
 }
 
+impl Growth {
+    /// The growth a sensor learnt of in round `since`, with `message` to pass on (not sent
+    /// yet) and its `father` in it.
+    fn new(father: Option<AgentId>, message: Grow, since: u64) -> Self {
+        Growth { father, message, sent: 0, since, grown: BTreeSet::new(), reported: None }
+    }
+}
+
 impl Sggp {
     /// A sensor of group `group` that has heard nothing yet.
     pub fn new(me: AgentId, group: TargetId, config: SggpConfig) -> Self {
@@ -312,14 +320,7 @@ impl Sggp {
                     None if session.phase == Phase::Electing => {
                         session.phase = Phase::Growing;
                         session.won_before = true;
-                        session.growth = Some(Growth {
-                            father: named,
-                            message: grow.clone(),
-                            sent: 0,
-                            since: round,
-                            grown: BTreeSet::new(),
-                            reported: None,
-                        });
+                        session.growth = Some(Growth::new(named, grow.clone(), round));
                     }
                     Some(g)
                         if g.message.admitted.is_empty()
@@ -384,14 +385,7 @@ impl Sggp {
                 Grow { session: id, attempt: session.attempt, round, seed, admitted: Vec::new(), sons: Vec::new() };
             session.phase = Phase::Growing;
             session.won_before = true;
-            session.growth = Some(Growth {
-                father: None,
-                message: told,
-                sent: 0,
-                since: round,
-                grown: BTreeSet::new(),
-                reported: None,
-            });
+            session.growth = Some(Growth::new(None, told, round));
         }
         let member = self.group == id.donor;
         if session.phase == Phase::Electing && (member || session.joined) {
@@ -508,9 +502,7 @@ impl Sggp {
         };
         session.phase = Phase::Growing;
         session.won_before = true;
-        let since = input.round;
-        session.growth =
-            Some(Growth { father: None, message: grow, sent: 0, since, grown: BTreeSet::new(), reported: None });
+        session.growth = Some(Growth::new(None, grow, input.round));
         self.grow(session, input, domain, outbox);
     }
 
