@@ -286,10 +286,13 @@ proptest! {
         prop_assert_eq!(attempts.len(), out.seeds.len(), "two seeds in one attempt: {:?}", out.seeds);
         prop_assert!(out.done, "the split did not finish ({} dead)", dead);
         prop_assert_eq!(out.groups.iter().zip(&out.alive).filter(|(g, a)| **a && **g > 1).count(), 0);
-        // How close to the exact size the split comes under crashes, and whether the donor
-        // stays connected, is measured by `flock study faults` (docs/results.md): in about
-        // 0.2 % of such random cases a sensor of the cut level is left in the donor among
-        // admitted ones (stale hop distances), so it is not asserted here.
+        // How close to the exact size the split comes under crashes, and whether both groups
+        // stay connected, is measured by `flock study faults` (docs/results.md), not asserted
+        // here: over 2 000 such random cases (measured once, final version) one new group
+        // ended more than its crashed sensors short (an admitted sensor reachable only
+        // through a crashed one and donor sensors that never heard the admission), one donor
+        // and four new groups in two parts (crashes cut some of them themselves: the
+        // admission reaches a pocket through donor sensors).
     }
 }
 
@@ -304,7 +307,30 @@ fn a_dead_end_of_the_cut_level_goes_with_the_new_group() {
     let out = run(&net, target_at(&net, angle, 120.0), links, &[(26, 1), (46, 8)], seed, 6000);
     let (old, new) = (members(&out.groups, &out.alive, 0), members(&out.groups, &out.alive, 1));
     assert_eq!(net.edges[58], vec![38, 46, 50], "the network this test was written for");
-    assert_eq!(new.len(), new_group_share(n) - 2, "the two crashed sensors were counted");
+    assert_eq!(new.len(), new_group_share(n), "the first win gives the whole share, the crashed stay in the donor");
     assert!(net.connected(&old), "donor apart: {:?}", net.components(&old));
     assert!(net.connected(&new), "new group apart: {:?}", net.components(&new));
+}
+
+/// The best candidate crashing during the election: the sensors next to it stop hearing it
+/// and begin another attempt at once, rather than waiting out the attempt while its wave loops
+/// through the network (hops counted to infinity).
+#[test]
+fn a_crashed_best_candidate_is_replaced_without_waiting_out_the_attempt() {
+    for (n, seed, angle) in [(80usize, 11u64, 0.4f64), (150, 12, 2.5), (40, 13, 4.4)] {
+        let net = Network::grow(n, seed);
+        let target = target_at(&net, angle, 120.0);
+        let calm = run(&net, target, PERFECT, &[], seed, 4000);
+        let &(_, first_seed) = calm.seeds.first().expect("a seed without faults");
+        let out = run(&net, target, PERFECT, &[(first_seed, EPOCH + 4)], seed, 4000);
+        let attempt_rounds = SggpConfig::for_network(n).attempt_rounds;
+        assert!(out.done, "n = {n}: the split did not finish");
+        assert!(out.seeds.iter().all(|&(_, s)| s != first_seed), "n = {n}: the crashed sensor acted as seed");
+        assert!(
+            out.last_join - EPOCH < attempt_rounds,
+            "n = {n}: the last sensor joined {} rounds after the event (an attempt lasts {attempt_rounds})",
+            out.last_join - EPOCH
+        );
+        assert_eq!(members(&out.groups, &out.alive, 1).len(), new_group_share(n), "n = {n}: sizes");
+    }
 }

@@ -9,7 +9,7 @@
 //! out, because the sensors next to a better one never agree with it.
 
 use crate::sggp::session::{heard_bit, Candidate, Digest, Phase, SessionId};
-use crate::sggp::tally::{potential, Key, Side, Tally};
+use crate::sggp::tally::{Key, Tally};
 use crate::sggp::Peer;
 use crate::AgentId;
 use std::collections::BTreeMap;
@@ -54,6 +54,9 @@ pub struct Election {
     pub count_sent: Option<u64>,
     /// A count arrived after this sensor counted: it must count again.
     pub recount: bool,
+    /// Whether it knew, when the attempt began, that an earlier attempt was won (its counts say
+    /// so: [`Tally::earlier_win`]).
+    pub earlier_win: bool,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -61,7 +64,8 @@ pub struct Election {
 pub struct Thresholds {
     /// What the donor keeps: the candidate wins with more live donor sensors counted.
     pub keep: usize,
-    /// The live donor sensors counted that let it end the session with nothing to give.
+    /// The live donor sensors counted that let it end the session with nothing to give (a
+    /// majority of the donor's nominal size), unless its count knows of an earlier win.
     pub to_end: usize,
 }
 
@@ -79,6 +83,11 @@ pub enum ElectionStep {
     Nothing,
 }
 
+/// The hops from the seed and from the anchor of each of `near` (for [`Key::measure`]).
+pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> + Clone + '_ {
+    near.iter().map(|(_, d)| (d.generation, d.far_generation))
+}
+
 /// Whether `a` is farther than `b` (the anchor's order: larger distance, then smaller id).
 fn farther(a: &Candidate, b: &Candidate) -> bool {
     a.distance > b.distance || (a.distance == b.distance && a.id < b.id)
@@ -93,8 +102,9 @@ fn farthest(a: Option<Candidate>, b: Option<Candidate>) -> Option<Candidate> {
 }
 
 impl Election {
-    /// A fresh attempt with the sensor's own candidacy.
-    pub fn new(candidate: Option<Candidate>) -> Self {
+    /// A fresh attempt with the sensor's own candidacy, knowing or not that an earlier attempt
+    /// of the session was won.
+    pub fn new(candidate: Option<Candidate>, earlier_win: bool) -> Self {
         Self {
             candidate,
             best: candidate,
@@ -112,6 +122,7 @@ impl Election {
             key: None,
             count_sent: None,
             recount: false,
+            earlier_win,
         }
     }
 
@@ -123,8 +134,8 @@ impl Election {
     /// disjoint parts of it can never both win. If the donor holds no more than it keeps,
     /// there is nothing to give and the session ends without a seed, once at least `thresholds.to_end`
     /// live donor sensors are counted (a majority of the donor's nominal size, so that a
-    /// pocket cut off from the rest does not end the session for everyone; none once an
-    /// earlier attempt of the session was won, when the donor may hold less than that).
+    /// pocket cut off from the rest does not end the session for everyone; none once a
+    /// sensor of the count knew of an earlier win, when the donor may hold less than that).
     pub fn step(
         &mut self,
         me: AgentId,
@@ -213,14 +224,8 @@ impl Election {
                 .min()
                 .map_or(UNKNOWN_GENERATION, |g| g.saturating_add(1))
         };
-        // The growth key at hops `(seed, anchor)`: level, side among the neighbours' levels as
-        // their digests say now, hops from the seed.
-        let key_at = |seed_hops: u16, anchor_hops: u16| {
-            let level = potential(seed_hops, anchor_hops);
-            let levels = || near.iter().map(|(_, d)| potential(d.generation, d.far_generation));
-            Key::new(level, Side::of(levels().any(|l| l < level), levels().any(|l| l > level)), seed_hops)
-        };
-        let key = counting_me.then(|| key_at(generation, far_generation));
+        // The growth key at these hops, among the neighbours' levels as their digests say now.
+        let key = counting_me.then(|| Key::measure(generation, far_generation, hops_of(&near)));
         let moved = match (self.key, key) {
             (Some(counted), Some(now)) => counted != now,
             _ => generation != self.generation || far_generation != self.far_generation,
@@ -261,16 +266,32 @@ impl Election {
                 return ElectionStep::Wait;
             }
         }
+        // A son's count held must hold every sensor that names the son its father: one that
+        // just chose it makes the son count again, and that count must not be overtaken by
+        // this one (the son's digest shows its recount a round after this sensor saw why).
+        let behind = digests.iter().any(|(id, d)| {
+            d.best == Some(best)
+                && d.far == Some(far)
+                && d.parent
+                    .is_some_and(|c| children.contains(&c) && !self.counts.get(&c).is_some_and(|t| t.contains(*id)))
+        });
+        if behind {
+            return ElectionStep::Wait;
+        }
         // Not locked here, so `key` is the one at the hops just taken; it is measured for the
         // count about to be sent (number + 1).
         let tally = self.tally_of(me, key.map(|k| (k, self.number + 1)), &present);
         // Held sensors (known only through vanished senders) may be gone: they size the gift
         // but never make the majority; the candidate waits for them to count again.
         let nothing_to_give = tally.total() <= keep;
-        if best.id == me && ((!nothing_to_give && tally.live() <= keep) || (nothing_to_give && tally.live() < to_end)) {
+        if best.id == me
+            && ((!nothing_to_give && tally.live() <= keep)
+                || (nothing_to_give && tally.live() < to_end && !tally.earlier_win))
+        {
             return ElectionStep::Wait;
         }
         self.locked = true;
+        self.recount = false;
         self.number += 1;
         self.key = key;
         self.children = children;
@@ -286,7 +307,9 @@ impl Election {
     /// over every count it holds (those of senders no longer `present` as held:
     /// [`Tally::held`]).
     pub fn tally_of(&self, me: AgentId, key: Option<(Key, u16)>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
-        Tally::of(me, key, self.counts.iter().map(|(id, count)| (count, present(id))))
+        let mut tally = Tally::of(me, key, self.counts.iter().map(|(id, count)| (count, present(id))));
+        tally.earlier_win |= self.earlier_win;
+        tally
     }
 
     /// Takes count number `number` from `from` for candidate `seed` and anchor `anchor`
@@ -298,7 +321,9 @@ impl Election {
         }
         self.numbers.insert(from, number);
         let changed = self.counts.insert(from, tally.clone()).is_none_or(|old| old != *tally);
-        if self.locked && changed {
+        // Counted already, or not yet counted again: either way its next count must hold it
+        // (a sensor that unlocked and then learnt of the win forwards it late).
+        if changed {
             self.recount = true;
         }
     }
@@ -321,5 +346,63 @@ impl Election {
         }
         let since = round.saturating_sub(sent);
         (father.heard & heard_bit(me) == 0 && since >= retry) || since >= 16 * retry
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sggp::session::Phase;
+    use flock_core::Vec2;
+
+    const SESSION: SessionId = SessionId { epoch: 1, part: 0, donor: 0, receiver: 1 };
+    const SEED: Candidate = Candidate { distance: 10.0, id: 5 };
+    const ANCHOR: Candidate = Candidate { distance: 90.0, id: 104 };
+
+    fn peer(id: AgentId, parent: AgentId, generation: u16, counted: u16, near: bool) -> Peer {
+        let digest = Digest {
+            session: SESSION,
+            attempt: 0,
+            phase: Phase::Electing,
+            best: Some(SEED),
+            generation,
+            parent: Some(parent),
+            counted,
+            far: Some(ANCHOR),
+            far_generation: 8,
+            heard: 0,
+        };
+        Peer { id, q: Vec2::zeros(), group: 0, digest: Some(digest), near }
+    }
+
+    fn count_of(ids: &[AgentId], number: u16) -> Tally {
+        let key = |n| Some((Key::new(0, crate::sggp::tally::Side::Both, 3), n));
+        let leaves: Vec<Tally> = ids[1..].iter().map(|&id| Tally::of(id, key(1), std::iter::empty())).collect();
+        Tally::of(ids[0], key(number), leaves.iter().map(|t| (t, true)))
+    }
+
+    /// Sensor 7 (father 6, son 8) sees 16 choose 8 as its father in the round in which 8's
+    /// digest still shows 8's old count: it waits for the count of 8 that holds 16, instead of
+    /// passing on a count that the recount of 8 would only follow a round behind (all the way
+    /// to the seed, which would win without 16's subtree).
+    #[test]
+    fn a_count_waits_for_the_sensors_that_just_named_a_son_their_father() {
+        let thresholds = Thresholds { keep: 60, to_end: 61 };
+        let mut e = Election::new(None, false);
+        let father = peer(6, 5, 1, 0, true);
+        let step = |e: &mut Election, peers: &[Peer]| {
+            let refs: Vec<&Peer> = peers.iter().collect();
+            e.step(7, SESSION, 0, &refs, true, thresholds)
+        };
+        assert_eq!(step(&mut e, &[father, peer(8, 7, 3, 1, true)]), ElectionStep::Wait, "8's count not held yet");
+        e.hear_count(8, 5, 104, 1, &count_of(&[8], 1));
+        let named = [father, peer(8, 7, 3, 1, true), peer(16, 8, 4, 0, false)];
+        assert_eq!(step(&mut e, &named), ElectionStep::Wait, "16 names 8, and 8's count lacks it");
+        e.hear_count(8, 5, 104, 2, &count_of(&[8, 16], 2));
+        let recounted = [father, peer(8, 7, 3, 2, true), peer(16, 8, 4, 1, false)];
+        match step(&mut e, &recounted) {
+            ElectionStep::Count(6, tally) => assert!(tally.contains(16) && tally.contains(8) && tally.contains(7)),
+            other => panic!("expected a count to 6, got {other:?}"),
+        }
     }
 }

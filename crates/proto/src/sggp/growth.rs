@@ -2,8 +2,23 @@
 //! asked (the paper's counting number CN: the seed knows every counted sensor, so it names
 //! them; the running count is exact), and which sons a father passes the growth on to.
 
+use crate::sggp::plan::SessionPlan;
 use crate::sggp::tally::Tally;
 use crate::AgentId;
+
+/// How many donor sensors a seed that won with `tally` gives in a session of `plan`. The
+/// first win of a session gives the whole share (`base − keep`; all but the seed's count if it
+/// counted fewer), whatever the count missed: late counts, or a part cut off by crashes, stay
+/// in the donor. After an earlier win ([`Tally::earlier_win`]) sensors may have moved already,
+/// so it gives only what it counted above the keep: the donor holds at most `base` less those
+/// moved, so the receiver never exceeds its share however many moved before.
+pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
+    if tally.earlier_win {
+        tally.total().saturating_sub(plan.keep)
+    } else {
+        (plan.base - plan.keep).min(tally.total().saturating_sub(1))
+    }
+}
 
 /// The `k` donor sensors of `tally` of the smallest growth keys, ties to the smaller id (any
 /// choice within one key keeps both groups connected), sorted by id. `None` if `k` is 0 or
@@ -37,7 +52,7 @@ mod tests {
     fn tally(members: &[(AgentId, i16)]) -> Tally {
         let mut members: Vec<Member> = members.iter().map(|&(id, p)| Member { id, key: key(p), measured: 1 }).collect();
         members.sort_by_key(|m| m.id);
-        Tally { members, relays: Vec::new(), held: Vec::new() }
+        Tally { members, relays: Vec::new(), held: Vec::new(), earlier_win: false }
     }
 
     #[test]
@@ -48,6 +63,26 @@ mod tests {
         assert_eq!(admitted(&t, 2), Some(vec![1, 3]));
         assert_eq!(admitted(&t, 7), None);
         assert_eq!(admitted(&t, 0), None);
+    }
+
+    #[test]
+    fn a_first_win_gives_the_whole_share_and_a_later_one_only_what_it_counted_above_the_keep() {
+        let plan = SessionPlan { base: 120, keep: 60, next: None, remainder: None };
+        let counted = |k: usize, earlier_win: bool| {
+            let mut t = tally(&(0..k as AgentId).map(|id| (id, 0)).collect::<Vec<_>>());
+            t.earlier_win = earlier_win;
+            t
+        };
+        // 93 counted (the rest late, or cut off by crashes): the whole share still.
+        assert_eq!(gift(&plan, &counted(93, false)), 60);
+        assert_eq!(gift(&plan, &counted(120, false)), 60);
+        // A merge part whose donor keeps little: never the whole count.
+        let part = SessionPlan { base: 30, keep: 0, next: None, remainder: None };
+        assert_eq!(gift(&part, &counted(20, false)), 19);
+        // After an earlier win: what it counted above the keep, so that the receiver never
+        // exceeds its share (30 moved before, 80 left and counted: 20 more, 50 in all).
+        assert_eq!(gift(&plan, &counted(80, true)), 20);
+        assert_eq!(gift(&plan, &counted(55, true)), 0);
     }
 
     #[test]

@@ -4,12 +4,12 @@
 
 use crate::envelope::{Body, Destination, Envelope};
 use crate::sggp::border::{candidacy, is_border};
-use crate::sggp::election::{Election, ElectionStep, Thresholds};
-use crate::sggp::growth::{admitted, sons_to_grow};
+use crate::sggp::election::{hops_of, Election, ElectionStep, Thresholds, UNKNOWN_GENERATION};
+use crate::sggp::growth::{admitted, gift, sons_to_grow};
 use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
 use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
 use crate::sggp::session::{heard_bit, Digest, Phase, SessionId};
-use crate::sggp::tally::Tally;
+use crate::sggp::tally::{Key, Tally};
 use crate::sggp::{Peer, SggpConfig, SggpStatus};
 use crate::{AgentId, SensedTarget, TargetId};
 use flock_core::Vec2;
@@ -45,6 +45,10 @@ pub struct Sggp {
     /// The newest session this sensor saw done, and until when it keeps saying so.
     finished: Option<(SessionId, u16)>,
     linger_until: u64,
+    /// The admission of the finished session's won attempt, if this sensor grew in it, and the
+    /// round it last told it (0: not yet): while it lingers it tells admitted neighbours still
+    /// in the donor, which join even after their session ended.
+    admission: Option<(Grow, u64)>,
     /// The session and attempt this sensor won as seed in the current round, if any.
     won: Option<(SessionId, u16)>,
 }
@@ -61,8 +65,8 @@ struct Session {
     election: Election,
     growth: Option<Growth>,
     seed: bool,
-    /// The seed's count of donor sensors when it won.
-    won_total: usize,
+    /// How many donor sensors the seed gave when it won.
+    given: usize,
     /// Whether this sensor learnt that an attempt of this session was won.
     won_before: bool,
 }
@@ -105,6 +109,7 @@ impl Sggp {
             session: None,
             finished: None,
             linger_until: 0,
+            admission: None,
             won: None,
         }
     }
@@ -198,7 +203,10 @@ impl Sggp {
         if self.linger_until > 0 && input.round >= self.linger_until {
             self.linger_until = 0;
         }
-        let Some(mut session) = self.session.take() else { return };
+        let Some(mut session) = self.session.take() else {
+            self.admit_late(input, messages, outbox);
+            return;
+        };
         for (from, message) in messages {
             self.hear(&mut session, input.round, from, message);
         }
@@ -244,10 +252,10 @@ impl Sggp {
             joined: false,
             attempt: 0,
             phase: Phase::Electing,
-            election: Election::new(None),
+            election: Election::new(None, false),
             growth: None,
             seed: false,
-            won_total: 0,
+            given: 0,
             won_before: false,
         };
         self.begin_attempt(&mut session, 0, input);
@@ -263,7 +271,7 @@ impl Sggp {
         let candidate = (donor && is_border(input.peers, self.group))
             .then(|| candidacy(self.me, input.q, input.targets, session.id.receiver))
             .flatten();
-        session.election = Election::new(candidate);
+        session.election = Election::new(candidate, session.won_before);
     }
 
     /// Joins a newer session a neighbour is in (also after a restart), or keeps saying that a
@@ -357,6 +365,16 @@ impl Sggp {
         }
         let newest_attempt = input.peers.iter().filter_map(|p| p.digest).filter(of_session).map(|d| d.attempt).max();
         let deadline = session.started + (session.attempt as u64 + 1) * self.config.attempt_rounds;
+        // A neighbour growing in `attempt`: the seed of that attempt has won.
+        let won_in = |attempt: u16, peers: &[&Peer]| {
+            peers
+                .iter()
+                .filter_map(|p| p.digest)
+                .any(|d| of_session(&d) && d.attempt == attempt && d.phase == Phase::Growing)
+        };
+        let heard: Vec<&Peer> = input.peers.iter().collect();
+        // Won, whatever the deadline says.
+        let won_heard = won_in(session.attempt, &heard);
         if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
             self.begin_attempt(session, a, input);
         } else if let Some(growth) = &session.growth {
@@ -367,7 +385,7 @@ impl Sggp {
                 session.phase = Phase::Done;
                 return;
             }
-        } else if round >= deadline {
+        } else if round >= deadline && !won_heard {
             self.begin_attempt(session, session.attempt + 1, input);
         }
         let domain: Vec<&Peer> = input
@@ -378,8 +396,7 @@ impl Sggp {
         // A neighbour in the growth of this attempt: the seed has won. Learning it from the
         // digests (free, one hop a round), the whole donor knows the attempt is won and does
         // not start another; the admission itself comes in a `Grow`.
-        let won = |d: &Digest| of_session(d) && d.attempt == session.attempt && d.phase == Phase::Growing;
-        if session.phase == Phase::Electing && domain.iter().filter_map(|p| p.digest).any(|d| won(&d)) {
+        if session.phase == Phase::Electing && won_in(session.attempt, &domain) {
             let seed = session.election.best.map_or(self.me, |b| b.id);
             let told =
                 Grow { session: id, attempt: session.attempt, round, seed, admitted: Vec::new(), sons: Vec::new() };
@@ -387,10 +404,33 @@ impl Sggp {
             session.won_before = true;
             session.growth = Some(Growth::new(None, told, round));
         }
+        // A sensor that joined the receiver in this session (a relay: its digest is of the
+        // session), or one growing in an earlier attempt: an earlier attempt was won, and
+        // sensors moved. The count must say so (the next seed then gives only what it counts
+        // above the keep), so a counted sensor counts again.
+        let earlier_win = input.peers.iter().any(|p| {
+            p.digest.is_some_and(|d| {
+                d.session == id
+                    && (p.group == id.receiver || (d.attempt < session.attempt && d.phase == Phase::Growing))
+            })
+        });
+        if session.phase == Phase::Electing && earlier_win && !session.election.earlier_win {
+            session.won_before = true;
+            session.election.earlier_win = true;
+            session.election.recount = true;
+        }
+        // The best candidate is gone while electing: a neighbour of it no longer hears it
+        // (crashed, or out of radio range), or it is this sensor, restarted since (the
+        // candidacy the others hold is its former one). Its wave would never end, only loop
+        // (hops counted to infinity through the cycles of the graph) until the attempt timed
+        // out: another attempt begins now, without it.
+        if session.phase == Phase::Electing && self.best_is_gone(session, input) {
+            let next = session.attempt + 1;
+            self.begin_attempt(session, next, input);
+        }
         let member = self.group == id.donor;
         if session.phase == Phase::Electing && (member || session.joined) {
-            let to_end = if session.won_before { 0 } else { session.plan.base / 2 + 1 };
-            let thresholds = Thresholds { keep: session.plan.keep, to_end };
+            let thresholds = Thresholds { keep: session.plan.keep, to_end: session.plan.base / 2 + 1 };
             match session.election.step(self.me, id, session.attempt, &domain, member, thresholds) {
                 ElectionStep::Wait => {}
                 ElectionStep::Nothing => {
@@ -425,9 +465,21 @@ impl Sggp {
         }
     }
 
+    /// Whether the best candidate this sensor holds is gone: a neighbour of it (one hop from
+    /// it) no longer hears it, or it is this sensor's former self (it restarted since).
+    fn best_is_gone(&self, session: &Session, input: &SggpInput<'_>) -> bool {
+        let election = &session.election;
+        let Some(best) = election.best else { return false };
+        if best.id == self.me {
+            return election.candidate != Some(best);
+        }
+        election.generation == 1 && !input.peers.iter().any(|p| p.id == best.id)
+    }
+
     /// A count that arrives after the growth began (a sensor lost its father to a crash and
-    /// counted again through this one) goes on up to the seed, which then knows that its
-    /// donor still holds more than it keeps ([`Sggp::grow`] begins another attempt).
+    /// counted again through this one, or the count was still on its way when this sensor
+    /// learnt of the win) goes on up to the seed, which then knows of donor sensors it did not
+    /// count ([`Sggp::grow`] begins another attempt if it would have given more with them).
     fn recount_late(&self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], outbox: &mut Vec<Envelope>) {
         let election = &mut session.election;
         if !election.recount {
@@ -435,17 +487,38 @@ impl Sggp {
         }
         election.recount = false;
         let me = self.me;
+        // Its sons: the senders of its counts whose digests name it, or name no father because
+        // they learnt of the win without being named in a `Grow` (their count father is then
+        // this sensor, as their count says).
+        let names_me = |d: Digest| d.parent == Some(me) || (d.parent.is_none() && d.phase == Phase::Growing);
         let children: Vec<AgentId> = election
             .counts
             .keys()
             .copied()
-            .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(|d| d.parent == Some(me))))
+            .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(names_me)))
             .collect();
-        // Its own key is the one of its last count, measured for that count's number.
-        let own = election.key.map(|k| (k, election.number));
+        // Its own key is the one of its last count, measured for that count's number; a donor
+        // sensor that had not counted again yet when it learnt of the win measures it now.
+        // A relay joined in an earlier attempt: it is not on this attempt's list.
+        let relay =
+            session.joined && session.growth.as_ref().is_none_or(|g| g.message.admitted.binary_search(&me).is_err());
+        let known = election.generation != UNKNOWN_GENERATION && election.far_generation != UNKNOWN_GENERATION;
+        if election.key.is_none() && !relay && known {
+            let near: Vec<(AgentId, Digest)> = domain
+                .iter()
+                .filter(|p| p.near)
+                .filter_map(|p| {
+                    p.digest.filter(|d| d.session == session.id && d.attempt == session.attempt).map(|d| (p.id, d))
+                })
+                .collect();
+            election.key = Some(Key::measure(election.generation, election.far_generation, hops_of(&near)));
+        }
+        let own = election.key.map(|k| (k, election.number.max(1)));
         election.tally = election.tally_of(me, own, &|id| input.peers.iter().any(|p| p.id == *id));
         election.children = children;
         election.number += 1;
+        election.locked = true;
+        election.count_sent = Some(input.round);
         if let (Some(father), false) = (election.parent, session.seed) {
             let count = self.count(session, input.round, session.election.tally.clone());
             send(outbox, self.me, Destination::To(father), count);
@@ -484,9 +557,9 @@ impl Sggp {
         domain: &[&Peer],
         outbox: &mut Vec<Envelope>,
     ) {
-        let give = tally.total().saturating_sub(session.plan.keep);
+        let give = gift(&session.plan, tally);
         session.seed = true;
-        session.won_total = tally.total();
+        session.given = give;
         self.won = Some((session.id, session.attempt));
         let Some(admitted) = admitted(tally, give) else {
             session.phase = Phase::Done;
@@ -575,8 +648,8 @@ impl Sggp {
         }
         let Some(father) = growth.father else {
             // The seed: done, unless late counts show donor sensors it did not know of when it
-            // won; then another attempt gives them.
-            if session.election.tally.total() > session.won_total {
+            // won, and it would have given more with them; then another attempt gives them.
+            if gift(&session.plan, &session.election.tally) > session.given {
                 let next = session.attempt + 1;
                 self.begin_attempt(session, next, input);
             } else {
@@ -605,10 +678,44 @@ impl Sggp {
         }
     }
 
+    /// After its session ended: a donor sensor still in the donor joins if a `Grow` of the
+    /// session's won attempt admits it (its father crashed during the growth, and the seed's
+    /// `Done` outran the admission to its subtree); a sensor that grew in it tells admitted
+    /// neighbours still in the donor, every `retry_rounds` while it lingers.
+    fn admit_late<'m>(
+        &mut self,
+        input: &SggpInput<'_>,
+        messages: impl Iterator<Item = (AgentId, &'m ProtocolMessage)>,
+        outbox: &mut Vec<Envelope>,
+    ) {
+        let Some((session, attempt)) = self.finished else { return };
+        for (_, message) in messages {
+            let ProtocolMessage::Grow(grow) = message else { continue };
+            let ours = grow.session == session && grow.attempt == attempt;
+            if ours && self.group == session.donor && grow.admitted.binary_search(&self.me).is_ok() {
+                self.group = session.receiver;
+                self.admission = Some((grow.clone(), 0));
+            }
+        }
+        if self.linger_until == 0 {
+            self.admission = None;
+            return;
+        }
+        let Some((grow, told)) = self.admission.as_mut() else { return };
+        let waiting =
+            input.peers.iter().any(|p| p.group == session.donor && grow.admitted.binary_search(&p.id).is_ok());
+        if waiting && (*told == 0 || input.round.saturating_sub(*told) >= self.config.retry_rounds) {
+            *told = input.round;
+            let message = Grow { round: input.round, sons: Vec::new(), ..grow.clone() };
+            send(outbox, self.me, Destination::Broadcast, ProtocolMessage::Grow(message));
+        }
+    }
+
     /// The session is done: merges go on with their next part or the remainder's switch.
     fn finish(&mut self, session: Session, input: &SggpInput<'_>) {
         self.finished = Some((session.id, session.attempt));
         self.linger_until = input.round + self.config.linger_rounds;
+        self.admission = session.growth.filter(|g| !g.message.admitted.is_empty()).map(|g| (g.message, 0));
         if self.group != session.id.donor {
             return;
         }

@@ -61,7 +61,7 @@ pub struct SggpConfig {
 impl SggpConfig {
     /// The project's defaults (docs/scenario.md) for a network of `n` sensors.
     pub fn for_network(n: usize) -> Self {
-        Self { network_size: n, attempt_rounds: 300, retry_rounds: 4, linger_rounds: 50, presence_rounds: 12 }
+        Self { network_size: n, attempt_rounds: 600, retry_rounds: 4, linger_rounds: 50, presence_rounds: 12 }
     }
 }
 

@@ -65,6 +65,17 @@ impl Key {
     }
 }
 
+impl Key {
+    /// The key of a sensor `seed_hops` from the seed and `anchor_hops` from the anchor whose
+    /// neighbours lie at `neighbours` (their hops from the seed and from the anchor): its
+    /// level, its side among their levels, its hops from the seed.
+    pub fn measure(seed_hops: u16, anchor_hops: u16, neighbours: impl Iterator<Item = (u16, u16)> + Clone) -> Self {
+        let level = potential(seed_hops, anchor_hops);
+        let levels = || neighbours.clone().map(|(s, a)| potential(s, a));
+        Key::new(level, Side::of(levels().any(|l| l < level), levels().any(|l| l > level)), seed_hops)
+    }
+}
+
 impl From<Key> for (i16, u8, u16) {
     fn from(key: Key) -> Self {
         (key.potential, key.side as u8, key.remoteness)
@@ -120,6 +131,10 @@ pub struct Tally {
     /// perhaps too late for the seed), but not for the majority a seed needs: a part cut
     /// off by a partition must not win with the sensors on the other side.
     pub held: Vec<AgentId>,
+    /// Whether a sensor of the subtree knew, when it counted, that an earlier attempt of the
+    /// session was won (then sensors may have moved already, and the seed gives only what it
+    /// counted above the donor's keep).
+    pub earlier_win: bool,
 }
 
 impl Tally {
@@ -143,6 +158,7 @@ impl Tally {
         // sensor's own entry is the one it measured itself.
         let mut counts: Vec<(&Tally, bool)> = counts.collect();
         counts.sort_by_key(|&(_, present)| !present);
+        let earlier_win = counts.iter().any(|(count, _)| count.earlier_win);
         for (count, present) in counts {
             for member in &count.members {
                 let held = members.entry(member.id).or_insert(*member);
@@ -160,7 +176,7 @@ impl Tally {
         let held = members.keys().chain(relays.iter()).copied().filter(|id| !vouched.contains(id)).collect();
         let mut held: Vec<AgentId> = held;
         held.sort_unstable();
-        Tally { members: members.into_values().collect(), relays: relays.into_iter().collect(), held }
+        Tally { members: members.into_values().collect(), relays: relays.into_iter().collect(), held, earlier_win }
     }
 
     /// Donor sensors not held: those a seed may count on being there.
@@ -171,6 +187,11 @@ impl Tally {
     /// Donor sensors in all (held ones too): what the sizes count.
     pub fn total(&self) -> usize {
         self.members.len()
+    }
+
+    /// Whether `id` is counted in it (a donor sensor or a relay).
+    pub fn contains(&self, id: AgentId) -> bool {
+        self.members.binary_search_by_key(&id, |m| m.id).is_ok() || self.relays.binary_search(&id).is_ok()
     }
 
     /// Whether one of its donor sensors is among `admitted` (sorted).
@@ -217,6 +238,17 @@ mod tests {
         // Held stays held one level up, even through a present sender.
         let grandfather = Tally::of(0, Some(key), [(&father, true)].into_iter());
         assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![4, 8]));
+    }
+
+    #[test]
+    fn one_sensor_that_knew_of_an_earlier_win_marks_the_whole_count() {
+        let key = (Key::new(0, Side::Both, 3), 1);
+        let mut knew = Tally::of(4, Some(key), std::iter::empty());
+        knew.earlier_win = true;
+        let unaware = Tally::of(5, Some(key), std::iter::empty());
+        let father = Tally::of(1, Some(key), [(&unaware, true), (&knew, false)].into_iter());
+        assert!(father.earlier_win, "a held count marks it too");
+        assert!(!Tally::of(1, Some(key), [(&unaware, true)].into_iter()).earlier_win);
     }
 
     #[test]
