@@ -52,10 +52,11 @@ pub struct Election {
     pub key: Option<Key>,
     /// Round in which it last sent its count.
     pub count_sent: Option<u64>,
-    /// A count arrived after this sensor counted: it must count again.
+    /// A count it holds changed (or it learnt of an earlier win) since it last counted: its
+    /// next count must hold it, so a counted sensor counts again.
     pub recount: bool,
-    /// Whether it knew, when the attempt began, that an earlier attempt was won (its counts say
-    /// so: [`Tally::earlier_win`]).
+    /// Whether it knows that an earlier attempt of the session was won, from the start of the
+    /// attempt or learnt since (its counts say so: [`Tally::earlier_win`]).
     pub earlier_win: bool,
 }
 

@@ -76,9 +76,9 @@ mod tests {
         // 93 counted (the rest late, or cut off by crashes): the whole share still.
         assert_eq!(gift(&plan, &counted(93, false)), 60);
         assert_eq!(gift(&plan, &counted(120, false)), 60);
-        // A merge part whose donor keeps little: never the whole count.
-        let part = SessionPlan { base: 30, keep: 0, next: None, remainder: None };
-        assert_eq!(gift(&part, &counted(20, false)), 19);
+        // A donor of 3 that keeps 1 and counted only 2: one goes, never the whole count.
+        let small = SessionPlan { base: 3, keep: 1, next: None, remainder: None };
+        assert_eq!(gift(&small, &counted(2, false)), 1);
         // After an earlier win: what it counted above the keep, so that the receiver never
         // exceeds its share (30 moved before, 80 left and counted: 20 more, 50 in all).
         assert_eq!(gift(&plan, &counted(80, true)), 20);

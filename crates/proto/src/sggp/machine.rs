@@ -365,16 +365,8 @@ impl Sggp {
         }
         let newest_attempt = input.peers.iter().filter_map(|p| p.digest).filter(of_session).map(|d| d.attempt).max();
         let deadline = session.started + (session.attempt as u64 + 1) * self.config.attempt_rounds;
-        // A neighbour growing in `attempt`: the seed of that attempt has won.
-        let won_in = |attempt: u16, peers: &[&Peer]| {
-            peers
-                .iter()
-                .filter_map(|p| p.digest)
-                .any(|d| of_session(&d) && d.attempt == attempt && d.phase == Phase::Growing)
-        };
-        let heard: Vec<&Peer> = input.peers.iter().collect();
         // Won, whatever the deadline says.
-        let won_heard = won_in(session.attempt, &heard);
+        let won_heard = growing_in(id, session.attempt, input.peers.iter());
         if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
             self.begin_attempt(session, a, input);
         } else if let Some(growth) = &session.growth {
@@ -396,7 +388,7 @@ impl Sggp {
         // A neighbour in the growth of this attempt: the seed has won. Learning it from the
         // digests (free, one hop a round), the whole donor knows the attempt is won and does
         // not start another; the admission itself comes in a `Grow`.
-        if session.phase == Phase::Electing && won_in(session.attempt, &domain) {
+        if session.phase == Phase::Electing && growing_in(id, session.attempt, domain.iter().copied()) {
             let seed = session.election.best.map_or(self.me, |b| b.id);
             let told =
                 Grow { session: id, attempt: session.attempt, round, seed, admitted: Vec::new(), sons: Vec::new() };
@@ -725,6 +717,11 @@ impl Sggp {
             self.group = remainder;
         }
     }
+}
+
+/// Whether one of `peers` is growing in `attempt` of `session`: the seed of that attempt won.
+fn growing_in<'p>(session: SessionId, attempt: u16, mut peers: impl Iterator<Item = &'p Peer>) -> bool {
+    peers.any(|p| p.digest.is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
 }
 
 fn send(outbox: &mut Vec<Envelope>, from: AgentId, to: Destination, message: ProtocolMessage) {
