@@ -84,6 +84,16 @@ pub enum ElectionStep {
     Nothing,
 }
 
+/// The digests of `session`'s `attempt` among the near ones of `peers` (a sensor's
+/// neighbours in the paper's sense), by sender.
+pub fn near_digests(peers: &[&Peer], session: SessionId, attempt: u16) -> Vec<(AgentId, Digest)> {
+    peers
+        .iter()
+        .filter(|p| p.near)
+        .filter_map(|p| p.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (p.id, d)))
+        .collect()
+}
+
 /// The hops from the seed and from the anchor of each of `near` (for [`Key::measure`]).
 pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> + Clone + '_ {
     near.iter().map(|(_, d)| (d.generation, d.far_generation))
@@ -149,8 +159,7 @@ impl Election {
         let Thresholds { keep, to_end } = thresholds;
         let digest_of = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
         let digests: Vec<(AgentId, Digest)> = peers.iter().filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
-        let near: Vec<(AgentId, Digest)> =
-            peers.iter().filter(|p| p.near).filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
+        let near = near_digests(peers, session, attempt);
         let best = digests.iter().fold(self.best, |a, (_, d)| Candidate::best(a, d.best));
         let far = digests.iter().fold(self.far, |a, (_, d)| farthest(a, d.far));
         // The two waves are independent: a new best restarts the tree, a new anchor the hops

@@ -4,7 +4,7 @@
 
 use crate::envelope::{Body, Destination, Envelope};
 use crate::sggp::border::{candidacy, is_border};
-use crate::sggp::election::{hops_of, Election, ElectionStep, Thresholds, UNKNOWN_GENERATION};
+use crate::sggp::election::{hops_of, near_digests, Election, ElectionStep, Thresholds, UNKNOWN_GENERATION};
 use crate::sggp::growth::{admitted, gift, sons_to_grow};
 use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
 use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
@@ -400,13 +400,16 @@ impl Sggp {
         // session), or one growing in an earlier attempt: an earlier attempt was won, and
         // sensors moved. The count must say so (the next seed then gives only what it counts
         // above the keep), so a counted sensor counts again.
-        let earlier_win = input.peers.iter().any(|p| {
-            p.digest.is_some_and(|d| {
-                d.session == id
-                    && (p.group == id.receiver || (d.attempt < session.attempt && d.phase == Phase::Growing))
+        // Looked for only while electing without knowing it yet.
+        let learns_earlier_win = || {
+            input.peers.iter().any(|p| {
+                p.digest.is_some_and(|d| {
+                    d.session == id
+                        && (p.group == id.receiver || (d.attempt < session.attempt && d.phase == Phase::Growing))
+                })
             })
-        });
-        if session.phase == Phase::Electing && earlier_win && !session.election.earlier_win {
+        };
+        if session.phase == Phase::Electing && !session.election.earlier_win && learns_earlier_win() {
             session.won_before = true;
             session.election.earlier_win = true;
             session.election.recount = true;
@@ -496,13 +499,7 @@ impl Sggp {
             session.joined && session.growth.as_ref().is_none_or(|g| g.message.admitted.binary_search(&me).is_err());
         let known = election.generation != UNKNOWN_GENERATION && election.far_generation != UNKNOWN_GENERATION;
         if election.key.is_none() && !relay && known {
-            let near: Vec<(AgentId, Digest)> = domain
-                .iter()
-                .filter(|p| p.near)
-                .filter_map(|p| {
-                    p.digest.filter(|d| d.session == session.id && d.attempt == session.attempt).map(|d| (p.id, d))
-                })
-                .collect();
+            let near = near_digests(domain, session.id, session.attempt);
             election.key = Some(Key::measure(election.generation, election.far_generation, hops_of(&near)));
         }
         let own = election.key.map(|k| (k, election.number.max(1)));
@@ -584,9 +581,7 @@ impl Sggp {
         let mut sons = if passes_on { sons_to_grow(&growth.message.admitted, sons) } else { Vec::new() };
         sons.truncate(MAX_SONS);
         let waiting_admitted = domain.iter().any(|p| {
-            p.group == id.donor
-                && growth.message.admitted.binary_search(&p.id).is_ok()
-                && p.digest.is_some_and(|d| d.session == id && d.attempt <= attempt)
+            admitted_in_donor(p, &growth.message) && p.digest.is_some_and(|d| d.session == id && d.attempt <= attempt)
         });
         let since_sent = round.saturating_sub(growth.sent);
         let mut broadcast = false;
@@ -694,8 +689,7 @@ impl Sggp {
             return;
         }
         let Some((grow, told)) = self.admission.as_mut() else { return };
-        let waiting =
-            input.peers.iter().any(|p| p.group == session.donor && grow.admitted.binary_search(&p.id).is_ok());
+        let waiting = input.peers.iter().any(|p| admitted_in_donor(p, grow));
         if waiting && (*told == 0 || input.round.saturating_sub(*told) >= self.config.retry_rounds) {
             *told = input.round;
             let message = Grow { round: input.round, sons: Vec::new(), ..grow.clone() };
@@ -717,6 +711,11 @@ impl Sggp {
             self.group = remainder;
         }
     }
+}
+
+/// Whether `peer` is on `grow`'s admission list and still in the donor (not told yet).
+fn admitted_in_donor(peer: &Peer, grow: &Grow) -> bool {
+    peer.group == grow.session.donor && grow.admitted.binary_search(&peer.id).is_ok()
 }
 
 /// Whether one of `peers` is growing in `attempt` of `session`: the seed of that attempt won.
