@@ -288,8 +288,8 @@ proptest! {
         prop_assert_eq!(out.groups.iter().zip(&out.alive).filter(|(g, a)| **a && **g > 1).count(), 0);
         // How close to the exact size the split comes under crashes, and whether both groups
         // stay connected, is measured by `flock study faults` (docs/results.md), not asserted
-        // here: over 2 000 such random cases (measured once, final version) one new group
-        // ended more than its crashed sensors short (an admitted sensor reachable only
+        // here: over 2 000 such random cases (measured once, before the last rules on earlier
+        // wins and deadlines) one new group ended more than its crashed sensors short (an admitted sensor reachable only
         // through a crashed one and donor sensors that never heard the admission), one donor
         // and four new groups in two parts (crashes cut some of them themselves: the
         // admission reaches a pocket through donor sensors).
