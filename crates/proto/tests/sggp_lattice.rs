@@ -128,6 +128,8 @@ struct Outcome {
     groups: Vec<u32>,
     alive: Vec<bool>,
     seeds: BTreeSet<(u16, AgentId)>,
+    /// The round a seed first won.
+    won: Option<u64>,
     last_join: u64,
     done: bool,
     messages: usize,
@@ -138,9 +140,21 @@ const EPOCH: u64 = 1;
 /// Runs sensors on `net` (all in group 0, tracking target 0) until the split towards target 1
 /// at `target` is done everywhere or `max_rounds` pass; `crash` kills sensors at rounds.
 fn run(net: &Network, target: Vec2, links: Links, crash: &[(AgentId, u64)], seed: u64, max_rounds: u64) -> Outcome {
+    run_with(SggpConfig::for_network(net.q.len()), net, target, links, crash, seed, max_rounds)
+}
+
+/// [`run`] with the protocol tuned by `config`.
+fn run_with(
+    config: SggpConfig,
+    net: &Network,
+    target: Vec2,
+    links: Links,
+    crash: &[(AgentId, u64)],
+    seed: u64,
+    max_rounds: u64,
+) -> Outcome {
     let n = net.q.len();
     let mut rng = Lcg(seed ^ 0x5eed);
-    let config = SggpConfig::for_network(n);
     let mut sensors: Vec<Sggp> = (0..n).map(|i| Sggp::new(i as AgentId, 0, config)).collect();
     let mut alive = vec![true; n];
     let mut digests = vec![None; n];
@@ -148,6 +162,7 @@ fn run(net: &Network, target: Vec2, links: Links, crash: &[(AgentId, u64)], seed
     // In flight: (arrival round, receiver, sender, envelope).
     let mut flight: Vec<(u64, usize, AgentId, Envelope)> = Vec::new();
     let mut seeds = BTreeSet::new();
+    let mut won = None;
 
     let (mut last_join, mut messages) = (0, 0);
     let targets_before = [SensedTarget { id: 0, q: Vec2::new(0.0, 500.0), p: Vec2::zeros() }];
@@ -183,6 +198,7 @@ fn run(net: &Network, target: Vec2, links: Links, crash: &[(AgentId, u64)], seed
             let status = sensors[i].status();
             if status.seed {
                 seeds.insert((status.attempt, i as AgentId));
+                won = won.or(Some(round));
             }
             next_digests[i] = sensors[i].digest();
             messages += outbox.len();
@@ -225,10 +241,10 @@ fn run(net: &Network, target: Vec2, links: Links, crash: &[(AgentId, u64)], seed
         let settled = round > EPOCH + 2
             && bulk.iter().all(|&i| sensors[i].status().session.is_none() && sensors[i].digest().is_none());
         if settled {
-            return Outcome { groups, alive, seeds, last_join, done: true, messages };
+            return Outcome { groups, alive, seeds, won, last_join, done: true, messages };
         }
     }
-    Outcome { groups, alive, seeds, last_join, done: false, messages }
+    Outcome { groups, alive, seeds, won, last_join, done: false, messages }
 }
 
 fn new_group_share(n: usize) -> usize {
@@ -312,6 +328,19 @@ fn a_dead_end_of_the_cut_level_goes_with_the_new_group() {
     assert!(net.connected(&new), "new group apart: {:?}", net.components(&new));
 }
 
+/// The split of a network of `n` finished, the new group has its share (a crashed sensor
+/// stays in the donor), and the last sensor joined within one attempt's rounds of the event.
+fn assert_share_moved_within_an_attempt(n: usize, out: &Outcome) {
+    let attempt_rounds = SggpConfig::for_network(n).attempt_rounds;
+    assert!(out.done, "n = {n}: the split did not finish");
+    assert!(
+        out.last_join - EPOCH < attempt_rounds,
+        "n = {n}: the last sensor joined {} rounds after the event (an attempt lasts {attempt_rounds})",
+        out.last_join - EPOCH
+    );
+    assert_eq!(members(&out.groups, &out.alive, 1).len(), new_group_share(n), "n = {n}: sizes");
+}
+
 /// The best candidate crashing during the election: the sensors next to it stop hearing it
 /// and begin another attempt at once, rather than waiting out the attempt while its wave loops
 /// through the network (hops counted to infinity).
@@ -323,14 +352,49 @@ fn a_crashed_best_candidate_is_replaced_without_waiting_out_the_attempt() {
         let calm = run(&net, target, PERFECT, &[], seed, 4000);
         let &(_, first_seed) = calm.seeds.first().expect("a seed without faults");
         let out = run(&net, target, PERFECT, &[(first_seed, EPOCH + 4)], seed, 4000);
-        let attempt_rounds = SggpConfig::for_network(n).attempt_rounds;
-        assert!(out.done, "n = {n}: the split did not finish");
         assert!(out.seeds.iter().all(|&(_, s)| s != first_seed), "n = {n}: the crashed sensor acted as seed");
-        assert!(
-            out.last_join - EPOCH < attempt_rounds,
-            "n = {n}: the last sensor joined {} rounds after the event (an attempt lasts {attempt_rounds})",
-            out.last_join - EPOCH
-        );
+        assert_share_moved_within_an_attempt(n, &out);
+    }
+}
+
+/// The anchor (the border sensor farthest from the new target) crashing during the election:
+/// the hops from it would count to infinity through the cycles of the graph, every hop a new
+/// growth key and a recount, and under loss and delay the attempt would not be won before its
+/// deadline; the sensors next to it stop hearing it and begin another attempt at once.
+#[test]
+fn a_crashed_anchor_is_replaced_without_waiting_out_the_attempt() {
+    for (n, seed, angle) in [(80usize, 11u64, 0.4f64), (150, 12, 2.5), (40, 13, 4.4)] {
+        let net = Network::grow(n, seed);
+        let target = target_at(&net, angle, 120.0);
+        let border = (0..n).filter(|&i| net.edges[i].len() < 6);
+        let anchor = border
+            .max_by(|&a, &b| (net.q[a] - target).norm().total_cmp(&(net.q[b] - target).norm()).then(b.cmp(&a)))
+            .expect("a network has border sensors") as AgentId;
+        // On perfect links a static network still agrees on the keys while the hops count up;
+        // with some loss and delay it never does (without the rule: 640–700 rounds, the
+        // deadline's next attempt).
+        let links = Links { loss: 0.1, duplicate: 0.0, max_delay: 2 };
+        let out = run(&net, target, links, &[(anchor, EPOCH + 8)], seed, 4000);
+        assert_share_moved_within_an_attempt(n, &out);
+    }
+}
+
+/// An attempt whose deadline falls a round after its seed won: only the best candidate, the
+/// one that would win, gives an attempt up at its deadline (the others half an attempt
+/// later), so the sensors that have not heard of the win yet never begin the next attempt and
+/// cut the growth short. One seed acts, and the share moves.
+#[test]
+fn a_deadline_just_after_the_win_does_not_cut_the_growth() {
+    for (n, seed, angle) in [(80usize, 11u64, 0.4f64), (150, 12, 2.5)] {
+        let net = Network::grow(n, seed);
+        let target = target_at(&net, angle, 120.0);
+        let calm = run(&net, target, PERFECT, &[], seed, 4000);
+        let won = calm.won.expect("a seed wins without faults");
+        let config = SggpConfig { attempt_rounds: won - EPOCH + 1, ..SggpConfig::for_network(n) };
+        let out = run_with(config, &net, target, PERFECT, &[], seed, 4000);
+        assert_eq!(out.won, Some(won), "n = {n}: the same election");
+        assert!(out.done, "n = {n}: the split did not finish");
+        assert_eq!(out.seeds, calm.seeds, "n = {n}: one seed, of the first attempt");
         assert_eq!(members(&out.groups, &out.alive, 1).len(), new_group_share(n), "n = {n}: sizes");
     }
 }

@@ -99,6 +99,15 @@ pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> +
     near.iter().map(|(_, d)| (d.generation, d.far_generation))
 }
 
+/// Whether a seed whose count `tally` holds no more than `keep` may end the session with
+/// nothing to give: it counted `to_end` live donor sensors (a majority of the donor's nominal
+/// size), or, once its count knows of an earlier win (sensors moved, so the donor may hold
+/// less than a majority), the keep itself in live donor sensors and relays. Never a pocket cut
+/// off from the rest, or a count that missed a subtree while the tree changed.
+fn may_end(tally: &Tally, keep: usize, to_end: usize) -> bool {
+    tally.live() >= to_end || (tally.earlier_win && tally.live() + tally.relays.len() >= keep)
+}
+
 /// Whether `a` is farther than `b` (the anchor's order: larger distance, then smaller id).
 fn farther(a: &Candidate, b: &Candidate) -> bool {
     a.distance > b.distance || (a.distance == b.distance && a.id < b.id)
@@ -295,8 +304,7 @@ impl Election {
         // but never make the majority; the candidate waits for them to count again.
         let nothing_to_give = tally.total() <= keep;
         if best.id == me
-            && ((!nothing_to_give && tally.live() <= keep)
-                || (nothing_to_give && tally.live() < to_end && !tally.earlier_win))
+            && ((!nothing_to_give && tally.live() <= keep) || (nothing_to_give && !may_end(&tally, keep, to_end)))
         {
             return ElectionStep::Wait;
         }
@@ -414,5 +422,22 @@ mod tests {
             ElectionStep::Count(6, tally) => assert!(tally.contains(16) && tally.contains(8) && tally.contains(7)),
             other => panic!("expected a count to 6, got {other:?}"),
         }
+    }
+
+    /// A seed with nothing to give ends the session only with a majority of the donor counted,
+    /// or, after an earlier win, the keep itself in live donor sensors and relays: never with
+    /// a count that missed a subtree (18 of the 111 left after a first growth moved 5).
+    #[test]
+    fn nothing_to_give_ends_the_session_only_with_enough_of_the_donor_counted() {
+        use crate::sggp::tally::{Member, Side};
+        let count = |live: AgentId, relays: AgentId, earlier_win: bool| {
+            let members = (0..live).map(|id| Member { id, key: Key::new(0, Side::Both, 1), measured: 1 }).collect();
+            Tally { members, relays: (500..500 + relays).collect(), held: Vec::new(), earlier_win }
+        };
+        assert!(may_end(&count(61, 0, false), 60, 61));
+        assert!(!may_end(&count(60, 0, false), 60, 61), "no majority of the donor");
+        assert!(!may_end(&count(18, 5, true), 60, 61), "a part of the donor after an earlier win");
+        assert!(may_end(&count(58, 2, true), 60, 61), "the keep, with the relays, after an earlier win");
+        assert!(!may_end(&count(58, 2, false), 60, 61), "relays count only after an earlier win");
     }
 }

@@ -8,7 +8,7 @@ use crate::sggp::election::{hops_of, near_digests, Election, ElectionStep, Thres
 use crate::sggp::growth::{admitted, gift, sons_to_grow};
 use crate::sggp::messages::{Count, Grow, Grown, ProtocolMessage, MAX_SONS};
 use crate::sggp::plan::{merge_start, plan, MergeStart, SessionPlan};
-use crate::sggp::session::{heard_bit, Digest, Phase, SessionId};
+use crate::sggp::session::{heard_bit, Candidate, Digest, Phase, SessionId};
 use crate::sggp::tally::{Key, Tally};
 use crate::sggp::{Peer, SggpConfig, SggpStatus};
 use crate::{AgentId, SensedTarget, TargetId};
@@ -364,7 +364,7 @@ impl Sggp {
             return;
         }
         let newest_attempt = input.peers.iter().filter_map(|p| p.digest).filter(of_session).map(|d| d.attempt).max();
-        let deadline = session.started + (session.attempt as u64 + 1) * self.config.attempt_rounds;
+        let deadline = self.deadline(session);
         // Won, whatever the deadline says.
         let won_heard = growing_in(id, session.attempt, input.peers.iter());
         if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
@@ -414,12 +414,12 @@ impl Sggp {
             session.election.earlier_win = true;
             session.election.recount = true;
         }
-        // The best candidate is gone while electing: a neighbour of it no longer hears it
-        // (crashed, or out of radio range), or it is this sensor, restarted since (the
+        // The best candidate or the anchor is gone while electing: a neighbour of it no longer
+        // hears it (crashed, or out of radio range), or it is this sensor, restarted since (the
         // candidacy the others hold is its former one). Its wave would never end, only loop
-        // (hops counted to infinity through the cycles of the graph) until the attempt timed
-        // out: another attempt begins now, without it.
-        if session.phase == Phase::Electing && self.best_is_gone(session, input) {
+        // (hops counted to infinity through the cycles of the graph, each a new key and a
+        // recount) until the attempt timed out: another attempt begins now, without it.
+        if session.phase == Phase::Electing && self.source_is_gone(session, input) {
             let next = session.attempt + 1;
             self.begin_attempt(session, next, input);
         }
@@ -460,15 +460,37 @@ impl Sggp {
         }
     }
 
-    /// Whether the best candidate this sensor holds is gone: a neighbour of it (one hop from
-    /// it) no longer hears it, or it is this sensor's former self (it restarted since).
-    fn best_is_gone(&self, session: &Session, input: &SggpInput<'_>) -> bool {
-        let election = &session.election;
-        let Some(best) = election.best else { return false };
-        if best.id == self.me {
-            return election.candidate != Some(best);
+    /// The round at which this sensor gives up its attempt for the next one. The best
+    /// candidate it holds decides: it is the one that would win, so an attempt never ends in
+    /// one part of the donor just after its seed won in another. The others give up later (by
+    /// half an attempt), when the best is out of their reach (a partition).
+    fn deadline(&self, session: &Session) -> u64 {
+        let rounds = self.config.attempt_rounds;
+        let end = session.started + (session.attempt as u64 + 1) * rounds;
+        let best = session.election.best.is_some_and(|b| b.id == self.me);
+        if best {
+            end
+        } else {
+            end + rounds / 2
         }
-        election.generation == 1 && !input.peers.iter().any(|p| p.id == best.id)
+    }
+
+    /// Whether the source of one of the election's waves that this sensor holds is gone (the
+    /// best candidate, whose wave builds the tree, or the anchor, whose wave gives the hops
+    /// from it): a neighbour of it (one hop from it) no longer hears it, or it is this
+    /// sensor's former self (it restarted since).
+    fn source_is_gone(&self, session: &Session, input: &SggpInput<'_>) -> bool {
+        let election = &session.election;
+        let gone = |source: Option<Candidate>, hops: u16| {
+            source.is_some_and(|c| {
+                if c.id == self.me {
+                    election.candidate != Some(c)
+                } else {
+                    hops == 1 && !input.peers.iter().any(|p| p.id == c.id)
+                }
+            })
+        };
+        gone(election.best, election.generation) || gone(election.far, election.far_generation)
     }
 
     /// A count that arrives after the growth began (a sensor lost its father to a crash and
