@@ -47,7 +47,8 @@ pub struct Peer {
 pub struct SggpConfig {
     /// The network's nominal size `n` (known to every sensor, as in the paper).
     pub network_size: usize,
-    /// An attempt that has not finished after this many rounds is given up for a new one.
+    /// An attempt its best candidate has not won after this many rounds is given up for a new
+    /// one (by the best; the other sensors half an attempt later).
     pub attempt_rounds: u64,
     /// An unacknowledged message is sent again after this many rounds.
     pub retry_rounds: u64,
