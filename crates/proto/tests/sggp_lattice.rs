@@ -4,6 +4,7 @@
 //! groups and act on one seed per attempt.
 
 use flock_core::Vec2;
+use flock_proto::sggp::border::INTERIOR_NEIGHBOURS;
 use flock_proto::sggp::quota::split_share;
 use flock_proto::sggp::{Peer, Sggp, SggpInput};
 use flock_proto::{AgentId, Body, Destination, Envelope, SensedTarget, SggpConfig};
@@ -366,13 +367,13 @@ fn a_crashed_anchor_is_replaced_without_waiting_out_the_attempt() {
     for (n, seed, angle) in [(80usize, 11u64, 0.4f64), (150, 12, 2.5), (40, 13, 4.4)] {
         let net = Network::grow(n, seed);
         let target = target_at(&net, angle, 120.0);
-        let border = (0..n).filter(|&i| net.edges[i].len() < 6);
+        let border = (0..n).filter(|&i| net.edges[i].len() < INTERIOR_NEIGHBOURS);
         let anchor = border
             .max_by(|&a, &b| (net.q[a] - target).norm().total_cmp(&(net.q[b] - target).norm()).then(b.cmp(&a)))
             .expect("a network has border sensors") as AgentId;
-        // On perfect links a static network still agrees on the keys while the hops count up;
-        // with some loss and delay it never does (without the rule: 640–700 rounds, the
-        // deadline's next attempt).
+        // On perfect links a static network still agrees on the keys while the hops count up
+        // (measured); with some loss and delay it does not before the deadline (without the
+        // rule the splits took 640–700 rounds, won in the next attempt).
         let links = Links { loss: 0.1, duplicate: 0.0, max_delay: 2 };
         let out = run(&net, target, links, &[(anchor, EPOCH + 8)], seed, 4000);
         assert_share_moved_within_an_attempt(n, &out);

@@ -66,7 +66,8 @@ pub struct Thresholds {
     /// What the donor keeps: the candidate wins with more live donor sensors counted.
     pub keep: usize,
     /// The live donor sensors counted that let it end the session with nothing to give (a
-    /// majority of the donor's nominal size), unless its count knows of an earlier win.
+    /// majority of the donor's nominal size); after an earlier win, `keep` of them and relays
+    /// (`may_end`).
     pub to_end: usize,
 }
 
@@ -154,8 +155,9 @@ impl Election {
     /// disjoint parts of it can never both win. If the donor holds no more than it keeps,
     /// there is nothing to give and the session ends without a seed, once at least `thresholds.to_end`
     /// live donor sensors are counted (a majority of the donor's nominal size, so that a
-    /// pocket cut off from the rest does not end the session for everyone; none once a
-    /// sensor of the count knew of an earlier win, when the donor may hold less than that).
+    /// pocket cut off from the rest does not end the session for everyone; once a sensor of
+    /// the count knew of an earlier win, when the donor may hold less than that, `keep` of
+    /// them and the relays: `may_end`).
     pub fn step(
         &mut self,
         me: AgentId,
