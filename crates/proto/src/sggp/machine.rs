@@ -462,7 +462,7 @@ impl Sggp {
 
     /// The round at which this sensor gives up its attempt for the next one. The sensor that
     /// holds itself the best candidate gives up at the attempt's end: it is the one that would
-    /// win, so an attempt never ends in one part of the donor just after its seed won in
+    /// win, so an attempt does not end in one part of the donor just after its seed won in
     /// another. Every other gives up half an attempt later, for when the best is out of its
     /// reach (a partition).
     fn deadline(&self, session: &Session) -> u64 {
