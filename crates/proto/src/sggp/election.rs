@@ -103,8 +103,8 @@ pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> +
 /// Whether a seed whose count `tally` holds no more than `keep` may end the session with
 /// nothing to give: it counted `to_end` live donor sensors (a majority of the donor's nominal
 /// size), or, once its count knows of an earlier win (sensors moved, so the donor may hold
-/// less than a majority), the keep itself in live donor sensors and relays. Never a pocket cut
-/// off from the rest, or a count that missed a subtree while the tree changed.
+/// less than a majority), the keep itself in live donor sensors and relays. Not a small pocket
+/// cut off from the rest, or a count that missed a subtree while the tree changed.
 fn may_end(tally: &Tally, keep: usize, to_end: usize) -> bool {
     tally.live() >= to_end || (tally.earlier_win && tally.live() + tally.relays.len() >= keep)
 }

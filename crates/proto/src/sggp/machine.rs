@@ -469,11 +469,7 @@ impl Sggp {
         let rounds = self.config.attempt_rounds;
         let end = session.started + (session.attempt as u64 + 1) * rounds;
         let best = session.election.best.is_some_and(|b| b.id == self.me);
-        if best {
-            end
-        } else {
-            end + rounds / 2
-        }
+        end + if best { 0 } else { rounds / 2 }
     }
 
     /// Whether the source of one of the election's waves that this sensor holds is gone (the
