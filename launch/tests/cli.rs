@@ -35,7 +35,9 @@ fn bad_input_exits_with_2_and_names_file_field_and_value() {
 
     let o = flock(&["validate", &tmp.arg("missing.toml")]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("missing.toml: cannot read"), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("missing.toml: cannot read: "), "{e}");
+    assert_eq!(e.matches("os error").count(), 1, "the I/O error is printed once: {e}");
 
     // A run with bad input leaves no run directory behind.
     let out = tmp.path("run");

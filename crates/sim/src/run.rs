@@ -21,8 +21,8 @@ pub enum RunError {
     /// The initial states could not be made.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// The observer failed (e.g. a file could not be written).
-    #[error("recording the run failed: {0}")]
+    /// The observer failed (e.g. a file could not be written); the I/O error is the source.
+    #[error("recording the run failed")]
     Observer(#[from] std::io::Error),
     /// The runtime failed.
     #[error("runtime failed at tick {tick}: {error}")]

@@ -24,8 +24,9 @@ impl ValidationError {
 /// Why a scenario could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    /// The file could not be read. The I/O error is the source, printed after this message by
+    /// `{:#}` (not written here too, or it would appear twice).
+    #[error("{}: cannot read", path.display())]
     Read {
         /// The file.
         path: PathBuf,
