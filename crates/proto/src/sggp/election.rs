@@ -104,7 +104,8 @@ pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> +
 /// nothing to give: it counted `to_end` live donor sensors (a majority of the donor's nominal
 /// size), or, once its count knows of an earlier win (sensors moved, so the donor may hold
 /// less than a majority), the keep itself in live donor sensors and relays. Not a small pocket
-/// cut off from the rest, or a count that missed a subtree while the tree changed.
+/// cut off from the rest, nor a count that missed so much of the donor while the tree changed
+/// that it holds less than the keep.
 fn may_end(tally: &Tally, keep: usize, to_end: usize) -> bool {
     tally.live() >= to_end || (tally.earlier_win && tally.live() + tally.relays.len() >= keep)
 }
@@ -427,8 +428,8 @@ mod tests {
     }
 
     /// A seed with nothing to give ends the session only with a majority of the donor counted,
-    /// or, after an earlier win, the keep itself in live donor sensors and relays: never with
-    /// a count that missed a subtree (18 of the 111 left after a first growth moved 5).
+    /// or, after an earlier win, the keep itself in live donor sensors and relays: not with a
+    /// count that missed most of the donor (18 of the 111 left after a first growth moved 5).
     #[test]
     fn nothing_to_give_ends_the_session_only_with_enough_of_the_donor_counted() {
         use crate::sggp::tally::{Member, Side};
