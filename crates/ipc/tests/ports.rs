@@ -57,10 +57,10 @@ fn count(id: u32) -> Envelope {
     use flock_proto::sggp::tally::{Key, Member, Side, Tally};
     use flock_proto::sggp::{Count, SessionId};
     let key = |id: u32| Key::new(id as i16 - 20, Side::Both, id as u16);
-    let members = (0..30).map(|id| Member { id: id * 3, key: key(id), measured: id as u16 }).collect();
+    let members = (0..30).map(|id| Member { id: id * 3, key: key(id), seq: id as u16 }).collect();
     let session = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
     let tally = Tally { members, relays: vec![7, 8], held: vec![6, 7], earlier_win: true };
-    let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, number: 2, tally };
+    let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, seq: 2, tally };
     Envelope { from: id, to: Destination::To(4), body: Body::Protocol(flock_proto::ProtocolMessage::Count(count)) }
 }
 

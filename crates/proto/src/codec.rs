@@ -220,10 +220,10 @@ mod tests {
             phase: Phase::Growing,
             best,
             generation: 4,
-            parent: Some(9),
-            counted: 3,
-            far: best,
-            far_generation: 11,
+            father: Some(9),
+            seq: 3,
+            anchor: best,
+            anchor_hops: 11,
             heard: 1 << 9,
         });
         let with = Envelope { body: Body::Beacon(beacon), ..plain.clone() };

@@ -1,63 +1,63 @@
 //! Seed election with extinction, and the count tree it builds. Every sensor of the session's
 //! domain keeps the best candidate it has heard of (the border sensor nearest the new target,
 //! ties to the smaller id) and the anchor (the border sensor farthest from it, ties to the
-//! smaller id). Both waves spread one hop per round; the seed's wave builds a tree (each
-//! sensor's father: its neighbour of the lowest id among those one generation nearer the
-//! seed), the anchor's gives every sensor its hops from the anchor. Counts flow back up the
-//! tree; a candidate wins only when every sensor of the domain has agreed on it and counted,
-//! and it counts more live donor sensors than the donor keeps. A beaten candidate's wave dies
-//! out, because the sensors next to a better one never agree with it.
+//! smaller id). Both waves spread one hop per round; the best candidate's wave builds the
+//! count tree (each sensor's father: of its neighbours one generation nearer the seed, the one
+//! of the smallest id, which has the paper's priority), the anchor's gives every sensor its
+//! hops from the anchor. Counts flow back up the tree; a candidate wins only when every sensor
+//! of the domain has agreed on it and counted, and it counts more live donor sensors than the
+//! donor keeps. A beaten candidate's wave dies out, because the sensors next to a better one
+//! never agree with it.
 
-use crate::sggp::session::{heard_bit, Candidate, Digest, Phase, SessionId};
+use crate::sggp::digest::{heard_bit, Candidate, Digest, Phase, SessionId};
 use crate::sggp::tally::{Key, Tally};
+use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::Peer;
 use crate::AgentId;
 use std::collections::BTreeMap;
 
-/// A generation not yet known.
+/// A generation (or hops from the anchor) not yet known.
 pub const UNKNOWN_GENERATION: u16 = u16::MAX;
 
 /// One sensor's election state in one attempt.
 #[derive(Debug, Clone)]
 pub struct Election {
     /// Its own candidacy (a border sensor of the donor), fixed for the attempt.
-    pub candidate: Option<Candidate>,
+    candidate: Option<Candidate>,
     /// The best candidate heard of.
-    pub best: Option<Candidate>,
+    best: Option<Candidate>,
     /// The anchor heard of (the farthest candidate).
-    pub far: Option<Candidate>,
-    /// Its generation in the best candidate's tree.
-    pub generation: u16,
+    anchor: Option<Candidate>,
+    /// Its generation in the best candidate's tree (hops from it).
+    generation: u16,
     /// Its hops from the anchor.
-    pub far_generation: u16,
+    anchor_hops: u16,
     /// Its father in that tree.
-    pub parent: Option<AgentId>,
+    father: Option<AgentId>,
     /// Whether its count is sent (its place in the tree is then fixed).
-    pub locked: bool,
+    locked: bool,
     /// Counts received, by sender, for the current best and anchor. All of them go into this
     /// sensor's own count, also those of former sons (they vanished, or count through another
     /// father now): counts only grow, and a sensor counted twice counts once.
-    pub counts: BTreeMap<AgentId, Tally>,
-    /// The number of each count held, by sender.
-    pub numbers: BTreeMap<AgentId, u16>,
-    /// The newest count number each sender's digest announced.
-    pub announced: BTreeMap<AgentId, u16>,
-    /// The number of this sensor's own last count (0: none yet in this attempt).
-    pub number: u16,
-    /// Its children when it counted, by id.
-    pub children: Vec<AgentId>,
+    counts: BTreeMap<AgentId, Tally>,
+    /// The sequence number of each count held, by sender.
+    seqs: BTreeMap<AgentId, u16>,
+    /// The newest count sequence number each sender's digest announced.
+    announced: BTreeMap<AgentId, u16>,
+    /// The sequence number of this sensor's own last count (0: none yet in this attempt).
+    seq: u16,
+    /// Its sons when it counted, by id.
+    sons: Vec<AgentId>,
     /// Its own count (the tally of its subtree), once locked.
-    pub tally: Tally,
+    tally: Tally,
     /// Its growth key (`None`: a relay), measured when it last counted.
-    pub key: Option<Key>,
-    /// Round in which it last sent its count.
-    pub count_sent: Option<u64>,
+    key: Option<Key>,
     /// A count it holds changed (or it learnt of an earlier win) since it last counted: its
     /// next count must hold it, so a counted sensor counts again.
-    pub recount: bool,
+    recount: bool,
     /// Whether it knows that an earlier attempt of the session was won, from the start of the
     /// attempt or learnt since (its counts say so: [`Tally::earlier_win`]).
-    pub earlier_win: bool,
+    earlier_win: bool,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -95,9 +95,9 @@ pub fn near_digests(peers: &[&Peer], session: SessionId, attempt: u16) -> Vec<(A
         .collect()
 }
 
-/// The hops from the seed and from the anchor of each of `near` (for [`Key::measure`]).
+/// The generation and the hops from the anchor of each of `near` (for [`Key::measure`]).
 pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> + Clone + '_ {
-    near.iter().map(|(_, d)| (d.generation, d.far_generation))
+    near.iter().map(|(_, d)| (d.generation, d.anchor_hops))
 }
 
 /// Whether a seed whose count `tally` holds no more than `keep` may end the session with
@@ -123,6 +123,44 @@ fn farthest(a: Option<Candidate>, b: Option<Candidate>) -> Option<Candidate> {
     }
 }
 
+/// What the neighbours say of one attempt in one round.
+struct View<'p> {
+    /// Every neighbour heard (its id is present).
+    peers: &'p [&'p Peer],
+    /// Their digests of the attempt, by sender.
+    digests: Vec<(AgentId, Digest)>,
+    /// Those of the near ones (the neighbours in the paper's sense).
+    near: Vec<(AgentId, Digest)>,
+}
+
+impl<'p> View<'p> {
+    fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16) -> Self {
+        let digests = peers
+            .iter()
+            .filter_map(|p| p.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (p.id, d)))
+            .collect();
+        View { peers, digests, near: near_digests(peers, session, attempt) }
+    }
+
+    /// Whether `id` is heard at all (in radio range): tree edges hold while it is.
+    fn present(&self, id: &AgentId) -> bool {
+        self.peers.iter().any(|p| p.id == *id)
+    }
+
+    /// The digest of `id` of the attempt.
+    fn digest(&self, id: AgentId) -> Option<&Digest> {
+        self.digests.iter().find(|(p, _)| *p == id).map(|(_, d)| d)
+    }
+}
+
+/// The hops a sensor would take this round: its father and generation in the best
+/// candidate's tree, its hops from the anchor.
+struct Hops {
+    father: Option<AgentId>,
+    generation: u16,
+    anchor_hops: u16,
+}
+
 impl Election {
     /// A fresh attempt with the sensor's own candidacy, knowing or not that an earlier attempt
     /// of the session was won.
@@ -130,181 +168,221 @@ impl Election {
         Self {
             candidate,
             best: candidate,
-            far: candidate,
+            anchor: candidate,
             generation: UNKNOWN_GENERATION,
-            far_generation: UNKNOWN_GENERATION,
-            parent: None,
+            anchor_hops: UNKNOWN_GENERATION,
+            father: None,
             locked: false,
             counts: BTreeMap::new(),
-            numbers: BTreeMap::new(),
+            seqs: BTreeMap::new(),
             announced: BTreeMap::new(),
-            number: 0,
-            children: Vec::new(),
+            seq: 0,
+            sons: Vec::new(),
             tally: Tally::default(),
             key: None,
-            count_sent: None,
             recount: false,
             earlier_win,
         }
     }
 
     /// One round of the election for sensor `me` among the domain `peers` (their digests; the
-    /// near ones are its neighbours, the others only keep tree edges and carry counts),
-    /// `counting_me`: whether `me` is a donor sensor (counted) or a relay, `thresholds.keep`:
-    /// what the donor keeps. The candidate wins when more than `keep` live donor sensors are counted:
-    /// the plans keep at least half of the donor less one (`2·(keep + 1) > base`), so two
-    /// disjoint parts of it can never both win. If the donor holds no more than it keeps,
-    /// there is nothing to give and the session ends without a seed, once at least `thresholds.to_end`
-    /// live donor sensors are counted (a majority of the donor's nominal size, so that a
-    /// pocket cut off from the rest does not end the session for everyone; once a sensor of
-    /// the count knew of an earlier win, when the donor may hold less than that, `keep` of
-    /// them and the relays: `may_end`).
+    /// near ones are its neighbours, the others only keep tree edges and carry counts) of
+    /// the attempt `(session, attempt)`. `counting_me`: whether `me` is a donor sensor (counted) or a
+    /// relay; `thresholds.keep`: what the donor keeps. The candidate wins when more than `keep`
+    /// live donor sensors are counted: the plans keep at least half of the donor less one
+    /// (`2·(keep + 1) > base`), so two disjoint parts of it can never both win. If the donor
+    /// holds no more than it keeps, there is nothing to give and the session ends without a
+    /// seed, once at least `thresholds.to_end` live donor sensors are counted (a majority of
+    /// the donor's nominal size, so that a pocket cut off from the rest does not end the
+    /// session for everyone; once a sensor of the count knew of an earlier win, when the donor
+    /// may hold less than that, `keep` of them and the relays: `may_end`). A new best
+    /// candidate or anchor restarts the count, and disarms [`Timer::Count`].
     pub fn step(
         &mut self,
         me: AgentId,
-        session: SessionId,
-        attempt: u16,
+        (session, attempt): (SessionId, u16),
         peers: &[&Peer],
         counting_me: bool,
         thresholds: Thresholds,
+        timers: &mut Timers,
     ) -> ElectionStep {
-        let Thresholds { keep, to_end } = thresholds;
-        let digest_of = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
-        let digests: Vec<(AgentId, Digest)> = peers.iter().filter_map(|p| digest_of(p).map(|d| (p.id, d))).collect();
-        let near = near_digests(peers, session, attempt);
-        let best = digests.iter().fold(self.best, |a, (_, d)| Candidate::best(a, d.best));
-        let far = digests.iter().fold(self.far, |a, (_, d)| farthest(a, d.far));
-        // The two waves are independent: a new best restarts the tree, a new anchor the hops
-        // from it; either restarts the count.
-        if best != self.best || far != self.far {
-            self.locked = false;
-            self.counts.clear();
-            self.numbers.clear();
-            self.announced.clear();
-            self.children.clear();
-            self.count_sent = None;
-            if best != self.best {
-                self.generation = UNKNOWN_GENERATION;
-                self.parent = None;
-            }
-            if far != self.far {
-                self.far_generation = UNKNOWN_GENERATION;
-            }
-            self.best = best;
-            self.far = far;
+        let view = View::of(peers, session, attempt);
+        if self.follow_waves(&view) {
+            timers.disarm(Timer::Count);
         }
-        let (Some(best), Some(far)) = (self.best, self.far) else { return ElectionStep::Wait };
-        for (id, d) in &digests {
-            if d.best == Some(best) && d.far == Some(far) && d.counted > 0 {
-                let seen = self.announced.entry(*id).or_insert(0);
-                *seen = (*seen).max(d.counted);
-            }
-        }
-        // Whether this sensor holds the count `d` says its sender holds to.
-        let holds = |id: &AgentId, d: &Digest| d.counted != 0 && self.numbers.get(id) == Some(&d.counted);
-        // Count again when the count sent no longer holds: the father is gone (crashed, or out
-        // of radio range), a son is gone, counts through another father now or counts again
-        // (its digest no longer shows the count held), or a new son names this sensor; so a
-        // recount climbs to the seed before it wins whenever the digests outrun the counts.
-        // Not once this sensor has won. Tree edges hold while the other end is heard at all
-        // (in radio range), not only within the active range, so the tree does not flicker
-        // with the range.
-        let present = |id: &AgentId| peers.iter().any(|p| p.id == *id);
-        let still_son = |id: &AgentId| {
-            present(id)
-                && digests.iter().find(|(p, _)| p == id).is_none_or(|(p, d)| d.parent == Some(me) && holds(p, d))
-        };
-        let new_son =
-            digests.iter().any(|(id, d)| d.parent == Some(me) && d.best == Some(best) && !self.children.contains(id));
-        let stale = self.parent.is_some_and(|f| !present(&f))
-            || !self.children.iter().all(still_son)
-            || new_son
-            || self.recount;
-        if self.locked && stale && best.id != me {
+        let (Some(best), Some(anchor)) = (self.best, self.anchor) else { return ElectionStep::Wait };
+        self.note_announced(&view, best, anchor);
+        if self.locked && best.id != me && self.tree_changed(me, &view, best) {
             self.locked = false;
             self.recount = false;
         }
-        // Hops from the seed and from the anchor, as the neighbours' digests say now. A counted
-        // sensor whose growth key changed (its hops, or the levels of its neighbours: a
-        // neighbour crashed, moved away or counted again) counts again with the new one, so
-        // the keys the seed holds are those of the graph as it is; the newest measurement of
-        // a sensor wins in every union of counts ([`Tally::of`]). Its father stays while it is
-        // present.
-        let nearest = near
+        let hops = self.hops(me, &view, best, anchor);
+        // The growth key at these hops, among the neighbours' levels as their digests say now.
+        let key = counting_me.then(|| Key::measure(hops.generation, hops.anchor_hops, hops_of(&view.near)));
+        if self.locked && best.id != me && self.key_moved(key, &hops) {
+            self.locked = false;
+        }
+        if !self.locked {
+            self.father = hops.father;
+            self.generation = hops.generation;
+            self.anchor_hops = hops.anchor_hops;
+        }
+        if self.locked || self.generation == UNKNOWN_GENERATION || self.anchor_hops == UNKNOWN_GENERATION {
+            return ElectionStep::Wait;
+        }
+        let Some(sons) = self.sons_ready(me, &view, best, anchor) else { return ElectionStep::Wait };
+        self.conclude(me, best, key, sons, &|id| view.present(id), thresholds)
+    }
+
+    /// Takes the best candidate and the anchor the digests tell of. The two waves are
+    /// independent: a new best restarts the tree, a new anchor the hops from it; either
+    /// restarts the count. Whether it restarted.
+    fn follow_waves(&mut self, view: &View<'_>) -> bool {
+        let best = view.digests.iter().fold(self.best, |a, (_, d)| Candidate::best(a, d.best));
+        let anchor = view.digests.iter().fold(self.anchor, |a, (_, d)| farthest(a, d.anchor));
+        if best == self.best && anchor == self.anchor {
+            return false;
+        }
+        self.locked = false;
+        self.counts.clear();
+        self.seqs.clear();
+        self.announced.clear();
+        self.sons.clear();
+        if best != self.best {
+            self.generation = UNKNOWN_GENERATION;
+            self.father = None;
+        }
+        if anchor != self.anchor {
+            self.anchor_hops = UNKNOWN_GENERATION;
+        }
+        self.best = best;
+        self.anchor = anchor;
+        true
+    }
+
+    /// Notes the newest count each neighbour's digest announces for these waves.
+    fn note_announced(&mut self, view: &View<'_>, best: Candidate, anchor: Candidate) {
+        for (id, d) in &view.digests {
+            if d.best == Some(best) && d.anchor == Some(anchor) && d.seq > 0 {
+                let seen = self.announced.entry(*id).or_insert(0);
+                *seen = (*seen).max(d.seq);
+            }
+        }
+    }
+
+    /// Whether this sensor holds the count `d` says its sender `id` holds to.
+    fn holds(&self, id: AgentId, d: &Digest) -> bool {
+        d.seq != 0 && self.seqs.get(&id) == Some(&d.seq)
+    }
+
+    /// Whether the count sent no longer holds, so a counted sensor counts again: the father is
+    /// gone (crashed, or out of radio range), a son is gone, counts through another father now
+    /// or counts again (its digest no longer shows the count held), a new son names this
+    /// sensor, or a count it holds changed; so a recount climbs to the seed before it wins
+    /// whenever the digests outrun the counts. Tree edges hold while the other end is heard at
+    /// all (in radio range), not only within the active range, so the tree does not flicker
+    /// with the range.
+    fn tree_changed(&self, me: AgentId, view: &View<'_>, best: Candidate) -> bool {
+        let still_son = |id: &AgentId| {
+            view.present(id) && view.digest(*id).is_none_or(|d| d.father == Some(me) && self.holds(*id, d))
+        };
+        let new_son =
+            view.digests.iter().any(|(id, d)| d.father == Some(me) && d.best == Some(best) && !self.sons.contains(id));
+        self.father.is_some_and(|f| !view.present(&f)) || !self.sons.iter().all(still_son) || new_son || self.recount
+    }
+
+    /// The father, generation and hops from the anchor that the near neighbours' digests give
+    /// now: the father is the near neighbour of the smallest generation, ties to the smaller id
+    /// (the paper's priority).
+    fn hops(&self, me: AgentId, view: &View<'_>, best: Candidate, anchor: Candidate) -> Hops {
+        let nearest = view
+            .near
             .iter()
             .filter(|(_, d)| d.best == Some(best) && d.generation != UNKNOWN_GENERATION)
             .min_by_key(|(id, d)| (d.generation, *id));
         let generation =
             if best.id == me { 0 } else { nearest.map_or(UNKNOWN_GENERATION, |(_, d)| d.generation.saturating_add(1)) };
-        let far_generation = if far.id == me {
+        let anchor_hops = if anchor.id == me {
             0
         } else {
-            near.iter()
-                .filter(|(_, d)| d.far == Some(far))
-                .map(|(_, d)| d.far_generation)
+            view.near
+                .iter()
+                .filter(|(_, d)| d.anchor == Some(anchor))
+                .map(|(_, d)| d.anchor_hops)
                 .filter(|&g| g != UNKNOWN_GENERATION)
                 .min()
                 .map_or(UNKNOWN_GENERATION, |g| g.saturating_add(1))
         };
-        // The growth key at these hops, among the neighbours' levels as their digests say now.
-        let key = counting_me.then(|| Key::measure(generation, far_generation, hops_of(&near)));
-        let moved = match (self.key, key) {
+        let father = if best.id == me { None } else { nearest.map(|(id, _)| *id) };
+        Hops { father, generation, anchor_hops }
+    }
+
+    /// Whether a counted sensor's growth key changed (its hops, or the levels of its
+    /// neighbours: a neighbour crashed, moved away or counted again): it counts again with the
+    /// new one, so the keys the seed holds are those of the graph as it is; the newest
+    /// measurement of a sensor wins in every union of counts ([`Tally::of`]). Its father stays
+    /// while it is present.
+    fn key_moved(&self, key: Option<Key>, hops: &Hops) -> bool {
+        match (self.key, key) {
             (Some(counted), Some(now)) => counted != now,
-            _ => generation != self.generation || far_generation != self.far_generation,
-        };
-        if self.locked && best.id != me && moved {
-            self.locked = false;
+            _ => hops.generation != self.generation || hops.anchor_hops != self.anchor_hops,
         }
-        if !self.locked {
-            self.parent = if best.id == me { None } else { nearest.map(|(id, _)| *id) };
-            self.generation = generation;
-            self.far_generation = far_generation;
-        }
-        if self.locked || self.generation == UNKNOWN_GENERATION || self.far_generation == UNKNOWN_GENERATION {
-            return ElectionStep::Wait;
-        }
-        let mut children = Vec::new();
-        for peer in peers {
+    }
+
+    /// The sons whose counts this sensor holds, if it may count now: every near neighbour
+    /// agrees on both waves, and each son's count held holds every sensor that names the son
+    /// its father. A sensor that just chose a son makes it count again, and that count must not
+    /// be overtaken by this one (the son's digest shows its recount a round after this sensor
+    /// saw why). A far neighbour (one that hears this sensor within its own range) may count
+    /// through it too.
+    fn sons_ready(&self, me: AgentId, view: &View<'_>, best: Candidate, anchor: Candidate) -> Option<Vec<AgentId>> {
+        let mut sons = Vec::new();
+        for peer in view.peers {
+            let digest = view.digest(peer.id).copied();
             if !peer.near {
-                // A sensor that hears this one within its own range may count through it.
-                if let Some(d) = digest_of(peer).filter(|d| d.parent == Some(me) && d.best == Some(best)) {
-                    if !holds(&peer.id, &d) || d.far != Some(far) {
-                        return ElectionStep::Wait;
+                if let Some(d) = digest.filter(|d| d.father == Some(me) && d.best == Some(best)) {
+                    if !self.holds(peer.id, &d) || d.anchor != Some(anchor) {
+                        return None;
                     }
-                    children.push(peer.id);
+                    sons.push(peer.id);
                 }
                 continue;
             }
-            let Some(d) = digest_of(peer) else { return ElectionStep::Wait };
-            if d.best != Some(best) || d.far != Some(far) || d.far_generation == UNKNOWN_GENERATION {
-                return ElectionStep::Wait;
+            let d = digest?;
+            if d.best != Some(best) || d.anchor != Some(anchor) || d.anchor_hops == UNKNOWN_GENERATION {
+                return None;
             }
-            if d.parent == Some(me) {
-                if !holds(&peer.id, &d) {
-                    return ElectionStep::Wait;
+            if d.father == Some(me) {
+                if !self.holds(peer.id, &d) {
+                    return None;
                 }
-                children.push(peer.id);
-            } else if d.counted == 0 && d.generation > self.generation {
-                return ElectionStep::Wait;
+                sons.push(peer.id);
+            } else if d.seq == 0 && d.generation > self.generation {
+                return None;
             }
         }
-        // A son's count held must hold every sensor that names the son its father: one that
-        // just chose it makes the son count again, and that count must not be overtaken by
-        // this one (the son's digest shows its recount a round after this sensor saw why).
-        let behind = digests.iter().any(|(id, d)| {
+        let behind = view.digests.iter().any(|(id, d)| {
             d.best == Some(best)
-                && d.far == Some(far)
-                && d.parent
-                    .is_some_and(|c| children.contains(&c) && !self.counts.get(&c).is_some_and(|t| t.contains(*id)))
+                && d.anchor == Some(anchor)
+                && d.father.is_some_and(|c| sons.contains(&c) && !self.counts.get(&c).is_some_and(|t| t.contains(*id)))
         });
-        if behind {
-            return ElectionStep::Wait;
-        }
-        // Not locked here, so `key` is the one at the hops just taken; it is measured for the
-        // count about to be sent (number + 1).
-        let tally = self.tally_of(me, key.map(|k| (k, self.number + 1)), &present);
-        // Held sensors (known only through vanished senders) may be gone: they size the gift
-        // but never make the majority; the candidate waits for them to count again.
+        (!behind).then_some(sons)
+    }
+
+    /// Counts, if the thresholds let it: the candidate itself waits until it may win or end
+    /// the session. `key` is the one at the hops just taken, measured for the count about to be
+    /// sent (`seq + 1`). Held sensors (known only through vanished senders) may be gone: they
+    /// size the gift but never make the majority; the candidate waits for them to count again.
+    fn conclude(
+        &mut self,
+        me: AgentId,
+        best: Candidate,
+        key: Option<Key>,
+        sons: Vec<AgentId>,
+        present: &dyn Fn(&AgentId) -> bool,
+        Thresholds { keep, to_end }: Thresholds,
+    ) -> ElectionStep {
+        let tally = self.tally_of(me, key.map(|k| (k, self.seq + 1)), present);
         let nothing_to_give = tally.total() <= keep;
         if best.id == me
             && ((!nothing_to_give && tally.live() <= keep) || (nothing_to_give && !may_end(&tally, keep, to_end)))
@@ -313,34 +391,69 @@ impl Election {
         }
         self.locked = true;
         self.recount = false;
-        self.number += 1;
+        self.seq += 1;
         self.key = key;
-        self.children = children;
+        self.sons = sons;
         self.tally = tally.clone();
-        match self.parent {
+        match self.father {
             Some(father) if best.id != me => ElectionStep::Count(father, tally),
             _ if nothing_to_give => ElectionStep::Nothing,
             _ => ElectionStep::Won(tally),
         }
     }
 
-    /// The count of sensor `me` with key `key` (and the number of the count that measured it)
-    /// over every count it holds (those of senders no longer `present` as held:
+    /// The count of sensor `me` with key `key` (and the sequence number of the count that
+    /// measured it) over every count it holds (those of senders no longer `present` as held:
     /// [`Tally::held`]).
-    pub fn tally_of(&self, me: AgentId, key: Option<(Key, u16)>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
+    fn tally_of(&self, me: AgentId, key: Option<(Key, u16)>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
         let mut tally = Tally::of(me, key, self.counts.iter().map(|(id, count)| (count, present(id))));
         tally.earlier_win |= self.earlier_win;
         tally
     }
 
-    /// Takes count number `number` from `from` for candidate `seed` and anchor `anchor`
-    /// (ignored unless they are the ones this sensor holds, or older than the one it has).
-    pub fn hear_count(&mut self, from: AgentId, seed: AgentId, anchor: AgentId, number: u16, tally: &Tally) {
-        let ours = self.best.is_some_and(|b| b.id == seed) && self.far.is_some_and(|f| f.id == anchor);
-        if !ours || self.numbers.get(&from).is_some_and(|&n| n >= number) {
+    /// After the win, a count that changed since this sensor counted (a sensor lost its
+    /// father to a crash and counted again through this one, or the count was still on its
+    /// way): this sensor counts again, with `sons`, so the count goes on up to the seed.
+    /// `relay`: it joined the receiver in an earlier attempt. Its own key is the one of its
+    /// last count; a donor sensor that had not counted again yet measures it now, among its
+    /// `near` neighbours. `present`: whether a sender is still heard. The new count, if one
+    /// was due.
+    pub fn count_late(
+        &mut self,
+        me: AgentId,
+        sons: Vec<AgentId>,
+        relay: bool,
+        near: &[(AgentId, Digest)],
+        present: &dyn Fn(&AgentId) -> bool,
+    ) -> Option<&Tally> {
+        if !std::mem::take(&mut self.recount) {
+            return None;
+        }
+        let known = self.generation != UNKNOWN_GENERATION && self.anchor_hops != UNKNOWN_GENERATION;
+        if self.key.is_none() && !relay && known {
+            self.key = Some(Key::measure(self.generation, self.anchor_hops, hops_of(near)));
+        }
+        let own = self.key.map(|k| (k, self.seq.max(1)));
+        self.tally = self.tally_of(me, own, present);
+        self.sons = sons;
+        self.seq += 1;
+        self.locked = true;
+        Some(&self.tally)
+    }
+
+    /// Whether a count changed since this sensor last counted (see [`Election::count_late`]).
+    pub fn recount_due(&self) -> bool {
+        self.recount
+    }
+
+    /// Takes count `seq` from `from` for candidate `seed` and anchor `anchor` (ignored unless
+    /// they are the ones this sensor holds, or older than the one it has).
+    pub fn hear_count(&mut self, from: AgentId, seed: AgentId, anchor: AgentId, seq: u16, tally: &Tally) {
+        let ours = self.best.is_some_and(|b| b.id == seed) && self.anchor.is_some_and(|f| f.id == anchor);
+        if !ours || self.seqs.get(&from).is_some_and(|&n| n >= seq) {
             return;
         }
-        self.numbers.insert(from, number);
+        self.seqs.insert(from, seq);
         let changed = self.counts.insert(from, tally.clone()).is_none_or(|old| old != *tally);
         // Counted already, or not yet counted again: either way its next count must hold it
         // (a sensor that unlocked and then learnt of the win forwards it late).
@@ -349,57 +462,124 @@ impl Election {
         }
     }
 
+    /// Learns that an earlier attempt of the session was won (sensors moved): the count must
+    /// say so, so a counted sensor counts again.
+    pub fn learn_earlier_win(&mut self) {
+        self.earlier_win = true;
+        self.recount = true;
+    }
+
     /// The mask of senders whose newest count (as their digests announce it) this sensor holds.
     pub fn heard(&self) -> u64 {
-        self.numbers
+        self.seqs
             .iter()
             .filter(|(id, n)| self.announced.get(id).is_none_or(|a| a <= n))
             .fold(0, |mask, (&id, _)| mask | heard_bit(id))
     }
 
-    /// Whether the count sent to the father should go again this round: the father's digest
-    /// (`father`) shows it still electing the same candidate without this sensor's count
-    /// after `retry` rounds, or `16·retry` rounds passed anyway (a mask bit shared by two ids).
-    pub fn count_again(&self, me: AgentId, round: u64, father: Option<&Digest>, retry: u64) -> bool {
-        let (Some(sent), Some(father)) = (self.count_sent, father) else { return false };
-        if father.phase != Phase::Electing || father.best != self.best {
-            return false;
+    /// Whether the count this sensor sent is still waited for by its father (`father`: its
+    /// digest): `None` if not (no digest, or the father no longer elects the same candidate),
+    /// else whether the father's digest lacks it ([`Timers::resend_due`] sends it again).
+    pub fn count_unacknowledged(&self, me: AgentId, father: Option<&Digest>) -> Option<bool> {
+        let father = father.filter(|f| f.phase == Phase::Electing && f.best == self.best)?;
+        Some(father.heard & heard_bit(me) == 0)
+    }
+
+    /// Its own candidacy.
+    pub fn candidate(&self) -> Option<Candidate> {
+        self.candidate
+    }
+
+    /// The best candidate heard of.
+    pub fn best(&self) -> Option<Candidate> {
+        self.best
+    }
+
+    /// The anchor heard of.
+    pub fn anchor(&self) -> Option<Candidate> {
+        self.anchor
+    }
+
+    /// Its generation in the best candidate's tree.
+    pub fn generation(&self) -> u16 {
+        self.generation
+    }
+
+    /// Its hops from the anchor.
+    pub fn anchor_hops(&self) -> u16 {
+        self.anchor_hops
+    }
+
+    /// Its father in the count tree.
+    pub fn father(&self) -> Option<AgentId> {
+        self.father
+    }
+
+    /// The sequence number of its last count.
+    pub fn seq(&self) -> u16 {
+        self.seq
+    }
+
+    /// The sequence number of the count it holds to (its place in the tree is fixed), 0 while
+    /// it is not counted: what its digest announces.
+    pub fn seq_held(&self) -> u16 {
+        if self.locked {
+            self.seq
+        } else {
+            0
         }
-        let since = round.saturating_sub(sent);
-        (father.heard & heard_bit(me) == 0 && since >= retry) || since >= 16 * retry
+    }
+
+    /// Its own count (its subtree's), as last sent.
+    pub fn tally(&self) -> &Tally {
+        &self.tally
+    }
+
+    /// Whether it knows that an earlier attempt of the session was won.
+    pub fn earlier_win(&self) -> bool {
+        self.earlier_win
+    }
+
+    /// The senders of the counts it holds, by id.
+    pub fn counted(&self) -> impl Iterator<Item = AgentId> + '_ {
+        self.counts.keys().copied()
+    }
+
+    /// Its sons when it counted, with the count each sent.
+    pub fn sons(&self) -> impl Iterator<Item = (AgentId, &Tally)> {
+        self.sons.iter().filter_map(|c| self.counts.get(c).map(|t| (*c, t)))
     }
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sggp::session::Phase;
+    use crate::sggp::digest::Phase;
     use flock_core::Vec2;
 
     const SESSION: SessionId = SessionId { epoch: 1, part: 0, donor: 0, receiver: 1 };
     const SEED: Candidate = Candidate { distance: 10.0, id: 5 };
     const ANCHOR: Candidate = Candidate { distance: 90.0, id: 104 };
 
-    fn peer(id: AgentId, parent: AgentId, generation: u16, counted: u16, near: bool) -> Peer {
+    fn peer(id: AgentId, father: AgentId, generation: u16, seq: u16, near: bool) -> Peer {
         let digest = Digest {
             session: SESSION,
             attempt: 0,
             phase: Phase::Electing,
             best: Some(SEED),
             generation,
-            parent: Some(parent),
-            counted,
-            far: Some(ANCHOR),
-            far_generation: 8,
+            father: Some(father),
+            seq,
+            anchor: Some(ANCHOR),
+            anchor_hops: 8,
             heard: 0,
         };
         Peer { id, q: Vec2::zeros(), group: 0, digest: Some(digest), near }
     }
 
-    fn count_of(ids: &[AgentId], number: u16) -> Tally {
+    fn count_of(ids: &[AgentId], seq: u16) -> Tally {
         let key = |n| Some((Key::new(0, crate::sggp::tally::Side::Both, 3), n));
         let leaves: Vec<Tally> = ids[1..].iter().map(|&id| Tally::of(id, key(1), std::iter::empty())).collect();
-        Tally::of(ids[0], key(number), leaves.iter().map(|t| (t, true)))
+        Tally::of(ids[0], key(seq), leaves.iter().map(|t| (t, true)))
     }
 
     /// Sensor 7 (father 6, son 8) sees 16 choose 8 as its father in the round in which 8's
@@ -413,7 +593,7 @@ mod tests {
         let father = peer(6, 5, 1, 0, true);
         let step = |e: &mut Election, peers: &[Peer]| {
             let refs: Vec<&Peer> = peers.iter().collect();
-            e.step(7, SESSION, 0, &refs, true, thresholds)
+            e.step(7, (SESSION, 0), &refs, true, thresholds, &mut Timers::default())
         };
         assert_eq!(step(&mut e, &[father, peer(8, 7, 3, 1, true)]), ElectionStep::Wait, "8's count not held yet");
         e.hear_count(8, 5, 104, 1, &count_of(&[8], 1));
@@ -434,7 +614,7 @@ mod tests {
     fn nothing_to_give_ends_the_session_only_with_enough_of_the_donor_counted() {
         use crate::sggp::tally::{Member, Side};
         let count = |live: AgentId, relays: AgentId, earlier_win: bool| {
-            let members = (0..live).map(|id| Member { id, key: Key::new(0, Side::Both, 1), measured: 1 }).collect();
+            let members = (0..live).map(|id| Member { id, key: Key::new(0, Side::Both, 1), seq: 1 }).collect();
             Tally { members, relays: (500..500 + relays).collect(), held: Vec::new(), earlier_win }
         };
         assert!(may_end(&count(61, 0, false), 60, 61));

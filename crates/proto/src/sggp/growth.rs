@@ -50,7 +50,7 @@ mod tests {
     }
 
     fn tally(members: &[(AgentId, i16)]) -> Tally {
-        let mut members: Vec<Member> = members.iter().map(|&(id, p)| Member { id, key: key(p), measured: 1 }).collect();
+        let mut members: Vec<Member> = members.iter().map(|&(id, p)| Member { id, key: key(p), seq: 1 }).collect();
         members.sort_by_key(|m| m.id);
         Tally { members, relays: Vec::new(), held: Vec::new(), earlier_win: false }
     }

@@ -71,8 +71,9 @@ pub struct Count {
     pub seed: AgentId,
     /// The anchor its keys were measured from (a count for another anchor is ignored).
     pub anchor: AgentId,
-    /// Which count of the sender's this is (from 1; [`crate::sggp::Digest::counted`]).
-    pub number: u16,
+    /// The count's sequence number among the sender's counts of the attempt (from 1;
+    /// [`crate::sggp::Digest::seq`]).
+    pub seq: u16,
     /// Donor sensors of the subtree by growth key.
     pub tally: Tally,
 }

@@ -1,26 +1,59 @@
 //! The seed growing graph partition (SGGP, La & Sheng 2012, Section 4.1), made robust to
 //! lost, late and duplicated messages and to crashed sensors. docs/protocol.md is the spec.
 //!
-//! - [`border`]: who may be a seed (fewer than six neighbours of its group).
-//! - [`election`]: the seed election with extinction and the count tree.
-//! - [`tally`]: the counts as sets of `(id, growth key)`.
-//! - [`growth`]: whom the seed admits (the counting number) and whom a father passes it on to.
-//! - [`plan`] and [`quota`]: what each split and merge moves.
-//! - [`machine`]: the sensor's state machine over all of them.
+//! # Glossary
+//! The paper's words where the paper has the concept; one name for each concept it lacks.
+//!
+//! | word | meaning | in the code |
+//! | --- | --- | --- |
+//! | session | one donor group giving sensors to one receiver group after a target event (a split, or a part of a merge) | [`SessionId`] |
+//! | epoch | the round at which the target event was observed | [`SessionId::epoch`] |
+//! | attempt | one election and growth of a session; a new one begins when one times out or its source is gone | [`Digest::attempt`] |
+//! | border sensor | a sensor with fewer than six neighbours of its group: a candidate | [`border`] |
+//! | candidate, best candidate | a border sensor and its distance to the new target; the nearest wins | [`Candidate`] |
+//! | seed (the paper's SS) | the best candidate once it won the attempt | [`SggpStatus::seed`] |
+//! | anchor | the border sensor farthest from the new target: what the donor keeps grows from it | [`Digest::anchor`] |
+//! | generation | hops from the best candidate along the count tree | [`Digest::generation`] |
+//! | anchor hops | hops from the anchor | [`Digest::anchor_hops`] |
+//! | father, sons | a sensor counts through its father; its sons count through it | [`Digest::father`] |
+//! | priority (P) | of several neighbours one generation nearer the seed, the one of the smallest id is the father: it counts the shared son | [`election`] |
+//! | count, counting number (CN) | what a subtree reports to its father: its donor sensors with their growth keys, as a set, so the seed's count is exact | [`Count`], [`tally::Tally`] |
+//! | count sequence number | which of a sensor's counts of the attempt a message or digest is (from 1) | [`Count::seq`], [`Digest::seq`] |
+//! | growth key | the order in which the seed admits donor sensors: level (generation − anchor hops), side, remoteness | [`tally::Key`] |
+//! | admission | the donor sensors the seed admits, by id | [`Grow::admitted`] |
+//! | direct brothers (DB) | the sons named in one `Grow`: each son's direct brothers are the others | [`Grow::sons`] |
+//! | relay | a sensor that joined the receiver in an earlier attempt and passes counts on | [`tally::Tally::relays`] |
+//! | digest | what a sensor tells of its session in every beacon | [`Digest`] |
+//! | lingering | telling for a while after a session that it is done | [`timers::Timer::Linger`] |
+//!
+//! # Files
+//! - [`machine`]: [`Sggp`], the sensor's state machine and its whole public surface (what a
+//!   round does, in order: [`Sggp`]'s doc). Its stages: `electing.rs` (a session's round and
+//!   the election), `growing.rs` (the growth of a won attempt), `lingering.rs` (after a
+//!   session); its state within a session: [`session`]; its waits: [`timers`].
+//! - [`border`]: who may be a seed. [`election`]: the election with extinction and the count
+//!   tree. [`tally`]: the counts as sets of `(id, growth key)`. [`growth`]: whom the seed
+//!   admits and whom a father passes the growth on to. [`plan`] and [`quota`]: what each split
+//!   and merge moves. [`digest`] and [`messages`]: what travels.
 
 pub mod border;
+pub mod digest;
+mod electing;
 pub mod election;
+mod growing;
 pub mod growth;
+mod lingering;
 pub mod machine;
 pub mod messages;
 pub mod plan;
 pub mod quota;
-pub mod session;
+mod session;
 pub mod tally;
+pub mod timers;
 
+pub use digest::{heard_bit, Candidate, Digest, Phase, SessionId};
 pub use machine::{Sggp, SggpInput};
 pub use messages::{Count, Grow, Grown, ProtocolMessage};
-pub use session::{Candidate, Digest, Phase, SessionId};
 
 use crate::{AgentId, TargetId};
 use flock_core::Vec2;

@@ -1,101 +1,131 @@
-//! What identifies an SGGP session and what every sensor tells its neighbours about it in each
-//! beacon (the digest).
+//! A sensor's state in the session it is in: the attempt, and the stage of the attempt as an
+//! enum that carries what only that stage has (the growth), so a growth without a win, or a
+//! seed that is still electing, cannot be written down.
 
-use crate::{AgentId, TargetId};
-use serde::{Deserialize, Serialize};
+use crate::sggp::digest::{Phase, SessionId};
+use crate::sggp::election::Election;
+use crate::sggp::messages::Grow;
+use crate::sggp::plan::SessionPlan;
+use crate::AgentId;
+use std::collections::BTreeSet;
 
-/// One SGGP session: the sensors of group `donor` give some of their members to group
-/// `receiver`. A target event (an epoch, numbered by the world tick at which it was observed)
-/// opens one session per donor group (a split) or a sequence of parts (a merge). Ordered by
-/// epoch, then part: a larger id is newer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub struct SessionId {
-    /// The tick at which the target event was observed.
-    pub epoch: u64,
-    /// Index of the part within a merge (0 for a split).
-    pub part: u16,
-    /// The group that gives sensors away.
-    pub donor: TargetId,
-    /// The group they join.
-    pub receiver: TargetId,
+/// A sensor's part in one session.
+#[derive(Debug, Clone)]
+pub(super) struct Session {
+    /// The session.
+    pub id: SessionId,
+    /// What it moves.
+    pub plan: SessionPlan,
+    /// Whether this sensor joined the receiver in this session (it then relays later attempts).
+    pub joined: bool,
+    /// Whether this sensor learnt that an attempt of this session was won.
+    pub won_before: bool,
+    /// The attempt (0 first).
+    pub attempt: u16,
+    /// The attempt's election (the count tree stays in use while growing).
+    pub election: Election,
+    /// Where the attempt is.
+    pub stage: Stage,
 }
 
-impl SessionId {
-    /// Whether this session's epoch and part come after `other`'s (a newer event or a later
-    /// part of the same merge).
-    pub fn is_newer_than(&self, other: &SessionId) -> bool {
-        (self.epoch, self.part) > (other.epoch, other.part)
-    }
-}
-
-/// Where a sensor is in a session's attempt. Ordered: a later phase never goes back.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub enum Phase {
-    /// Electing the seed: exchanging the best candidate, building the count tree.
+/// Where a sensor is in an attempt.
+#[derive(Debug, Clone)]
+pub(super) enum Stage {
+    /// Electing the seed.
     Electing,
-    /// The seed has won; this sensor knows its part of the growth.
-    Growing,
-    /// The seed heard that the growth finished; nothing more happens in this session.
-    Done,
+    /// The attempt was won: the sensor's part in the growth.
+    Growing(Growth),
+    /// The session ended in this round; the sensor finishes it at the round's end, keeping
+    /// the admission of the growth it was in, if any.
+    Done {
+        /// The `Grow` it passed on, if it was growing.
+        admission: Option<Grow>,
+    },
 }
 
-/// A candidate for seed: a border sensor and its distance to the receiver's target. Smaller
-/// distance wins, ties go to the smaller id.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Candidate {
-    /// Distance from the candidate to the receiver's target when its attempt began.
-    pub distance: f64,
-    /// The candidate.
-    pub id: AgentId,
-}
-
-impl Candidate {
-    /// Whether `self` beats `other`.
-    pub fn beats(&self, other: &Candidate) -> bool {
-        (self.distance, self.id) < (other.distance, other.id)
-    }
-
-    /// The better of two optional candidates.
-    pub fn best(a: Option<Candidate>, b: Option<Candidate>) -> Option<Candidate> {
-        match (a, b) {
-            (Some(x), Some(y)) => Some(if y.beats(&x) { y } else { x }),
-            (x, None) => x,
-            (None, y) => y,
+impl Stage {
+    /// The phase its digest tells.
+    pub fn phase(&self) -> Phase {
+        match self {
+            Stage::Electing => Phase::Electing,
+            Stage::Growing(_) => Phase::Growing,
+            Stage::Done { .. } => Phase::Done,
         }
     }
 }
 
-/// The bit of `id` in a [`Digest::heard`] mask.
-pub fn heard_bit(id: AgentId) -> u64 {
-    1u64 << (id % 64)
+/// How a sensor learnt of the growth of a won attempt, and so what it does in it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Place {
+    /// It won: it gave `given` donor sensors, passes the growth on and ends the session.
+    Seed {
+        /// How many donor sensors it gave when it won.
+        given: usize,
+    },
+    /// A `Grow` named it a son of `father`: it passes the growth on and reports back.
+    Son {
+        /// The sensor that named it.
+        father: AgentId,
+    },
+    /// It overheard a `Grow` that did not name it: it only passes the admission on.
+    Overheard,
+    /// A neighbour's digest told it of the win; the admission is still to come.
+    Told,
 }
 
-/// A sensor's state in one session, sent in every beacon while the session lasts. Neighbours
-/// read the best candidate, the count tree and the phase from it; it also acknowledges the
-/// addressed messages (`heard`), so a lost message is sent again.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Digest {
-    /// The session.
-    pub session: SessionId,
-    /// The attempt (0 first; a new attempt begins when one times out).
-    pub attempt: u16,
-    /// Phase of this sensor in the attempt.
-    pub phase: Phase,
-    /// The best candidate this sensor knows.
-    pub best: Option<Candidate>,
-    /// Hops from the best candidate along the count tree (its generation).
-    pub generation: u16,
-    /// The neighbour it counts through (its father in the tree); `None` for the seed itself.
-    pub parent: Option<AgentId>,
-    /// The number of the count it sent its parent and holds to (its place in the tree is then
-    /// fixed), counting from 1 in the attempt; 0 while it is not counted (it counts again). A
-    /// father waits until it holds that count.
-    pub counted: u16,
-    /// The anchor it knows (the candidate farthest from the target).
-    pub far: Option<Candidate>,
-    /// Its hops from the anchor.
-    pub far_generation: u16,
-    /// Bits ([`heard_bit`]) of the sensors whose count (while electing) or growth report
-    /// (while growing) it holds.
-    pub heard: u64,
+/// A sensor's part in the growth of one attempt.
+#[derive(Debug, Clone)]
+pub(super) struct Growth {
+    /// How it learnt of the growth.
+    pub place: Place,
+    /// Its own `Grow` (the seed's admission, its sons).
+    pub message: Grow,
+    /// Sons that reported `Grown`.
+    pub grown: BTreeSet<AgentId>,
+}
+
+impl Growth {
+    /// The growth a sensor learnt of in `place`, with `message` to pass on (not sent yet).
+    pub fn new(place: Place, message: Grow) -> Self {
+        Growth { place, message, grown: BTreeSet::new() }
+    }
+
+    /// The father that named it.
+    pub fn father(&self) -> Option<AgentId> {
+        match self.place {
+            Place::Son { father } => Some(father),
+            _ => None,
+        }
+    }
+
+    /// Whether it passes the growth on (the seed, or a named son) rather than only the
+    /// admission.
+    pub fn passes_on(&self) -> bool {
+        matches!(self.place, Place::Seed { .. } | Place::Son { .. })
+    }
+}
+
+impl Session {
+    /// Ends the session in this round.
+    pub fn end(&mut self) {
+        let admission = match std::mem::replace(&mut self.stage, Stage::Electing) {
+            Stage::Growing(g) => Some(g.message),
+            Stage::Done { admission } => admission,
+            Stage::Electing => None,
+        };
+        self.stage = Stage::Done { admission };
+    }
+
+    /// Whether this sensor is the seed of the attempt.
+    pub fn is_seed(&self) -> bool {
+        matches!(&self.stage, Stage::Growing(g) if matches!(g.place, Place::Seed { .. }))
+    }
+
+    /// Its growth, while growing.
+    pub fn growth(&self) -> Option<&Growth> {
+        match &self.stage {
+            Stage::Growing(g) => Some(g),
+            _ => None,
+        }
+    }
 }

@@ -1,7 +1,8 @@
 //! The count a subtree of the count tree reports to its father, by growth key.
 //!
-//! Every donor sensor has two hop distances: `d_s` from the seed and `d_f` from the anchor
-//! (the border sensor farthest from the new target). The new group is the `k` donor sensors of
+//! Every donor sensor has two hop distances: its generation `d_s` (hops from the seed) and its
+//! anchor hops `d_f` (from the anchor, the border sensor farthest from the new target). The
+//! new group is the `k` donor sensors of
 //! the smallest potential `d_s − d_f`. Along a shortest path to the seed the potential never
 //! grows, and along one to the anchor it never shrinks, so whole levels of it keep both the
 //! new group (it holds the seed) and what the donor keeps (it holds the anchor) connected,
@@ -59,20 +60,20 @@ pub struct Key {
 }
 
 impl Key {
-    /// The key of a sensor at level `potential` and `side`, `seed_hops` from the seed.
-    pub fn new(potential: i16, side: Side, seed_hops: u16) -> Self {
-        Key { potential, side, remoteness: u16::MAX - seed_hops }
+    /// The key of a sensor at level `potential` and `side`, its generation `generation`.
+    pub fn new(potential: i16, side: Side, generation: u16) -> Self {
+        Key { potential, side, remoteness: u16::MAX - generation }
     }
 }
 
 impl Key {
-    /// The key of a sensor `seed_hops` from the seed and `anchor_hops` from the anchor whose
-    /// neighbours lie at `neighbours` (their hops from the seed and from the anchor): its
-    /// level, its side among their levels, its hops from the seed.
-    pub fn measure(seed_hops: u16, anchor_hops: u16, neighbours: impl Iterator<Item = (u16, u16)> + Clone) -> Self {
-        let level = potential(seed_hops, anchor_hops);
+    /// The key of a sensor of generation `generation`, `anchor_hops` from the anchor, whose
+    /// neighbours lie at `neighbours` (their generations and anchor hops): its level, its side
+    /// among their levels, its generation.
+    pub fn measure(generation: u16, anchor_hops: u16, neighbours: impl Iterator<Item = (u16, u16)> + Clone) -> Self {
+        let level = potential(generation, anchor_hops);
         let levels = || neighbours.clone().map(|(s, a)| potential(s, a));
-        Key::new(level, Side::of(levels().any(|l| l < level), levels().any(|l| l > level)), seed_hops)
+        Key::new(level, Side::of(levels().any(|l| l < level), levels().any(|l| l > level)), generation)
     }
 }
 
@@ -97,13 +98,13 @@ impl TryFrom<(i16, u8, u16)> for Key {
     }
 }
 
-/// The level of a sensor `seed_hops` from the seed and `anchor_hops` from the anchor.
-pub fn potential(seed_hops: u16, anchor_hops: u16) -> i16 {
-    (seed_hops as i32 - anchor_hops as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16
+/// The level of a sensor of generation `generation`, `anchor_hops` from the anchor.
+pub fn potential(generation: u16, anchor_hops: u16) -> i16 {
+    (generation as i32 - anchor_hops as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16
 }
 
-/// One donor sensor of a count: its growth key, as it measured it for its count number
-/// `measured`. A sensor counted along two paths (the tree changed under late messages or
+/// One donor sensor of a count: its growth key, as it measured it for its count of sequence
+/// number `seq`. A sensor counted along two paths (the tree changed under late messages or
 /// crashes) may reach a father with two keys; the newer measurement wins in every union, so a
 /// key measured before the hops changed never outlives the sensor's newer count.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -112,8 +113,8 @@ pub struct Member {
     pub id: AgentId,
     /// Its growth key.
     pub key: Key,
-    /// The number of its own count that measured the key.
-    pub measured: u16,
+    /// The sequence number of its own count that measured the key.
+    pub seq: u16,
 }
 
 /// The donor sensors of a subtree, each with its key, and its relays: sets of ids, so that a
@@ -138,7 +139,7 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// The tally of sensor `me` with key `own` measured for its count number `measured`
+    /// The tally of sensor `me` with key `own` measured for its count of sequence number `seq`
     /// (`None`: a relay) over the counts it holds: `(count, whether its sender is still
     /// present)`.
     pub fn of<'a>(me: AgentId, own: Option<(Key, u16)>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
@@ -147,8 +148,8 @@ impl Tally {
         // An id is held if every count that names it is held (its sender vanished).
         let mut vouched: BTreeSet<AgentId> = BTreeSet::from([me]);
         match own {
-            Some((key, measured)) => {
-                members.insert(me, Member { id: me, key, measured });
+            Some((key, seq)) => {
+                members.insert(me, Member { id: me, key, seq });
             }
             None => {
                 relays.insert(me);
@@ -162,7 +163,7 @@ impl Tally {
         for (count, present) in counts {
             for member in &count.members {
                 let held = members.entry(member.id).or_insert(*member);
-                if member.measured > held.measured && member.id != me {
+                if member.seq > held.seq && member.id != me {
                     *held = *member;
                 }
             }
@@ -260,7 +261,7 @@ mod tests {
         for counts in [[(&via_8, true), (&via_6, true)], [(&via_6, true), (&via_8, false)]] {
             let seed = Tally::of(5, Some(old), counts.into_iter());
             let seven = seed.members.iter().find(|m| m.id == 7).copied();
-            assert_eq!(seven.map(|m| (m.key, m.measured)), Some(new));
+            assert_eq!(seven.map(|m| (m.key, m.seq)), Some(new));
         }
     }
 }

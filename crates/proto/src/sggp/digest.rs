@@ -1,0 +1,120 @@
+//! What identifies an SGGP session and what every sensor tells its neighbours about it in each
+//! beacon (the digest).
+
+use crate::{AgentId, TargetId};
+use serde::{Deserialize, Serialize};
+
+/// One SGGP session: the sensors of group `donor` give some of their members to group
+/// `receiver`. A target event (an epoch, numbered by the world tick at which it was observed)
+/// opens one session per donor group (a split) or a sequence of parts (a merge). Ordered by
+/// epoch, then part: a larger id is newer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct SessionId {
+    /// The tick at which the target event was observed.
+    pub epoch: u64,
+    /// Index of the part within a merge (0 for a split).
+    pub part: u16,
+    /// The group that gives sensors away.
+    pub donor: TargetId,
+    /// The group they join.
+    pub receiver: TargetId,
+}
+
+impl SessionId {
+    /// Whether this session's epoch and part come after `other`'s (a newer event or a later
+    /// part of the same merge).
+    pub fn is_newer_than(&self, other: &SessionId) -> bool {
+        (self.epoch, self.part) > (other.epoch, other.part)
+    }
+}
+
+/// Where a sensor is in a session's attempt. Ordered: a later phase never goes back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Phase {
+    /// Electing the seed: exchanging the best candidate, building the count tree.
+    Electing,
+    /// The seed has won; this sensor knows its part of the growth.
+    Growing,
+    /// The seed heard that the growth finished; nothing more happens in this session.
+    Done,
+}
+
+/// A candidate for seed: a border sensor and its distance to the receiver's target. Smaller
+/// distance wins, ties go to the smaller id.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// Distance from the candidate to the receiver's target when its attempt began.
+    pub distance: f64,
+    /// The candidate.
+    pub id: AgentId,
+}
+
+impl Candidate {
+    /// Whether `self` beats `other`.
+    pub fn beats(&self, other: &Candidate) -> bool {
+        (self.distance, self.id) < (other.distance, other.id)
+    }
+
+    /// The better of two optional candidates.
+    pub fn best(a: Option<Candidate>, b: Option<Candidate>) -> Option<Candidate> {
+        match (a, b) {
+            (Some(x), Some(y)) => Some(if y.beats(&x) { y } else { x }),
+            (x, None) => x,
+            (None, y) => y,
+        }
+    }
+}
+
+/// The bit of `id` in a [`Digest::heard`] mask.
+pub fn heard_bit(id: AgentId) -> u64 {
+    1u64 << (id % 64)
+}
+
+/// A sensor's state in one session, sent in every beacon while the session lasts. Neighbours
+/// read the best candidate, the count tree and the phase from it; it also acknowledges the
+/// addressed messages (`heard`), so a lost message is sent again.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Digest {
+    /// The session.
+    pub session: SessionId,
+    /// The attempt (0 first; a new attempt begins when one times out).
+    pub attempt: u16,
+    /// Phase of this sensor in the attempt.
+    pub phase: Phase,
+    /// The best candidate this sensor knows.
+    pub best: Option<Candidate>,
+    /// Its generation: hops from the best candidate along the count tree.
+    pub generation: u16,
+    /// The neighbour it counts through (its father in the tree), or, growing, the one that
+    /// named it; `None` for the seed itself.
+    pub father: Option<AgentId>,
+    /// The sequence number of the count it sent its father and holds to (its place in the
+    /// tree is then fixed), from 1 in the attempt; 0 while it is not counted (it counts
+    /// again). A father waits until it holds that count.
+    pub seq: u16,
+    /// The anchor it knows (the candidate farthest from the target).
+    pub anchor: Option<Candidate>,
+    /// Its hops from the anchor.
+    pub anchor_hops: u16,
+    /// Bits ([`heard_bit`]) of the sensors whose count (while electing) or growth report
+    /// (while growing) it holds.
+    pub heard: u64,
+}
+
+impl Digest {
+    /// What a sensor tells while it lingers after `attempt` of `session` ended: done.
+    pub fn done(session: SessionId, attempt: u16) -> Self {
+        Digest {
+            session,
+            attempt,
+            phase: Phase::Done,
+            best: None,
+            generation: 0,
+            father: None,
+            seq: 0,
+            anchor: None,
+            anchor_hops: 0,
+            heard: 0,
+        }
+    }
+}

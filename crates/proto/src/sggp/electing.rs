@@ -1,0 +1,167 @@
+//! A session's round: what the neighbours' digests and the timers say, then the election of
+//! the attempt's seed; a won attempt's growth is in `growing.rs`.
+
+use crate::envelope::Destination;
+use crate::sggp::election::{ElectionStep, Thresholds};
+use crate::sggp::machine::{growing_in, SggpInput};
+use crate::sggp::messages::{Count, Grow, ProtocolMessage};
+use crate::sggp::session::{Growth, Place, Session, Stage};
+use crate::sggp::tally::Tally;
+use crate::sggp::timers::Timer;
+use crate::sggp::{Candidate, Digest, Peer, Phase, Sggp};
+
+impl Sggp {
+    /// One round of `session`, in order: a neighbour done ends it; a newer attempt a neighbour
+    /// is in is joined, or else the timers fire; a win heard of, an earlier win learnt, or a
+    /// gone source of the election's waves moves the attempt on; then the election, and the
+    /// growth once won.
+    pub(super) fn session_round(&mut self, session: &mut Session, input: &SggpInput<'_>) {
+        let id = session.id;
+        let of_session = |d: &Digest| d.session == id;
+        if input.peers.iter().filter_map(|p| p.digest).any(|d| of_session(&d) && d.phase == Phase::Done) {
+            session.end();
+            return;
+        }
+        let newest_attempt = input.peers.iter().filter_map(|p| p.digest).filter(of_session).map(|d| d.attempt).max();
+        if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
+            self.begin_attempt(session, a, input);
+        } else {
+            self.handle_timeout(Some(session), input);
+            if matches!(session.stage, Stage::Done { .. }) {
+                return;
+            }
+        }
+        let domain: Vec<&Peer> = input
+            .peers
+            .iter()
+            .filter(|p| p.group == id.donor || (p.group == id.receiver && p.digest.is_some_and(|d| of_session(&d))))
+            .collect();
+        self.learn_win(session, &domain, input.round);
+        self.learn_earlier_win(session, input);
+        // The best candidate or the anchor is gone while electing: its wave would never end,
+        // only loop (hops counted to infinity through the cycles of the graph, each a new key
+        // and a recount) until the attempt timed out: another attempt begins now, without it.
+        if matches!(session.stage, Stage::Electing) && self.source_is_gone(session, input) {
+            self.begin_attempt(session, session.attempt + 1, input);
+        }
+        let member = self.group == id.donor;
+        if matches!(session.stage, Stage::Electing) && (member || session.joined) {
+            self.elect(session, input, &domain, member);
+        }
+        if matches!(session.stage, Stage::Growing(_)) {
+            self.recount_late(session, input, &domain);
+            self.grow(session, input, &domain);
+        }
+    }
+
+    /// A neighbour in the growth of this attempt: the seed has won. Learning it from the
+    /// digests (free, one hop a round), the whole donor knows the attempt is won and does not
+    /// start another; the admission itself comes in a `Grow`.
+    fn learn_win(&mut self, session: &mut Session, domain: &[&Peer], round: u64) {
+        if !matches!(session.stage, Stage::Electing) || !growing_in(session.id, session.attempt, domain.iter().copied())
+        {
+            return;
+        }
+        let seed = session.election.best().map_or(self.me, |b| b.id);
+        let told =
+            Grow { session: session.id, attempt: session.attempt, round, seed, admitted: Vec::new(), sons: Vec::new() };
+        self.start_growth(session, Place::Told, told, round);
+    }
+
+    /// A sensor that joined the receiver in this session (a relay: its digest is of the
+    /// session), or one growing in an earlier attempt: an earlier attempt was won, and sensors
+    /// moved. The count must say so (the next seed then gives only what it counts above the
+    /// keep), so a counted sensor counts again. Looked for only while electing without
+    /// knowing it yet.
+    fn learn_earlier_win(&self, session: &mut Session, input: &SggpInput<'_>) {
+        if !matches!(session.stage, Stage::Electing) || session.election.earlier_win() {
+            return;
+        }
+        let (id, attempt) = (session.id, session.attempt);
+        let learns = input.peers.iter().any(|p| {
+            p.digest.is_some_and(|d| {
+                d.session == id && (p.group == id.receiver || (d.attempt < attempt && d.phase == Phase::Growing))
+            })
+        });
+        if learns {
+            session.won_before = true;
+            session.election.learn_earlier_win();
+        }
+    }
+
+    /// Whether the source of one of the election's waves that this sensor holds is gone (the
+    /// best candidate, whose wave builds the tree, or the anchor, whose wave gives the hops
+    /// from it): a neighbour of it (one hop from it) no longer hears it (crashed, or out of
+    /// radio range), or it is this sensor's former self (it restarted since: the candidacy the
+    /// others hold is its former one).
+    fn source_is_gone(&self, session: &Session, input: &SggpInput<'_>) -> bool {
+        let election = &session.election;
+        let gone = |source: Option<Candidate>, hops: u16| {
+            source.is_some_and(|c| {
+                if c.id == self.me {
+                    election.candidate() != Some(c)
+                } else {
+                    hops == 1 && !input.peers.iter().any(|p| p.id == c.id)
+                }
+            })
+        };
+        gone(election.best(), election.generation()) || gone(election.anchor(), election.anchor_hops())
+    }
+
+    /// The election's round for a donor sensor (`member`) or a relay: count, win or end with
+    /// nothing to give; then send the count again if the father's digest does not show it.
+    fn elect(&mut self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], member: bool) {
+        let (id, round) = (session.id, input.round);
+        let thresholds = Thresholds { keep: session.plan.keep, to_end: session.plan.base / 2 + 1 };
+        let step = session.election.step(self.me, (id, session.attempt), domain, member, thresholds, &mut self.timers);
+        match step {
+            ElectionStep::Wait => {}
+            ElectionStep::Nothing => {
+                session.end();
+                return;
+            }
+            ElectionStep::Count(father, tally) => {
+                self.timers.arm(Timer::Count, round);
+                self.send(Destination::To(father), self.count(session, round, tally));
+            }
+            ElectionStep::Won(tally) => self.win(session, &tally, input, domain),
+        }
+        if !matches!(session.stage, Stage::Electing) {
+            return;
+        }
+        let father = session.election.father();
+        let digest = father.and_then(|f| domain.iter().find(|p| p.id == f)).and_then(|p| p.digest);
+        let waiting = session.election.count_unacknowledged(self.me, digest.as_ref().filter(|d| d.session == id));
+        let retry = self.config.retry_rounds;
+        if waiting.is_some_and(|waiting| self.timers.resend_due(Timer::Count, round, retry, waiting, true)) {
+            self.timers.arm(Timer::Count, round);
+            if let Some(f) = father {
+                let count = self.count(session, round, session.election.tally().clone());
+                self.send(Destination::To(f), count);
+            }
+        }
+    }
+
+    /// This sensor's count message of `tally` in `round`.
+    pub(super) fn count(&self, session: &Session, round: u64, tally: Tally) -> ProtocolMessage {
+        let election = &session.election;
+        ProtocolMessage::Count(Count {
+            session: session.id,
+            attempt: session.attempt,
+            round,
+            seed: election.best().map_or(self.me, |b| b.id),
+            anchor: election.anchor().map_or(self.me, |a| a.id),
+            seq: election.seq(),
+            tally,
+        })
+    }
+
+    /// The growth of the attempt reaches this sensor in `place`, with `message` to pass on.
+    pub(super) fn start_growth(&mut self, session: &mut Session, place: Place, message: Grow, round: u64) {
+        session.stage = Stage::Growing(Growth::new(place, message));
+        session.won_before = true;
+        self.timers.arm(Timer::Growth, round);
+        self.timers.disarm(Timer::Grow);
+        self.timers.disarm(Timer::Grown);
+    }
+}
