@@ -19,7 +19,7 @@ pub struct AgentArgs {
     pub run: flock_ipc::RunArgs,
     /// This sensor's id, `0..n`.
     #[arg(long)]
-    pub id: u32,
+    pub id: flock_proto::AgentId,
     /// Exit when this process (the world) is gone.
     #[arg(long)]
     pub world_pid: Option<u32>,
@@ -39,11 +39,11 @@ pub fn main() -> ExitCode {
     match session::run(&args) {
         Ok(session::Ending::Finished) => ExitCode::SUCCESS,
         Ok(session::Ending::WorldGone) => {
-            tracing::warn!(id = args.id, "the world is gone; exiting");
+            tracing::warn!(id = %args.id, "the world is gone; exiting");
             ExitCode::from(3)
         }
         Err(e) => {
-            tracing::error!(id = args.id, "{e:#}");
+            tracing::error!(id = %args.id, "{e:#}");
             eprintln!("flock-agent {}: error: {e:#}", args.id);
             ExitCode::FAILURE
         }

@@ -7,7 +7,7 @@ use flock_ipc::{
     agent_node_name, observation_limits, process_alive, run_config, ControlPublisher, ControlSample, EnvelopePublisher,
     EventLimits, ObservationSubscriber, Pace, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
 };
-use flock_proto::{MessageKind, Observation, SensorAgent, TrafficTally};
+use flock_proto::{AgentId, MessageKind, Observation, SensorAgent, TrafficTally};
 use iceoryx2::prelude::*;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -39,7 +39,7 @@ struct Ports {
 pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
     let scenario = flock_world::scenario::load(&args.run.scenario, &args.run.overrides)?;
     let n = scenario.sensors.count;
-    anyhow::ensure!((args.id as usize) < n, "--id {} is not a sensor of a scenario with {n} sensors", args.id);
+    anyhow::ensure!(args.id.index() < n, "--id {} is not a sensor of a scenario with {n} sensors", args.id);
     let run = args.run.run_id()?;
     let names = ServiceNames::new(run.clone());
     let wait = args.run.wait;
@@ -86,7 +86,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
     let mut greeting = true;
     // Greet (and look around) at once.
     let mut checked = Instant::now() - CHECK_EVERY;
-    tracing::info!(id = args.id, sensors = n, wait = wait.name(), "sensor ready");
+    tracing::info!(id = %args.id, sensors = n, wait = wait.name(), "sensor ready");
     loop {
         let Some(obs) = next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? else {
             neighbours.flush()?;
@@ -110,7 +110,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
         }
         ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent))?;
         if let Some(done) = &ports.done {
-            done.notify(args.id as usize)?;
+            done.notify(args.id.index())?;
         }
         if obs.tick >= last_tick {
             neighbours.flush()?;
@@ -118,7 +118,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
                 write_stats(path, &agent, &neighbours)?;
             }
             tracing::info!(
-                id = args.id,
+                id = %args.id,
                 beacons = agent.traffic().sent(MessageKind::Beacon),
                 open_ports = neighbours.open_count(),
                 ports_opened = neighbours.opened().0,
@@ -159,7 +159,7 @@ fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPor
 fn next_observation(
     ports: &mut Ports,
     wait: WaitStrategy,
-    id: u32,
+    id: AgentId,
     greeting: &mut bool,
     checked: &mut Instant,
     gone: &dyn Fn() -> bool,

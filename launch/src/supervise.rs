@@ -28,7 +28,7 @@ pub enum Role {
     /// The world.
     World,
     /// Sensor `id`.
-    Agent(u32),
+    Agent(flock_proto::AgentId),
 }
 
 impl std::fmt::Display for Role {

@@ -5,6 +5,7 @@
 mod common;
 
 use common::workspace;
+use flock_proto::AgentId;
 use flock_sim::{Event, EventKind, InProcessRuntime, RunObserver, TickView};
 use flock_world::scenario::{from_toml_str, Scenario};
 
@@ -77,8 +78,8 @@ fn a_fault_schedule_replays_exactly_from_its_seed() {
 fn crashes_restarts_and_partitions_are_events_and_counted() {
     let (t, summary) = trace(&scenario(FAULTS, &[]));
     let at = |want: &dyn Fn(&EventKind) -> bool| t.events.iter().find(|e| want(&e.kind)).map(|e| e.tick);
-    assert_eq!(at(&|k| matches!(k, EventKind::SensorDied { sensor: 7, .. })), Some(30));
-    assert_eq!(at(&|k| matches!(k, EventKind::SensorRestarted { sensor: 7 })), Some(90));
+    assert_eq!(at(&|k| matches!(k, EventKind::SensorDied { sensor: AgentId(7), .. })), Some(30));
+    assert_eq!(at(&|k| matches!(k, EventKind::SensorRestarted { sensor: AgentId(7) })), Some(90));
     assert_eq!(at(&|k| matches!(k, EventKind::PartitionStarted { partition: 0, .. })), Some(40));
     assert_eq!(at(&|k| matches!(k, EventKind::PartitionEnded { partition: 0 })), Some(80));
     let f = summary.faults.expect("fault counts");

@@ -24,7 +24,7 @@ impl RunObserver for Groups {
             .metrics
             .groups
             .iter()
-            .map(|g| (g.target, g.size, g.connectivity, g.edge_length_variance, g.tracking_error))
+            .map(|g| (g.target.0, g.size, g.connectivity, g.edge_length_variance, g.tracking_error))
             .collect();
         self.ticks.push((view.t, groups));
         Ok(())
@@ -53,7 +53,7 @@ fn case_1_splits_into_two_connected_groups_of_60_in_formation_and_in_time() {
     let (g, summary) = run(&s);
     assert_eq!(summary.invariant_violations, vec![], "violations");
     let [split] = summary.splits.as_slice() else { panic!("one split expected: {:?}", summary.splits) };
-    assert_eq!((split.donor, split.receiver, split.moved, split.attempts), (1, 2, 60, 1));
+    assert_eq!((split.donor.0, split.receiver.0, split.moved, split.attempts), (1, 2, 60, 1));
     assert_eq!(split.seeds.len(), 1, "one seed acted");
     let diameter = split.donor_hop_diameter.expect("measured") as u64;
     let rounds = split.rounds_to_complete.expect("completed");

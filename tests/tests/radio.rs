@@ -4,6 +4,7 @@ mod common;
 
 use common::shipped;
 use flock_core::Vec2;
+use flock_proto::AgentId;
 use flock_world::initial::InitialState;
 use flock_world::World;
 use proptest::prelude::*;
@@ -21,12 +22,12 @@ proptest! {
         let world = World::new(config, &initial);
         let mut seen = vec![false; initial.len()];
         for obs in world.observations() {
-            let i = obs.id as usize;
+            let i = obs.id.index();
             prop_assert!(!seen[i], "sensor {} observed twice", i);
             seen[i] = true;
-            let expect: Vec<u32> = (0..initial.len())
+            let expect: Vec<AgentId> = (0..initial.len())
                 .filter(|&j| j != i && (initial[j].q - initial[i].q).norm() <= range)
-                .map(|j| j as u32)
+                .map(AgentId::of_index)
                 .collect();
             prop_assert_eq!(&obs.radio, &expect);
             prop_assert_eq!(obs.q, initial[i].q);

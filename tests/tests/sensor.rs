@@ -9,6 +9,7 @@ use flock_proto::{
     AdaptiveOptions, Beacon, Body, ControllerKind, Destination, Envelope, Observation, SensedTarget, SensorAgent,
     SensorConfig,
 };
+use flock_proto::{AgentId, TargetId};
 use proptest::prelude::*;
 use std::sync::Arc;
 
@@ -31,7 +32,7 @@ fn config(controller: ControllerKind) -> Arc<SensorConfig> {
         beacon_timeout_rounds: 3,
         port_linger_rounds: 50,
         extrapolate_beacons: true,
-        group: 0,
+        group: TargetId(0),
         partition: flock_proto::PartitionMethod::Sggp,
         across_groups: flock_proto::AcrossGroups::Full,
         sggp: flock_proto::SggpConfig::for_network(1),
@@ -40,7 +41,7 @@ fn config(controller: ControllerKind) -> Arc<SensorConfig> {
 
 fn beacon_envelope(id: u32, q: Vec2, p: Vec2, d_alpha: f64) -> Envelope {
     let b = Beacon {
-        id,
+        id: AgentId(id),
         round: 1,
         t: 0.0,
         q: q.into(),
@@ -48,20 +49,20 @@ fn beacon_envelope(id: u32, q: Vec2, p: Vec2, d_alpha: f64) -> Envelope {
         d_alpha,
         r_alpha: d_alpha * 1.3,
         r: 8.0,
-        group: 0,
+        group: TargetId(0),
         sggp: None,
     };
-    Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
+    Envelope { from: AgentId(id), to: Destination::Broadcast, body: Body::Beacon(b) }
 }
 
 fn observation(obstacle: bool) -> Observation {
     Observation {
-        id: 0,
+        id: AgentId(0),
         tick: 1,
         t: 0.002,
         q: Vec2::new(0.0, 0.0),
         p: Vec2::new(1.0, 0.5),
-        targets: vec![SensedTarget { id: 0, q: Vec2::new(30.0, 5.0), p: Vec2::new(10.0, 0.0) }],
+        targets: vec![SensedTarget { id: TargetId(0), q: Vec2::new(30.0, 5.0), p: Vec2::new(10.0, 0.0) }],
         obstacles: if obstacle {
             vec![Obstacle::Circle(Circle { centre: Vec2::new(0.0, 10.0), radius: 7.0 })]
         } else {
@@ -91,7 +92,7 @@ proptest! {
         let k = rotate % shuffled.len();
         shuffled.rotate_left(k);
         let obs = observation(obstacle);
-        let (mut a, mut b) = (SensorAgent::new(0, config(controller)), SensorAgent::new(0, config(controller)));
+        let (mut a, mut b) = (SensorAgent::new(AgentId(0), config(controller)), SensorAgent::new(AgentId(0), config(controller)));
         let (mut out_a, mut out_b) = (Vec::new(), Vec::new());
         let (ua, ub) = (a.step(&obs, &inbox, &mut out_a), b.step(&obs, &shuffled, &mut out_b));
         prop_assert_eq!(ua.u.x.to_bits(), ub.u.x.to_bits());
@@ -103,16 +104,16 @@ proptest! {
 #[test]
 fn addressed_mail_for_others_and_forged_beacons_are_ignored() {
     let obs = observation(false);
-    let mut alone = SensorAgent::new(0, config(ControllerKind::Regular));
+    let mut alone = SensorAgent::new(AgentId(0), config(ControllerKind::Regular));
     let mut out = Vec::new();
     let u_alone = alone.step(&obs, &[], &mut out);
-    let mut other = SensorAgent::new(0, config(ControllerKind::Regular));
+    let mut other = SensorAgent::new(AgentId(0), config(ControllerKind::Regular));
     let for_someone_else =
-        Envelope { to: Destination::To(5), ..beacon_envelope(3, Vec2::new(3.0, 0.0), Vec2::zeros(), 14.0) };
+        Envelope { to: Destination::To(AgentId(5)), ..beacon_envelope(3, Vec2::new(3.0, 0.0), Vec2::zeros(), 14.0) };
     let mut forged = beacon_envelope(4, Vec2::new(-3.0, 0.0), Vec2::zeros(), 14.0);
-    forged.from = 9;
+    forged.from = AgentId(9);
     let mut own_echo = beacon_envelope(0, Vec2::new(1.0, 1.0), Vec2::zeros(), 14.0);
-    own_echo.from = 0;
+    own_echo.from = AgentId(0);
     out.clear();
     let u = other.step(&obs, &[for_someone_else, forged, own_echo], &mut out);
     assert_eq!(u, u_alone);
@@ -121,7 +122,7 @@ fn addressed_mail_for_others_and_forged_beacons_are_ignored() {
 
 #[test]
 fn shrinks_near_an_obstacle_and_shares_it_in_its_beacon() {
-    let mut agent = SensorAgent::new(0, config(ControllerKind::Adaptive));
+    let mut agent = SensorAgent::new(AgentId(0), config(ControllerKind::Adaptive));
     let nominal = agent.spacing();
     let mut out = Vec::new();
     agent.step(&observation(true), &[], &mut out);
@@ -134,7 +135,7 @@ fn shrinks_near_an_obstacle_and_shares_it_in_its_beacon() {
         other => panic!("expected one broadcast beacon, got {other:?}"),
     }
     // The regular law never changes its spacing.
-    let mut regular = SensorAgent::new(0, config(ControllerKind::Regular));
+    let mut regular = SensorAgent::new(AgentId(0), config(ControllerKind::Regular));
     regular.step(&observation(true), &[], &mut out);
     assert_eq!(regular.spacing(), nominal);
 }

@@ -4,6 +4,7 @@
 mod common;
 
 use common::shipped;
+use flock_proto::AgentId;
 use flock_proto::{codec, Beacon, Body, Destination, Envelope, MessageKind, TrafficTally};
 use flock_sim::{InProcessRuntime, Rounds};
 use flock_world::initial::initial_states;
@@ -31,15 +32,15 @@ fn sensors_and_bus_agree_on_messages_and_bytes() {
     assert_eq!(sent, 40 * rounds, "one beacon per sensor and round");
     assert_eq!(carried.messages(MessageKind::Beacon), sent);
     let beacon = Envelope {
-        from: 0,
+        from: AgentId(0),
         to: Destination::Broadcast,
-        body: Body::Beacon(Beacon { d_alpha: 0.0, r_alpha: 0.0, r: 0.0, ..Beacon::resting(0, 0) }),
+        body: Body::Beacon(Beacon { d_alpha: 0.0, r_alpha: 0.0, r: 0.0, ..Beacon::resting(AgentId(0), 0) }),
     };
     assert_eq!(carried.bytes(MessageKind::Beacon), sent * codec::encoded_len(&beacon) as u64);
 }
 
 fn observation_bytes(runtime: &InProcessRuntime, id: u32) -> usize {
-    let obs = runtime.world().observations().iter().find(|o| o.id == id).expect("every sensor is observed");
+    let obs = runtime.world().observations().iter().find(|o| o.id == AgentId(id)).expect("every sensor is observed");
     codec::encoded_len(obs)
 }
 
@@ -61,5 +62,5 @@ fn the_summary_reports_the_totals() {
     assert_eq!(summary.bytes_total, summary.bytes_by_kind.values().sum::<u64>());
     assert_eq!(summary.bytes_by_kind["beacon"] % 60, 0);
     assert_eq!(summary.groups.len(), 1, "one target, one group");
-    assert_eq!((summary.groups[0].target, summary.groups[0].size), (0, 10));
+    assert_eq!((summary.groups[0].target.0, summary.groups[0].size), (0, 10));
 }

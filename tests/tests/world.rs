@@ -6,6 +6,7 @@ mod common;
 use common::shipped;
 use flock_core::Vec2;
 use flock_proto::Control;
+use flock_proto::{AgentId, TargetId};
 use flock_world::initial::InitialState;
 use flock_world::target::TargetVelocity;
 use flock_world::{Integrator, World};
@@ -26,7 +27,7 @@ fn targets_are_sensed_only_while_present() {
     let mut world = World::new(scenario.world_config(), &initial);
     let mut seen = Vec::new();
     for _ in 0..8 {
-        seen.push(world.observations()[0].targets.iter().map(|t| t.id).collect::<Vec<_>>());
+        seen.push(world.observations()[0].targets.iter().map(|t| t.id.0).collect::<Vec<_>>());
         world.step(&[]);
     }
     // dt = 0.002: target 3 appears at tick 2, target 0 is gone from tick 5 (t = 0.01).
@@ -46,7 +47,7 @@ fn target_velocity_is_analytic_or_a_finite_difference() {
         for _ in 0..3 {
             world.step(&[]);
         }
-        world.observations()[0].targets.iter().find(|t| t.id == 3).map(|t| t.p).expect("target 3 present")
+        world.observations()[0].targets.iter().find(|t| t.id == TargetId(3)).map(|t| t.p).expect("target 3 present")
     };
     let t = 0.006;
     let analytic = velocity_of_3(&config);
@@ -70,7 +71,7 @@ fn controls_move_bodies_and_a_missing_control_means_no_acceleration() {
     {
         config.integrator = integrator;
         let mut world = World::new(config.clone(), &initial);
-        world.step(&[(0, Control { u: Vec2::new(2.0, 0.0), ..Control::default() })]);
+        world.step(&[(AgentId(0), Control { u: Vec2::new(2.0, 0.0), ..Control::default() })]);
         assert!((world.positions()[0].x - expect_q).abs() < 1e-15, "{integrator:?}");
         assert!((world.velocities()[0].x - (1.0 + 0.002 * 2.0)).abs() < 1e-15);
         assert_eq!(world.positions()[1], Vec2::new(50.0, 0.0), "no control: the body keeps its (zero) velocity");

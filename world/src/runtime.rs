@@ -81,7 +81,7 @@ impl MultiProcessRuntime {
         let limits = observation_limits(n, scenario.targets.len(), scenario.obstacles.len());
         let mut observations = Vec::with_capacity(n);
         let mut controls_in = Vec::with_capacity(n);
-        for id in 0..n as AgentId {
+        for id in AgentId::all(n) {
             observations.push(ObservationPublisher::create(&node, &names.observation(id), &limits)?);
             controls_in.push(ControlSubscriber::create(&node, &names.control(id))?);
         }
@@ -177,7 +177,7 @@ impl MultiProcessRuntime {
     fn publish_observations(&mut self) -> Result<(), RoundError> {
         self.missing.clear();
         for obs in self.world.observations() {
-            let id = obs.id as usize;
+            let id = obs.id.index();
             let bytes = self.observations[id].send(obs).map_err(round_error)?;
             let tally = &mut self.traffic[id];
             *tally = TrafficTally::default();
@@ -194,7 +194,7 @@ impl MultiProcessRuntime {
     /// Takes what sensor `id` sent: the control of `tick` counts; a late one (real time) only
     /// replaces its newest control; greetings are skipped.
     fn take_controls(&mut self, id: AgentId, tick: u64) -> Result<(), RoundError> {
-        let i = id as usize;
+        let i = id.index();
         while let Some(sample) = self.controls_in[i].receive().map_err(round_error)? {
             if sample.tick == HELLO_TICK || sample.tick > tick {
                 continue;
@@ -215,7 +215,7 @@ impl MultiProcessRuntime {
         match ids {
             Some(ids) => {
                 for &id in ids {
-                    if (id as usize) < self.answered.len() && !self.answered[id as usize] {
+                    if id.index() < self.answered.len() && !self.answered[id.index()] {
                         self.take_controls(id, tick)?;
                     }
                 }
@@ -227,7 +227,7 @@ impl MultiProcessRuntime {
             }
         }
         let answered = &self.answered;
-        self.missing.retain(|&id| !answered[id as usize]);
+        self.missing.retain(|&id| !answered[id.index()]);
         Ok(())
     }
 
@@ -238,7 +238,7 @@ impl MultiProcessRuntime {
                 let left = until.saturating_duration_since(Instant::now()).min(BLOCK_AT_MOST);
                 let woken = &mut self.woken;
                 woken.clear();
-                listener.wait(left, |id| woken.push(id as AgentId)).map_err(round_error)?;
+                listener.wait(left, |id| woken.push(AgentId::of_index(id))).map_err(round_error)?;
                 Ok(true)
             }
             _ => {
@@ -293,7 +293,7 @@ impl MultiProcessRuntime {
         let ticks_per_deadline = (self.options.deadline.as_secs_f64() / self.world.config().dt).max(1.0) as u32;
         let mut check = false;
         for k in 0..self.missing.len() {
-            let i = self.missing[k] as usize;
+            let i = self.missing[k].index();
             self.deadline_misses[i] += 1;
             self.late_ticks[i] += 1;
             check |= self.late_ticks[i] >= ticks_per_deadline;
@@ -301,7 +301,7 @@ impl MultiProcessRuntime {
         if check {
             self.check_silent()?;
             for k in 0..self.missing.len() {
-                self.late_ticks[self.missing[k] as usize] = 0;
+                self.late_ticks[self.missing[k].index()] = 0;
             }
         }
         Ok(())
@@ -320,14 +320,14 @@ impl MultiProcessRuntime {
         }
         for k in 0..self.missing.len() {
             let id = self.missing[k];
-            let i = id as usize;
+            let i = id.index();
             let name = agent_node_name(id);
             if !alive.contains(&name) {
                 self.declare_dead(id, "process gone".to_string());
                 continue;
             }
             self.silent_deadlines[i] += 1;
-            tracing::warn!(sensor = id, missed = self.silent_deadlines[i], "sensor missed its deadline");
+            tracing::warn!(sensor = %id, missed = self.silent_deadlines[i], "sensor missed its deadline");
             if self.silent_deadlines[i] >= self.options.missed_deadlines {
                 self.declare_dead(id, format!("missed {} deadlines in a row", self.options.missed_deadlines));
             }
@@ -339,8 +339,8 @@ impl MultiProcessRuntime {
 
     fn declare_dead(&mut self, id: AgentId, reason: String) {
         if self.world.mark_dead(id) {
-            tracing::warn!(sensor = id, reason = %reason, "sensor declared dead");
-            self.traffic[id as usize] = TrafficTally::default();
+            tracing::warn!(sensor = %id, reason = %reason, "sensor declared dead");
+            self.traffic[id.index()] = TrafficTally::default();
             self.deaths.push(Death { sensor: id, reason });
         }
     }
@@ -359,7 +359,7 @@ impl Rounds for MultiProcessRuntime {
         }
         self.applied.clear();
         for obs in self.world.observations() {
-            self.applied.push((obs.id, self.controls[obs.id as usize]));
+            self.applied.push((obs.id, self.controls[obs.id.index()]));
         }
         Ok(())
     }

@@ -1,7 +1,7 @@
 //! A uniform spatial grid over the plane, rebuilt each tick in O(n) by counting sort, so that
 //! "who is within range of whom" never costs O(n²).
 
-use crate::Vec2;
+use crate::{AgentId, Vec2};
 
 /// Cells over the bounding box of the points; each cell holds its points' positions and
 /// indices contiguously, so a query reads memory in order.
@@ -86,8 +86,8 @@ impl SpatialGrid {
 
     /// Every point's index, in cell order: iterating sensors in this order keeps memory
     /// accesses of neighbouring sensors close together.
-    pub fn spatial_order(&self) -> impl Iterator<Item = u32> + '_ {
-        self.entries.iter().map(|e| e.1)
+    pub fn spatial_order(&self) -> impl Iterator<Item = AgentId> + '_ {
+        self.entries.iter().map(|e| AgentId(e.1))
     }
 
     /// Calls `visit(j, distance²)` for every point `j ≠ exclude` within `range` of `p`, in no
@@ -119,9 +119,9 @@ impl SpatialGrid {
 
     /// Appends to `out`, in increasing order, the indices of the points within `range` of
     /// point `i` (at `p`).
-    pub fn neighbours_sorted(&self, p: &Vec2, i: usize, range: f64, out: &mut Vec<u32>) {
+    pub fn neighbours_sorted(&self, p: &Vec2, i: usize, range: f64, out: &mut Vec<AgentId>) {
         let start = out.len();
-        self.for_each_within(p, i, range, |j, _| out.push(j as u32));
+        self.for_each_within(p, i, range, |j, _| out.push(AgentId::of_index(j)));
         out[start..].sort_unstable();
     }
 }
@@ -131,8 +131,11 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn brute_force(points: &[Vec2], i: usize, range: f64) -> Vec<u32> {
-        (0..points.len()).filter(|&j| j != i && (points[j] - points[i]).norm() <= range).map(|j| j as u32).collect()
+    fn brute_force(points: &[Vec2], i: usize, range: f64) -> Vec<AgentId> {
+        (0..points.len())
+            .filter(|&j| j != i && (points[j] - points[i]).norm() <= range)
+            .map(AgentId::of_index)
+            .collect()
     }
 
     proptest! {
@@ -161,9 +164,9 @@ mod tests {
         grid.rebuild(&points, 1.0);
         let mut out = Vec::new();
         grid.neighbours_sorted(&points[1], 1, 0.0, &mut out);
-        assert_eq!(out, vec![0, 2]);
-        let mut order: Vec<u32> = grid.spatial_order().collect();
+        assert_eq!(out, vec![AgentId(0), AgentId(2)]);
+        let mut order: Vec<AgentId> = grid.spatial_order().collect();
         order.sort_unstable();
-        assert_eq!(order, vec![0, 1, 2]);
+        assert_eq!(order, AgentId::all(3).collect::<Vec<_>>());
     }
 }

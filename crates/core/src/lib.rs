@@ -9,10 +9,12 @@ pub mod bump;
 pub mod components;
 pub mod control;
 pub mod grid;
+pub mod ids;
 pub mod metrics;
 pub mod obstacle;
 pub mod params;
 pub mod sigma;
 pub mod vector;
 
+pub use ids::{AgentId, TargetId};
 pub use vector::{Vec2, VecN};

@@ -4,7 +4,7 @@
 use crate::components::{connectivity, UnionFind};
 use crate::grid::SpatialGrid;
 use crate::obstacle::Obstacle;
-use crate::Vec2;
+use crate::{TargetId, Vec2};
 
 /// Ground truth of one tick, indexed by sensor.
 #[derive(Debug, Clone, Copy)]
@@ -16,18 +16,18 @@ pub struct MetricsInput<'a> {
     /// Each sensor's active range `r_i` (Euclidean).
     pub range: &'a [f64],
     /// Each sensor's group (the id of the target it tracks).
-    pub group: &'a [u32],
+    pub group: &'a [TargetId],
     /// Obstacles.
     pub obstacles: &'a [Obstacle<2>],
     /// Active targets `(id, position)`.
-    pub targets: &'a [(u32, Vec2)],
+    pub targets: &'a [(TargetId, Vec2)],
 }
 
 /// Metrics of one group (the sensors tracking one target).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroupMetrics {
     /// The target the group tracks.
-    pub target: u32,
+    pub target: TargetId,
     /// Number of sensors.
     pub size: usize,
     /// `C(t)` of the group's own graph.
@@ -110,10 +110,10 @@ impl MetricsEngine {
         self.network.reset(n);
         self.within_group.reset(n);
 
-        let mut group_ids: Vec<u32> = input.group.to_vec();
+        let mut group_ids: Vec<TargetId> = input.group.to_vec();
         group_ids.sort_unstable();
         group_ids.dedup();
-        let slot = |g: u32| group_ids.binary_search(&g).unwrap_or(0);
+        let slot = |g: TargetId| group_ids.binary_search(&g).unwrap_or(0);
         let mut edge_lengths = Moments::default();
         let mut group_edges = vec![Moments::default(); group_ids.len()];
         let mut min_pair = f64::INFINITY;
@@ -218,9 +218,9 @@ mod tests {
         let q = [Vec2::new(0.0, 0.0), Vec2::new(5.0, 0.0), Vec2::new(10.0, 0.0), Vec2::new(100.0, 0.0)];
         let p = [Vec2::new(1.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(-3.0, 0.0)];
         let range = [6.0; 4];
-        let group = [0, 0, 1, 0];
+        let group = [0, 0, 1, 0].map(TargetId);
         let obstacles = [Obstacle::Circle(Circle { centre: Vec2::new(5.0, 10.0), radius: 4.0 })];
-        let targets = [(0, Vec2::new(35.0, 0.0))];
+        let targets = [(TargetId(0), Vec2::new(35.0, 0.0))];
         let m = MetricsEngine::new().compute(&MetricsInput {
             q: &q,
             p: &p,
@@ -250,7 +250,7 @@ mod tests {
             q: &q,
             p: &[Vec2::zeros(); 2],
             range: &[6.0, 1.0],
-            group: &[0, 0],
+            group: &[TargetId(0); 2],
             obstacles: &[],
             targets: &[],
         });

@@ -2,7 +2,7 @@
 
 use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
 use flock_proto::sggp::{Phase, SessionId};
-use flock_proto::{codec, AgentId, Control, MessageKind, SggpStatus, TrafficTally};
+use flock_proto::{codec, AgentId, Control, MessageKind, SggpStatus, TargetId, TrafficTally};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -18,9 +18,9 @@ pub const HELLO_TICK: u64 = u64::MAX;
 pub struct ControlSample {
     /// The tick of the observation this control answers ([`HELLO_TICK`] for the greeting).
     pub tick: u64,
-    /// The sender.
-    pub id: AgentId,
-    /// The target the sensor's group tracks.
+    /// The sender ([`AgentId`]).
+    pub id: u32,
+    /// The target the sensor's group tracks ([`TargetId`]).
     pub group: u32,
     /// `u_i`.
     pub u: [f64; 2],
@@ -58,7 +58,7 @@ pub struct StatusSample {
 
 impl StatusSample {
     fn new(status: &SggpStatus) -> Self {
-        let s = status.session.unwrap_or(SessionId { epoch: 0, part: 0, donor: 0, receiver: 0 });
+        let s = status.session.unwrap_or(SessionId { epoch: 0, part: 0, donor: TargetId(0), receiver: TargetId(0) });
         let phase = match status.phase {
             Phase::Electing => 0,
             Phase::Growing => 1,
@@ -67,8 +67,8 @@ impl StatusSample {
         let flags = u8::from(status.session.is_some()) | (u8::from(status.seed) << 1);
         Self {
             epoch: s.epoch,
-            donor: s.donor,
-            receiver: s.receiver,
+            donor: s.donor.0,
+            receiver: s.receiver.0,
             part: s.part,
             attempt: status.attempt,
             phase,
@@ -81,8 +81,8 @@ impl StatusSample {
         let session = (self.flags & 1 != 0).then_some(SessionId {
             epoch: self.epoch,
             part: self.part,
-            donor: self.donor,
-            receiver: self.receiver,
+            donor: TargetId(self.donor),
+            receiver: TargetId(self.receiver),
         });
         let phase = match self.phase {
             0 => Phase::Electing,
@@ -105,8 +105,8 @@ impl ControlSample {
         }
         Self {
             tick,
-            id,
-            group: control.group,
+            id: id.0,
+            group: control.group.0,
             u: [control.u.x, control.u.y],
             desired_distance: control.desired_distance,
             active_range: control.active_range,
@@ -126,7 +126,7 @@ impl ControlSample {
             u: flock_core::Vec2::new(self.u[0], self.u[1]),
             desired_distance: self.desired_distance,
             active_range: self.active_range,
-            group: self.group,
+            group: TargetId(self.group),
             sggp: self.sggp.status(),
         }
     }

@@ -44,6 +44,8 @@ pub fn listener_limit(n: usize, most_neighbours: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use flock_proto::AgentId;
+    use flock_proto::TargetId;
 
     #[test]
     fn the_listener_limit_follows_the_density_within_bounds() {
@@ -60,9 +62,9 @@ mod tests {
         use flock_proto::{codec, Observation, SensedTarget};
         let (n, targets, obstacles) = (300, 3, 5);
         let obs = Observation {
-            targets: vec![SensedTarget { id: 1, q: Default::default(), p: Default::default() }; targets],
+            targets: vec![SensedTarget { id: TargetId(1), q: Default::default(), p: Default::default() }; targets],
             obstacles: vec![Obstacle::Circle(Circle { centre: Default::default(), radius: 1.0 }); obstacles],
-            radio: (0..n as u32 - 1).collect(),
+            radio: AgentId::all(n - 1).collect(),
             ..Observation::default()
         };
         assert!(codec::encoded_len(&obs) <= observation_limits(n, targets, obstacles).max_message_bytes);

@@ -5,7 +5,7 @@ use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 
 /// The node name of sensor `id`'s process.
-pub fn agent_node_name(id: u32) -> String {
+pub fn agent_node_name(id: flock_proto::AgentId) -> String {
     format!("agent-{id}")
 }
 

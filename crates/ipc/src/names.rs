@@ -53,8 +53,8 @@ mod tests {
     #[test]
     fn names_carry_run_kind_and_sensor() {
         let names = ServiceNames::new(RunId::new("r1").expect("valid"));
-        assert_eq!(names.beacon(7), "flock/r1/beacon/7");
-        assert_eq!(names.observation(0), "flock/r1/observation/0");
-        assert_eq!(names.control(3), "flock/r1/control/3");
+        assert_eq!(names.beacon(AgentId(7)), "flock/r1/beacon/7");
+        assert_eq!(names.observation(AgentId(0)), "flock/r1/observation/0");
+        assert_eq!(names.control(AgentId(3)), "flock/r1/control/3");
     }
 }

@@ -4,6 +4,7 @@
 use flock_ipc::{
     remove_run_files, run_config, EnvelopePublisher, EnvelopeSubscriber, PortError, PortLimits, RunId, ServiceNames,
 };
+use flock_proto::{AgentId, TargetId};
 use flock_proto::{Beacon, Body, Destination, Envelope};
 use iceoryx2::prelude::*;
 
@@ -38,7 +39,7 @@ fn node(run: &TestRun) -> Node<ipc::Service> {
 
 fn beacon(id: u32, x: f64) -> Envelope {
     let b = Beacon {
-        id,
+        id: AgentId(id),
         round: 5,
         t: 0.01,
         q: [x, -x],
@@ -46,10 +47,10 @@ fn beacon(id: u32, x: f64) -> Envelope {
         d_alpha: 14.0,
         r_alpha: 18.0,
         r: 8.4,
-        group: 0,
+        group: TargetId(0),
         sggp: None,
     };
-    Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
+    Envelope { from: AgentId(id), to: Destination::Broadcast, body: Body::Beacon(b) }
 }
 
 /// An SGGP count of a subtree of 30 sensors, addressed: the largest kind of protocol message.
@@ -57,18 +58,23 @@ fn count(id: u32) -> Envelope {
     use flock_proto::sggp::tally::{Key, Member, Side, Tally};
     use flock_proto::sggp::{Count, SessionId};
     let key = |id: u32| Key::new(id as i16 - 20, Side::Both, id as u16);
-    let members = (0..30).map(|id| Member { id: id * 3, key: key(id), seq: id as u16 }).collect();
-    let session = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
-    let tally = Tally { members, relays: vec![7, 8], held: vec![6, 7], earlier_win: true };
-    let count = Count { session, attempt: 0, round: 700, seed: 17, anchor: 99, seq: 2, tally };
-    Envelope { from: id, to: Destination::To(4), body: Body::Protocol(flock_proto::ProtocolMessage::Count(count)) }
+    let members = (0..30).map(|id| Member { id: AgentId(id * 3), key: key(id), seq: id as u16 }).collect();
+    let session = SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) };
+    let tally =
+        Tally { members, relays: vec![AgentId(7), AgentId(8)], held: vec![AgentId(6), AgentId(7)], earlier_win: true };
+    let count = Count { session, attempt: 0, round: 700, seed: AgentId(17), anchor: AgentId(99), seq: 2, tally };
+    Envelope {
+        from: AgentId(id),
+        to: Destination::To(AgentId(4)),
+        body: Body::Protocol(flock_proto::ProtocolMessage::Count(count)),
+    }
 }
 
 #[test]
 fn envelopes_round_trip_exactly() {
     let run = unique_run("rt");
     let node = node(&run);
-    let name = ServiceNames::new(run.0.clone()).beacon(3);
+    let name = ServiceNames::new(run.0.clone()).beacon(AgentId(3));
     let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
     let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
     let sent = [beacon(3, 0.1 + 0.2), beacon(3, -1e-300), count(3)];
@@ -103,7 +109,7 @@ fn two_runs_never_cross_talk() {
 fn malformed_samples_are_counted_and_dropped() {
     let run = unique_run("bad");
     let node = node(&run);
-    let name = ServiceNames::new(run.0.clone()).beacon(0);
+    let name = ServiceNames::new(run.0.clone()).beacon(AgentId(0));
     let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
     let service = node
         .service_builder(&ServiceName::new(&name).expect("name"))
@@ -128,7 +134,7 @@ fn malformed_samples_are_counted_and_dropped() {
 fn other_limits_than_the_creators_are_refused() {
     let run = unique_run("lim");
     let node = node(&run);
-    let name = ServiceNames::new(run.0.clone()).control(2);
+    let name = ServiceNames::new(run.0.clone()).control(AgentId(2));
     let _creator = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("creator");
     let other = PortLimits { max_subscribers: LIMITS.max_subscribers + 10, ..LIMITS };
     match EnvelopePublisher::create(&node, &name, &other) {
@@ -142,7 +148,7 @@ fn a_finished_run_leaves_no_files_after_clean_up() {
     let run = RunId::new(&format!("tclean-{}", std::process::id())).expect("valid");
     {
         let node = NodeBuilder::new().config(&run_config(&run)).create::<ipc::Service>().expect("node");
-        let name = ServiceNames::new(run.clone()).beacon(1);
+        let name = ServiceNames::new(run.clone()).beacon(AgentId(1));
         let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
         publisher.send(&beacon(1, 0.0)).expect("send");
     }
@@ -164,8 +170,8 @@ fn the_files_of_a_node_that_never_cleaned_up_are_removed_with_its_folder() {
     let run = TestRun::new("crash");
     let node = NodeBuilder::new().config(&run_config(&run.0)).create::<ipc::Service>().expect("node");
     let folder = std::path::Path::new(flock_ipc::config::ROOT_PATH).join("nodes").join(node.id().value().to_string());
-    let mut publisher =
-        EnvelopePublisher::create(&node, &ServiceNames::new(run.0.clone()).beacon(1), &LIMITS).expect("publisher");
+    let mut publisher = EnvelopePublisher::create(&node, &ServiceNames::new(run.0.clone()).beacon(AgentId(1)), &LIMITS)
+        .expect("publisher");
     publisher.send(&beacon(1, 0.0)).expect("send");
     // As after SIGKILL: nothing of the node or its port is dropped, so nothing is cleaned up.
     std::mem::forget(publisher);

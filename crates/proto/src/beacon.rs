@@ -34,6 +34,17 @@ impl Beacon {
     /// The beacon of sensor `id` in `round` at rest at the origin, with unit spacings, group 0
     /// and no session: a plain value for tests and examples.
     pub fn resting(id: AgentId, round: u64) -> Self {
-        Self { id, round, t: 0.0, q: [0.0; 2], p: [0.0; 2], d_alpha: 1.0, r_alpha: 1.0, r: 1.0, group: 0, sggp: None }
+        Self {
+            id,
+            round,
+            t: 0.0,
+            q: [0.0; 2],
+            p: [0.0; 2],
+            d_alpha: 1.0,
+            r_alpha: 1.0,
+            r: 1.0,
+            group: TargetId(0),
+            sggp: None,
+        }
     }
 }

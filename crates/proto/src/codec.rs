@@ -89,15 +89,16 @@ mod tests {
     use super::*;
     use crate::beacon::Beacon;
     use crate::envelope::{Body, Destination};
+    use crate::{AgentId, TargetId};
     use proptest::prelude::*;
 
     fn envelope() -> impl Strategy<Value = Envelope> {
         (any::<u32>(), any::<u64>(), any::<[f64; 7]>(), any::<u32>(), proptest::option::of(any::<u32>())).prop_map(
             |(id, round, x, group, to)| Envelope {
-                from: id,
-                to: to.map_or(Destination::Broadcast, Destination::To),
+                from: AgentId(id),
+                to: to.map_or(Destination::Broadcast, |to| Destination::To(AgentId(to))),
                 body: Body::Beacon(Beacon {
-                    id,
+                    id: AgentId(id),
                     round,
                     t: x[0],
                     q: [x[1], x[2]],
@@ -105,7 +106,7 @@ mod tests {
                     d_alpha: x[5],
                     r_alpha: x[6],
                     r: -x[5],
-                    group,
+                    group: TargetId(group),
                     sggp: None,
                 }),
             },
@@ -153,7 +154,7 @@ mod tests {
         use flock_core::obstacle::{Circle, Obstacle, Wall};
         use flock_core::Vec2;
         let target = (any::<u32>(), any::<[f64; 4]>()).prop_map(|(id, x)| SensedTarget {
-            id,
+            id: TargetId(id),
             q: Vec2::new(x[0], x[1]),
             p: Vec2::new(x[2], x[3]),
         });
@@ -171,14 +172,14 @@ mod tests {
             proptest::collection::vec(any::<u32>(), 0..20),
         )
             .prop_map(|((id, tick, x), targets, obstacles, radio)| Observation {
-                id,
+                id: AgentId(id),
                 tick,
                 t: x[0],
                 q: Vec2::new(x[1], x[2]),
                 p: Vec2::new(x[3], x[4]),
                 targets,
                 obstacles,
-                radio,
+                radio: radio.into_iter().map(AgentId).collect(),
                 assignment: None,
             })
     }
@@ -213,14 +214,14 @@ mod tests {
         use crate::sggp::{Candidate, Digest, Phase, SessionId};
         let plain = envelope_with(3, 1.5);
         let Body::Beacon(mut beacon) = plain.body.clone() else { unreachable!("a beacon") };
-        let best = Some(Candidate { distance: 12.5, id: 7 });
+        let best = Some(Candidate { distance: 12.5, id: AgentId(7) });
         beacon.sggp = Some(Digest {
-            session: SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 },
+            session: SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) },
             attempt: 1,
             phase: Phase::Growing,
             best,
             generation: 4,
-            father: Some(9),
+            father: Some(AgentId(9)),
             seq: 3,
             anchor: best,
             anchor_hops: 11,
@@ -235,7 +236,7 @@ mod tests {
 
     fn envelope_with(id: u32, x: f64) -> Envelope {
         let b = Beacon {
-            id,
+            id: AgentId(id),
             round: id as u64,
             t: x,
             q: [x; 2],
@@ -243,9 +244,9 @@ mod tests {
             d_alpha: x,
             r_alpha: x,
             r: x,
-            group: id,
+            group: TargetId(id),
             sggp: None,
         };
-        Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
+        Envelope { from: AgentId(id), to: Destination::Broadcast, body: Body::Beacon(b) }
     }
 }

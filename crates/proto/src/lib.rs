@@ -27,8 +27,4 @@ pub use observation::{Control, Observation, SensedTarget};
 pub use sggp::{ProtocolMessage, SggpConfig, SggpStatus};
 pub use traffic::{MessageKind, TrafficCounters, TrafficTally};
 
-/// Identifies a sensor; ids are dense, `0..n`.
-pub type AgentId = u32;
-
-/// Identifies a target; a group of sensors is named by the target it tracks.
-pub type TargetId = u32;
+pub use flock_core::{AgentId, TargetId};

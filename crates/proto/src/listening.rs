@@ -121,26 +121,26 @@ mod tests {
     #[test]
     fn a_new_sender_counts_from_the_tick_after_opening() {
         let mut set = ListeningSet::default();
-        set.update(5, &[2, 7], 3);
-        assert_eq!(set.opened(), &[2, 7]);
-        assert!(!set.hears(2, 4) && !set.hears(2, 5), "sent before or while the port opened");
-        assert!(set.hears(2, 6));
-        assert!(!set.hears(3, 6), "never in range");
+        set.update(5, &[AgentId(2), AgentId(7)], 3);
+        assert_eq!(set.opened(), &[AgentId(2), AgentId(7)]);
+        assert!(!set.hears(AgentId(2), 4) && !set.hears(AgentId(2), 5), "sent before or while the port opened");
+        assert!(set.hears(AgentId(2), 6));
+        assert!(!set.hears(AgentId(3), 6), "never in range");
     }
 
     #[test]
     fn lingering_ports_stay_open_but_do_not_count() {
         let mut set = ListeningSet::default();
-        set.update(1, &[4], 2);
+        set.update(1, &[AgentId(4)], 2);
         set.update(2, &[], 2);
-        assert!(set.closed().is_empty() && !set.hears(4, 2), "out of range: kept, not heard");
-        set.update(3, &[4], 2);
-        assert!(set.opened().is_empty() && set.hears(4, 2), "back within the linger: heard at once");
+        assert!(set.closed().is_empty() && !set.hears(AgentId(4), 2), "out of range: kept, not heard");
+        set.update(3, &[AgentId(4)], 2);
+        assert!(set.opened().is_empty() && set.hears(AgentId(4), 2), "back within the linger: heard at once");
         set.update(6, &[], 2);
-        assert_eq!(set.closed(), &[4]);
-        set.update(7, &[4], 2);
-        assert_eq!(set.opened(), &[4]);
-        assert!(!set.hears(4, 6));
+        assert_eq!(set.closed(), &[AgentId(4)]);
+        set.update(7, &[AgentId(4)], 2);
+        assert_eq!(set.opened(), &[AgentId(4)]);
+        assert!(!set.hears(AgentId(4), 6));
     }
 
     proptest! {
@@ -149,15 +149,15 @@ mod tests {
             let mut set = ListeningSet::default();
             let mut open = std::collections::BTreeSet::new();
             for (tick, radio) in lists.iter().enumerate() {
-                let radio: Vec<u32> = radio.iter().copied().collect();
+                let radio: Vec<AgentId> = radio.iter().copied().map(AgentId).collect();
                 set.update(tick as u64, &radio, linger);
                 for id in set.opened() { prop_assert!(open.insert(*id), "opened twice"); }
                 for id in set.closed() { prop_assert!(open.remove(id), "closed unopened"); }
-                let held: std::collections::BTreeSet<u32> = set.senders().collect();
+                let held: std::collections::BTreeSet<AgentId> = set.senders().collect();
                 prop_assert_eq!(&held, &open);
                 for id in &radio { prop_assert!(held.contains(id), "every radio neighbour is listened to"); }
                 for id in &held {
-                    let recent = lists[tick.saturating_sub(linger as usize)..=tick].iter().any(|l| l.contains(id));
+                    let recent = lists[tick.saturating_sub(linger as usize)..=tick].iter().any(|l| l.contains(&id.0));
                     prop_assert!(recent, "a port closes after the linger");
                 }
             }

@@ -87,7 +87,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn beacon(id: AgentId, round: u64) -> Beacon {
-        Beacon { q: [id as f64, 0.0], ..Beacon::resting(id, round) }
+        Beacon { q: [id.0 as f64, 0.0], ..Beacon::resting(id, round) }
     }
 
     proptest! {
@@ -98,21 +98,21 @@ mod tests {
             sort_batch in proptest::bool::ANY,
         ) {
             let mut t = NeighbourTable::default();
-            for &(id, round) in &msgs { t.hear(beacon(id, round), 100); }
+            for &(id, round) in &msgs { t.hear(beacon(AgentId(id), round), 100); }
             let mut batch = batch;
             if sort_batch { batch.sort_unstable(); }
             let mut one_by_one = t.clone();
-            for &(id, round) in &batch { one_by_one.hear(beacon(id, round), 101); }
-            t.hear_all(batch.iter().map(|&(id, round)| beacon(id, round)), 101);
+            for &(id, round) in &batch { one_by_one.hear(beacon(AgentId(id), round), 101); }
+            t.hear_all(batch.iter().map(|&(id, round)| beacon(AgentId(id), round)), 101);
             prop_assert_eq!(&t.entries, &one_by_one.entries);
             let msgs: Vec<_> = msgs.iter().chain(batch.iter()).copied().collect();
             let ids: Vec<_> = t.iter().map(|h| h.beacon.id).collect();
-            let mut expect: Vec<_> = msgs.iter().map(|m| m.0).collect();
+            let mut expect: Vec<_> = msgs.iter().map(|m| AgentId(m.0)).collect();
             expect.sort_unstable();
             expect.dedup();
             prop_assert_eq!(&ids, &expect);
             for h in t.iter() {
-                let newest = msgs.iter().filter(|m| m.0 == h.beacon.id).map(|m| m.1).max();
+                let newest = msgs.iter().filter(|m| AgentId(m.0) == h.beacon.id).map(|m| m.1).max();
                 prop_assert_eq!(Some(h.beacon.round), newest);
             }
         }
@@ -121,10 +121,10 @@ mod tests {
     #[test]
     fn stale_neighbours_age_out() {
         let mut t = NeighbourTable::default();
-        t.hear(beacon(1, 0), 0);
-        t.hear(beacon(2, 3), 3);
+        t.hear(beacon(AgentId(1), 0), 0);
+        t.hear(beacon(AgentId(2), 3), 3);
         t.expire(4, 2);
-        assert!(t.get(1).is_none());
-        assert!(t.get(2).is_some());
+        assert!(t.get(AgentId(1)).is_none());
+        assert!(t.get(AgentId(2)).is_some());
     }
 }

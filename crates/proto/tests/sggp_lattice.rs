@@ -7,7 +7,7 @@ use flock_core::Vec2;
 use flock_proto::sggp::border::INTERIOR_NEIGHBOURS;
 use flock_proto::sggp::quota::split_share;
 use flock_proto::sggp::{Peer, Sggp, SggpInput};
-use flock_proto::{AgentId, Body, Destination, Envelope, SensedTarget, SggpConfig};
+use flock_proto::{AgentId, Body, Destination, Envelope, SensedTarget, SggpConfig, TargetId};
 use proptest::prelude::*;
 use std::collections::{BTreeSet, VecDeque};
 
@@ -126,7 +126,7 @@ const PERFECT: Links = Links { loss: 0.0, duplicate: 0.0, max_delay: 0 };
 /// What a run ended with.
 #[derive(Debug)]
 struct Outcome {
-    groups: Vec<u32>,
+    groups: Vec<TargetId>,
     alive: Vec<bool>,
     seeds: BTreeSet<(u16, AgentId)>,
     /// The round a seed first won.
@@ -156,22 +156,22 @@ fn run_with(
 ) -> Outcome {
     let n = net.q.len();
     let mut rng = Lcg(seed ^ 0x5eed);
-    let mut sensors: Vec<Sggp> = (0..n).map(|i| Sggp::new(i as AgentId, 0, config)).collect();
+    let mut sensors: Vec<Sggp> = (0..n).map(|i| Sggp::new(AgentId::of_index(i), TargetId(0), config)).collect();
     let mut alive = vec![true; n];
     let mut digests = vec![None; n];
-    let mut groups = vec![0u32; n];
+    let mut groups = vec![TargetId(0); n];
     // In flight: (arrival round, receiver, sender, envelope).
     let mut flight: Vec<(u64, usize, AgentId, Envelope)> = Vec::new();
     let mut seeds = BTreeSet::new();
     let mut won = None;
 
     let (mut last_join, mut messages) = (0, 0);
-    let targets_before = [SensedTarget { id: 0, q: Vec2::new(0.0, 500.0), p: Vec2::zeros() }];
-    let targets_after = [targets_before[0], SensedTarget { id: 1, q: target, p: Vec2::zeros() }];
+    let targets_before = [SensedTarget { id: TargetId(0), q: Vec2::new(0.0, 500.0), p: Vec2::zeros() }];
+    let targets_after = [targets_before[0], SensedTarget { id: TargetId(1), q: target, p: Vec2::zeros() }];
     for round in 0..max_rounds {
         for &(id, at) in crash {
             if at == round {
-                alive[id as usize] = false;
+                alive[id.index()] = false;
             }
         }
         let targets: &[SensedTarget] = if round < EPOCH { &targets_before } else { &targets_after };
@@ -186,7 +186,13 @@ fn run_with(
             let peers: Vec<Peer> = net.edges[i]
                 .iter()
                 .filter(|&&j| alive[j])
-                .map(|&j| Peer { id: j as AgentId, q: net.q[j], group: groups[j], digest: digests[j], near: true })
+                .map(|&j| Peer {
+                    id: AgentId::of_index(j),
+                    q: net.q[j],
+                    group: groups[j],
+                    digest: digests[j],
+                    near: true,
+                })
                 .collect();
             let inbox: Vec<&Envelope> = arrived.iter().filter(|f| f.1 == i).map(|f| &f.3).collect();
             let messages_in = inbox.iter().filter_map(|e| match &e.body {
@@ -198,7 +204,7 @@ fn run_with(
             sensors[i].step(&input, messages_in, &mut outbox);
             let status = sensors[i].status();
             if status.seed {
-                seeds.insert((status.attempt, i as AgentId));
+                seeds.insert((status.attempt, AgentId::of_index(i)));
                 won = won.or(Some(round));
             }
             next_digests[i] = sensors[i].digest();
@@ -223,7 +229,7 @@ fn run_with(
             for &j in &net.edges[from] {
                 let meant = match envelope.to {
                     Destination::Broadcast => true,
-                    Destination::To(to) => to as usize == j,
+                    Destination::To(to) => to.index() == j,
                 };
                 if !meant || rng.unit() < links.loss {
                     continue;
@@ -231,7 +237,7 @@ fn run_with(
                 let copies = if rng.unit() < links.duplicate { 2 } else { 1 };
                 for _ in 0..copies {
                     let delay = 1 + (rng.unit() * (links.max_delay + 1) as f64) as u64;
-                    flight.push((round + delay.min(links.max_delay + 1), j, from as AgentId, envelope.clone()));
+                    flight.push((round + delay.min(links.max_delay + 1), j, AgentId::of_index(from), envelope.clone()));
                 }
             }
         }
@@ -249,12 +255,12 @@ fn run_with(
 }
 
 fn new_group_share(n: usize) -> usize {
-    let share = split_share(n, &[0], 1, 0).expect("one group gives half");
+    let share = split_share(n, &[TargetId(0)], TargetId(1), TargetId(0)).expect("one group gives half");
     share.before - share.keep
 }
 
-fn members(groups: &[u32], alive: &[bool], group: u32) -> Vec<usize> {
-    (0..groups.len()).filter(|&i| alive[i] && groups[i] == group).collect()
+fn members(groups: &[TargetId], alive: &[bool], group: u32) -> Vec<usize> {
+    (0..groups.len()).filter(|&i| alive[i] && groups[i] == TargetId(group)).collect()
 }
 
 fn target_at(net: &Network, angle: f64, distance: f64) -> Vec2 {
@@ -293,7 +299,7 @@ proptest! {
     ) {
         let net = Network::grow(n, seed);
         let mut rng = Lcg(seed ^ 77);
-        let crash: Vec<(AgentId, u64)> = (0..crashes).map(|k| (rng.below(n) as AgentId, crash_round + 7 * k as u64)).collect();
+        let crash: Vec<(AgentId, u64)> = (0..crashes).map(|k| (AgentId::of_index(rng.below(n)), crash_round + 7 * k as u64)).collect();
         let links = Links { loss, duplicate, max_delay };
         let out = run(&net, target_at(&net, angle, 120.0), links, &crash, seed, 6000);
         let new = members(&out.groups, &out.alive, 1);
@@ -302,7 +308,7 @@ proptest! {
         let attempts: BTreeSet<u16> = out.seeds.iter().map(|s| s.0).collect();
         prop_assert_eq!(attempts.len(), out.seeds.len(), "two seeds in one attempt: {:?}", out.seeds);
         prop_assert!(out.done, "the split did not finish ({} dead)", dead);
-        prop_assert_eq!(out.groups.iter().zip(&out.alive).filter(|(g, a)| **a && **g > 1).count(), 0);
+        prop_assert_eq!(out.groups.iter().zip(&out.alive).filter(|(g, a)| **a && **g > TargetId(1)).count(), 0);
         // How close to the exact size the split comes under crashes, and whether both groups
         // stay connected, is measured by `flock study faults` (docs/results.md), not asserted
         // here: over 2 000 such random cases (measured once, before the last rules on earlier
@@ -321,7 +327,7 @@ fn a_dead_end_of_the_cut_level_goes_with_the_new_group() {
     let (n, seed, angle) = (70usize, 6780987298095172571u64, 0.6047646809338106f64);
     let net = Network::grow(n, seed);
     let links = Links { loss: 0.0, duplicate: 0.0, max_delay: 0 };
-    let out = run(&net, target_at(&net, angle, 120.0), links, &[(26, 1), (46, 8)], seed, 6000);
+    let out = run(&net, target_at(&net, angle, 120.0), links, &[(AgentId(26), 1), (AgentId(46), 8)], seed, 6000);
     let (old, new) = (members(&out.groups, &out.alive, 0), members(&out.groups, &out.alive, 1));
     assert_eq!(net.edges[58], vec![38, 46, 50], "the network this test was written for");
     assert_eq!(new.len(), new_group_share(n), "the first win gives the whole share, the crashed stay in the donor");
@@ -368,9 +374,11 @@ fn a_crashed_anchor_is_replaced_without_waiting_out_the_attempt() {
         let net = Network::grow(n, seed);
         let target = target_at(&net, angle, 120.0);
         let border = (0..n).filter(|&i| net.edges[i].len() < INTERIOR_NEIGHBOURS);
-        let anchor = border
-            .max_by(|&a, &b| (net.q[a] - target).norm().total_cmp(&(net.q[b] - target).norm()).then(b.cmp(&a)))
-            .expect("a network has border sensors") as AgentId;
+        let anchor = AgentId::of_index(
+            border
+                .max_by(|&a, &b| (net.q[a] - target).norm().total_cmp(&(net.q[b] - target).norm()).then(b.cmp(&a)))
+                .expect("a network has border sensors"),
+        );
         // On perfect links a static network still agrees on the keys while the hops count up
         // (measured); with some loss and delay it does not before the deadline (without the
         // rule the splits took 640–700 rounds, won in the next attempt).

@@ -9,7 +9,7 @@ use crate::figures::{
 use crate::replay::{frame_interval, write_replay, ReplayFrame};
 use crate::run_dir::write_json;
 use flock_core::Vec2;
-use flock_proto::MessageKind;
+use flock_proto::{MessageKind, TargetId};
 use flock_sim::{RunObserver, RunSummary, TickView};
 use flock_world::scenario::Scenario;
 use std::fs::File;
@@ -26,7 +26,7 @@ pub struct RunRecorder {
     title: String,
     record_every: u64,
     snapshot_ticks: Vec<u64>,
-    group_ids: Vec<u32>,
+    group_ids: Vec<TargetId>,
     /// Every group's samples for the groups figure, by target id.
     groups: Vec<GroupSeries>,
     trajectory: BufWriter<File>,
@@ -51,7 +51,7 @@ impl RunRecorder {
         } else {
             scenario.output.snapshots.iter().map(|t| ((t / scenario.dt).round() as u64).min(steps)).collect()
         };
-        let mut group_ids: Vec<u32> = scenario.targets.iter().map(|t| t.id).collect();
+        let mut group_ids: Vec<TargetId> = scenario.targets.iter().map(|t| t.id).collect();
         group_ids.sort_unstable();
         let mut recorder = Self {
             dir: dir.to_path_buf(),
@@ -149,7 +149,7 @@ impl RunRecorder {
                 }
             }
         }
-        let targets: Vec<(u32, Vec2)> = view.world.active_targets().iter().map(|x| (x.id, x.q)).collect();
+        let targets: Vec<(TargetId, Vec2)> = view.world.active_targets().iter().map(|x| (x.id, x.q)).collect();
         for &(id, q) in &targets {
             match self.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
                 Some((_, path)) => {

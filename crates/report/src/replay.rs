@@ -94,6 +94,7 @@ fn joined<T: std::fmt::Display>(items: impl Iterator<Item = T>) -> String {
 mod tests {
     use super::*;
     use flock_core::obstacle::Circle;
+    use flock_proto::TargetId;
 
     #[test]
     fn embeds_valid_json_with_every_frame() {
@@ -103,12 +104,12 @@ mod tests {
             t,
             q: vec![Vec2::new(0.0, 0.0), Vec2::new(5.0, 0.0), Vec2::new(50.0, 0.0)],
             range: vec![6.0; 3],
-            group: vec![0, 0, 1],
-            targets: vec![(0, Vec2::new(1.0, 2.0))],
+            group: vec![TargetId(0), TargetId(0), TargetId(1)],
+            targets: vec![(TargetId(0), Vec2::new(1.0, 2.0))],
         };
         let scene = SceneData {
             obstacles: vec![Obstacle::Circle(Circle { centre: Vec2::new(3.0, 4.0), radius: 2.0 })],
-            target_paths: vec![(0, vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 2.0)])],
+            target_paths: vec![(TargetId(0), vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 2.0)])],
             frames: Vec::new(),
         };
         let frames = [

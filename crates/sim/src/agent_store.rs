@@ -30,12 +30,12 @@ impl AgentStore {
 
     /// Sensor `id`.
     pub fn get(&self, id: AgentId) -> &SensorAgent {
-        &self.agents[self.slot[id as usize] as usize]
+        &self.agents[self.slot[id.index()] as usize]
     }
 
     /// Sensor `id`, mutably.
     pub fn get_mut(&mut self, id: AgentId) -> &mut SensorAgent {
-        &mut self.agents[self.slot[id as usize] as usize]
+        &mut self.agents[self.slot[id.index()] as usize]
     }
 
     /// Every sensor, by increasing id.
@@ -51,14 +51,14 @@ impl AgentStore {
         if order.len() < self.agents.len() {
             let mut listed = vec![false; self.agents.len()];
             for &id in &order {
-                listed[id as usize] = true;
+                listed[id.index()] = true;
             }
-            order.extend((0..self.agents.len() as AgentId).filter(|&id| !listed[id as usize]));
+            order.extend(AgentId::all(self.agents.len()).filter(|&id| !listed[id.index()]));
         }
         debug_assert_eq!(order.len(), self.agents.len());
         let agents: Vec<SensorAgent> = order.iter().map(|&id| self.get(id).clone()).collect();
         for (k, &id) in order.iter().enumerate() {
-            self.slot[id as usize] = k as u32;
+            self.slot[id.index()] = k as u32;
         }
         self.agents = agents;
     }
@@ -86,17 +86,17 @@ mod tests {
             beacon_timeout_rounds: 3,
             port_linger_rounds: 50,
             extrapolate_beacons: true,
-            group: 0,
+            group: flock_proto::TargetId(0),
             partition: flock_proto::PartitionMethod::Sggp,
             across_groups: flock_proto::AcrossGroups::Full,
             sggp: flock_proto::SggpConfig::for_network(1),
         });
-        let mut store = AgentStore::new((0..5).map(|i| SensorAgent::new(i, config.clone())).collect());
-        store.relocate([3, 1, 4, 0, 2].into_iter());
-        assert_eq!(store.iter().map(|a| a.id()).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4]);
+        let mut store = AgentStore::new((0..5).map(|i| SensorAgent::new(AgentId(i), config.clone())).collect());
+        store.relocate([3, 1, 4, 0, 2].map(AgentId).into_iter());
+        assert_eq!(store.iter().map(|a| a.id()).collect::<Vec<_>>(), AgentId::all(5).collect::<Vec<_>>());
         for id in 0..5 {
-            assert_eq!(store.get(id).id(), id);
-            assert_eq!(store.get_mut(id).id(), id);
+            assert_eq!(store.get(AgentId(id)).id(), AgentId(id));
+            assert_eq!(store.get_mut(AgentId(id)).id(), AgentId(id));
         }
     }
 }

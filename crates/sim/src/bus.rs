@@ -44,14 +44,14 @@ impl MessageBus {
     pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
         let start = self.publishing.len() as u32;
         self.publishing.extend_from_slice(outbox);
-        self.publishing_from[sender as usize] = Span { start, len: outbox.len() as u32 };
+        self.publishing_from[sender.index()] = Span { start, len: outbox.len() as u32 };
     }
 
     /// Appends to `inbox` what `receiver` gets this round from the senders in `radio` (the
     /// ids within radio range): their envelopes of the previous round meant for it.
     pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
         for &sender in radio {
-            let range = self.delivering_from[sender as usize].range();
+            let range = self.delivering_from[sender.index()].range();
             inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)).cloned());
         }
     }
@@ -78,23 +78,26 @@ mod tests {
     #[test]
     fn delivers_next_round_only_from_radio_neighbours() {
         let mut bus = MessageBus::new(3);
-        bus.publish(0, &[beacon_from(0)]);
-        bus.publish(2, &[beacon_from(2), Envelope { to: Destination::To(0), ..beacon_from(2) }]);
+        bus.publish(AgentId(0), &[beacon_from(AgentId(0))]);
+        bus.publish(
+            AgentId(2),
+            &[beacon_from(AgentId(2)), Envelope { to: Destination::To(AgentId(0)), ..beacon_from(AgentId(2)) }],
+        );
         let mut inbox = Vec::new();
-        bus.deliver(1, &[0, 2], &mut inbox);
+        bus.deliver(AgentId(1), &[AgentId(0), AgentId(2)], &mut inbox);
         assert!(inbox.is_empty(), "nothing is delivered in the round it is sent");
         bus.end_round();
-        bus.deliver(1, &[0, 2], &mut inbox);
-        assert_eq!(inbox.iter().map(|e| e.from).collect::<Vec<_>>(), vec![0, 2]);
+        bus.deliver(AgentId(1), &[AgentId(0), AgentId(2)], &mut inbox);
+        assert_eq!(inbox.iter().map(|e| e.from).collect::<Vec<_>>(), vec![AgentId(0), AgentId(2)]);
         inbox.clear();
-        bus.deliver(1, &[2], &mut inbox);
+        bus.deliver(AgentId(1), &[AgentId(2)], &mut inbox);
         assert_eq!(inbox.len(), 1, "only radio neighbours are heard; addressed mail only by its addressee");
         inbox.clear();
-        bus.deliver(0, &[2], &mut inbox);
+        bus.deliver(AgentId(0), &[AgentId(2)], &mut inbox);
         assert_eq!(inbox.len(), 2);
         bus.end_round();
         inbox.clear();
-        bus.deliver(1, &[0, 2], &mut inbox);
+        bus.deliver(AgentId(1), &[AgentId(0), AgentId(2)], &mut inbox);
         assert!(inbox.is_empty(), "a message is delivered once");
     }
 }

@@ -4,6 +4,7 @@
 //! violated invariants.
 
 use flock_core::metrics::NetworkMetrics;
+use flock_core::{AgentId, TargetId};
 use serde::Serialize;
 
 /// Something that happened at a tick.
@@ -25,12 +26,12 @@ pub enum EventKind {
     /// A target became present.
     TargetAppeared {
         /// Its id.
-        target: u32,
+        target: TargetId,
     },
     /// A target stopped being present.
     TargetDisappeared {
         /// Its id.
-        target: u32,
+        target: TargetId,
     },
     /// The whole network became connected for the first time (C(t) = 1): "after formation"
     /// in the summary starts here.
@@ -53,21 +54,21 @@ pub enum EventKind {
     /// list, and its body brakes to rest.
     SensorDied {
         /// The sensor.
-        sensor: u32,
+        sensor: AgentId,
         /// Why.
         reason: String,
     },
     /// A crashed sensor started again with a fresh state (fault schedule).
     SensorRestarted {
         /// The sensor.
-        sensor: u32,
+        sensor: AgentId,
     },
     /// A partition of the fault schedule began: no message crosses between `side` and the rest.
     PartitionStarted {
         /// Its index in the scenario's `faults.partitions`.
         partition: usize,
         /// The sensors on one side.
-        side: Vec<u32>,
+        side: Vec<AgentId>,
     },
     /// A partition ended.
     PartitionEnded {
@@ -81,13 +82,13 @@ pub enum EventKind {
         /// Its part (merges).
         part: u16,
         /// The donor group.
-        donor: u32,
+        donor: TargetId,
         /// The receiver group.
-        receiver: u32,
+        receiver: TargetId,
         /// The attempt.
         attempt: u16,
         /// The seed.
-        seed: u32,
+        seed: AgentId,
     },
     /// No sensor is in the session any more: a split, or a part of a merge, is over.
     SessionDone {
@@ -96,9 +97,9 @@ pub enum EventKind {
         /// Its part.
         part: u16,
         /// The donor group.
-        donor: u32,
+        donor: TargetId,
         /// The receiver group.
-        receiver: u32,
+        receiver: TargetId,
         /// Sensors that moved from donor to receiver.
         moved: usize,
         /// Rounds since the event.
@@ -118,7 +119,7 @@ pub enum EventKind {
 /// Turns per-tick observations into events at their transitions.
 #[derive(Debug, Default)]
 pub struct EventDetector {
-    targets: Vec<u32>,
+    targets: Vec<TargetId>,
     formed: bool,
     connected: bool,
     inside: bool,
@@ -130,7 +131,7 @@ impl EventDetector {
         &mut self,
         tick: u64,
         t: f64,
-        active_targets: &[u32],
+        active_targets: &[TargetId],
         metrics: &NetworkMetrics,
         out: &mut Vec<Event>,
     ) {
@@ -185,21 +186,21 @@ mod tests {
             min_obstacle_clearance: Some(clearance),
             ..NetworkMetrics::default()
         };
-        d.observe(0, 0.0, &[0], &m(0.5, 3, 1.0), &mut out);
-        d.observe(1, 0.1, &[0], &m(1.0, 1, 1.0), &mut out);
-        d.observe(2, 0.2, &[0], &m(1.0, 1, -0.1), &mut out);
-        d.observe(3, 0.3, &[0, 1], &m(0.9, 2, -0.2), &mut out);
-        d.observe(4, 0.4, &[1], &m(1.0, 1, 0.3), &mut out);
+        d.observe(0, 0.0, &[TargetId(0)], &m(0.5, 3, 1.0), &mut out);
+        d.observe(1, 0.1, &[TargetId(0)], &m(1.0, 1, 1.0), &mut out);
+        d.observe(2, 0.2, &[TargetId(0)], &m(1.0, 1, -0.1), &mut out);
+        d.observe(3, 0.3, &[TargetId(0), TargetId(1)], &m(0.9, 2, -0.2), &mut out);
+        d.observe(4, 0.4, &[TargetId(1)], &m(1.0, 1, 0.3), &mut out);
         let kinds: Vec<_> = out.iter().map(|e| (e.tick, e.kind.clone())).collect();
         assert_eq!(
             kinds,
             vec![
-                (0, EventKind::TargetAppeared { target: 0 }),
+                (0, EventKind::TargetAppeared { target: TargetId(0) }),
                 (1, EventKind::Formed),
                 (2, EventKind::ObstacleEntered { clearance: -0.1 }),
-                (3, EventKind::TargetAppeared { target: 1 }),
+                (3, EventKind::TargetAppeared { target: TargetId(1) }),
                 (3, EventKind::ConnectivityLost { components: 2 }),
-                (4, EventKind::TargetDisappeared { target: 0 }),
+                (4, EventKind::TargetDisappeared { target: TargetId(0) }),
                 (4, EventKind::ConnectivityRestored),
                 (4, EventKind::ObstacleLeft),
             ]

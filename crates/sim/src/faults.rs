@@ -73,7 +73,7 @@ impl FaultLayer {
             Draw::Order => 11,
         };
         let mut key = self.seed;
-        for part in [round, from as u64, to as u64, nth as u64, salt] {
+        for part in [round, (from.0 as u64), (to.0 as u64), nth as u64, salt] {
             key = (key ^ part).wrapping_mul(0x1000_0000_01B3).rotate_left(29);
         }
         uniform(key)
@@ -130,7 +130,7 @@ impl FaultLayer {
 
     /// Drops delayed copies due before `round` that nobody took (their receiver was dead).
     pub fn forget_before(&mut self, round: u64) {
-        self.delayed = self.delayed.split_off(&(round, 0));
+        self.delayed = self.delayed.split_off(&(round, AgentId(0)));
     }
 
     /// The partitions of the schedule.
@@ -180,24 +180,24 @@ mod tests {
 
     #[test]
     fn certain_loss_and_certain_duplication() {
-        let offered: Vec<Envelope> = (0..10).map(|i| beacon(i, 3)).collect();
+        let offered: Vec<Envelope> = (0..10).map(|i| beacon(AgentId(i), 3)).collect();
         let mut inbox = Vec::new();
-        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, 99, &offered, &mut inbox);
+        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, AgentId(99), &offered, &mut inbox);
         assert!(inbox.is_empty());
         let mut twice = layer(FaultsSpec { duplicate: 1.0, ..FaultsSpec::default() });
-        twice.pass(4, 99, &offered, &mut inbox);
+        twice.pass(4, AgentId(99), &offered, &mut inbox);
         assert_eq!(inbox.len(), 20);
         assert_eq!(twice.counts().duplicated, 10);
     }
 
     #[test]
     fn delayed_copies_arrive_later_and_once() {
-        let offered: Vec<Envelope> = (0..200).map(|i| beacon(i, 3)).collect();
+        let offered: Vec<Envelope> = (0..200).map(|i| beacon(AgentId(i), 3)).collect();
         let mut faults = layer(FaultsSpec { max_delay_rounds: 3, ..FaultsSpec::default() });
         let mut total = 0;
         for round in 4..10 {
             let mut inbox = Vec::new();
-            faults.pass(round, 7, if round == 4 { &offered } else { &[] }, &mut inbox);
+            faults.pass(round, AgentId(7), if round == 4 { &offered } else { &[] }, &mut inbox);
             assert!(round < 8 || inbox.is_empty(), "nothing is late by more than 3 rounds");
             total += inbox.len();
         }
@@ -208,20 +208,20 @@ mod tests {
     #[test]
     fn partitions_cut_only_across_and_only_in_their_rounds() {
         let spec = FaultsSpec {
-            partitions: vec![PartitionSpec { start_round: 10, end_round: 20, side: vec![1, 2] }],
+            partitions: vec![PartitionSpec { start_round: 10, end_round: 20, side: vec![AgentId(1), AgentId(2)] }],
             ..FaultsSpec::default()
         };
         let f = layer(spec);
-        assert!(f.partitioned(10, 1, 5) && f.partitioned(19, 5, 2));
-        assert!(!f.partitioned(9, 1, 5) && !f.partitioned(20, 1, 5));
-        assert!(!f.partitioned(15, 1, 2) && !f.partitioned(15, 4, 5));
+        assert!(f.partitioned(10, AgentId(1), AgentId(5)) && f.partitioned(19, AgentId(5), AgentId(2)));
+        assert!(!f.partitioned(9, AgentId(1), AgentId(5)) && !f.partitioned(20, AgentId(1), AgentId(5)));
+        assert!(!f.partitioned(15, AgentId(1), AgentId(2)) && !f.partitioned(15, AgentId(4), AgentId(5)));
     }
 
     #[test]
     fn the_same_seed_gives_the_same_faults_in_any_order_of_receivers() {
         let spec =
             FaultsSpec { loss: 0.3, duplicate: 0.2, max_delay_rounds: 2, reorder: true, ..FaultsSpec::default() };
-        let offered: Vec<Envelope> = (0..30).map(|i| beacon(i, 1)).collect();
+        let offered: Vec<Envelope> = (0..30).map(|i| beacon(AgentId(i), 1)).collect();
         let run = |order: &[AgentId]| {
             let mut f = layer(spec.clone());
             let mut got = BTreeMap::new();
@@ -234,11 +234,11 @@ mod tests {
             }
             got
         };
-        assert_eq!(run(&[40, 41, 42]), run(&[42, 40, 41]));
+        assert_eq!(run(&[AgentId(40), AgentId(41), AgentId(42)]), run(&[AgentId(42), AgentId(40), AgentId(41)]));
         let mut other = FaultLayer::new(&FaultsSpec { seed: Some(6), ..spec.clone() }, 5).expect("faults");
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        layer(spec.clone()).pass(2, 40, &offered, &mut a);
-        other.pass(2, 40, &offered, &mut b);
+        layer(spec.clone()).pass(2, AgentId(40), &offered, &mut a);
+        other.pass(2, AgentId(40), &offered, &mut b);
         let senders = |inbox: &[Envelope]| inbox.iter().map(|e| e.from).collect::<Vec<_>>();
         assert_ne!(senders(&a), senders(&b), "another fault seed draws other faults");
     }

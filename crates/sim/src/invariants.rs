@@ -19,7 +19,7 @@ use flock_core::components::UnionFind;
 use flock_core::Vec2;
 use flock_proto::sggp::quota::shares;
 use flock_proto::sggp::SessionId;
-use flock_proto::{Control, TargetId};
+use flock_proto::{AgentId, Control, TargetId};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -111,7 +111,7 @@ impl SplitWatch {
 /// The checker's memory between rounds.
 #[derive(Debug, Default)]
 pub struct InvariantChecker {
-    seeds: BTreeMap<(SessionId, u16), BTreeSet<u32>>,
+    seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
     splits: BTreeMap<SessionId, SplitWatch>,
     reported: BTreeSet<(SessionId, &'static str)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
@@ -124,11 +124,11 @@ impl InvariantChecker {
         let RoundFacts { sggp, n, targets, controls, live, positions, open, ended } = *round;
         let mut new = Vec::new();
         let is_live = |i: usize| live.get(i).copied().unwrap_or(false);
-        let mut acting: BTreeMap<SessionId, Vec<u32>> = BTreeMap::new();
+        let mut acting: BTreeMap<SessionId, Vec<AgentId>> = BTreeMap::new();
         for (i, c) in controls.iter().enumerate() {
             let (Some(session), true) = (c.sggp.session, c.sggp.seed) else { continue };
             let seeds = self.seeds.entry((session, c.sggp.attempt)).or_default();
-            seeds.insert(i as u32);
+            seeds.insert(AgentId::of_index(i));
             let (several, seeds) = (seeds.len() > 1, format!("{seeds:?}"));
             if several && self.reported.insert((session, "two-seeds")) {
                 new.push(self.violation(
@@ -138,7 +138,7 @@ impl InvariantChecker {
                 ));
             }
             if is_live(i) {
-                acting.entry(session).or_default().push(i as u32);
+                acting.entry(session).or_default().push(AgentId::of_index(i));
             }
         }
         for (session, ids) in acting {
@@ -196,9 +196,9 @@ impl InvariantChecker {
         if targets.is_empty() {
             return Vec::new();
         }
-        let lost: Vec<u32> = (0..controls.len())
+        let lost: Vec<AgentId> = (0..controls.len())
             .filter(|&i| live.get(i).copied().unwrap_or(false) && !targets.contains(&controls[i].group))
-            .map(|i| i as u32)
+            .map(AgentId::of_index)
             .collect();
         if lost.is_empty() {
             return Vec::new();
@@ -223,7 +223,7 @@ mod tests {
     use super::*;
     use flock_proto::sggp::SggpStatus;
 
-    const SPLIT: SessionId = SessionId { epoch: 10, part: 0, donor: 1, receiver: 2 };
+    const SPLIT: SessionId = SessionId { epoch: 10, part: 0, donor: TargetId(1), receiver: TargetId(2) };
 
     /// The rules the checker reports over a split of a line of five sensors 5 apart (active
     /// range 6: neighbours only), all of group 1, through three rounds: the split begins with
@@ -240,21 +240,29 @@ mod tests {
             u: Vec2::zeros(),
             desired_distance: 5.0,
             active_range: 6.0,
-            group: 1,
+            group: TargetId(1),
             sggp: SggpStatus::default(),
         };
         let mut controls = vec![control; 5];
         let mut checker = InvariantChecker::default();
         let live = |off: &[usize]| -> Vec<bool> { (0..5).map(|i| !off.contains(&i)).collect() };
         let round = |controls: &[Control], live: &[bool], ended: &[SessionId], checker: &mut InvariantChecker, tick| {
-            let facts =
-                RoundFacts { sggp: true, n: 5, targets: &[1, 2], controls, live, positions: q, open: &[SPLIT], ended };
+            let facts = RoundFacts {
+                sggp: true,
+                n: 5,
+                targets: &[TargetId(1), TargetId(2)],
+                controls,
+                live,
+                positions: q,
+                open: &[SPLIT],
+                ended,
+            };
             checker.check(tick, &facts);
         };
         round(&controls, &live(&[]), &[], &mut checker, 10);
         round(&controls, &live(down), &[], &mut checker, 11);
         for &i in given {
-            controls[i].group = 2;
+            controls[i].group = TargetId(2);
         }
         round(&controls, &live(dead), &[SPLIT], &mut checker, 12);
         checker.into_violations().into_iter().map(|v| v.rule).collect()

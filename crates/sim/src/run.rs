@@ -9,7 +9,7 @@ use crate::sessions::SessionTracker;
 use crate::summary::{DeathRecord, RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
-use flock_proto::{Control, TrafficTally};
+use flock_proto::{AgentId, Control, TargetId, TrafficTally};
 use flock_world::initial::initial_states;
 use flock_world::scenario::{Scenario, ScenarioError};
 use flock_world::World;
@@ -95,7 +95,7 @@ pub fn run_rounds(
     let mut sessions = SessionTracker::default();
     let mut checker = InvariantChecker::default();
     let mut session_events = Vec::new();
-    let mut previous_targets: Vec<u32> = Vec::new();
+    let mut previous_targets: Vec<TargetId> = Vec::new();
     let sggp = scenario.partition == flock_proto::PartitionMethod::Sggp;
     let started = Instant::now();
     let mut stepping = std::time::Duration::ZERO;
@@ -108,7 +108,7 @@ pub fn run_rounds(
         let controls = runtime.controls();
         let metrics = tick_metrics(world, controls, &mut engine, &mut ranges, &mut groups);
         let t = world.time();
-        let targets: Vec<u32> = world.active_targets().iter().map(|x| x.id).collect();
+        let targets: Vec<TargetId> = world.active_targets().iter().map(|x| x.id).collect();
         events.clear();
         happened.clear();
         runtime.take_events(&mut happened);
@@ -128,7 +128,7 @@ pub fn run_rounds(
         }
         let (world, controls) = (runtime.world(), runtime.controls());
         detector.observe(tick, t, &targets, &metrics, &mut events);
-        let live: Vec<bool> = (0..controls.len()).map(|i| world.is_live(i as u32)).collect();
+        let live: Vec<bool> = (0..controls.len()).map(|i| world.is_live(AgentId::of_index(i))).collect();
         if tick > 0 {
             for &gone in previous_targets.iter().filter(|g| !targets.contains(g)) {
                 if let [only] = targets.as_slice() {
@@ -217,13 +217,13 @@ pub fn tick_metrics(
     controls: &[Control],
     engine: &mut MetricsEngine,
     ranges: &mut Vec<f64>,
-    groups: &mut Vec<u32>,
+    groups: &mut Vec<TargetId>,
 ) -> NetworkMetrics {
     ranges.clear();
     ranges.extend(controls.iter().map(|c| c.active_range));
     groups.clear();
     groups.extend(controls.iter().map(|c| c.group));
-    let targets: Vec<(u32, Vec2)> = world.active_targets().iter().map(|x| (x.id, x.q)).collect();
+    let targets: Vec<(TargetId, Vec2)> = world.active_targets().iter().map(|x| (x.id, x.q)).collect();
     engine.compute(&MetricsInput {
         q: world.positions(),
         p: world.velocities(),

@@ -37,7 +37,7 @@ impl InProcessRuntime {
         let config = std::sync::Arc::new(sensor);
         Self {
             world: World::new(world, initial),
-            agents: AgentStore::new((0..n).map(|i| SensorAgent::new(i as AgentId, config.clone())).collect()),
+            agents: AgentStore::new((0..n).map(|i| SensorAgent::new(AgentId::of_index(i), config.clone())).collect()),
             rounds: 0,
             bus: MessageBus::new(n),
             controls: Vec::with_capacity(n),
@@ -67,7 +67,7 @@ impl InProcessRuntime {
         for id in crashes {
             if self.world.mark_dead(id) {
                 faults.count_crash(false);
-                self.traffic[id as usize] = TrafficTally::default();
+                self.traffic[id.index()] = TrafficTally::default();
                 let reason = "crashed (fault schedule)".to_string();
                 self.events.push(RuntimeEvent::Died(Death { sensor: id, reason }));
             }
@@ -117,8 +117,8 @@ impl InProcessRuntime {
             let control = agent.step(obs, &self.inbox, &mut self.outbox);
             self.bus.publish(id, &self.outbox);
             self.controls.push((id, control));
-            self.by_id[id as usize] = control;
-            let tally = &mut self.traffic[id as usize];
+            self.by_id[id.index()] = control;
+            let tally = &mut self.traffic[id.index()];
             *tally = TrafficTally::default();
             tally.record(MessageKind::Observation, codec::encoded_len(obs));
             for envelope in &self.outbox {

@@ -5,7 +5,7 @@
 use crate::events::EventKind;
 use flock_core::Vec2;
 use flock_proto::sggp::{Phase, SessionId};
-use flock_proto::{Control, TargetId, TrafficTally};
+use flock_proto::{AgentId, Control, TargetId, TrafficTally};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -23,9 +23,9 @@ pub struct SessionSummary {
     /// The group that received them.
     pub receiver: TargetId,
     /// The seed that acted last (`null`: none, e.g. a merge into the one group left).
-    pub seed: Option<u32>,
+    pub seed: Option<AgentId>,
     /// Every seed that acted, by attempt.
-    pub seeds: Vec<(u16, u32)>,
+    pub seeds: Vec<(u16, AgentId)>,
     /// Attempts begun (1 without faults).
     pub attempts: u16,
     /// Rounds from the event to the last sensor's switch of group; `null` if none switched.
@@ -97,17 +97,17 @@ impl SessionTracker {
                 tracked.summary.protocol_bytes += traffic[i].protocol_bytes();
                 if status.seed
                     && status.session.is_some()
-                    && !tracked.summary.seeds.contains(&(status.attempt, i as u32))
+                    && !tracked.summary.seeds.contains(&(status.attempt, AgentId::of_index(i)))
                 {
-                    tracked.summary.seeds.push((status.attempt, i as u32));
-                    tracked.summary.seed = Some(i as u32);
+                    tracked.summary.seeds.push((status.attempt, AgentId::of_index(i)));
+                    tracked.summary.seed = Some(AgentId::of_index(i));
                     events.push(EventKind::SeedActed {
                         epoch: id.epoch,
                         part: id.part,
                         donor: id.donor,
                         receiver: id.receiver,
                         attempt: status.attempt,
-                        seed: i as u32,
+                        seed: AgentId::of_index(i),
                     });
                 }
             }

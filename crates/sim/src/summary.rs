@@ -1,7 +1,7 @@
 //! `summary.json`: the figures of a whole run, accumulated tick by tick.
 
 use flock_core::metrics::NetworkMetrics;
-use flock_proto::{MessageKind, TrafficTally};
+use flock_proto::{AgentId, MessageKind, TargetId, TrafficTally};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -91,7 +91,7 @@ pub struct MultiProcessReport {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GroupSummary {
     /// The target the group tracks.
-    pub target: u32,
+    pub target: TargetId,
     /// Its sensors.
     pub size: usize,
     /// Whether the group's own neighbour graph is connected.
@@ -106,7 +106,7 @@ pub struct GroupSummary {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct DeathRecord {
     /// The sensor.
-    pub sensor: u32,
+    pub sensor: AgentId,
     /// The tick at which it was declared dead.
     pub tick: u64,
     /// Why.

@@ -21,7 +21,7 @@ pub fn assignments(
 ) -> Vec<(AgentId, TargetId)> {
     let shuffled = |group: TargetId| {
         let mut ids: Vec<AgentId> =
-            (0..groups.len() as AgentId).filter(|&i| live[i as usize] && groups[i as usize] == group).collect();
+            AgentId::all(groups.len()).filter(|&i| live[i.index()] && groups[i.index()] == group).collect();
         ids.sort_by_key(|&i| (draw(seed, tick, i), i));
         ids
     };
@@ -47,7 +47,7 @@ pub fn assignments(
 
 /// A uniform 64-bit draw for sensor `id` at `tick` (splitmix64 of the three).
 fn draw(seed: u64, tick: u64, id: AgentId) -> u64 {
-    let mut z = seed ^ tick.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (id as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    let mut z = seed ^ tick.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (id.0 as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -59,22 +59,30 @@ mod tests {
 
     #[test]
     fn half_of_one_group_switches_and_the_seed_decides_which() {
-        let groups = vec![1; 120];
+        let groups = vec![TargetId(1); 120];
         let live = vec![true; 120];
-        let a = assignments(7, 630, 120, &[1], &[1, 2], &groups, &live);
+        let a = assignments(7, 630, 120, &[TargetId(1)], &[TargetId(1), TargetId(2)], &groups, &live);
         assert_eq!(a.len(), 60);
-        assert!(a.iter().all(|&(_, g)| g == 2));
-        assert_eq!(a, assignments(7, 630, 120, &[1], &[1, 2], &groups, &live));
-        assert_ne!(a, assignments(8, 630, 120, &[1], &[1, 2], &groups, &live));
+        assert!(a.iter().all(|&(_, g)| g == TargetId(2)));
+        assert_eq!(a, assignments(7, 630, 120, &[TargetId(1)], &[TargetId(1), TargetId(2)], &groups, &live));
+        assert_ne!(a, assignments(8, 630, 120, &[TargetId(1)], &[TargetId(1), TargetId(2)], &groups, &live));
     }
 
     #[test]
     fn a_vanished_group_is_dealt_to_the_others() {
-        let groups: Vec<u32> = (0..120).map(|i| [1, 2, 3][i % 3]).collect();
+        let groups: Vec<TargetId> = (0..120).map(|i| TargetId([1, 2, 3][i % 3])).collect();
         let live = vec![true; 120];
-        let a = assignments(1, 9, 120, &[1, 2, 3], &[1, 3], &groups, &live);
+        let a = assignments(
+            1,
+            9,
+            120,
+            &[TargetId(1), TargetId(2), TargetId(3)],
+            &[TargetId(1), TargetId(3)],
+            &groups,
+            &live,
+        );
         assert_eq!(a.len(), 40);
-        assert_eq!(a.iter().filter(|x| x.1 == 1).count(), 20);
-        assert_eq!(a.iter().filter(|x| x.1 == 3).count(), 20);
+        assert_eq!(a.iter().filter(|x| x.1 == TargetId(1)).count(), 20);
+        assert_eq!(a.iter().filter(|x| x.1 == TargetId(3)).count(), 20);
     }
 }

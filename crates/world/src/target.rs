@@ -1,6 +1,6 @@
 //! Scripted moving targets: a path in time, an appearance and a disappearance time.
 
-use flock_core::Vec2;
+use flock_core::{TargetId, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// A target's trajectory as a function of the run's time `t`.
@@ -93,7 +93,7 @@ pub enum TargetVelocity {
 #[serde(deny_unknown_fields)]
 pub struct ScriptedTarget {
     /// Its id; the group tracking it is named by it.
-    pub id: u32,
+    pub id: TargetId,
     /// Time it appears (s).
     #[serde(default)]
     pub appear: f64,
@@ -167,7 +167,7 @@ mod tests {
 
     #[test]
     fn appears_and_disappears() {
-        let t = ScriptedTarget { id: 1, appear: 1.26, disappear: Some(8.4), path: paths()[0].clone() };
+        let t = ScriptedTarget { id: TargetId(1), appear: 1.26, disappear: Some(8.4), path: paths()[0].clone() };
         assert!(!t.is_active(1.0) && t.is_active(1.26) && t.is_active(8.39) && !t.is_active(8.4));
     }
 }

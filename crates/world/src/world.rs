@@ -65,13 +65,13 @@ impl World {
             p: initial.iter().map(|s| s.p).collect(),
             radio: Radio::default(),
             observations: (0..initial.len())
-                .map(|i| Observation { id: i as AgentId, ..Observation::default() })
+                .map(|i| Observation { id: AgentId::of_index(i), ..Observation::default() })
                 .collect(),
             applied: vec![false; initial.len()],
             live: vec![true; initial.len()],
             any_dead: false,
             targets: Vec::new(),
-            groups: vec![0; initial.len()],
+            groups: vec![TargetId(0); initial.len()],
             assigned: Vec::new(),
             config,
         };
@@ -106,7 +106,7 @@ impl World {
 
     /// Whether sensor `id` is alive (it gets observations and is in radio lists).
     pub fn is_live(&self, id: AgentId) -> bool {
-        self.live.get(id as usize).copied().unwrap_or(false)
+        self.live.get(id.index()).copied().unwrap_or(false)
     }
 
     /// Declares sensor `id` dead from now on: it gets no more observations, leaves every radio
@@ -115,7 +115,7 @@ impl World {
     pub fn mark_dead(&mut self, id: AgentId) -> bool {
         let was_live = self.is_live(id);
         if was_live {
-            self.live[id as usize] = false;
+            self.live[id.index()] = false;
             self.any_dead = true;
             self.observe();
         }
@@ -126,9 +126,9 @@ impl World {
     /// and is in radio lists again, from the current tick's observations on. Returns whether it
     /// was dead.
     pub fn revive(&mut self, id: AgentId) -> bool {
-        let was_dead = (id as usize) < self.live.len() && !self.is_live(id);
+        let was_dead = id.index() < self.live.len() && !self.is_live(id);
         if was_dead {
-            self.live[id as usize] = true;
+            self.live[id.index()] = true;
             self.observe();
         }
         was_dead
@@ -165,7 +165,7 @@ impl World {
         let dt = self.config.dt;
         self.applied.fill(false);
         for &(id, control) in controls {
-            let i = id as usize;
+            let i = id.index();
             if i < self.groups.len() {
                 self.groups[i] = control.group;
             }
@@ -208,17 +208,17 @@ impl World {
         self.radio.update(&self.q, range);
         let live = &self.live;
         let mut used = 0;
-        for id in self.radio.spatial_order().filter(|&id| live[id as usize]) {
+        for id in self.radio.spatial_order().filter(|&id| live[id.index()]) {
             if used == self.observations.len() {
                 self.observations.push(Observation::default());
             }
             let obs = &mut self.observations[used];
             used += 1;
-            let i = id as usize;
+            let i = id.index();
             obs.id = id;
             self.radio.neighbours_of(&self.q[i], i, range, &mut obs.radio);
             if self.any_dead {
-                obs.radio.retain(|&j| live[j as usize]);
+                obs.radio.retain(|&j| live[j.index()]);
             }
             obs.tick = tick;
             obs.t = t;

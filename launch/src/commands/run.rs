@@ -82,7 +82,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         ]);
         let world = Spawn { role: Role::World, program: world_bin, args: world_args, log: logs.join("world.log") };
         let world_pid = supervisor.start(&world)?;
-        for id in 0..n as u32 {
+        for id in flock_proto::AgentId::all(n) {
             let mut agent_args = shared.clone();
             agent_args.extend([
                 "--id".to_string(),

@@ -6,6 +6,7 @@
 
 use crate::cli::FaultsArgs;
 use anyhow::Context;
+use flock_proto::{AgentId, TargetId};
 use flock_report::{create_run_directory, RunRecorder};
 use flock_sim::{RunObserver, RunSummary, TickView};
 use flock_world::scenario::{load, CrashSpec, FaultsSpec, Scenario};
@@ -23,7 +24,7 @@ const CRASH_WINDOW: u64 = 80;
 
 /// A fault schedule drawn from `seed` for `n` sensors, a split at tick `split` whose seed
 /// sensor (without faults) is `seed_sensor`.
-pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<u32>) -> FaultsSpec {
+pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<AgentId>) -> FaultsSpec {
     let mut draws = Draws(seed);
     let crashes_max = ((n as f64) * MAX_CRASHED).floor() as u64;
     let count = draws.below(crashes_max + 1);
@@ -33,12 +34,12 @@ pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<u32>) -> Fa
     }
     while (crashes.len() as u64) < count {
         let sensor = draws.below(n as u64) as u32;
-        if crashes.iter().any(|c| c.sensor == sensor) {
+        if crashes.iter().any(|c| c.sensor == AgentId(sensor)) {
             continue;
         }
         let round = split + draws.below(CRASH_WINDOW);
         let restart_round = (draws.unit() < 0.3).then(|| round + 50 + draws.below(150));
-        crashes.push(CrashSpec { sensor, round, restart_round });
+        crashes.push(CrashSpec { sensor: AgentId(sensor), round, restart_round });
     }
     FaultsSpec {
         seed: Some(seed),
@@ -94,7 +95,7 @@ struct Row {
     attempts: u16,
     /// The rules violated, by name, with how often.
     rules: BTreeMap<&'static str, usize>,
-    sizes: Vec<(u32, usize)>,
+    sizes: Vec<(TargetId, usize)>,
     /// Sensors that crashed (restarted or not), and those that stayed down.
     crashed: usize,
     crashed_for_good: usize,
@@ -184,14 +185,14 @@ fn with_faults(base: &Scenario, faults: FaultsSpec) -> Scenario {
     s
 }
 
-fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<u32>) -> Row {
+fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<AgentId>) -> Row {
     let split = summary.splits.first();
-    let crashed: BTreeSet<u32> = scenario.faults.crashes.iter().map(|c| c.sensor).collect();
-    let for_good: BTreeSet<u32> =
+    let crashed: BTreeSet<AgentId> = scenario.faults.crashes.iter().map(|c| c.sensor).collect();
+    let for_good: BTreeSet<AgentId> =
         scenario.faults.crashes.iter().filter(|c| c.restart_round.is_none()).map(|c| c.sensor).collect();
-    let sizes: Vec<(u32, usize)> = summary.groups.iter().map(|g| (g.target, g.size)).collect();
+    let sizes: Vec<(TargetId, usize)> = summary.groups.iter().map(|g| (g.target, g.size)).collect();
     let n = scenario.sensors.count;
-    let mut targets: Vec<u32> = scenario.targets.iter().map(|t| t.id).collect();
+    let mut targets: Vec<TargetId> = scenario.targets.iter().map(|t| t.id).collect();
     targets.sort_unstable();
     let shares = flock_proto::sggp::quota::shares(n, &targets);
     let off: usize = shares

@@ -4,7 +4,7 @@
 //! lengths falls below Θ_F for good (0 if it never rose above). Recorded tick by tick, computed
 //! at the end, because a group's final members are known only then.
 
-use flock_core::Vec2;
+use flock_core::{TargetId, Vec2};
 use flock_sim::{RunObserver, TickView};
 
 /// Positions, active ranges and target positions of every tick from `from` on.
@@ -13,21 +13,21 @@ pub struct SplitRecorder {
     from: u64,
     dt: f64,
     ticks: Vec<Tick>,
-    final_groups: Vec<u32>,
+    final_groups: Vec<TargetId>,
 }
 
 #[derive(Debug)]
 struct Tick {
     q: Vec<Vec2>,
     range: Vec<f64>,
-    targets: Vec<(u32, Vec2)>,
+    targets: Vec<(TargetId, Vec2)>,
 }
 
 /// Table 1's figures for one group.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroupFigures {
     /// The target (group) id.
-    pub target: u32,
+    pub target: TargetId,
     /// Its final size.
     pub size: usize,
     /// `D_tt` (length units).
@@ -45,7 +45,7 @@ impl SplitRecorder {
     }
 
     /// The figures of `group` with thresholds Θ_T and Θ_F.
-    pub fn figures(&self, group: u32, theta_t: f64, theta_f: f64) -> GroupFigures {
+    pub fn figures(&self, group: TargetId, theta_t: f64, theta_f: f64) -> GroupFigures {
         let members: Vec<usize> = (0..self.final_groups.len()).filter(|&i| self.final_groups[i] == group).collect();
         let centre =
             |tick: &Tick| members.iter().fold(Vec2::zeros(), |a, &i| a + tick.q[i]) / members.len().max(1) as f64;

@@ -6,6 +6,7 @@
 use super::split_metrics::{GroupFigures, SplitRecorder};
 use crate::cli::Table1Args;
 use anyhow::Context;
+use flock_proto::TargetId;
 use flock_world::scenario::{load, Scenario};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -69,7 +70,7 @@ fn run_one(
     let mut recorder = SplitRecorder::new(split, scenario.dt);
     let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {})?;
     let (theta_t, theta_f) = (scenario.metrics.tracking_threshold, scenario.metrics.formation_variance_threshold);
-    let mut groups: Vec<u32> = scenario.targets.iter().map(|t| t.id).collect();
+    let mut groups: Vec<TargetId> = scenario.targets.iter().map(|t| t.id).collect();
     groups.sort_unstable();
     Ok(groups
         .into_iter()
@@ -120,7 +121,7 @@ fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 fn markdown(rows: &[Row], base: &Scenario, runs: u64) -> String {
-    let mut groups: Vec<u32> = rows.iter().map(|r| r.figures.target).collect();
+    let mut groups: Vec<TargetId> = rows.iter().map(|r| r.figures.target).collect();
     groups.sort_unstable();
     groups.dedup();
     let mut t = String::new();

@@ -67,7 +67,7 @@ impl Candidate {
 
 /// The bit of `id` in a [`Digest::heard`] mask.
 pub fn heard_bit(id: AgentId) -> u64 {
-    1u64 << (id % 64)
+    1u64 << (id.0 % 64)
 }
 
 /// A sensor's state in one session, sent in every beacon while the session lasts. Neighbours

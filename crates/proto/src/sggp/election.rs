@@ -554,11 +554,12 @@ impl Election {
 mod tests {
     use super::*;
     use crate::sggp::digest::Phase;
+    use crate::TargetId;
     use flock_core::Vec2;
 
-    const SESSION: SessionId = SessionId { epoch: 1, part: 0, donor: 0, receiver: 1 };
-    const SEED: Candidate = Candidate { distance: 10.0, id: 5 };
-    const ANCHOR: Candidate = Candidate { distance: 90.0, id: 104 };
+    const SESSION: SessionId = SessionId { epoch: 1, part: 0, donor: TargetId(0), receiver: TargetId(1) };
+    const SEED: Candidate = Candidate { distance: 10.0, id: AgentId(5) };
+    const ANCHOR: Candidate = Candidate { distance: 90.0, id: AgentId(104) };
 
     fn peer(id: AgentId, father: AgentId, generation: u16, seq: u16, near: bool) -> Peer {
         let digest = Digest {
@@ -573,7 +574,7 @@ mod tests {
             anchor_hops: 8,
             heard: 0,
         };
-        Peer { id, q: Vec2::zeros(), group: 0, digest: Some(digest), near }
+        Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near }
     }
 
     fn count_of(ids: &[AgentId], seq: u16) -> Tally {
@@ -590,19 +591,25 @@ mod tests {
     fn a_count_waits_for_the_sensors_that_just_named_a_son_their_father() {
         let thresholds = Thresholds { keep: 60, to_end: 61 };
         let mut e = Election::new(None, false);
-        let father = peer(6, 5, 1, 0, true);
+        let father = peer(AgentId(6), AgentId(5), 1, 0, true);
         let step = |e: &mut Election, peers: &[Peer]| {
             let refs: Vec<&Peer> = peers.iter().collect();
-            e.step(7, (SESSION, 0), &refs, true, thresholds, &mut Timers::default())
+            e.step(AgentId(7), (SESSION, 0), &refs, true, thresholds, &mut Timers::default())
         };
-        assert_eq!(step(&mut e, &[father, peer(8, 7, 3, 1, true)]), ElectionStep::Wait, "8's count not held yet");
-        e.hear_count(8, 5, 104, 1, &count_of(&[8], 1));
-        let named = [father, peer(8, 7, 3, 1, true), peer(16, 8, 4, 0, false)];
+        assert_eq!(
+            step(&mut e, &[father, peer(AgentId(8), AgentId(7), 3, 1, true)]),
+            ElectionStep::Wait,
+            "8's count not held yet"
+        );
+        e.hear_count(AgentId(8), AgentId(5), AgentId(104), 1, &count_of(&[AgentId(8)], 1));
+        let named = [father, peer(AgentId(8), AgentId(7), 3, 1, true), peer(AgentId(16), AgentId(8), 4, 0, false)];
         assert_eq!(step(&mut e, &named), ElectionStep::Wait, "16 names 8, and 8's count lacks it");
-        e.hear_count(8, 5, 104, 2, &count_of(&[8, 16], 2));
-        let recounted = [father, peer(8, 7, 3, 2, true), peer(16, 8, 4, 1, false)];
+        e.hear_count(AgentId(8), AgentId(5), AgentId(104), 2, &count_of(&[AgentId(8), AgentId(16)], 2));
+        let recounted = [father, peer(AgentId(8), AgentId(7), 3, 2, true), peer(AgentId(16), AgentId(8), 4, 1, false)];
         match step(&mut e, &recounted) {
-            ElectionStep::Count(6, tally) => assert!(tally.contains(16) && tally.contains(8) && tally.contains(7)),
+            ElectionStep::Count(AgentId(6), tally) => {
+                assert!(tally.contains(AgentId(16)) && tally.contains(AgentId(8)) && tally.contains(AgentId(7)))
+            }
             other => panic!("expected a count to 6, got {other:?}"),
         }
     }
@@ -613,9 +620,10 @@ mod tests {
     #[test]
     fn nothing_to_give_ends_the_session_only_with_enough_of_the_donor_counted() {
         use crate::sggp::tally::{Member, Side};
-        let count = |live: AgentId, relays: AgentId, earlier_win: bool| {
-            let members = (0..live).map(|id| Member { id, key: Key::new(0, Side::Both, 1), seq: 1 }).collect();
-            Tally { members, relays: (500..500 + relays).collect(), held: Vec::new(), earlier_win }
+        let count = |live: u32, relays: u32, earlier_win: bool| {
+            let members =
+                (0..live).map(|id| Member { id: AgentId(id), key: Key::new(0, Side::Both, 1), seq: 1 }).collect();
+            Tally { members, relays: (500..500 + relays).map(AgentId).collect(), held: Vec::new(), earlier_win }
         };
         assert!(may_end(&count(61, 0, false), 60, 61));
         assert!(!may_end(&count(60, 0, false), 60, 61), "no majority of the donor");

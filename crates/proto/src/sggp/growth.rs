@@ -49,8 +49,13 @@ mod tests {
         Key::new(p, Side::Both, 0)
     }
 
-    fn tally(members: &[(AgentId, i16)]) -> Tally {
-        let mut members: Vec<Member> = members.iter().map(|&(id, p)| Member { id, key: key(p), seq: 1 }).collect();
+    fn ids(ids: &[u32]) -> Vec<AgentId> {
+        ids.iter().copied().map(AgentId).collect()
+    }
+
+    fn tally(members: &[(u32, i16)]) -> Tally {
+        let mut members: Vec<Member> =
+            members.iter().map(|&(id, p)| Member { id: AgentId(id), key: key(p), seq: 1 }).collect();
         members.sort_by_key(|m| m.id);
         Tally { members, relays: Vec::new(), held: Vec::new(), earlier_win: false }
     }
@@ -58,9 +63,9 @@ mod tests {
     #[test]
     fn the_smallest_keys_are_admitted_then_the_smallest_ids_of_the_last_key() {
         let t = tally(&[(1, -9), (6, -7), (3, -7), (4, -5), (5, -5), (2, -5)]);
-        assert_eq!(admitted(&t, 5), Some(vec![1, 2, 3, 4, 6]));
-        assert_eq!(admitted(&t, 3), Some(vec![1, 3, 6]));
-        assert_eq!(admitted(&t, 2), Some(vec![1, 3]));
+        assert_eq!(admitted(&t, 5), Some(ids(&[1, 2, 3, 4, 6])));
+        assert_eq!(admitted(&t, 3), Some(ids(&[1, 3, 6])));
+        assert_eq!(admitted(&t, 2), Some(ids(&[1, 3])));
         assert_eq!(admitted(&t, 7), None);
         assert_eq!(admitted(&t, 0), None);
     }
@@ -69,7 +74,7 @@ mod tests {
     fn a_first_win_gives_the_whole_share_and_a_later_one_only_what_it_counted_above_the_keep() {
         let plan = SessionPlan { base: 120, keep: 60, next: None, remainder: None };
         let counted = |k: usize, earlier_win: bool| {
-            let mut t = tally(&(0..k as AgentId).map(|id| (id, 0)).collect::<Vec<_>>());
+            let mut t = tally(&(0..k as u32).map(|id| (id, 0)).collect::<Vec<_>>());
             t.earlier_win = earlier_win;
             t
         };
@@ -88,9 +93,9 @@ mod tests {
     #[test]
     fn only_sons_with_someone_to_admit_are_named() {
         let (a, b) = (tally(&[(4, -4), (8, -2)]), tally(&[(9, -2)]));
-        let sons = [(4, &a), (9, &b)];
-        assert_eq!(sons_to_grow(&[8], sons.iter().copied()), vec![4]);
-        assert_eq!(sons_to_grow(&[8, 9], sons.iter().copied()), vec![4, 9]);
-        assert_eq!(sons_to_grow(&[3], sons.iter().copied()), Vec::<AgentId>::new());
+        let sons = [(AgentId(4), &a), (AgentId(9), &b)];
+        assert_eq!(sons_to_grow(&ids(&[8]), sons.iter().copied()), ids(&[4]));
+        assert_eq!(sons_to_grow(&ids(&[8, 9]), sons.iter().copied()), ids(&[4, 9]));
+        assert_eq!(sons_to_grow(&ids(&[3]), sons.iter().copied()), Vec::<AgentId>::new());
     }
 }

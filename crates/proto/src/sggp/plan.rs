@@ -80,31 +80,38 @@ pub fn merge_start(epoch: u64, n: usize, targets: &[TargetId], vanished: TargetI
 mod tests {
     use super::*;
 
+    fn t(ids: &[u32]) -> Vec<TargetId> {
+        ids.iter().copied().map(TargetId).collect()
+    }
+
     #[test]
     fn a_split_of_one_group_into_halves() {
-        let s = SessionId { epoch: 630, part: 0, donor: 1, receiver: 2 };
-        assert_eq!(plan(&s, 120, &[1, 2]), Some(SessionPlan { base: 120, keep: 60, next: None, remainder: None }));
-        assert_eq!(plan(&s, 120, &[1]), None);
+        let s = SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) };
+        assert_eq!(plan(&s, 120, &t(&[1, 2])), Some(SessionPlan { base: 120, keep: 60, next: None, remainder: None }));
+        assert_eq!(plan(&s, 120, &t(&[1])), None);
     }
 
     #[test]
     fn a_merge_into_two_groups_grows_one_part_and_the_rest_joins_the_other() {
-        let start = merge_start(4200, 120, &[1, 3], 2);
+        let start = merge_start(4200, 120, &t(&[1, 3]), TargetId(2));
         let MergeStart::Grow(s) = start else { panic!("{start:?}") };
-        assert_eq!(s, SessionId { epoch: 4200, part: 0, donor: 2, receiver: 1 });
-        assert_eq!(plan(&s, 120, &[1, 3]), Some(SessionPlan { base: 40, keep: 20, next: None, remainder: Some(3) }));
-        assert_eq!(merge_start(4200, 120, &[1], 2), MergeStart::Join(1));
+        assert_eq!(s, SessionId { epoch: 4200, part: 0, donor: TargetId(2), receiver: TargetId(1) });
+        assert_eq!(
+            plan(&s, 120, &t(&[1, 3])),
+            Some(SessionPlan { base: 40, keep: 20, next: None, remainder: Some(TargetId(3)) })
+        );
+        assert_eq!(merge_start(4200, 120, &t(&[1]), TargetId(2)), MergeStart::Join(TargetId(1)));
     }
 
     #[test]
     fn a_merge_into_three_groups_has_two_grown_parts() {
-        let MergeStart::Grow(s) = merge_start(9, 120, &[1, 2, 4], 3) else { panic!() };
-        let first = plan(&s, 120, &[1, 2, 4]).expect("the first part fits");
+        let MergeStart::Grow(s) = merge_start(9, 120, &t(&[1, 2, 4]), TargetId(3)) else { panic!() };
+        let first = plan(&s, 120, &t(&[1, 2, 4])).expect("the first part fits");
         assert_eq!((first.base, first.keep, first.remainder), (30, 20, None));
         let second = first.next.expect("a second part");
-        assert_eq!(second.receiver, 2);
-        let p2 = plan(&second, 120, &[1, 2, 4]).expect("the second part fits");
-        assert_eq!((p2.base, p2.keep, p2.remainder, p2.next), (20, 10, Some(4), None));
+        assert_eq!(second.receiver, TargetId(2));
+        let p2 = plan(&second, 120, &t(&[1, 2, 4])).expect("the second part fits");
+        assert_eq!((p2.base, p2.keep, p2.remainder, p2.next), (20, 10, Some(TargetId(4)), None));
     }
 
     /// The election's safety rests on this: a donor part wins only with more than `keep` live
@@ -114,12 +121,12 @@ mod tests {
         let mut checked = 0;
         for n in 2..=300usize {
             for m in 1..=5u32 {
-                let tracked: Vec<TargetId> = (1..=m).collect();
+                let tracked: Vec<TargetId> = (1..=m).map(TargetId).collect();
                 // A split: target m + 1 appears; every group gives.
                 let mut after = tracked.clone();
-                after.push(m + 1);
+                after.push(TargetId(m + 1));
                 for donor in 1..=m {
-                    let s = SessionId { epoch: 1, part: 0, donor, receiver: m + 1 };
+                    let s = SessionId { epoch: 1, part: 0, donor: TargetId(donor), receiver: TargetId(m + 1) };
                     if let Some(p) = plan(&s, n, &after) {
                         assert!(2 * (p.keep + 1) > p.base, "split n {n} m {m} donor {donor}: {p:?}");
                         checked += 1;
@@ -127,8 +134,8 @@ mod tests {
                 }
                 // A merge: target `gone` vanishes from m + 1; every grown part.
                 for gone in 1..=m + 1 {
-                    let left: Vec<TargetId> = (1..=m + 1).filter(|&t| t != gone).collect();
-                    let MergeStart::Grow(mut s) = merge_start(1, n, &left, gone) else { continue };
+                    let left: Vec<TargetId> = (1..=m + 1).filter(|&t| t != gone).map(TargetId).collect();
+                    let MergeStart::Grow(mut s) = merge_start(1, n, &left, TargetId(gone)) else { continue };
                     while let Some(p) = plan(&s, n, &left) {
                         assert!(2 * (p.keep + 1) > p.base, "merge n {n} gone {gone} part {}: {p:?}", s.part);
                         checked += 1;

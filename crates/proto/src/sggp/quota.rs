@@ -53,19 +53,24 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// Targets `0..m`.
+    fn targets(m: usize) -> Vec<TargetId> {
+        (0..m as u32).map(TargetId).collect()
+    }
+
     #[test]
     fn the_papers_cases() {
-        assert_eq!(split_share(120, &[1], 2, 1), Some(SplitShare { before: 120, keep: 60 }));
-        assert_eq!(split_share(120, &[1, 2], 3, 2), Some(SplitShare { before: 60, keep: 40 }));
-        assert_eq!(merge_parts(120, &[1, 2], 2), vec![(1, 60)]);
-        assert_eq!(merge_parts(120, &[1, 2, 3], 2), vec![(1, 20), (3, 20)]);
+        let t = |ids: &[u32]| ids.iter().copied().map(TargetId).collect::<Vec<_>>();
+        assert_eq!(split_share(120, &t(&[1]), TargetId(2), TargetId(1)), Some(SplitShare { before: 120, keep: 60 }));
+        assert_eq!(split_share(120, &t(&[1, 2]), TargetId(3), TargetId(2)), Some(SplitShare { before: 60, keep: 40 }));
+        assert_eq!(merge_parts(120, &t(&[1, 2]), TargetId(2)), vec![(TargetId(1), 60)]);
+        assert_eq!(merge_parts(120, &t(&[1, 2, 3]), TargetId(2)), vec![(TargetId(1), 20), (TargetId(3), 20)]);
     }
 
     proptest! {
         #[test]
         fn shares_sum_to_n_and_differ_by_at_most_one(n in 1usize..5000, m in 1usize..12) {
-            let targets: Vec<u32> = (0..m as u32).collect();
-            let s = shares(n, &targets);
+            let s = shares(n, &targets(m));
             prop_assert_eq!(s.iter().map(|x| x.1).sum::<usize>(), n);
             let (lo, hi) = (s.iter().map(|x| x.1).min().unwrap_or(0), s.iter().map(|x| x.1).max().unwrap_or(0));
             prop_assert!(hi - lo <= 1);
@@ -73,8 +78,8 @@ mod tests {
 
         #[test]
         fn a_split_gives_the_new_group_its_share(n in 12usize..5000, m in 1usize..6) {
-            let before: Vec<u32> = (0..m as u32).collect();
-            let new = m as u32;
+            let before = targets(m);
+            let new = TargetId(m as u32);
             let given: usize = before.iter().filter_map(|&g| split_share(n, &before, new, g)).map(|s| s.before - s.keep).sum();
             let mut after = before.clone();
             after.push(new);
@@ -83,8 +88,8 @@ mod tests {
 
         #[test]
         fn a_merge_hands_out_the_whole_group(n in 12usize..5000, m in 2usize..7, v in 0usize..7) {
-            let before: Vec<u32> = (0..m as u32).collect();
-            let vanished = (v % m) as u32;
+            let before = targets(m);
+            let vanished = TargetId((v % m) as u32);
             let parts = merge_parts(n, &before, vanished);
             prop_assert_eq!(parts.iter().map(|p| p.1).sum::<usize>(), share_of(n, &before, vanished));
         }

@@ -208,17 +208,17 @@ mod tests {
     #[test]
     fn tallies_are_sets_so_a_sensor_counted_twice_counts_once() {
         let key = |p: i16, side: Side| Key::new(p, side, 3);
-        let a = Tally::of(4, Some((key(-3, Side::Both), 1)), std::iter::empty());
-        let b = Tally::of(5, Some((key(-3, Side::Both), 1)), std::iter::empty());
-        let relay = Tally::of(6, None, std::iter::empty());
+        let a = Tally::of(AgentId(4), Some((key(-3, Side::Both), 1)), std::iter::empty());
+        let b = Tally::of(AgentId(5), Some((key(-3, Side::Both), 1)), std::iter::empty());
+        let relay = Tally::of(AgentId(6), None, std::iter::empty());
         let counts = [(&a, true), (&b, true), (&relay, true), (&a, true)];
-        let father = Tally::of(1, Some((key(-5, Side::Higher), 1)), counts.into_iter());
+        let father = Tally::of(AgentId(1), Some((key(-5, Side::Higher), 1)), counts.into_iter());
         assert_eq!(father.total(), 3);
         assert_eq!(father.live(), 3);
         assert!(father.held.is_empty());
-        assert_eq!(father.members.iter().map(|m| m.id).collect::<Vec<_>>(), vec![1, 4, 5]);
-        assert!(father.admits_any(&[2, 5]));
-        assert!(!father.admits_any(&[2, 6]));
+        assert_eq!(father.members.iter().map(|m| m.id).collect::<Vec<_>>(), vec![AgentId(1), AgentId(4), AgentId(5)]);
+        assert!(father.admits_any(&[AgentId(2), AgentId(5)]));
+        assert!(!father.admits_any(&[AgentId(2), AgentId(6)]));
         assert!(key(-3, Side::Lower) < key(-3, Side::Higher) && key(-4, Side::Higher) < key(-3, Side::Lower));
         assert!(Key::new(-3, Side::Lower, 9) < Key::new(-3, Side::Lower, 8), "farther from the seed first");
         assert!(Key::new(-3, Side::Lower, 2) < Key::new(-3, Side::Both, 9));
@@ -229,38 +229,54 @@ mod tests {
     #[test]
     fn a_vanished_senders_count_still_sizes_but_does_not_make_the_majority() {
         let key = (Key::new(0, Side::Both, 3), 1);
-        let son = Tally::of(4, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
-        let other = Tally::of(5, Some(key), [(&Tally::of(8, Some(key), std::iter::empty()), true)].into_iter());
+        let son = Tally::of(
+            AgentId(4),
+            Some(key),
+            [(&Tally::of(AgentId(8), Some(key), std::iter::empty()), true)].into_iter(),
+        );
+        let other = Tally::of(
+            AgentId(5),
+            Some(key),
+            [(&Tally::of(AgentId(8), Some(key), std::iter::empty()), true)].into_iter(),
+        );
         // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
-        let father = Tally::of(1, Some(key), [(&son, false)].into_iter());
-        assert_eq!((father.total(), father.live(), father.held.clone()), (3, 1, vec![4, 8]));
-        let both = Tally::of(1, Some(key), [(&son, false), (&other, true)].into_iter());
-        assert_eq!((both.total(), both.live(), both.held.clone()), (4, 3, vec![4]));
+        let father = Tally::of(AgentId(1), Some(key), [(&son, false)].into_iter());
+        assert_eq!((father.total(), father.live(), father.held.clone()), (3, 1, vec![AgentId(4), AgentId(8)]));
+        let both = Tally::of(AgentId(1), Some(key), [(&son, false), (&other, true)].into_iter());
+        assert_eq!((both.total(), both.live(), both.held.clone()), (4, 3, vec![AgentId(4)]));
         // Held stays held one level up, even through a present sender.
-        let grandfather = Tally::of(0, Some(key), [(&father, true)].into_iter());
-        assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![4, 8]));
+        let grandfather = Tally::of(AgentId(0), Some(key), [(&father, true)].into_iter());
+        assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![AgentId(4), AgentId(8)]));
     }
 
     #[test]
     fn one_sensor_that_knew_of_an_earlier_win_marks_the_whole_count() {
         let key = (Key::new(0, Side::Both, 3), 1);
-        let mut knew = Tally::of(4, Some(key), std::iter::empty());
+        let mut knew = Tally::of(AgentId(4), Some(key), std::iter::empty());
         knew.earlier_win = true;
-        let unaware = Tally::of(5, Some(key), std::iter::empty());
-        let father = Tally::of(1, Some(key), [(&unaware, true), (&knew, false)].into_iter());
+        let unaware = Tally::of(AgentId(5), Some(key), std::iter::empty());
+        let father = Tally::of(AgentId(1), Some(key), [(&unaware, true), (&knew, false)].into_iter());
         assert!(father.earlier_win, "a held count marks it too");
-        assert!(!Tally::of(1, Some(key), [(&unaware, true)].into_iter()).earlier_win);
+        assert!(!Tally::of(AgentId(1), Some(key), [(&unaware, true)].into_iter()).earlier_win);
     }
 
     #[test]
     fn the_newest_measurement_of_a_sensor_wins_whatever_path_brought_it() {
         let (old, new) = ((Key::new(9, Side::Lower, 19), 3), (Key::new(-5, Side::Both, 5), 4));
         // Sensor 7 counted through 8 with an old key, then through 6 with its new one.
-        let via_8 = Tally::of(8, Some(old), [(&Tally::of(7, Some(old), std::iter::empty()), true)].into_iter());
-        let via_6 = Tally::of(6, Some(old), [(&Tally::of(7, Some(new), std::iter::empty()), true)].into_iter());
+        let via_8 = Tally::of(
+            AgentId(8),
+            Some(old),
+            [(&Tally::of(AgentId(7), Some(old), std::iter::empty()), true)].into_iter(),
+        );
+        let via_6 = Tally::of(
+            AgentId(6),
+            Some(old),
+            [(&Tally::of(AgentId(7), Some(new), std::iter::empty()), true)].into_iter(),
+        );
         for counts in [[(&via_8, true), (&via_6, true)], [(&via_6, true), (&via_8, false)]] {
-            let seed = Tally::of(5, Some(old), counts.into_iter());
-            let seven = seed.members.iter().find(|m| m.id == 7).copied();
+            let seed = Tally::of(AgentId(5), Some(old), counts.into_iter());
+            let seven = seed.members.iter().find(|m| m.id == AgentId(7)).copied();
             assert_eq!(seven.map(|m| (m.key, m.seq)), Some(new));
         }
     }

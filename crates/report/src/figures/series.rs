@@ -3,6 +3,7 @@
 
 use super::render_both;
 use super::style::{colour, LABEL_SIZE};
+use flock_core::TargetId;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -49,7 +50,7 @@ pub struct GroupPoint {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroupSeries {
     /// The target id.
-    pub target: u32,
+    pub target: TargetId,
     /// Samples by increasing time (only while the group has sensors).
     pub points: Vec<GroupPoint>,
 }

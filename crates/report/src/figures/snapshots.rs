@@ -5,7 +5,7 @@ use super::render_both;
 use super::style::{colour, EDGE, LABEL_SIZE, OBSTACLE, TARGET};
 use flock_core::grid::SpatialGrid;
 use flock_core::obstacle::{Obstacle, Wall};
-use flock_core::Vec2;
+use flock_core::{TargetId, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -20,9 +20,9 @@ pub struct Frame {
     /// Active range of each sensor (for the drawn links).
     pub range: Vec<f64>,
     /// Group (target id) of each sensor (for the colour).
-    pub group: Vec<u32>,
+    pub group: Vec<TargetId>,
     /// Targets present: `(id, position)`.
-    pub targets: Vec<(u32, Vec2)>,
+    pub targets: Vec<(TargetId, Vec2)>,
 }
 
 /// What the snapshot figure shows besides the frames.
@@ -31,7 +31,7 @@ pub struct SceneData {
     /// Obstacles.
     pub obstacles: Vec<Obstacle<2>>,
     /// Sampled path of each target: `(id, points)`.
-    pub target_paths: Vec<(u32, Vec<Vec2>)>,
+    pub target_paths: Vec<(TargetId, Vec<Vec2>)>,
     /// The instants.
     pub frames: Vec<Frame>,
 }
@@ -205,7 +205,11 @@ fn panel<DB: DrawingBackend>(
         chart.draw_series(links.iter().map(segment)).map_err(err)?;
         chart
             .draw_series(
-                frame.q.iter().zip(&frame.group).map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g as usize).filled())),
+                frame
+                    .q
+                    .iter()
+                    .zip(&frame.group)
+                    .map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g.0 as usize).filled())),
             )
             .map_err(err)?;
         chart

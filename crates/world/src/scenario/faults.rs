@@ -1,6 +1,7 @@
 //! The `[faults]` table of a scenario: what the in-process runtime's fault layer injects between
 //! senders and receivers, drawn from its own seed so that a fault schedule replays exactly.
 
+use flock_proto::AgentId;
 use serde::{Deserialize, Serialize};
 
 /// Faults of a run (all off by default).
@@ -36,7 +37,7 @@ pub struct PartitionSpec {
     /// First round after it.
     pub end_round: u64,
     /// The sensors on one side.
-    pub side: Vec<u32>,
+    pub side: Vec<AgentId>,
 }
 
 /// A sensor that crashes at `round` (it takes no step from then on) and, if `restart_round` is
@@ -45,7 +46,7 @@ pub struct PartitionSpec {
 #[serde(deny_unknown_fields)]
 pub struct CrashSpec {
     /// The sensor.
-    pub sensor: u32,
+    pub sensor: AgentId,
     /// The round of the crash.
     pub round: u64,
     /// The round of the restart, if any.

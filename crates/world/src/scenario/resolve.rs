@@ -5,7 +5,7 @@ use crate::world::WorldConfig;
 use flock_core::obstacle::{Circle, Obstacle, Wall};
 use flock_core::params::{GainPair, Gains};
 use flock_core::Vec2;
-use flock_proto::{SensorConfig, SggpConfig};
+use flock_proto::{SensorConfig, SggpConfig, TargetId};
 
 impl Scenario {
     /// The gains with every default filled in (`c₂ = 2√c₁`, weak gains = normal gains).
@@ -26,8 +26,11 @@ impl Scenario {
 
     /// The target every sensor's group tracks at the start: the one that appears first (ties:
     /// the lower id).
-    pub fn initial_group(&self) -> u32 {
-        self.targets.iter().min_by(|a, b| a.appear.total_cmp(&b.appear).then(a.id.cmp(&b.id))).map_or(0, |t| t.id)
+    pub fn initial_group(&self) -> TargetId {
+        self.targets
+            .iter()
+            .min_by(|a, b| a.appear.total_cmp(&b.appear).then(a.id.cmp(&b.id)))
+            .map_or(TargetId(0), |t| t.id)
     }
 
     /// What each sensor is configured with.
