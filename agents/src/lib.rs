@@ -5,7 +5,7 @@
 //! scenario's last tick, or within about 100 ms when the world or the launcher is gone.
 
 mod neighbour_ports;
-mod session;
+mod process;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -36,9 +36,9 @@ pub struct AgentArgs {
 pub fn main() -> ExitCode {
     let args = AgentArgs::parse();
     flock_ipc::init_logging();
-    match session::run(&args) {
-        Ok(session::Ending::Finished) => ExitCode::SUCCESS,
-        Ok(session::Ending::WorldGone) => {
+    match process::run(&args) {
+        Ok(process::Ending::Finished) => ExitCode::SUCCESS,
+        Ok(process::Ending::WorldGone) => {
             tracing::warn!(id = %args.id, "the world is gone; exiting");
             ExitCode::from(3)
         }

@@ -41,7 +41,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.downcast_ref::<flock_world::scenario::ScenarioError>().is_some() {
+            if e.downcast_ref::<flock_model::scenario::ScenarioError>().is_some() {
                 ExitCode::from(EXIT_BAD_INPUT)
             } else if e.downcast_ref::<commands::run::SensorsDied>().is_some() {
                 ExitCode::from(EXIT_SENSORS_DIED)

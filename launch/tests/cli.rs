@@ -1,11 +1,9 @@
 //! End-to-end tests of the `flock` binary: validation errors and exit codes, the run
 //! directory of `flock sim`, determinism, and the paper's narrow-gap study.
 
-mod support;
-
+use flock_testkit::{workspace, TempDir};
 use std::path::Path;
 use std::process::{Command, Output};
-use support::{workspace, TempDir};
 
 fn flock(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_flock")).args(args).current_dir(workspace()).output().expect("flock runs")

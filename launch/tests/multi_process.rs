@@ -5,10 +5,11 @@
 
 mod support;
 
+use flock_testkit::{files_of, processes_of, workspace, RunGuard, TempDir};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::time::Duration;
-use support::{args, files_of, launch, processes_of, wait_for_text, RunGuard, TempDir};
+use support::{args, launch, wait_for_text};
 
 const WATCHDOG: Duration = Duration::from_secs(600);
 
@@ -24,7 +25,7 @@ fn run_both(tmp: &TempDir, guard: &RunGuard, scenario: &str, sets: &[&str], wait
     sim.extend(common.iter().cloned());
     let (status, err) = launch(&sim, tmp.path(&format!("sim-{wait}.err"))).wait(WATCHDOG);
     assert!(status.success(), "flock sim: {err}");
-    let mut run = args(&["run", "--out", &run_dir, "--run-id", &guard.run, "--wait", wait]);
+    let mut run = args(&["run", "--out", &run_dir, "--run-id", guard.run(), "--wait", wait]);
     run.extend(common);
     let (status, err) = launch(&run, tmp.path(&format!("run-{wait}.err"))).wait(WATCHDOG);
     assert!(status.success(), "flock run: {err}");
@@ -58,9 +59,9 @@ fn assert_same_outputs(sim: &str, run: &str) {
 }
 
 fn assert_nothing_left(guard: &RunGuard) {
-    let left = processes_of(&guard.run);
+    let left = processes_of(guard.run());
     assert!(left.is_empty(), "processes left behind: {left:?}");
-    let files = files_of(&guard.run);
+    let files = files_of(guard.run());
     assert!(files.is_empty(), "files left behind: {files:?}");
 }
 
@@ -134,7 +135,7 @@ fn sensors_open_beacon_ports_only_of_sensors_within_radio_range() {
     let guard = RunGuard::new("ports");
     let sets = ["sensors.count=40", "duration=1.0"];
     let (_, run) = run_both(&tmp, &guard, "scenarios/free-space.toml", &sets, "event");
-    let scenario = flock_world::scenario::load(&Path::new(&run).join("scenario.toml"), &[]).expect("scenario");
+    let scenario = flock_model::scenario::load(&Path::new(&run).join("scenario.toml"), &[]).expect("scenario");
     let range = scenario.radio_range();
     let q = positions(&run);
     let (mut opened, mut most_open) = (0, 0);
@@ -182,13 +183,13 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let tmp = TempDir::new("mp-kill");
     let guard = RunGuard::new("kill");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, &guard.run, 20, 8.0, &["--deadline-ms", "300"]);
+    let run = free_space_run(&dir, guard.run(), 20, 8.0, &["--deadline-ms", "300"]);
     let launched = launch(&run, tmp.path("run.err"));
     let world_log = Path::new(&dir).join("logs/world.log");
     wait_for_text(&world_log, "run starts", WATCHDOG);
     std::thread::sleep(Duration::from_millis(300));
     let victim = 7;
-    sigkill(agent_pid(&guard.run, victim));
+    sigkill(agent_pid(guard.run(), victim));
     let (status, err) = launched.wait(WATCHDOG);
     assert_eq!(status.code(), Some(3), "completed with a death: {err}");
     assert!(err.contains("sensor 7 died (killed by signal 9)"), "the launcher reports the death: {err}");
@@ -239,11 +240,11 @@ fn killing_the_world_makes_every_sensor_exit_within_a_second() {
     let tmp = TempDir::new("mp-world");
     let guard = RunGuard::new("world");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, &guard.run, 20, 8.0, &[]);
+    let run = free_space_run(&dir, guard.run(), 20, 8.0, &[]);
     let launched = launch(&run, tmp.path("run.err"));
     wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
     std::thread::sleep(Duration::from_millis(200));
-    sigkill(world_pid(&guard.run));
+    sigkill(world_pid(guard.run()));
     let (status, err) = launched.wait(WATCHDOG);
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("the world died (killed by signal 9)"), "{err}");
@@ -257,7 +258,7 @@ fn sigterm_to_the_launcher_stops_every_process_and_removes_the_run_files() {
     let tmp = TempDir::new("mp-term");
     let guard = RunGuard::new("term");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, &guard.run, 20, 30.0, &[]);
+    let run = free_space_run(&dir, guard.run(), 20, 30.0, &[]);
     let launched = launch(&run, tmp.path("run.err"));
     wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
     let launcher = launched.child.id() as i32;
@@ -274,7 +275,7 @@ fn realtime_pace_runs_on_the_wall_clock_and_counts_deadline_misses() {
     let tmp = TempDir::new("mp-realtime");
     let guard = RunGuard::new("realtime");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, &guard.run, 10, 0.5, &["--pace", "realtime"]);
+    let run = free_space_run(&dir, guard.run(), 10, 0.5, &["--pace", "realtime"]);
     let (status, err) = launch(&run, tmp.path("run.err")).wait(WATCHDOG);
     assert!(status.success(), "{err}");
     let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");
@@ -305,7 +306,7 @@ fn bad_options_fail_before_anything_starts() {
     assert_eq!(status.code(), Some(2));
     assert!(err.contains("busy") && err.contains("spin-then-block"), "{err}");
     let (status, err) = launch(
-        &args(&["run", "scenarios/free-space.toml", "--out", &dir, "--run-id", &guard.run, "--set", "dt=-1"]),
+        &args(&["run", "scenarios/free-space.toml", "--out", &dir, "--run-id", guard.run(), "--set", "dt=-1"]),
         tmp.path("b.err"),
     )
     .wait(WATCHDOG);
@@ -330,17 +331,21 @@ fn when_the_launcher_is_killed_its_processes_exit_and_flock_clean_removes_the_fi
     let guard = RunGuard::new("orphans");
     let dir = tmp.arg("run");
     // Long enough that the run cannot end by itself within the 5 s allowed below.
-    let run = free_space_run(&dir, &guard.run, 10, 300.0, &[]);
+    let run = free_space_run(&dir, guard.run(), 10, 300.0, &[]);
     let launched = launch(&run, tmp.path("run.err"));
     wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
     sigkill(launched.child.id());
     let _ = launched.wait(WATCHDOG);
     let until = std::time::Instant::now() + Duration::from_secs(5);
-    while !processes_of(&guard.run).is_empty() {
-        assert!(std::time::Instant::now() < until, "processes outlived their launcher: {:?}", processes_of(&guard.run));
+    while !processes_of(guard.run()).is_empty() {
+        assert!(
+            std::time::Instant::now() < until,
+            "processes outlived their launcher: {:?}",
+            processes_of(guard.run())
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
-    assert!(!files_of(&guard.run).is_empty(), "a killed launcher cannot clean up");
+    assert!(!files_of(guard.run()).is_empty(), "a killed launcher cannot clean up");
     let (status, out) = launch(&args(&["clean"]), tmp.path("clean.err")).wait(WATCHDOG);
     assert!(status.success(), "{out}");
     assert_nothing_left(&guard);
@@ -358,11 +363,11 @@ fn a_sensor_that_dies_before_the_run_starts_stops_the_run_at_once() {
     std::fs::write(&agent, "#!/bin/sh\necho 'no sensor here' >&2\nexit 7\n").expect("fake agent");
     std::fs::set_permissions(&agent, std::os::unix::fs::PermissionsExt::from_mode(0o755)).expect("chmod");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, &guard.run, 5, 1.0, &[]);
+    let run = free_space_run(&dir, guard.run(), 5, 1.0, &[]);
     let file = std::fs::File::create(tmp.path("run.err")).expect("stderr file");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_flock"))
         .args(&run)
-        .current_dir(support::workspace())
+        .current_dir(workspace())
         .env("FLOCK_BIN_DIR", &bin)
         .stdout(std::process::Stdio::null())
         .stderr(file)

@@ -1,14 +1,12 @@
 //! The same scenario and seed give byte-identical outputs, and the trajectory file holds the
 //! exact doubles of the run.
 
-mod common;
-
-use common::{shipped, TempDir};
 use flock_report::{create_run_directory, RunRecorder};
 use flock_sim::{RunObserver, TickView};
+use flock_testkit::{shipped, TempDir};
 use std::path::Path;
 
-fn record(scenario: &flock_world::scenario::Scenario, dir: &Path) -> flock_sim::RunSummary {
+fn record(scenario: &flock_model::scenario::Scenario, dir: &Path) -> flock_sim::RunSummary {
     let dir = create_run_directory(Some(dir), scenario).expect("run dir");
     let mut recorder = RunRecorder::create(&dir, scenario).expect("recorder");
     let summary = flock_sim::run(scenario, &mut recorder, &mut |_| {}).expect("run");

@@ -2,12 +2,10 @@
 //! seed gives other faults, crashes, restarts and partitions appear in the events, and certain
 //! loss silences every link.
 
-mod common;
-
-use common::workspace;
+use flock_model::scenario::{from_toml_str, Scenario};
 use flock_proto::AgentId;
 use flock_sim::{Event, EventKind, InProcessRuntime, RunObserver, TickView};
-use flock_world::scenario::{from_toml_str, Scenario};
+use flock_testkit::workspace;
 
 const FAULTS: &str = r#"
 [faults]
@@ -98,7 +96,7 @@ fn crashes_restarts_and_partitions_are_events_and_counted() {
 #[test]
 fn certain_loss_silences_every_link() {
     let s = scenario("\n[faults]\nloss = 1.0\n", &[]);
-    let initial = flock_world::initial::initial_states(&s).expect("states");
+    let initial = flock_model::initial::initial_states(&s).expect("states");
     let mut runtime = InProcessRuntime::new(s.world_config(), s.sensor_config(), &initial)
         .with_faults(flock_sim::FaultLayer::new(&s.faults, s.seed));
     for _ in 0..10 {

@@ -1,10 +1,8 @@
 //! Obstacles hold sensors off in whole runs: a wall between the network and its target (the
 //! narrow gap with both laws is checked by the study's end-to-end test).
 
-mod common;
-
-use common::shipped;
 use flock_sim::{RunObserver, TickView};
+use flock_testkit::shipped;
 
 struct Nothing;
 

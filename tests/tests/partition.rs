@@ -3,11 +3,9 @@
 //! targets give three equal groups and then two; the random-selection baseline moves the same
 //! number. Every check reads ground truth (metrics) or what the sensors reported.
 
-mod common;
-
-use common::workspace;
+use flock_model::scenario::{load, Scenario};
 use flock_sim::{RunObserver, RunSummary, TickView};
-use flock_world::scenario::{load, Scenario};
+use flock_testkit::workspace;
 
 /// One group at one tick: target, size, connectivity, edge-length variance, tracking error.
 type GroupAt = (u32, usize, f64, f64, Option<f64>);

@@ -1,12 +1,10 @@
 //! The world's radio lists against a brute-force O(n²) check, and what a sensor may sense.
 
-mod common;
-
-use common::shipped;
 use flock_core::Vec2;
+use flock_model::initial::InitialState;
+use flock_model::World;
 use flock_proto::AgentId;
-use flock_world::initial::InitialState;
-use flock_world::World;
+use flock_testkit::shipped;
 use proptest::prelude::*;
 
 proptest! {

@@ -1,6 +1,6 @@
 //! Every kind of bad scenario input gives its own clear error naming the field and the value.
 
-use flock_world::scenario::{from_toml_str, ScenarioError};
+use flock_model::scenario::{from_toml_str, ScenarioError};
 use std::path::Path;
 
 const VALID: &str = r#"
@@ -26,7 +26,7 @@ centre = [50.0, 0.0]
 radius = 5.0
 "#;
 
-fn load(text: &str, overrides: &[&str]) -> Result<flock_world::scenario::Scenario, ScenarioError> {
+fn load(text: &str, overrides: &[&str]) -> Result<flock_model::scenario::Scenario, ScenarioError> {
     let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     from_toml_str(text, Path::new("bad.toml"), &overrides)
 }
@@ -133,7 +133,7 @@ fn initial_state_csv_errors_name_file_line_and_column() {
             &format!("initial_state = {:?}", csv.display().to_string()),
         );
         let s = load(&text, &[]).expect("scenario valid");
-        flock_world::initial::initial_states(&s)
+        flock_model::initial::initial_states(&s)
     };
     let good = write("good.csv", "id,qx,qy,px,py\n0,0,0,0,0\n1,1,0,0,0\n2,2,0,0,0\n3,3,0,0,0\n4,4,0,0,0\n");
     assert_eq!(scenario(&good).expect("good csv").len(), 5);

@@ -1,13 +1,11 @@
 //! Traffic accounting: what the sensors say they sent equals what the runtime counted per
 //! sensor and round, and the bytes are the wire sizes of the codec.
 
-mod common;
-
-use common::shipped;
+use flock_model::initial::initial_states;
 use flock_proto::AgentId;
 use flock_proto::{codec, Beacon, Body, Destination, Envelope, MessageKind, TrafficTally};
 use flock_sim::{InProcessRuntime, Rounds};
-use flock_world::initial::initial_states;
+use flock_testkit::shipped;
 
 #[test]
 fn sensors_and_bus_agree_on_messages_and_bytes() {

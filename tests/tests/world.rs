@@ -1,17 +1,15 @@
 //! The world: scripted targets appear in observations only while present, with the chosen
 //! velocity; controls move bodies by the chosen integrator; a missing control means u = 0.
 
-mod common;
-
-use common::shipped;
 use flock_core::Vec2;
+use flock_model::initial::InitialState;
+use flock_model::target::TargetVelocity;
+use flock_model::{Integrator, World};
 use flock_proto::Control;
 use flock_proto::{AgentId, TargetId};
-use flock_world::initial::InitialState;
-use flock_world::target::TargetVelocity;
-use flock_world::{Integrator, World};
+use flock_testkit::shipped;
 
-fn two_targets() -> flock_world::scenario::Scenario {
+fn two_targets() -> flock_model::scenario::Scenario {
     shipped(
         "narrow-gap.toml",
         &[
@@ -42,7 +40,7 @@ fn targets_are_sensed_only_while_present() {
 fn target_velocity_is_analytic_or_a_finite_difference() {
     let mut config = two_targets().world_config();
     let initial = [InitialState { q: Vec2::zeros(), p: Vec2::zeros() }];
-    let velocity_of_3 = |config: &flock_world::WorldConfig| {
+    let velocity_of_3 = |config: &flock_model::WorldConfig| {
         let mut world = World::new(config.clone(), &initial);
         for _ in 0..3 {
             world.step(&[]);

@@ -1,4 +1,4 @@
-//! The world process (`flock-world`): owns the [`flock_world::World`], publishes each live
+//! The world process (`flock-world`): owns the [`flock_model::World`], publishes each live
 //! sensor's observation on that sensor's own service, waits for the controls of the round,
 //! integrates, and records the run exactly as `flock sim` does (the same run loop,
 //! [`flock_sim::run_rounds`], over [`runtime::MultiProcessRuntime`]).
@@ -53,8 +53,8 @@ pub fn main() -> ExitCode {
 }
 
 fn run(args: &WorldArgs) -> anyhow::Result<()> {
-    let scenario = flock_world::scenario::load(&args.run.scenario, &args.run.overrides)?;
-    let initial = flock_world::initial::initial_states(&scenario)?;
+    let scenario = flock_model::scenario::load(&args.run.scenario, &args.run.overrides)?;
+    let initial = flock_model::initial::initial_states(&scenario)?;
     let options = runtime::Options {
         wait: args.run.wait,
         pace: args.run.pace,

@@ -8,11 +8,11 @@ use flock_ipc::{
     ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
     WORLD_NODE_NAME,
 };
+use flock_model::initial::InitialState;
+use flock_model::scenario::Scenario;
+use flock_model::World;
 use flock_proto::{codec, AgentId, Control, MessageKind, TrafficTally};
 use flock_sim::{Death, MultiProcessReport, RoundError, Rounds, RuntimeEvent};
-use flock_world::initial::InitialState;
-use flock_world::scenario::Scenario;
-use flock_world::World;
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};

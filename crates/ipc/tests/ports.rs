@@ -6,6 +6,7 @@ use flock_ipc::{
 };
 use flock_proto::{AgentId, TargetId};
 use flock_proto::{Beacon, Body, Destination, Envelope};
+use flock_testkit::RunGuard;
 use iceoryx2::prelude::*;
 
 const LIMITS: PortLimits =
@@ -13,28 +14,12 @@ const LIMITS: PortLimits =
 
 /// A run no other test or test process uses; its files are removed when it is dropped, also
 /// when the test fails. Declare it before the nodes so that they are dropped first.
-struct TestRun(RunId);
-
-impl TestRun {
-    fn new(tag: &str) -> Self {
-        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Self(RunId::new(&format!("t{tag}-{}-{n}", std::process::id())).expect("valid run id"))
-    }
+fn unique_run(tag: &str) -> RunGuard {
+    RunGuard::new(tag)
 }
 
-impl Drop for TestRun {
-    fn drop(&mut self) {
-        let _ = remove_run_files(&self.0);
-    }
-}
-
-fn unique_run(tag: &str) -> TestRun {
-    TestRun::new(tag)
-}
-
-fn node(run: &TestRun) -> Node<ipc::Service> {
-    NodeBuilder::new().config(&run_config(&run.0)).create::<ipc::Service>().expect("node")
+fn node(run: &RunGuard) -> Node<ipc::Service> {
+    NodeBuilder::new().config(&run_config(&run.id)).create::<ipc::Service>().expect("node")
 }
 
 fn beacon(id: u32, x: f64) -> Envelope {
@@ -74,7 +59,7 @@ fn count(id: u32) -> Envelope {
 fn envelopes_round_trip_exactly() {
     let run = unique_run("rt");
     let node = node(&run);
-    let name = ServiceNames::new(run.0.clone()).beacon(AgentId(3));
+    let name = ServiceNames::new(run.id.clone()).beacon(AgentId(3));
     let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
     let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
     let sent = [beacon(3, 0.1 + 0.2), beacon(3, -1e-300), count(3)];
@@ -109,7 +94,7 @@ fn two_runs_never_cross_talk() {
 fn malformed_samples_are_counted_and_dropped() {
     let run = unique_run("bad");
     let node = node(&run);
-    let name = ServiceNames::new(run.0.clone()).beacon(AgentId(0));
+    let name = ServiceNames::new(run.id.clone()).beacon(AgentId(0));
     let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
     let service = node
         .service_builder(&ServiceName::new(&name).expect("name"))
@@ -134,7 +119,7 @@ fn malformed_samples_are_counted_and_dropped() {
 fn other_limits_than_the_creators_are_refused() {
     let run = unique_run("lim");
     let node = node(&run);
-    let name = ServiceNames::new(run.0.clone()).control(AgentId(2));
+    let name = ServiceNames::new(run.id.clone()).control(AgentId(2));
     let _creator = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("creator");
     let other = PortLimits { max_subscribers: LIMITS.max_subscribers + 10, ..LIMITS };
     match EnvelopePublisher::create(&node, &name, &other) {
@@ -167,16 +152,17 @@ fn a_finished_run_leaves_no_files_after_clean_up() {
 
 #[test]
 fn the_files_of_a_node_that_never_cleaned_up_are_removed_with_its_folder() {
-    let run = TestRun::new("crash");
-    let node = NodeBuilder::new().config(&run_config(&run.0)).create::<ipc::Service>().expect("node");
+    let run = RunGuard::new("crash");
+    let node = NodeBuilder::new().config(&run_config(&run.id)).create::<ipc::Service>().expect("node");
     let folder = std::path::Path::new(flock_ipc::config::ROOT_PATH).join("nodes").join(node.id().value().to_string());
-    let mut publisher = EnvelopePublisher::create(&node, &ServiceNames::new(run.0.clone()).beacon(AgentId(1)), &LIMITS)
-        .expect("publisher");
+    let mut publisher =
+        EnvelopePublisher::create(&node, &ServiceNames::new(run.id.clone()).beacon(AgentId(1)), &LIMITS)
+            .expect("publisher");
     publisher.send(&beacon(1, 0.0)).expect("send");
     // As after SIGKILL: nothing of the node or its port is dropped, so nothing is cleaned up.
     std::mem::forget(publisher);
     std::mem::forget(node);
     assert!(folder.is_dir(), "iceoryx2 keeps a folder per node: {}", folder.display());
-    assert!(remove_run_files(&run.0).expect("clean up") > 0);
+    assert!(remove_run_files(&run.id).expect("clean up") > 0);
     assert!(!folder.exists(), "the node's folder is removed with its files");
 }

@@ -9,9 +9,9 @@ use crate::figures::{
 use crate::replay::{frame_interval, write_replay, ReplayFrame};
 use crate::run_dir::write_json;
 use flock_core::Vec2;
+use flock_model::scenario::Scenario;
 use flock_proto::{MessageKind, TargetId};
 use flock_sim::{RunObserver, RunSummary, TickView};
-use flock_world::scenario::Scenario;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

@@ -1,6 +1,6 @@
 //! The run directory: `--out DIR`, or a fresh `runs/<scenario>-<time>/`.
 
-use flock_world::scenario::Scenario;
+use flock_model::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
 /// Creates the run directory and writes the resolved `scenario.toml` into it, so the run can

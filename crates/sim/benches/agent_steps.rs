@@ -3,9 +3,9 @@
 //!
 //! `cargo bench -p flock-sim --bench agent_steps`
 
+use flock_model::initial::initial_states;
+use flock_model::scenario::load;
 use flock_sim::InProcessRuntime;
-use flock_world::initial::initial_states;
-use flock_world::scenario::load;
 use std::path::Path;
 
 fn main() {

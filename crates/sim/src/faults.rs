@@ -3,8 +3,8 @@
 //! table says. Every draw is a hash of the fault seed, the round, the link and the message's
 //! place, so a schedule replays exactly from its seed whatever order the sensors are stepped in.
 
+use flock_model::scenario::FaultsSpec;
 use flock_proto::{AgentId, Envelope};
-use flock_world::scenario::FaultsSpec;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -134,7 +134,7 @@ impl FaultLayer {
     }
 
     /// The partitions of the schedule.
-    pub fn partitions(&self) -> &[flock_world::scenario::PartitionSpec] {
+    pub fn partitions(&self) -> &[flock_model::scenario::PartitionSpec] {
         &self.spec.partitions
     }
 
@@ -166,8 +166,8 @@ impl FaultLayer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use flock_model::scenario::PartitionSpec;
     use flock_proto::{Beacon, Body, Destination};
-    use flock_world::scenario::PartitionSpec;
 
     fn beacon(from: AgentId, round: u64) -> Envelope {
         let b = Beacon::resting(from, round);

@@ -9,6 +9,7 @@ pub mod agent_store;
 pub mod bus;
 pub mod events;
 pub mod faults;
+pub mod harness;
 pub mod invariants;
 pub mod rounds;
 pub mod run;

@@ -2,8 +2,8 @@
 //! in-process runtime and the world process of the multi-process runtime both implement it, so
 //! metrics, events, outputs and the summary come from one loop ([`crate::run::run_rounds`]).
 
+use flock_model::World;
 use flock_proto::{AgentId, Control, TrafficTally};
-use flock_world::World;
 
 /// A runtime failure that ends the run (for instance a lost shared-memory service).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

@@ -9,10 +9,10 @@ use crate::sessions::SessionTracker;
 use crate::summary::{DeathRecord, RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
+use flock_model::initial::initial_states;
+use flock_model::scenario::{Scenario, ScenarioError};
+use flock_model::World;
 use flock_proto::{AgentId, Control, TargetId, TrafficTally};
-use flock_world::initial::initial_states;
-use flock_world::scenario::{Scenario, ScenarioError};
-use flock_world::World;
 use std::time::Instant;
 
 /// Why a run stopped before its end.

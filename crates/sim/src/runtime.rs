@@ -4,9 +4,9 @@ use crate::agent_store::AgentStore;
 use crate::bus::MessageBus;
 use crate::faults::{FaultCounts, FaultLayer};
 use crate::rounds::{Death, RoundError, Rounds, RuntimeEvent};
+use flock_model::initial::InitialState;
+use flock_model::{World, WorldConfig};
 use flock_proto::{codec, AgentId, Control, Envelope, MessageKind, SensorAgent, SensorConfig, TrafficTally};
-use flock_world::initial::InitialState;
-use flock_world::{World, WorldConfig};
 
 /// Every this many rounds the sensors are stored anew in the world's spatial order (the order
 /// drifts slowly as sensors move; copying them costs about as much as one round).

@@ -1,5 +1,5 @@
-//! `flock-world`: the world process (see the `flock-world-process` library, folder `world/`).
+//! `flock-world`: the world process (see the `flock-world` library, folder `world/`).
 
 fn main() -> std::process::ExitCode {
-    flock_world_process::main()
+    flock_world::main()
 }

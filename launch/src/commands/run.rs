@@ -5,8 +5,8 @@ use crate::cli::RunArgs;
 use crate::supervise::{Outcome, Role, Spawn, Supervisor};
 use anyhow::Context;
 use flock_ipc::{listener_limit, remove_run_files, RunId};
+use flock_model::scenario::load;
 use flock_report::create_run_directory;
-use flock_world::scenario::load;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -28,7 +28,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         overrides.push(format!("output.record_every={k}"));
     }
     let scenario = load(&sim.scenario.scenario, &overrides)?;
-    let initial = flock_world::initial::initial_states(&scenario)?;
+    let initial = flock_model::initial::initial_states(&scenario)?;
     anyhow::ensure!(
         !scenario.faults.any(),
         "{}: the [faults] table is injected by the in-process runtime only; run it with `flock sim`",
@@ -175,10 +175,10 @@ fn agent_figures(logs: &Path, n: usize) -> serde_json::Value {
 
 /// The largest number of radio neighbours of one sensor at tick 0.
 fn densest_neighbourhood(
-    scenario: &flock_world::scenario::Scenario,
-    initial: &[flock_world::initial::InitialState],
+    scenario: &flock_model::scenario::Scenario,
+    initial: &[flock_model::initial::InitialState],
 ) -> usize {
-    let world = flock_world::World::new(scenario.world_config(), initial);
+    let world = flock_model::World::new(scenario.world_config(), initial);
     world.observations().iter().map(|o| o.radio.len()).max().unwrap_or(0)
 }
 

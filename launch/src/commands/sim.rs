@@ -2,8 +2,8 @@
 
 use crate::cli::SimArgs;
 use anyhow::Context;
+use flock_model::scenario::load;
 use flock_report::{create_run_directory, RunRecorder};
-use flock_world::scenario::load;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
@@ -14,7 +14,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         overrides.push(format!("output.record_every={k}"));
     }
     let scenario = load(&args.scenario.scenario, &overrides)?;
-    flock_world::initial::initial_states(&scenario)?;
+    flock_model::initial::initial_states(&scenario)?;
     let dir = create_run_directory(args.out.as_deref(), &scenario).context("creating the run directory")?;
     tracing::info!(dir = %dir.display(), sensors = scenario.sensors.count, steps = scenario.steps(), "run starts");
     let mut recorder =

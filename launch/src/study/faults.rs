@@ -6,10 +6,10 @@
 
 use crate::cli::FaultsArgs;
 use anyhow::Context;
+use flock_model::scenario::{load, CrashSpec, FaultsSpec, Scenario};
 use flock_proto::{AgentId, TargetId};
 use flock_report::{create_run_directory, RunRecorder};
 use flock_sim::{RunObserver, RunSummary, TickView};
-use flock_world::scenario::{load, CrashSpec, FaultsSpec, Scenario};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 

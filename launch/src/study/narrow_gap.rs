@@ -5,10 +5,10 @@
 use super::obstacles_passed::sensors_past;
 use crate::cli::NarrowGapArgs;
 use anyhow::Context;
+use flock_model::scenario::{load, Scenario};
 use flock_report::figures::{draw_series_figure, LabelledSeries, SeriesPoint};
 use flock_report::{create_run_directory, RunRecorder, SeriesCollector};
 use flock_sim::RunSummary;
-use flock_world::scenario::{load, Scenario};
 use std::fmt::Write as _;
 use std::path::Path;
 

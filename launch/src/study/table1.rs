@@ -6,8 +6,8 @@
 use super::split_metrics::{GroupFigures, SplitRecorder};
 use crate::cli::Table1Args;
 use anyhow::Context;
+use flock_model::scenario::{load, Scenario};
 use flock_proto::TargetId;
-use flock_world::scenario::{load, Scenario};
 use std::fmt::Write as _;
 use std::path::Path;
 

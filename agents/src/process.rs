@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 /// repeats its greeting before the first observation.
 const CHECK_EVERY: Duration = Duration::from_millis(50);
 
-/// How a session ended without error.
+/// How the process ended without error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Ending {
     /// The scenario's last tick was answered.
@@ -37,7 +37,7 @@ struct Ports {
 
 /// Runs the sensor until the end of the scenario.
 pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
-    let scenario = flock_world::scenario::load(&args.run.scenario, &args.run.overrides)?;
+    let scenario = flock_model::scenario::load(&args.run.scenario, &args.run.overrides)?;
     let n = scenario.sensors.count;
     anyhow::ensure!(args.id.index() < n, "--id {} is not a sensor of a scenario with {n} sensors", args.id);
     let run = args.run.run_id()?;
