@@ -10,8 +10,24 @@ mod process;
 use clap::Parser;
 use std::process::ExitCode;
 
+/// What a sensor process reports of itself at its end (`--stats`, JSON), for the launcher's
+/// summary.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct AgentStats {
+    /// Peak resident memory (`VmHWM` of /proc/self/status), kB.
+    pub peak_rss_kb: u64,
+    /// Beacon subscriptions opened.
+    pub ports_opened: u64,
+    /// Time spent opening them (ms).
+    pub opening_ms: f64,
+    /// Beacons sent.
+    pub beacons_sent: u64,
+    /// Samples that did not decode.
+    pub decode_errors: u64,
+}
+
 /// Command line of `flock-agent`.
-#[derive(Debug, Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "flock-agent", about = "One sensor of a multi-process flock run (started by `flock run`).")]
 pub struct AgentArgs {
     /// What the whole run shares.
@@ -32,6 +48,25 @@ pub struct AgentArgs {
     pub stats: Option<std::path::PathBuf>,
 }
 
+impl AgentArgs {
+    /// These arguments as the command line [`AgentArgs::parse`] reads back (without the program
+    /// name): what `flock run` passes.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut args = self.run.to_args();
+        args.extend(["--id".to_string(), self.id.to_string()]);
+        if let Some(pid) = self.world_pid {
+            args.extend(["--world-pid".to_string(), pid.to_string()]);
+        }
+        if let Some(path) = &self.ports_record {
+            args.extend(["--ports-record".to_string(), path.display().to_string()]);
+        }
+        if let Some(path) = &self.stats {
+            args.extend(["--stats".to_string(), path.display().to_string()]);
+        }
+        args
+    }
+}
+
 /// Runs the sensor process; the exit status says how it ended.
 pub fn main() -> ExitCode {
     let args = AgentArgs::parse();
@@ -46,6 +81,39 @@ pub fn main() -> ExitCode {
             tracing::error!(id = %args.id, "{e:#}");
             eprintln!("flock-agent {}: error: {e:#}", args.id);
             ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flock_ipc::{Pace, RunArgs, WaitStrategy};
+    use std::path::PathBuf;
+
+    /// What `flock run` builds is what `flock-agent` parses, with and without the optional
+    /// arguments.
+    #[test]
+    fn the_agent_arguments_round_trip_through_the_command_line() {
+        let run = RunArgs {
+            run: "r42-7".into(),
+            scenario: PathBuf::from("scenarios/narrow-gap.toml"),
+            overrides: vec!["partition=rs".into()],
+            wait: WaitStrategy::Poll,
+            pace: Pace::Lockstep,
+            max_listeners: 32,
+        };
+        let full = AgentArgs {
+            run: run.clone(),
+            id: flock_proto::AgentId(17),
+            world_pid: Some(4242),
+            ports_record: Some(PathBuf::from("logs/agent-17.ports.csv")),
+            stats: Some(PathBuf::from("logs/agent-17.json")),
+        };
+        let bare = AgentArgs { run, id: flock_proto::AgentId(0), world_pid: None, ports_record: None, stats: None };
+        for args in [full, bare] {
+            let parsed = AgentArgs::try_parse_from(std::iter::once("flock-agent".to_string()).chain(args.to_args()));
+            assert_eq!(parsed.ok(), Some(args));
         }
     }
 }

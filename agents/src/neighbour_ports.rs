@@ -81,13 +81,7 @@ impl NeighbourPorts {
             let started = std::time::Instant::now();
             let name = self.names.beacon(sender);
             let port = EnvelopeSubscriber::create(node, &name, &beacon_limits(self.listeners)).map_err(|e| {
-                PortError::Port {
-                    name: name.clone(),
-                    message: format!(
-                        "{e} (more than {} sensors may listen to one sensor; raise --max-listeners)",
-                        self.listeners
-                    ),
-                }
+                PortError::TooManyListeners { name: name.clone(), listeners: self.listeners, source: Box::new(e) }
             })?;
             self.ports.insert(sender, port);
             self.opening += started.elapsed();

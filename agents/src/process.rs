@@ -131,23 +131,24 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
     }
 }
 
-/// Writes the process's figures: peak resident memory (`VmHWM` of /proc/self/status), beacon
-/// subscriptions opened and the time that took, beacons sent, samples that did not decode.
+/// Writes the process's figures ([`crate::AgentStats`]).
 fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPorts) -> anyhow::Result<()> {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    let peak_kb: u64 = status
+    let peak_rss_kb: u64 = status
         .lines()
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .unwrap_or(0);
     let (opened, opening) = ports.opened();
-    let text = format!(
-        "{{\"peak_rss_kb\": {peak_kb}, \"ports_opened\": {opened}, \"opening_ms\": {:.3}, \"beacons_sent\": {}, \"decode_errors\": {}}}\n",
-        opening.as_secs_f64() * 1e3,
-        agent.traffic().sent(MessageKind::Beacon),
-        ports.decode_errors()
-    );
+    let stats = crate::AgentStats {
+        peak_rss_kb,
+        ports_opened: opened,
+        opening_ms: opening.as_secs_f64() * 1e3,
+        beacons_sent: agent.traffic().sent(MessageKind::Beacon),
+        decode_errors: ports.decode_errors(),
+    };
+    let text = serde_json::to_string(&stats)? + "\n";
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 

@@ -11,8 +11,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
+/// Lock-step: missed deadlines in a row after which an alive but silent sensor is dead.
+pub const MISSED_DEADLINES: u32 = 5;
+
+/// How long the world waits for every sensor's greeting (s).
+pub const STARTUP_TIMEOUT_S: u64 = 120;
+
 /// Command line of `flock-world`.
-#[derive(Debug, Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "flock-world", about = "The world of a multi-process flock run (started by `flock run`).")]
 pub struct WorldArgs {
     /// What the whole run shares.
@@ -27,15 +33,37 @@ pub struct WorldArgs {
     pub deadline_ms: u64,
     /// Lock-step: a sensor whose process is alive but that misses this many deadlines in a row
     /// is declared dead.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = MISSED_DEADLINES)]
     pub missed_deadlines: u32,
     /// How long to wait for every sensor's greeting before giving up (s).
-    #[arg(long, default_value_t = 120)]
+    #[arg(long, default_value_t = STARTUP_TIMEOUT_S)]
     pub startup_timeout_s: u64,
     /// When the launcher started (Unix time in microseconds), so that the start-up time in
     /// `summary.json` covers spawning every process.
     #[arg(long)]
     pub launched_at_us: Option<u128>,
+}
+
+impl WorldArgs {
+    /// These arguments as the command line [`WorldArgs::parse`] reads back (without the program
+    /// name): what `flock run` passes.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut args = self.run.to_args();
+        args.extend([
+            "--out".to_string(),
+            self.out.display().to_string(),
+            "--deadline-ms".to_string(),
+            self.deadline_ms.to_string(),
+            "--missed-deadlines".to_string(),
+            self.missed_deadlines.to_string(),
+            "--startup-timeout-s".to_string(),
+            self.startup_timeout_s.to_string(),
+        ]);
+        if let Some(t) = self.launched_at_us {
+            args.extend(["--launched-at-us".to_string(), t.to_string()]);
+        }
+        args
+    }
 }
 
 /// Runs the world process; the exit status says how it ended.
@@ -77,4 +105,39 @@ fn run(args: &WorldArgs) -> anyhow::Result<()> {
     recorder.finish(&summary).with_context(|| format!("writing outputs in {}", args.out.display()))?;
     tracing::info!(ticks_per_second = summary.ticks_per_second, deaths = summary.deaths.len(), "run finished");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flock_ipc::{Pace, RunArgs, WaitStrategy};
+
+    fn run_args(overrides: &[&str]) -> RunArgs {
+        RunArgs {
+            run: "r42-7".into(),
+            scenario: PathBuf::from("scenarios/case1-split.toml"),
+            overrides: overrides.iter().map(|s| s.to_string()).collect(),
+            wait: WaitStrategy::SpinThenBlock,
+            pace: Pace::Realtime,
+            max_listeners: 77,
+        }
+    }
+
+    /// What `flock run` builds is what `flock-world` parses: every field, also the ones at
+    /// their defaults and the optional one absent.
+    #[test]
+    fn the_world_arguments_round_trip_through_the_command_line() {
+        for (overrides, launched_at_us) in [(vec!["seed=3", "dt=0.001"], Some(1_700_000_000_000_000)), (vec![], None)] {
+            let args = WorldArgs {
+                run: run_args(&overrides),
+                out: PathBuf::from("/tmp/run dir"),
+                deadline_ms: 300,
+                missed_deadlines: MISSED_DEADLINES + 2,
+                startup_timeout_s: STARTUP_TIMEOUT_S,
+                launched_at_us,
+            };
+            let parsed = WorldArgs::try_parse_from(std::iter::once("flock-world".to_string()).chain(args.to_args()));
+            assert_eq!(parsed.ok(), Some(args));
+        }
+    }
 }

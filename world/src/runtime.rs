@@ -62,8 +62,8 @@ pub struct MultiProcessRuntime {
     clock: Option<Instant>,
 }
 
-fn round_error(e: impl std::fmt::Display) -> RoundError {
-    RoundError(e.to_string())
+fn round_error(e: impl std::error::Error + Send + Sync + 'static) -> RoundError {
+    RoundError::Transport(Box::new(e))
 }
 
 impl MultiProcessRuntime {
@@ -171,6 +171,7 @@ impl MultiProcessRuntime {
             launch_to_first_round_seconds: since_launch,
             deadline_misses_total: self.deadline_misses.iter().sum(),
             deadline_misses,
+            launch: None,
         }
     }
 
@@ -312,9 +313,9 @@ impl MultiProcessRuntime {
     /// gone (nobody would clean up or report).
     fn check_silent(&mut self) -> Result<(), RoundError> {
         if std::os::unix::process::parent_id() != self.parent {
-            return Err(RoundError("the launcher is gone".to_string()));
+            return Err(RoundError::LauncherGone);
         }
-        let (alive, reclaimed) = alive_node_names(&self.run).map_err(RoundError)?;
+        let (alive, reclaimed) = alive_node_names(&self.run).map_err(|e| RoundError::Transport(e.into()))?;
         if reclaimed > 0 {
             tracing::info!(reclaimed, "removed the resources of dead processes");
         }
@@ -350,7 +351,7 @@ impl Rounds for MultiProcessRuntime {
     fn sense_and_decide(&mut self) -> Result<(), RoundError> {
         let tick = self.world.tick();
         if std::os::unix::process::parent_id() != self.parent {
-            return Err(RoundError("the launcher is gone".to_string()));
+            return Err(RoundError::LauncherGone);
         }
         self.publish_observations()?;
         match self.options.pace {

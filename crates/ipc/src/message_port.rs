@@ -26,41 +26,60 @@ pub struct PortLimits {
     pub max_message_bytes: usize,
 }
 
-/// Why a port could not be made or used.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+/// iceoryx2's own error, kept as the source of a [`PortError`].
+pub type Iceoryx2Error = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// Why a port could not be made or used. iceoryx2's error is the source (`{:#}` prints it).
+#[derive(Debug, thiserror::Error)]
 pub enum PortError {
     /// The service name is not valid for iceoryx2.
-    #[error("service name `{name}`: {message}")]
+    #[error("service name `{name}`")]
     Name {
         /// The name.
         name: String,
         /// iceoryx2's reason.
-        message: String,
+        #[source]
+        source: Iceoryx2Error,
     },
     /// The service could not be opened or created (for instance other limits than its
     /// creator's).
-    #[error("service `{name}`: {message}")]
+    #[error("service `{name}`")]
     Service {
         /// The name.
         name: String,
         /// iceoryx2's reason.
-        message: String,
+        #[source]
+        source: Iceoryx2Error,
     },
     /// A publisher or subscriber could not be created.
-    #[error("port on `{name}`: {message}")]
+    #[error("port on `{name}`")]
     Port {
         /// The service.
         name: String,
         /// iceoryx2's reason.
-        message: String,
+        #[source]
+        source: Iceoryx2Error,
     },
     /// Sending or receiving failed.
-    #[error("transfer on `{name}`: {message}")]
+    #[error("transfer on `{name}`")]
     Transfer {
         /// The service.
         name: String,
         /// iceoryx2's reason.
-        message: String,
+        #[source]
+        source: Iceoryx2Error,
+    },
+    /// A sensor could not subscribe to a neighbour's beacons: more sensors listen to it than
+    /// its service allows.
+    #[error("port on `{name}`: more than {listeners} sensors may listen to one sensor; raise --max-listeners")]
+    TooManyListeners {
+        /// The service.
+        name: String,
+        /// The subscriber limit of every beacon service.
+        listeners: usize,
+        /// Why the subscription failed.
+        #[source]
+        source: Box<PortError>,
     },
 }
 
@@ -68,22 +87,22 @@ type Factory = iceoryx2::service::port_factory::publish_subscribe::PortFactory<i
 
 /// `name` as an iceoryx2 service name.
 pub(crate) fn service_name(name: &str) -> Result<ServiceName, PortError> {
-    ServiceName::new(name).map_err(|e| PortError::Name { name: name.to_string(), message: format!("{e:?}") })
+    ServiceName::new(name).map_err(|e| PortError::Name { name: name.to_string(), source: Box::new(e) })
 }
 
 /// A [`PortError::Service`] for `name`.
-pub(crate) fn service_error(name: &str, e: impl std::fmt::Debug) -> PortError {
-    PortError::Service { name: name.to_string(), message: format!("{e:?}") }
+pub(crate) fn service_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
+    PortError::Service { name: name.to_string(), source: e.into() }
 }
 
 /// A [`PortError::Port`] for `name`.
-pub(crate) fn port_error(name: &str, e: impl std::fmt::Debug) -> PortError {
-    PortError::Port { name: name.to_string(), message: format!("{e:?}") }
+pub(crate) fn port_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
+    PortError::Port { name: name.to_string(), source: e.into() }
 }
 
 /// A [`PortError::Transfer`] for `name`.
-pub(crate) fn transfer_error(name: &str, e: impl std::fmt::Debug) -> PortError {
-    PortError::Transfer { name: name.to_string(), message: format!("{e:?}") }
+pub(crate) fn transfer_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
+    PortError::Transfer { name: name.to_string(), source: e.into() }
 }
 
 fn open(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Factory, PortError> {

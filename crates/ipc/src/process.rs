@@ -6,7 +6,7 @@ use crate::wait::WaitStrategy;
 use std::path::PathBuf;
 
 /// The arguments the world and every sensor process share.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct RunArgs {
     /// The run's id: the prefix of every service and file of the run.
     #[arg(long)]
@@ -34,6 +34,26 @@ impl RunArgs {
     /// The checked run id.
     pub fn run_id(&self) -> Result<RunId, RunIdError> {
         RunId::new(&self.run)
+    }
+
+    /// These arguments as the command line its parser reads back: what a launcher passes.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut args = vec![
+            "--run".to_string(),
+            self.run.clone(),
+            "--scenario".to_string(),
+            self.scenario.display().to_string(),
+            "--wait".to_string(),
+            self.wait.name().to_string(),
+            "--pace".to_string(),
+            self.pace.name().to_string(),
+            "--max-listeners".to_string(),
+            self.max_listeners.to_string(),
+        ];
+        for o in &self.overrides {
+            args.extend(["--set".to_string(), o.clone()]);
+        }
+        args
     }
 }
 

@@ -5,11 +5,11 @@
 
 use flock_model::scenario::FaultsSpec;
 use flock_proto::{AgentId, Envelope};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// What the fault layer did over a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct FaultCounts {
     /// Messages lost on their link.
     pub lost: u64,

@@ -20,18 +20,50 @@ use flock_core::Vec2;
 use flock_proto::sggp::quota::shares;
 use flock_proto::sggp::SessionId;
 use flock_proto::{AgentId, Control, TargetId};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// One violated invariant.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Violation {
     /// The tick.
     pub tick: u64,
-    /// Which invariant (`two-seeds`, `group-overfull`, `donor-disconnected`, `no-group`).
-    pub rule: &'static str,
+    /// Which invariant.
+    pub rule: Rule,
     /// What was seen.
     pub detail: String,
+}
+
+/// The invariants the checker keeps (in the order of their names, as tables list them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rule {
+    /// A split cut its donor apart.
+    DonorDisconnected,
+    /// A group got more sensors than its share.
+    GroupOverfull,
+    /// A live sensor tracks no present target.
+    NoGroup,
+    /// Two seeds acted in one attempt.
+    TwoSeeds,
+}
+
+impl Rule {
+    /// The rule's name, as in `summary.json` and the studies' tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::DonorDisconnected => "donor-disconnected",
+            Rule::GroupOverfull => "group-overfull",
+            Rule::NoGroup => "no-group",
+            Rule::TwoSeeds => "two-seeds",
+        }
+    }
+}
+
+impl std::fmt::Display for Rule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// What the checker reads of one round.
@@ -113,7 +145,7 @@ impl SplitWatch {
 pub struct InvariantChecker {
     seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
     splits: BTreeMap<SessionId, SplitWatch>,
-    reported: BTreeSet<(SessionId, &'static str)>,
+    reported: BTreeSet<(SessionId, Rule)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
     violations: Vec<Violation>,
 }
@@ -130,10 +162,10 @@ impl InvariantChecker {
             let seeds = self.seeds.entry((session, c.sggp.attempt)).or_default();
             seeds.insert(AgentId::of_index(i));
             let (several, seeds) = (seeds.len() > 1, format!("{seeds:?}"));
-            if several && self.reported.insert((session, "two-seeds")) {
+            if several && self.reported.insert((session, Rule::TwoSeeds)) {
                 new.push(self.violation(
                     tick,
-                    "two-seeds",
+                    Rule::TwoSeeds,
                     format!("{session:?} attempt {}: seeds {seeds}", c.sggp.attempt),
                 ));
             }
@@ -142,8 +174,8 @@ impl InvariantChecker {
             }
         }
         for (session, ids) in acting {
-            if ids.len() > 1 && self.reported.insert((session, "two-seeds")) {
-                new.push(self.violation(tick, "two-seeds", format!("{session:?}: live seeds {ids:?} at once")));
+            if ids.len() > 1 && self.reported.insert((session, Rule::TwoSeeds)) {
+                new.push(self.violation(tick, Rule::TwoSeeds, format!("{session:?}: live seeds {ids:?} at once")));
             }
         }
         if sggp {
@@ -160,7 +192,7 @@ impl InvariantChecker {
                 if have > share && self.overfull_reported.insert((targets.len() as u64, target)) {
                     new.push(self.violation(
                         tick,
-                        "group-overfull",
+                        Rule::GroupOverfull,
                         format!("group {target}: {have} sensors, share {share}"),
                     ));
                 }
@@ -177,7 +209,7 @@ impl InvariantChecker {
             if watch.connected_at_start && watch.cut(positions, controls, live, session) {
                 new.push(self.violation(
                     tick,
-                    "donor-disconnected",
+                    Rule::DonorDisconnected,
                     format!("{session:?}: group {} fell apart", session.donor),
                 ));
             }
@@ -203,10 +235,10 @@ impl InvariantChecker {
         if lost.is_empty() {
             return Vec::new();
         }
-        vec![self.violation(tick, "no-group", format!("sensors {lost:?} track no present target"))]
+        vec![self.violation(tick, Rule::NoGroup, format!("sensors {lost:?} track no present target"))]
     }
 
-    fn violation(&mut self, tick: u64, rule: &'static str, detail: String) -> Violation {
+    fn violation(&mut self, tick: u64, rule: Rule, detail: String) -> Violation {
         let v = Violation { tick, rule, detail };
         self.violations.push(v.clone());
         v
@@ -229,13 +261,13 @@ mod tests {
     /// range 6: neighbours only), all of group 1, through three rounds: the split begins with
     /// everyone live, in the second round the sensors `down` are not, in the third the split
     /// ends with `given` in group 2 and the sensors `dead` not live.
-    fn split(given: &[usize], down: &[usize], dead: &[usize]) -> Vec<&'static str> {
+    fn split(given: &[usize], down: &[usize], dead: &[usize]) -> Vec<Rule> {
         let line: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
         split_at(&line, given, down, dead)
     }
 
     /// [`split`] with the five sensors at `q`.
-    fn split_at(q: &[Vec2], given: &[usize], down: &[usize], dead: &[usize]) -> Vec<&'static str> {
+    fn split_at(q: &[Vec2], given: &[usize], down: &[usize], dead: &[usize]) -> Vec<Rule> {
         let control = Control {
             u: Vec2::zeros(),
             desired_distance: 5.0,
@@ -270,7 +302,7 @@ mod tests {
 
     #[test]
     fn a_split_that_gives_the_donors_bridge_cuts_it() {
-        assert_eq!(split(&[2], &[], &[]), vec!["donor-disconnected"]);
+        assert_eq!(split(&[2], &[], &[]), vec![Rule::DonorDisconnected]);
         assert!(split(&[4], &[], &[]).is_empty());
         assert!(split(&[3, 4], &[], &[]).is_empty());
     }
@@ -286,7 +318,7 @@ mod tests {
         // Sensor 4 restarts: it is behind the given sensor 3, but it is a new sensor.
         assert!(split(&[3], &[4], &[]).is_empty());
         // Up all along, it would be cut off by the split.
-        assert_eq!(split(&[3], &[], &[]), vec!["donor-disconnected"]);
+        assert_eq!(split(&[3], &[], &[]), vec![Rule::DonorDisconnected]);
     }
 
     #[test]
@@ -297,8 +329,8 @@ mod tests {
         // 2 restarted: it still links 3 to 1.
         assert!(split_at(&q, &[4], &[2], &[]).is_empty());
         // 2 crashed for good: 3 hangs on the given 4 alone, so giving 4 took its last link.
-        assert_eq!(split_at(&q, &[4], &[2], &[2]), vec!["donor-disconnected"]);
+        assert_eq!(split_at(&q, &[4], &[2], &[2]), vec![Rule::DonorDisconnected]);
         // Giving 1 cuts 0 off.
-        assert_eq!(split_at(&q, &[1], &[], &[]), vec!["donor-disconnected"]);
+        assert_eq!(split_at(&q, &[1], &[], &[]), vec![Rule::DonorDisconnected]);
     }
 }

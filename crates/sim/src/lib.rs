@@ -20,9 +20,11 @@ pub mod summary;
 pub use agent_store::AgentStore;
 pub use events::{Event, EventKind};
 pub use faults::{FaultCounts, FaultLayer};
-pub use invariants::{InvariantChecker, Violation};
+pub use invariants::{InvariantChecker, Rule, Violation};
 pub use rounds::{Death, RoundError, Rounds, RuntimeEvent};
 pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
 pub use runtime::InProcessRuntime;
-pub use sessions::{SessionSummary, SessionTracker};
-pub use summary::{DeathRecord, GroupSummary, MultiProcessReport, RunSummary, SummaryBuilder};
+pub use sessions::{SessionKind, SessionSummary, SessionTracker};
+pub use summary::{
+    AgentFigures, DeathRecord, GroupSummary, LaunchReport, MultiProcessReport, RunSummary, SummaryBuilder,
+};

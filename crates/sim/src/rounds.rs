@@ -5,10 +5,17 @@
 use flock_model::World;
 use flock_proto::{AgentId, Control, TrafficTally};
 
-/// A runtime failure that ends the run (for instance a lost shared-memory service).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct RoundError(pub String);
+/// A runtime failure that ends the run.
+#[derive(Debug, thiserror::Error)]
+pub enum RoundError {
+    /// The transport between the processes failed (for instance a lost shared-memory
+    /// service); its error is the source.
+    #[error("the transport failed")]
+    Transport(#[source] Box<dyn std::error::Error + Send + Sync + 'static>),
+    /// The launcher of the run is gone: nobody would collect its outputs.
+    #[error("the launcher is gone")]
+    LauncherGone,
+}
 
 /// A sensor the runtime declared dead in the last round, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]

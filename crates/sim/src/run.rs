@@ -25,11 +25,12 @@ pub enum RunError {
     #[error("recording the run failed")]
     Observer(#[from] std::io::Error),
     /// The runtime failed.
-    #[error("runtime failed at tick {tick}: {error}")]
+    #[error("runtime failed at tick {tick}")]
     Runtime {
         /// The tick.
         tick: u64,
         /// What failed.
+        #[source]
         error: RoundError,
     },
 }
@@ -166,7 +167,7 @@ pub fn run_rounds(
         events.extend(violations.into_iter().map(|v| Event {
             tick,
             t,
-            kind: EventKind::InvariantViolated { rule: v.rule.to_string(), detail: v.detail },
+            kind: EventKind::InvariantViolated { rule: v.rule.name().to_string(), detail: v.detail },
         }));
         builder.observe(t, &metrics);
         for tally in runtime.round_traffic() {

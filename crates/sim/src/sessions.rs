@@ -6,16 +6,26 @@ use crate::events::EventKind;
 use flock_core::Vec2;
 use flock_proto::sggp::{Phase, SessionId};
 use flock_proto::{AgentId, Control, TargetId, TrafficTally};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// Whether a session splits a group or merges one away.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SessionKind {
+    /// The donor's target is still there.
+    Split,
+    /// The donor's target vanished.
+    Merge,
+}
+
 /// One split (or one part of a merge) as the runtime saw it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionSummary {
     /// The tick of the target event (the session's epoch).
     pub epoch: u64,
-    /// `split` (the donor's target is still there) or `merge` (it vanished).
-    pub kind: &'static str,
+    /// A split (the donor's target is still there) or a merge (it vanished).
+    pub kind: SessionKind,
     /// Part of a merge (0 for a split).
     pub part: u16,
     /// The group that gave sensors.
@@ -164,14 +174,14 @@ impl SessionTracker {
         let mut all = std::mem::take(&mut self.closed);
         all.extend(self.open.into_values().map(|t| t.summary));
         all.sort_by_key(|s| (s.epoch, s.part, s.donor, s.receiver));
-        all.into_iter().partition(|s| s.kind == "split")
+        all.into_iter().partition(|s| s.kind == SessionKind::Split)
     }
 }
 
 fn new_summary(id: SessionId, targets: &[TargetId]) -> SessionSummary {
     SessionSummary {
         epoch: id.epoch,
-        kind: if targets.contains(&id.donor) { "split" } else { "merge" },
+        kind: if targets.contains(&id.donor) { SessionKind::Split } else { SessionKind::Merge },
         part: id.part,
         donor: id.donor,
         receiver: id.receiver,

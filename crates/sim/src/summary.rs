@@ -2,12 +2,12 @@
 
 use flock_core::metrics::NetworkMetrics;
 use flock_proto::{AgentId, MessageKind, TargetId, TrafficTally};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The summary of one run. "After formation" means from the first tick at which the whole
 /// network is connected (the `formed` event) to the end.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// What ran (written as top-level keys).
     #[serde(flatten)]
@@ -68,7 +68,7 @@ pub struct RunSummary {
 }
 
 /// What only a multi-process run has: its options and its waiting.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MultiProcessReport {
     /// Wait strategy (`event`, `poll`, `spin-then-block`).
     pub wait: String,
@@ -85,10 +85,44 @@ pub struct MultiProcessReport {
     pub deadline_misses_total: u64,
     /// Deadline misses per sensor (only sensors that missed one).
     pub deadline_misses: BTreeMap<String, u64>,
+    /// What the launcher measured of the whole run, once every process ended (absent until
+    /// `flock run` adds it).
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub launch: Option<LaunchReport>,
+}
+
+/// What `flock run` adds to [`MultiProcessReport`] once every process has ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LaunchReport {
+    /// From the launcher's start to the end of the last process (s).
+    pub launch_wall_seconds: f64,
+    /// CPU time (user + system) of every process of the run (s).
+    pub cpu_seconds_all_processes: f64,
+    /// `cpu_seconds_all_processes / launch_wall_seconds`.
+    pub cpu_cores_busy: f64,
+    /// Processes that did not exit after the run and were killed.
+    pub processes_killed_at_end: usize,
+    /// The sensor processes' own figures.
+    pub agents: AgentFigures,
+}
+
+/// The sensor processes' figures, from what each wrote at its end.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct AgentFigures {
+    /// Sensor processes that wrote their figures.
+    pub reported: usize,
+    /// Largest peak resident memory (kB).
+    pub peak_rss_kb_max: u64,
+    /// Mean peak resident memory (kB).
+    pub peak_rss_kb_mean: f64,
+    /// Beacon subscriptions opened, over all sensors.
+    pub ports_opened: u64,
+    /// Time spent opening them, over all sensors (ms).
+    pub ms_opening_ports: f64,
 }
 
 /// A group of sensors (those tracking one target) at the end of a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GroupSummary {
     /// The target the group tracks.
     pub target: TargetId,
@@ -103,7 +137,7 @@ pub struct GroupSummary {
 }
 
 /// A sensor declared dead.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct DeathRecord {
     /// The sensor.
     pub sensor: AgentId,
@@ -220,7 +254,7 @@ pub struct Timing {
 }
 
 /// The fields of a summary that describe the run rather than measure it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunIdentity {
     /// Scenario name.
     pub scenario: String,

@@ -4,9 +4,11 @@
 use crate::cli::RunArgs;
 use crate::supervise::{Outcome, Role, Spawn, Supervisor};
 use anyhow::Context;
+use flock_agent::AgentStats;
 use flock_ipc::{listener_limit, remove_run_files, RunId};
 use flock_model::scenario::load;
 use flock_report::create_run_directory;
+use flock_sim::{AgentFigures, LaunchReport, RunSummary};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -45,25 +47,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     remove_run_files(&run_id).context("removing files of an earlier run with the same id")?;
 
-    let mut shared = vec![
-        "--run".to_string(),
-        run_id.as_str().to_string(),
-        "--scenario".to_string(),
-        sim.scenario.scenario.display().to_string(),
-        "--wait".to_string(),
-        wait.name().to_string(),
-        "--pace".to_string(),
-        args.pace.name().to_string(),
-    ];
-    for o in &overrides {
-        shared.extend(["--set".to_string(), o.clone()]);
-    }
     let n = scenario.sensors.count;
-    let listeners = match args.max_listeners {
+    let max_listeners = match args.max_listeners {
         Some(k) => k.max(1),
         None => listener_limit(n, densest_neighbourhood(&scenario, &initial)),
     };
-    shared.extend(["--max-listeners".to_string(), listeners.to_string()]);
+    let shared = flock_ipc::RunArgs {
+        run: run_id.as_str().to_string(),
+        scenario: sim.scenario.scenario.clone(),
+        overrides: overrides.clone(),
+        wait,
+        pace: args.pace,
+        max_listeners,
+    };
     tracing::info!(dir = %dir.display(), run = run_id.as_str(), sensors = n, "multi-process run starts");
     let started = Instant::now();
     let launched_at_us =
@@ -71,31 +67,28 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
     let outcome = runtime.block_on(async {
         let mut supervisor = Supervisor::new(dir.join("trajectory.csv"));
-        let mut world_args = shared.clone();
-        world_args.extend([
-            "--out".to_string(),
-            dir.display().to_string(),
-            "--deadline-ms".to_string(),
-            args.deadline_ms.to_string(),
-            "--launched-at-us".to_string(),
-            launched_at_us.to_string(),
-        ]);
-        let world = Spawn { role: Role::World, program: world_bin, args: world_args, log: logs.join("world.log") };
-        let world_pid = supervisor.start(&world)?;
+        let world_args = flock_world::WorldArgs {
+            run: shared.clone(),
+            out: dir.clone(),
+            deadline_ms: args.deadline_ms,
+            missed_deadlines: flock_world::MISSED_DEADLINES,
+            startup_timeout_s: flock_world::STARTUP_TIMEOUT_S,
+            launched_at_us: Some(launched_at_us),
+        };
+        let log = logs.join("world.log");
+        let world_pid =
+            supervisor.start(&Spawn { role: Role::World, program: world_bin, args: world_args.to_args(), log })?;
         for id in flock_proto::AgentId::all(n) {
-            let mut agent_args = shared.clone();
-            agent_args.extend([
-                "--id".to_string(),
-                id.to_string(),
-                "--world-pid".to_string(),
-                world_pid.to_string(),
-                "--ports-record".to_string(),
-                logs.join(format!("agent-{id}.ports.csv")).display().to_string(),
-                "--stats".to_string(),
-                logs.join(format!("agent-{id}.json")).display().to_string(),
-            ]);
+            let agent_args = flock_agent::AgentArgs {
+                run: shared.clone(),
+                id,
+                world_pid: Some(world_pid),
+                ports_record: Some(logs.join(format!("agent-{id}.ports.csv"))),
+                stats: Some(logs.join(format!("agent-{id}.json"))),
+            };
             let log = logs.join(format!("agent-{id}.log"));
-            supervisor.start(&Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args, log })?;
+            let spawn = Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log };
+            supervisor.start(&spawn)?;
         }
         supervisor.supervise().await
     });
@@ -124,15 +117,17 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
     }
     let summary_path = dir.join("summary.json");
     let text = std::fs::read_to_string(&summary_path).with_context(|| format!("reading {}", summary_path.display()))?;
-    let mut summary: serde_json::Value =
+    let mut summary: RunSummary =
         serde_json::from_str(&text).with_context(|| format!("parsing {}", summary_path.display()))?;
     let cpu = children_cpu_seconds();
-    if let Some(mp) = summary.get_mut("multi_process").and_then(|v| v.as_object_mut()) {
-        mp.insert("launch_wall_seconds".into(), wall.into());
-        mp.insert("cpu_seconds_all_processes".into(), cpu.into());
-        mp.insert("cpu_cores_busy".into(), (cpu / wall.max(1e-9)).into());
-        mp.insert("processes_killed_at_end".into(), outcome.killed.into());
-        mp.insert("agents".into(), agent_figures(&dir.join("logs"), n));
+    if let Some(mp) = summary.multi_process.as_mut() {
+        mp.launch = Some(LaunchReport {
+            launch_wall_seconds: wall,
+            cpu_seconds_all_processes: cpu,
+            cpu_cores_busy: cpu / wall.max(1e-9),
+            processes_killed_at_end: outcome.killed,
+            agents: agent_figures(&dir.join("logs"), n),
+        });
     }
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", summary_path.display()))?;
@@ -150,27 +145,25 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
     Ok(())
 }
 
-/// Peak memory and ports of the sensor processes, from the figures each wrote at its end.
-fn agent_figures(logs: &Path, n: usize) -> serde_json::Value {
-    let mut rss = Vec::new();
-    let (mut opened, mut opening_ms) = (0u64, 0.0);
-    for id in 0..n {
-        let Ok(text) = std::fs::read_to_string(logs.join(format!("agent-{id}.json"))) else { continue };
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { continue };
-        rss.push(v["peak_rss_kb"].as_u64().unwrap_or(0));
-        opened += v["ports_opened"].as_u64().unwrap_or(0);
-        opening_ms += v["opening_ms"].as_f64().unwrap_or(0.0);
+/// Peak memory and ports of the sensor processes, from the figures each wrote at its end (a
+/// sensor that died wrote none).
+fn agent_figures(logs: &Path, n: usize) -> AgentFigures {
+    let stats: Vec<AgentStats> = flock_proto::AgentId::all(n)
+        .filter_map(|id| std::fs::read_to_string(logs.join(format!("agent-{id}.json"))).ok())
+        .filter_map(|text| serde_json::from_str(&text).ok())
+        .collect();
+    let reported = stats.len();
+    AgentFigures {
+        reported,
+        peak_rss_kb_max: stats.iter().map(|s| s.peak_rss_kb).max().unwrap_or(0),
+        peak_rss_kb_mean: if reported > 0 {
+            stats.iter().map(|s| s.peak_rss_kb).sum::<u64>() as f64 / reported as f64
+        } else {
+            0.0
+        },
+        ports_opened: stats.iter().map(|s| s.ports_opened).sum(),
+        ms_opening_ports: stats.iter().map(|s| s.opening_ms).sum(),
     }
-    let reported = rss.len();
-    let max = rss.iter().copied().max().unwrap_or(0);
-    let mean = if reported > 0 { rss.iter().sum::<u64>() as f64 / reported as f64 } else { 0.0 };
-    serde_json::json!({
-        "reported": reported,
-        "peak_rss_kb_max": max,
-        "peak_rss_kb_mean": mean,
-        "ports_opened": opened,
-        "ms_opening_ports": opening_ms,
-    })
 }
 
 /// The largest number of radio neighbours of one sensor at tick 0.

@@ -94,7 +94,7 @@ struct Row {
     rounds: Option<u64>,
     attempts: u16,
     /// The rules violated, by name, with how often.
-    rules: BTreeMap<&'static str, usize>,
+    rules: BTreeMap<flock_sim::Rule, usize>,
     sizes: Vec<(TargetId, usize)>,
     /// Sensors that crashed (restarted or not), and those that stayed down.
     crashed: usize,
@@ -275,10 +275,10 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let mut t = String::new();
     let _ = writeln!(t, "`{}` under {} random fault schedules (study seed {seed}; loss ≤ {MAX_LOSS}, duplicates ≤ {MAX_DUPLICATE}, delay ≤ {MAX_DELAY} rounds, reordering in half, up to {:.0} % of the sensors crashing within {CRASH_WINDOW} rounds of the split, the fault-free seed among them in about a quarter; {:.0} s on this machine).\n", base.name, rows.len(), MAX_CRASHED * 100.0, seconds);
     let _ = writeln!(t, "| figure | value |\n| --- | --- |");
-    let mut by_rule: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut by_rule: BTreeMap<flock_sim::Rule, usize> = BTreeMap::new();
     for r in rows {
         for (rule, k) in &r.rules {
-            *by_rule.entry(rule).or_insert(0) += k;
+            *by_rule.entry(*rule).or_insert(0) += k;
         }
     }
     let by_rule: Vec<String> = by_rule.iter().map(|(rule, k)| format!("{rule} {k}")).collect();

@@ -5,6 +5,7 @@
 
 use crate::cli::IpcStudyArgs;
 use anyhow::Context;
+use flock_sim::RunSummary;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
@@ -98,7 +99,7 @@ fn launch(
     sets: &[String],
     extra: &[String],
     dir: &Path,
-) -> anyhow::Result<serde_json::Value> {
+) -> anyhow::Result<RunSummary> {
     let mut cmd = Command::new(flock);
     cmd.arg(command).arg(scenario).arg("--quiet").arg("--record-every").arg("10").arg("--out").arg(dir);
     for s in sets {
@@ -118,20 +119,21 @@ fn launch(
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
-fn measured(n: usize, runtime: &str, wait: &str, pace: &str, repeat: usize, s: &serde_json::Value) -> Measured {
-    let mp = &s["multi_process"];
+fn measured(n: usize, runtime: &str, wait: &str, pace: &str, repeat: usize, s: &RunSummary) -> Measured {
+    let mp = s.multi_process.as_ref();
+    let launch = mp.and_then(|m| m.launch.as_ref());
     Measured {
         sensors: n,
         runtime: runtime.to_string(),
         wait: wait.to_string(),
         pace: pace.to_string(),
         repeat,
-        ticks_per_second: s["ticks_per_second"].as_f64().unwrap_or(0.0),
-        cpu_cores_busy: mp["cpu_cores_busy"].as_f64(),
-        launch_to_first_round_seconds: mp["launch_to_first_round_seconds"].as_f64(),
-        launch_wall_seconds: mp["launch_wall_seconds"].as_f64(),
-        agent_peak_rss_kb_max: mp["agents"]["peak_rss_kb_max"].as_f64(),
-        deadline_misses: mp["deadline_misses_total"].as_f64(),
+        ticks_per_second: s.ticks_per_second,
+        cpu_cores_busy: launch.map(|l| l.cpu_cores_busy),
+        launch_to_first_round_seconds: mp.and_then(|m| m.launch_to_first_round_seconds),
+        launch_wall_seconds: launch.map(|l| l.launch_wall_seconds),
+        agent_peak_rss_kb_max: launch.map(|l| l.agents.peak_rss_kb_max as f64),
+        deadline_misses: mp.map(|m| m.deadline_misses_total as f64),
     }
 }
 

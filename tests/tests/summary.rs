@@ -1,0 +1,52 @@
+//! `summary.json` is a typed report both ways: what a run writes reads back into the same
+//! [`RunSummary`], so `flock run` amends it through the type (its launch figures) rather than
+//! by key, and studies read it through the type.
+
+use flock_sim::{AgentFigures, LaunchReport, MultiProcessReport, RunObserver, RunSummary, TickView};
+use flock_testkit::shipped;
+
+/// Keeps nothing of the ticks.
+struct Nothing;
+
+impl RunObserver for Nothing {
+    fn on_tick(&mut self, _: &TickView<'_>) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// A split with faults (splits, a fault count, maybe violations) and the launch figures of a
+/// multi-process run: every field survives the JSON round trip.
+#[test]
+fn a_summary_reads_back_into_the_same_report() {
+    let scenario =
+        shipped("case1-split.toml", &["duration=1.45", "output.record_every=50", "faults.loss=0.1", "faults.seed=3"]);
+    let mut summary = flock_sim::run(&scenario, &mut Nothing, &mut |_| {}).expect("the run");
+    assert!(!summary.splits.is_empty() && summary.faults.is_some(), "a split under faults: {:?}", summary.splits);
+    summary.multi_process = Some(MultiProcessReport {
+        wait: "event".into(),
+        pace: "lockstep".into(),
+        max_listeners: 40,
+        startup_seconds: 0.75,
+        launch_to_first_round_seconds: Some(1.5),
+        deadline_misses_total: 2,
+        deadline_misses: [("17".to_string(), 2)].into(),
+        launch: Some(LaunchReport {
+            launch_wall_seconds: 12.5,
+            cpu_seconds_all_processes: 20.25,
+            cpu_cores_busy: 1.62,
+            processes_killed_at_end: 0,
+            agents: AgentFigures {
+                reported: 120,
+                peak_rss_kb_max: 9000,
+                peak_rss_kb_mean: 8123.5,
+                ports_opened: 900,
+                ms_opening_ports: 33.0,
+            },
+        }),
+    });
+    let text = serde_json::to_string_pretty(&summary).expect("serializes");
+    let back: RunSummary = serde_json::from_str(&text).expect("reads back");
+    assert_eq!(back, summary);
+    let flat: serde_json::Value = serde_json::from_str(&text).expect("json");
+    assert_eq!(flat["multi_process"]["cpu_cores_busy"], 1.62, "the launch figures sit beside the world's");
+}
