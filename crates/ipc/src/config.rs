@@ -39,7 +39,8 @@ pub const ROOT_PATH: &str = "/dev/shm/flock-iceoryx2/";
 /// - Files and shared memory carry the prefix `flock_<run>_`, so two runs never see each
 ///   other's services.
 /// - No dead-node scan at node creation, destruction or service open: with the defaults the
-///   start-up of n processes grows with n² (IPC-NOTES.md); the launcher cleans up once.
+///   start-up of n processes grows with n² (21–41 s for 500 processes, measured); the launcher
+///   cleans up once.
 /// - A subscriber keeps 4 expired connections instead of 128 (about 39 KB instead of 480 KB of
 ///   private memory per subscriber).
 /// - iceoryx2's own folder (node and service entries, written at every node creation and

@@ -1,5 +1,5 @@
 //! What a sensor is configured with before the run: parameters, gains and named choices of
-//! the control law (PAPER-NOTES.md lists each decision).
+//! the control law (docs/model.md lists each decision).
 
 use crate::sggp::SggpConfig;
 use crate::TargetId;

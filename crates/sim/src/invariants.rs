@@ -1,5 +1,5 @@
 //! The invariant checker: every round, the runtime checks the SGGP safety properties of
-//! DESIGN.md ("Faults") on ground truth and on what the sensors report, and records each
+//! docs/protocol.md ("Faults") on ground truth and on what the sensors report, and records each
 //! violation (`events.jsonl`, `summary.json` `invariant_violations`). It reads; it never steers.
 //!
 //! - `two-seeds`: two sensors acted as seed in one attempt of a session, or two live sensors

@@ -1,5 +1,5 @@
 //! The in-process runtime: the world and every sensor in one process, driven in lock-step
-//! rounds exactly as DESIGN.md describes (a message sent in round k is acted on in round
+//! rounds as docs/architecture.md describes (a message sent in round k is acted on in round
 //! k + 1), deterministic for a scenario and seed. Used by tests, studies with very many
 //! sensors, and fault campaigns: the [`faults::FaultLayer`] sits between the
 //! [`bus::MessageBus`] and the receivers. The run loop ([`run::run_rounds`]) also follows the

@@ -24,7 +24,7 @@ impl AdaptiveSpacing {
 
 /// (22)–(24) for a sensor whose β-neighbours give `repulsion = Σ φ_β` (≤ 0):
 /// `d_i^α = d^α/(c_a(Σ|φ_β| + 1))`, then `d̂ = σ⁻¹(d_i^α)`, `r_i^α = ‖k d̂‖_σ`, `r_i = k d̂`
-/// (PAPER-NOTES.md: our reading of the garbled (23)). Without repulsion: the nominal values.
+/// (docs/model.md: our reading of the garbled (23)). Without repulsion: the nominal values.
 pub fn shrunk_spacing(repulsion: f64, params: &FlockingParams, c_a: f64) -> AdaptiveSpacing {
     if repulsion == 0.0 {
         return AdaptiveSpacing::nominal(params);

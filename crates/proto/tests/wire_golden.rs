@@ -1,0 +1,117 @@
+//! Golden byte vectors of every wire message: the exact bytes `codec::encode` writes for one
+//! fixed value of each (a beacon with and without an SGGP digest, `Count`, `Grow`, `Grown`, an
+//! observation), as written by the wire format version these vectors were taken with. A change
+//! of any message's shape or meaning changes them: bump `WIRE_VERSION` and take them again.
+//! Each vector also decodes back to its value.
+
+use flock_core::Vec2;
+use flock_proto::sggp::tally::{Key, Member, Side, Tally};
+use flock_proto::sggp::{Candidate, Count, Digest, Grow, Grown, Phase, ProtocolMessage, SessionId};
+use flock_proto::{codec, AgentId, Beacon, Body, Destination, Envelope, Observation, SensedTarget, TargetId};
+
+const BEACON: &str = "03070000000000000000000000070000007702000000000000fed478e92631f43f00000000004049400000000000000ac00000000000804140000000000000c03f0000000000001a400000000000001f4000000000000022400100000000";
+const BEACON_WITH_DIGEST: &str = "03070000000000000000000000070000007702000000000000fed478e92631f43f00000000004049400000000000000ac00000000000804140000000000000c03f0000000000001a400000000000001f400000000000002240010000000176020000000000000000010000000200000001000100000001000000000000294007000000040001090000000300010000000000905640680000000b000002000000000000";
+const COUNT: &str = "0307000000010000000900000001000000000000007602000000000000000001000000020000000100800200000000000007000000680000000200020000000000000007000000fdff01fbff020009000000feff02faff010001000000000000000c00000001000000000000000900000001";
+const GROW: &str = "030900000000000000010000000100000076020000000000000000010000000200000001008a0200000000000007000000030000000000000003000000070000000900000002000000000000000300000009000000";
+const GROWN: &str =
+    "03030000000100000009000000010000000200000076020000000000000000010000000200000001008f02000000000000";
+const OBSERVATION: &str = "03070000007702000000000000fed478e92631f43f00000000004049400000000000000ac00000000000804140000000000000c03f01000000000000000200000000000000004055400000000000804b40000000000080414000000000008041c00000000000000000030000000000000003000000090000000c00000000";
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `envelope` encodes to `golden` and decodes back to itself.
+fn check(name: &str, envelope: &Envelope, golden: &str) {
+    let mut bytes = Vec::new();
+    codec::encode(envelope, &mut bytes);
+    assert_eq!(hex(&bytes), golden, "{name}: the bytes on the wire changed");
+    assert_eq!(codec::encoded_len(envelope), bytes.len(), "{name}: encoded_len");
+    assert_eq!(codec::decode::<Envelope>(&bytes).as_ref(), Ok(envelope), "{name}: round trip");
+}
+
+const SESSION: SessionId = SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) };
+
+fn beacon() -> Beacon {
+    Beacon {
+        id: AgentId(7),
+        round: 631,
+        t: 1.262,
+        q: [50.5, -3.25],
+        p: [35.0, 0.125],
+        d_alpha: 6.5,
+        r_alpha: 7.75,
+        r: 9.0,
+        group: TargetId(1),
+        sggp: None,
+    }
+}
+
+#[test]
+fn beacons_with_and_without_a_digest() {
+    let plain = Envelope { from: AgentId(7), to: Destination::Broadcast, body: Body::Beacon(beacon()) };
+    check("beacon", &plain, BEACON);
+    let digest = Digest {
+        session: SESSION,
+        attempt: 1,
+        phase: Phase::Growing,
+        best: Some(Candidate { distance: 12.5, id: AgentId(7) }),
+        generation: 4,
+        father: Some(AgentId(9)),
+        seq: 3,
+        anchor: Some(Candidate { distance: 90.25, id: AgentId(104) }),
+        anchor_hops: 11,
+        heard: 1 << 9,
+    };
+    let with = Envelope { body: Body::Beacon(Beacon { sggp: Some(digest), ..beacon() }), ..plain };
+    check("beacon with digest", &with, BEACON_WITH_DIGEST);
+}
+
+#[test]
+fn the_protocol_messages() {
+    let tally = Tally {
+        members: vec![
+            Member { id: AgentId(7), key: Key::new(-3, Side::Lower, 4), seq: 2 },
+            Member { id: AgentId(9), key: Key::new(-2, Side::Both, 5), seq: 1 },
+        ],
+        relays: vec![AgentId(12)],
+        held: vec![AgentId(9)],
+        earlier_win: true,
+    };
+    let count =
+        Count { session: SESSION, attempt: 1, round: 640, seed: AgentId(7), anchor: AgentId(104), seq: 2, tally };
+    let body = Body::Protocol(ProtocolMessage::Count(count));
+    check("count", &Envelope { from: AgentId(7), to: Destination::To(AgentId(9)), body }, COUNT);
+    let ids = |v: &[u32]| v.iter().copied().map(AgentId).collect::<Vec<_>>();
+    let grow = Grow {
+        session: SESSION,
+        attempt: 1,
+        round: 650,
+        seed: AgentId(7),
+        admitted: ids(&[3, 7, 9]),
+        sons: ids(&[3, 9]),
+    };
+    let body = Body::Protocol(ProtocolMessage::Grow(grow));
+    check("grow", &Envelope { from: AgentId(9), to: Destination::Broadcast, body }, GROW);
+    let body = Body::Protocol(ProtocolMessage::Grown(Grown { session: SESSION, attempt: 1, round: 655 }));
+    check("grown", &Envelope { from: AgentId(3), to: Destination::To(AgentId(9)), body }, GROWN);
+}
+
+#[test]
+fn an_observation() {
+    let obs = Observation {
+        id: AgentId(7),
+        tick: 631,
+        t: 1.262,
+        q: Vec2::new(50.5, -3.25),
+        p: Vec2::new(35.0, 0.125),
+        targets: vec![SensedTarget { id: TargetId(2), q: Vec2::new(85.0, 55.0), p: Vec2::new(35.0, -35.0) }],
+        obstacles: vec![],
+        radio: vec![AgentId(3), AgentId(9), AgentId(12)],
+        assignment: None,
+    };
+    let mut bytes = Vec::new();
+    codec::encode(&obs, &mut bytes);
+    assert_eq!(hex(&bytes), OBSERVATION, "observation: the bytes on the wire changed");
+    assert_eq!(codec::decode::<Observation>(&bytes), Ok(obs));
+}
