@@ -10,6 +10,37 @@ mod process;
 use clap::Parser;
 use std::process::ExitCode;
 
+/// Why a sensor process stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    /// The scenario file did not load.
+    #[error(transparent)]
+    Scenario(#[from] flock_model::scenario::ScenarioError),
+    /// `--id` names no sensor of the scenario.
+    #[error("--id {id} is not a sensor of a scenario with {sensors} sensors")]
+    NoSuchSensor {
+        /// The id given.
+        id: flock_proto::AgentId,
+        /// The scenario's sensors.
+        sensors: usize,
+    },
+    /// `--run` is not a valid run id.
+    #[error(transparent)]
+    RunId(#[from] flock_ipc::RunIdError),
+    /// A node, service or port of the run failed.
+    #[error(transparent)]
+    Port(#[from] flock_ipc::PortError),
+    /// A file of the process could not be written.
+    #[error("writing {}", path.display())]
+    Write {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
 /// What a sensor process reports of itself at its end (`--stats`, JSON), for the launcher's
 /// summary.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -78,8 +109,9 @@ pub fn main() -> ExitCode {
             ExitCode::from(3)
         }
         Err(e) => {
-            tracing::error!(id = %args.id, "{e:#}");
-            eprintln!("flock-agent {}: error: {e:#}", args.id);
+            let text = flock_ipc::error_chain(&e);
+            tracing::error!(id = %args.id, "{text}");
+            eprintln!("flock-agent {}: error: {text}", args.id);
             ExitCode::FAILURE
         }
     }

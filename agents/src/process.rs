@@ -1,10 +1,9 @@
 //! One sensor process from greeting to the last tick.
 
 use crate::neighbour_ports::NeighbourPorts;
-use crate::AgentArgs;
-use anyhow::Context;
+use crate::{AgentArgs, AgentError};
 use flock_ipc::{
-    agent_node_name, observation_limits, process_alive, run_config, ControlPublisher, ControlSample, EnvelopePublisher,
+    agent_node_name, observation_limits, process_alive, run_node, ControlPublisher, ControlSample, EnvelopePublisher,
     EventLimits, ObservationSubscriber, Pace, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
 };
 use flock_proto::{AgentId, MessageKind, Observation, SensorAgent, TrafficTally};
@@ -36,19 +35,16 @@ struct Ports {
 }
 
 /// Runs the sensor until the end of the scenario.
-pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
+pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let scenario = flock_model::scenario::load(&args.run.scenario, &args.run.overrides)?;
     let n = scenario.sensors.count;
-    anyhow::ensure!(args.id.index() < n, "--id {} is not a sensor of a scenario with {n} sensors", args.id);
+    if args.id.index() >= n {
+        return Err(AgentError::NoSuchSensor { id: args.id, sensors: n });
+    }
     let run = args.run.run_id()?;
     let names = ServiceNames::new(run.clone());
     let wait = args.run.wait;
-    let node = NodeBuilder::new()
-        .name(&NodeName::new(&agent_node_name(args.id)).map_err(|e| anyhow::anyhow!("node name: {e:?}"))?)
-        .config(&run_config(&run))
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|e| anyhow::anyhow!("creating the node: {e:?}"))?;
+    let node = run_node(&agent_node_name(args.id), &run)?;
     let mut ports = Ports {
         observation: ObservationSubscriber::create(
             &node,
@@ -74,9 +70,10 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
         node,
     };
     let record = match &args.ports_record {
-        Some(path) => Some(std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?),
+        Some(path) => Some(std::fs::File::create(path).map_err(|source| write_error(path, source))?),
         None => None,
     };
+    let ports_record = args.ports_record.clone().unwrap_or_default();
     let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
     let last_tick = scenario.steps();
@@ -89,7 +86,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
     tracing::info!(id = %args.id, sensors = n, wait = wait.name(), "sensor ready");
     loop {
         let Some(obs) = next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? else {
-            neighbours.flush()?;
+            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
             return Ok(Ending::WorldGone);
         };
         inbox.clear();
@@ -113,7 +110,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
             done.notify(args.id.index())?;
         }
         if obs.tick >= last_tick {
-            neighbours.flush()?;
+            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
             if let Some(path) = &args.stats {
                 write_stats(path, &agent, &neighbours)?;
             }
@@ -132,7 +129,7 @@ pub fn run(args: &AgentArgs) -> anyhow::Result<Ending> {
 }
 
 /// Writes the process's figures ([`crate::AgentStats`]).
-fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPorts) -> anyhow::Result<()> {
+fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPorts) -> Result<(), AgentError> {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     let peak_rss_kb: u64 = status
         .lines()
@@ -148,8 +145,14 @@ fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPor
         beacons_sent: agent.traffic().sent(MessageKind::Beacon),
         decode_errors: ports.decode_errors(),
     };
-    let text = serde_json::to_string(&stats)? + "\n";
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    // A struct of numbers always serializes.
+    let text = serde_json::to_string(&stats).unwrap_or_default() + "\n";
+    std::fs::write(path, text).map_err(|source| write_error(path, source))
+}
+
+/// A failed write of the process's file `path`.
+fn write_error(path: &std::path::Path, source: std::io::Error) -> AgentError {
+    AgentError::Write { path: path.to_path_buf(), source }
 }
 
 /// Waits for the next observation (the newest, if several are waiting). Every [`CHECK_EVERY`]
@@ -164,7 +167,7 @@ fn next_observation(
     greeting: &mut bool,
     checked: &mut Instant,
     gone: &dyn Fn() -> bool,
-) -> anyhow::Result<Option<Observation>> {
+) -> Result<Option<Observation>, AgentError> {
     let started = Instant::now();
     loop {
         if checked.elapsed() >= CHECK_EVERY {

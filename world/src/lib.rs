@@ -5,11 +5,51 @@
 
 pub mod runtime;
 
-use anyhow::Context;
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
+
+/// Why the world process stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The scenario file did not load, or its initial states could not be made.
+    #[error(transparent)]
+    Scenario(#[from] flock_model::scenario::ScenarioError),
+    /// `--run` is not a valid run id.
+    #[error(transparent)]
+    RunId(#[from] flock_ipc::RunIdError),
+    /// A node, service or port of the run failed.
+    #[error(transparent)]
+    Port(#[from] flock_ipc::PortError),
+    /// The launcher is gone: nobody would collect the run's outputs.
+    #[error("the launcher is gone")]
+    LauncherGone,
+    /// Sensors did not greet in time.
+    #[error("{left} of {sensors} sensors did not greet within {timeout:?} (first: {silent:?})")]
+    Greetings {
+        /// Sensors still silent.
+        left: usize,
+        /// Sensors of the run.
+        sensors: usize,
+        /// How long the world waited.
+        timeout: Duration,
+        /// The first silent ones, by id.
+        silent: Vec<usize>,
+    },
+    /// The run stopped before its end.
+    #[error(transparent)]
+    Run(#[from] flock_sim::RunError),
+    /// The run directory could not be written.
+    #[error("writing outputs in {}", dir.display())]
+    Outputs {
+        /// The run directory.
+        dir: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
 
 /// Lock-step: missed deadlines in a row after which an alive but silent sensor is dead.
 pub const MISSED_DEADLINES: u32 = 5;
@@ -73,14 +113,15 @@ pub fn main() -> ExitCode {
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            tracing::error!("{e:#}");
-            eprintln!("flock-world: error: {e:#}");
+            let text = flock_ipc::error_chain(&e);
+            tracing::error!("{text}");
+            eprintln!("flock-world: error: {text}");
             ExitCode::FAILURE
         }
     }
 }
 
-fn run(args: &WorldArgs) -> anyhow::Result<()> {
+fn run(args: &WorldArgs) -> Result<(), WorldError> {
     let scenario = flock_model::scenario::load(&args.run.scenario, &args.run.overrides)?;
     let initial = flock_model::initial::initial_states(&scenario)?;
     let options = runtime::Options {
@@ -98,11 +139,11 @@ fn run(args: &WorldArgs) -> anyhow::Result<()> {
         now.saturating_sub(t0) as f64 * 1e-6
     });
     tracing::info!(seconds = runtime.startup_seconds(), since_launch, "every sensor greeted; run starts");
-    let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario)
-        .with_context(|| format!("opening outputs in {}", args.out.display()))?;
+    let outputs = |source| WorldError::Outputs { dir: args.out.clone(), source };
+    let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario).map_err(outputs)?;
     let mut summary = flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?;
     summary.multi_process = Some(runtime.report(since_launch));
-    recorder.finish(&summary).with_context(|| format!("writing outputs in {}", args.out.display()))?;
+    recorder.finish(&summary).map_err(outputs)?;
     tracing::info!(ticks_per_second = summary.ticks_per_second, deaths = summary.deaths.len(), "run finished");
     Ok(())
 }

@@ -3,8 +3,9 @@
 //! and collects one control per live sensor; a sensor whose process is gone, or that misses
 //! too many deadlines, is declared dead.
 
+use crate::WorldError;
 use flock_ipc::{
-    agent_node_name, alive_node_names, observation_limits, run_config, ControlSubscriber, EventLimits,
+    agent_node_name, alive_node_names, observation_limits, run_node, ControlSubscriber, EventLimits,
     ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
     WORLD_NODE_NAME,
 };
@@ -69,15 +70,15 @@ fn round_error(e: impl std::error::Error + Send + Sync + 'static) -> RoundError 
 impl MultiProcessRuntime {
     /// The world of `scenario` in the given initial states, with every port of the world side
     /// of run `run` open.
-    pub fn new(run: &RunId, scenario: &Scenario, initial: &[InitialState], options: Options) -> anyhow::Result<Self> {
+    pub fn new(
+        run: &RunId,
+        scenario: &Scenario,
+        initial: &[InitialState],
+        options: Options,
+    ) -> Result<Self, WorldError> {
         let n = initial.len();
         let names = ServiceNames::new(run.clone());
-        let node = NodeBuilder::new()
-            .name(&NodeName::new(WORLD_NODE_NAME).map_err(|e| anyhow::anyhow!("node name: {e:?}"))?)
-            .config(&run_config(run))
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow::anyhow!("creating the world's node: {e:?}"))?;
+        let node = run_node(WORLD_NODE_NAME, run)?;
         let limits = observation_limits(n, scenario.targets.len(), scenario.obstacles.len());
         let mut observations = Vec::with_capacity(n);
         let mut controls_in = Vec::with_capacity(n);
@@ -121,7 +122,7 @@ impl MultiProcessRuntime {
 
     /// Waits until every sensor has greeted (its ports are open), at most `timeout`; the error
     /// names the sensors still silent.
-    pub fn await_greetings(&mut self, timeout: Duration) -> anyhow::Result<()> {
+    pub fn await_greetings(&mut self, timeout: Duration) -> Result<(), WorldError> {
         let n = self.controls_in.len();
         let mut greeted = vec![false; n];
         let mut left = n;
@@ -136,11 +137,11 @@ impl MultiProcessRuntime {
                 }
             }
             if std::os::unix::process::parent_id() != self.parent {
-                anyhow::bail!("the launcher is gone");
+                return Err(WorldError::LauncherGone);
             }
             if Instant::now() >= until {
                 let silent: Vec<usize> = (0..n).filter(|&i| !greeted[i]).take(20).collect();
-                anyhow::bail!("{left} of {n} sensors did not greet within {timeout:?} (first: {silent:?})");
+                return Err(WorldError::Greetings { left, sensors: n, timeout, silent });
             }
             std::thread::sleep(Duration::from_millis(2));
         }

@@ -1,5 +1,6 @@
 //! One explicit iceoryx2 configuration per run.
 
+use crate::message_port::PortError;
 use iceoryx2::prelude::*;
 
 /// The name of a run, used in every file and service name of the run: 1–32 characters of
@@ -62,6 +63,19 @@ pub fn run_config(run: &RunId) -> Config {
     config.global.service.cleanup_dead_nodes_on_open = false;
     config.defaults.publish_subscribe.subscriber_expired_connection_buffer = 1;
     config
+}
+
+/// The node of one process of run `run`, named `name`, with the run's configuration and
+/// signal handling left to the operating system (SIGTERM and SIGINT end the process at once;
+/// the launcher cleans up).
+pub fn run_node(name: &str, run: &RunId) -> Result<Node<ipc::Service>, PortError> {
+    let error = |source: crate::message_port::Iceoryx2Error| PortError::Node { name: name.to_string(), source };
+    NodeBuilder::new()
+        .name(&NodeName::new(name).map_err(|e| error(Box::new(e)))?)
+        .config(&run_config(run))
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| error(Box::new(e)))
 }
 
 #[cfg(test)]

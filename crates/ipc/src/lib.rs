@@ -18,7 +18,7 @@ pub mod wait;
 pub mod wake;
 
 pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
-pub use config::{run_config, RunId, RunIdError};
+pub use config::{run_config, run_node, RunId, RunIdError};
 pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
 pub use limits::{beacon_limits, listener_limit, observation_limits};
 pub use liveness::{agent_node_name, alive_node_names, process_alive, processes_of_run, WORLD_NODE_NAME};
@@ -28,6 +28,6 @@ pub use message_port::{
 };
 pub use names::ServiceNames;
 pub use pace::Pace;
-pub use process::{init_logging, RunArgs};
+pub use process::{error_chain, init_logging, RunArgs};
 pub use wait::{Step, WaitStrategy};
 pub use wake::{EventLimits, WakeListener, WakeNotifier};

@@ -41,6 +41,15 @@ pub enum PortError {
         #[source]
         source: Iceoryx2Error,
     },
+    /// The process's node could not be created.
+    #[error("creating the node `{name}`")]
+    Node {
+        /// The node's name.
+        name: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: Iceoryx2Error,
+    },
     /// The service could not be opened or created (for instance other limits than its
     /// creator's).
     #[error("service `{name}`")]

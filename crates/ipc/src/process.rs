@@ -68,3 +68,28 @@ pub fn init_logging() {
         .unwrap_or(tracing_subscriber::filter::LevelFilter::INFO);
     tracing_subscriber::fmt().with_max_level(level).with_writer(std::io::stderr).with_ansi(false).init();
 }
+
+/// `error` and every error below it (its sources), `: `-separated: what a process prints when
+/// it stops with an error.
+pub fn error_chain(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut source = error.source();
+    while let Some(e) = source {
+        text.push_str(": ");
+        text.push_str(&e.to_string());
+        source = e.source();
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_prints_with_its_sources() {
+        let io = std::io::Error::other("disk full");
+        let port = crate::PortError::Transfer { name: "flock/r/beacon/3".into(), source: Box::new(io) };
+        assert_eq!(error_chain(&port), "transfer on `flock/r/beacon/3`: disk full");
+    }
+}
