@@ -316,7 +316,7 @@ impl MultiProcessRuntime {
         if std::os::unix::process::parent_id() != self.parent {
             return Err(RoundError::LauncherGone);
         }
-        let (alive, reclaimed) = alive_node_names(&self.run).map_err(|e| RoundError::Transport(e.into()))?;
+        let (alive, reclaimed) = alive_node_names(&self.run).map_err(round_error)?;
         if reclaimed > 0 {
             tracing::info!(reclaimed, "removed the resources of dead processes");
         }

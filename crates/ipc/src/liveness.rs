@@ -1,6 +1,7 @@
 //! Who is still alive: the nodes of a run as iceoryx2 sees them, and a process by its id.
 
 use crate::config::{run_config, RunId};
+use crate::message_port::PortError;
 use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 
@@ -15,7 +16,7 @@ pub const WORLD_NODE_NAME: &str = "world";
 /// The names of the nodes of run `run` whose processes are alive. Nodes of dead processes have
 /// their stale resources removed on the way (so killed sensors' shared memory is reclaimed
 /// during the run); returns how many were removed.
-pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), String> {
+pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> {
     let config = run_config(run);
     let mut alive = Vec::new();
     let mut dead = Vec::new();
@@ -31,7 +32,7 @@ pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), String> {
         }
         CallbackProgression::Continue
     })
-    .map_err(|e| format!("listing the nodes of run {}: {e:?}", run.as_str()))?;
+    .map_err(|e| PortError::ListNodes { run: run.as_str().to_string(), source: Box::new(e) })?;
     let removed = dead.into_iter().filter(|view| view.clone().try_remove_stale_resources().is_ok()).count();
     Ok((alive, removed))
 }

@@ -50,6 +50,15 @@ pub enum PortError {
         #[source]
         source: Iceoryx2Error,
     },
+    /// The nodes of a run could not be listed.
+    #[error("listing the nodes of run {run}")]
+    ListNodes {
+        /// The run.
+        run: String,
+        /// iceoryx2's reason.
+        #[source]
+        source: Iceoryx2Error,
+    },
     /// The service could not be opened or created (for instance other limits than its
     /// creator's).
     #[error("service `{name}`")]
