@@ -73,7 +73,7 @@ impl FaultLayer {
             Draw::Order => 11,
         };
         let mut key = self.seed;
-        for part in [round, (from.0 as u64), (to.0 as u64), nth as u64, salt] {
+        for part in [round, from.0 as u64, to.0 as u64, nth as u64, salt] {
             key = (key ^ part).wrapping_mul(0x1000_0000_01B3).rotate_left(29);
         }
         uniform(key)

@@ -16,13 +16,13 @@ fn validate_faults(v: &mut Rules, s: &Scenario) {
             v.fail(&format!("faults.partitions[{k}].end_round"), p.end_round, "must exceed start_round");
         }
         for &id in &p.side {
-            if (id.0 as u64) >= n {
+            if id.0 as u64 >= n {
                 v.fail(&format!("faults.partitions[{k}].side"), id, format!("no such sensor (0..{n})"));
             }
         }
     }
     for (k, c) in f.crashes.iter().enumerate() {
-        if (c.sensor.0 as u64) >= n {
+        if c.sensor.0 as u64 >= n {
             v.fail(&format!("faults.crashes[{k}].sensor"), c.sensor, format!("no such sensor (0..{n})"));
         }
         if c.restart_round.is_some_and(|r| r <= c.round) {
