@@ -30,7 +30,7 @@
 //! - [`machine`]: [`Sggp`], the sensor's state machine and its whole public surface (what a
 //!   round does, in order: [`Sggp`]'s doc). Its stages: `electing.rs` (a session's round and
 //!   the election), `growing.rs` (the growth of a won attempt), `lingering.rs` (after a
-//!   session); its state within a session: [`session`]; its waits: [`timers`].
+//!   session); its state within a session: `session.rs`; its waits: [`timers`].
 //! - [`border`]: who may be a seed. [`election`]: the election with extinction and the count
 //!   tree. [`tally`]: the counts as sets of `(id, growth key)`. [`growth`]: whom the seed
 //!   admits and whom a father passes the growth on to. [`plan`] and [`quota`]: what each split

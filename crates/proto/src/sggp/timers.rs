@@ -11,7 +11,7 @@
 //! | [`Timer::Linger`] | its session ends (again while a neighbour is behind) | `linger_rounds` | it stops telling that the session is done |
 //! | [`Timer::Admission`] | it tells the admission of a finished session | `retry_rounds` | it tells admitted neighbours still in the donor again |
 //!
-//! [`crate::sggp::Sggp::handle_timeout`] acts on the first two and on `Linger`; the others are
+//! `Sggp::handle_timeout` acts on the first two and on `Linger`; the others are
 //! retransmission timers, read where their message is built
 //! ([`Timers::resend_due`]): a message goes again once its timer has run and its receiver has
 //! not acknowledged it. [`crate::sggp::Sggp::poll_timeout`] says when the next one runs out.
