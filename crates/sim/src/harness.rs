@@ -186,7 +186,7 @@ impl Outcome {
 pub struct Harness {
     graph: Graph,
     config: SggpConfig,
-    seed: u64,
+    /// The link faults, crashes and partitions (its seed draws them).
     faults: FaultsSpec,
     targets: Vec<Presence>,
     sensors: Vec<Sggp>,
@@ -232,7 +232,6 @@ impl Harness {
             },
             graph,
             config,
-            seed,
         }
     }
 
@@ -300,7 +299,8 @@ impl Harness {
     pub fn step(&mut self) {
         let round = self.round;
         if round == 0 {
-            self.layer = FaultLayer::new(&self.faults, self.seed);
+            // `faults.seed` is always set: the scenario seed argument is never used.
+            self.layer = FaultLayer::new(&self.faults, 0);
         }
         self.crash_and_restart(round);
         let targets = self.targets_at(round);

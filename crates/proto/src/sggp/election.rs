@@ -125,6 +125,9 @@ fn farthest(a: Option<Candidate>, b: Option<Candidate>) -> Option<Candidate> {
 
 /// What the neighbours say of one attempt in one round.
 struct View<'p> {
+    /// The attempt.
+    session: SessionId,
+    attempt: u16,
     /// Every neighbour heard (its id is present).
     peers: &'p [&'p Peer],
     /// Their digests of the attempt, by sender.
@@ -135,11 +138,14 @@ struct View<'p> {
 
 impl<'p> View<'p> {
     fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16) -> Self {
-        let digests = peers
-            .iter()
-            .filter_map(|p| p.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (p.id, d)))
-            .collect();
-        View { peers, digests, near: near_digests(peers, session, attempt) }
+        let of_attempt = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
+        let digests = peers.iter().filter_map(|p| of_attempt(p).map(|d| (p.id, d))).collect();
+        View { session, attempt, peers, digests, near: near_digests(peers, session, attempt) }
+    }
+
+    /// The digest of the attempt that `peer` tells, if any.
+    fn digest_of(&self, peer: &Peer) -> Option<Digest> {
+        peer.digest.filter(|d| d.session == self.session && d.attempt == self.attempt)
     }
 
     /// Whether `id` is heard at all (in radio range): tree edges hold while it is.
@@ -338,7 +344,7 @@ impl Election {
     fn sons_ready(&self, me: AgentId, view: &View<'_>, best: Candidate, anchor: Candidate) -> Option<Vec<AgentId>> {
         let mut sons = Vec::new();
         for peer in view.peers {
-            let digest = view.digest(peer.id).copied();
+            let digest = view.digest_of(peer);
             if !peer.near {
                 if let Some(d) = digest.filter(|d| d.father == Some(me) && d.best == Some(best)) {
                     if !self.holds(peer.id, &d) || d.anchor != Some(anchor) {
@@ -416,8 +422,8 @@ impl Election {
     /// way): this sensor counts again, with `sons`, so the count goes on up to the seed.
     /// `relay`: it joined the receiver in an earlier attempt. Its own key is the one of its
     /// last count; a donor sensor that had not counted again yet measures it now, among its
-    /// `near` neighbours. `present`: whether a sender is still heard. The new count, if one
-    /// was due.
+    /// `near` neighbours. `present`: whether a sender is still heard. Called when
+    /// [`Election::recount_due`]; the new count is [`Election::tally`].
     pub fn count_late(
         &mut self,
         me: AgentId,
@@ -425,10 +431,8 @@ impl Election {
         relay: bool,
         near: &[(AgentId, Digest)],
         present: &dyn Fn(&AgentId) -> bool,
-    ) -> Option<&Tally> {
-        if !std::mem::take(&mut self.recount) {
-            return None;
-        }
+    ) {
+        self.recount = false;
         let known = self.generation != UNKNOWN_GENERATION && self.anchor_hops != UNKNOWN_GENERATION;
         if self.key.is_none() && !relay && known {
             self.key = Some(Key::measure(self.generation, self.anchor_hops, hops_of(near)));
@@ -438,7 +442,6 @@ impl Election {
         self.sons = sons;
         self.seq += 1;
         self.locked = true;
-        Some(&self.tally)
     }
 
     /// Whether a count changed since this sensor last counted (see [`Election::count_late`]).

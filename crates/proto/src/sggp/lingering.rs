@@ -26,9 +26,8 @@ impl Sggp {
     ) {
         let admission = admission.filter(|g| !g.admitted.is_empty());
         self.finished = Some(Finished { id, attempt, admission });
-        for timer in [Timer::Attempt, Timer::Growth, Timer::Count, Timer::Grow, Timer::Grown, Timer::Admission] {
-            self.timers.disarm(timer);
-        }
+        self.timers.disarm_all(&Timer::OF_SESSION);
+        self.timers.disarm(Timer::Admission);
         self.timers.arm(Timer::Linger, input.round);
         if self.group != id.donor {
             return;

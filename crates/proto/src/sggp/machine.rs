@@ -329,9 +329,7 @@ impl Sggp {
     pub(super) fn begin_attempt(&mut self, session: &mut Session, attempt: u16, input: &SggpInput<'_>) {
         session.attempt = attempt;
         session.stage = Stage::Electing;
-        for timer in [Timer::Growth, Timer::Count, Timer::Grow, Timer::Grown] {
-            self.timers.disarm(timer);
-        }
+        self.timers.disarm_all(&Timer::OF_ATTEMPT);
         let donor = self.group == session.id.donor && !session.joined;
         let candidate = (donor && is_border(input.peers, self.group))
             .then(|| candidacy(self.me, input.q, input.targets, session.id.receiver))
@@ -343,9 +341,7 @@ impl Sggp {
     /// merge left one group that everyone joins).
     fn drop_session(&mut self) {
         self.session = None;
-        for timer in [Timer::Attempt, Timer::Growth, Timer::Count, Timer::Grow, Timer::Grown] {
-            self.timers.disarm(timer);
-        }
+        self.timers.disarm_all(&Timer::OF_SESSION);
     }
 
     /// Joins a newer session a neighbour is in (also after a restart), or keeps saying that a

@@ -226,19 +226,17 @@ mod tests {
         assert_eq!(Side::of(true, false), Side::Lower);
     }
 
+    /// The count of sensor `id` at `key` over `counts` (each with whether its sender is present).
+    fn count(id: u32, key: (Key, u16), counts: &[(&Tally, bool)]) -> Tally {
+        Tally::of(AgentId(id), Some(key), counts.iter().copied())
+    }
+
     #[test]
     fn a_vanished_senders_count_still_sizes_but_does_not_make_the_majority() {
         let key = (Key::new(0, Side::Both, 3), 1);
-        let son = Tally::of(
-            AgentId(4),
-            Some(key),
-            [(&Tally::of(AgentId(8), Some(key), std::iter::empty()), true)].into_iter(),
-        );
-        let other = Tally::of(
-            AgentId(5),
-            Some(key),
-            [(&Tally::of(AgentId(8), Some(key), std::iter::empty()), true)].into_iter(),
-        );
+        let eight = count(8, key, &[]);
+        let son = count(4, key, &[(&eight, true)]);
+        let other = count(5, key, &[(&eight, true)]);
         // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
         let father = Tally::of(AgentId(1), Some(key), [(&son, false)].into_iter());
         assert_eq!((father.total(), father.live(), father.held.clone()), (3, 1, vec![AgentId(4), AgentId(8)]));
@@ -264,16 +262,8 @@ mod tests {
     fn the_newest_measurement_of_a_sensor_wins_whatever_path_brought_it() {
         let (old, new) = ((Key::new(9, Side::Lower, 19), 3), (Key::new(-5, Side::Both, 5), 4));
         // Sensor 7 counted through 8 with an old key, then through 6 with its new one.
-        let via_8 = Tally::of(
-            AgentId(8),
-            Some(old),
-            [(&Tally::of(AgentId(7), Some(old), std::iter::empty()), true)].into_iter(),
-        );
-        let via_6 = Tally::of(
-            AgentId(6),
-            Some(old),
-            [(&Tally::of(AgentId(7), Some(new), std::iter::empty()), true)].into_iter(),
-        );
+        let via_8 = count(8, old, &[(&count(7, old, &[]), true)]);
+        let via_6 = count(6, old, &[(&count(7, new, &[]), true)]);
         for counts in [[(&via_8, true), (&via_6, true)], [(&via_6, true), (&via_8, false)]] {
             let seed = Tally::of(AgentId(5), Some(old), counts.into_iter());
             let seven = seed.members.iter().find(|m| m.id == AgentId(7)).copied();

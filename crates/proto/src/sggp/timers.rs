@@ -46,6 +46,14 @@ impl Timer {
         [Timer::Attempt, Timer::Growth, Timer::Count, Timer::Grow, Timer::Grown, Timer::Linger, Timer::Admission];
 }
 
+impl Timer {
+    /// The timers of one attempt: a new attempt starts them afresh.
+    pub const OF_ATTEMPT: [Timer; 4] = [Timer::Growth, Timer::Count, Timer::Grow, Timer::Grown];
+
+    /// The timers of a session: they mean nothing outside it.
+    pub const OF_SESSION: [Timer; 5] = [Timer::Attempt, Timer::Growth, Timer::Count, Timer::Grow, Timer::Grown];
+}
+
 /// The round each timer was armed at (`None`: not armed).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Timers {
@@ -61,6 +69,13 @@ impl Timers {
     /// Disarms `timer`.
     pub fn disarm(&mut self, timer: Timer) {
         self.armed[timer as usize] = None;
+    }
+
+    /// Disarms every one of `timers`.
+    pub fn disarm_all(&mut self, timers: &[Timer]) {
+        for &timer in timers {
+            self.disarm(timer);
+        }
     }
 
     /// The round `timer` was armed at.
