@@ -1,7 +1,7 @@
 //! Controls from a sensor to the world: a fixed-size `#[repr(C)]` sample sent zero-copy.
 
 use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
-use flock_proto::sggp::{Phase, SessionId};
+use flock_proto::sggp::{Phase, SessionId, TargetSet};
 use flock_proto::{codec, AgentId, Control, MessageKind, SggpStatus, TargetId, TrafficTally};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -40,6 +40,8 @@ pub struct ControlSample {
 pub struct StatusSample {
     /// The session's epoch.
     pub epoch: u64,
+    /// The targets tracked before its change ([`flock_proto::sggp::TargetSet`]).
+    pub before: u64,
     /// Its donor group.
     pub donor: u32,
     /// Its receiver group.
@@ -48,17 +50,24 @@ pub struct StatusSample {
     pub part: u16,
     /// The attempt.
     pub attempt: u16,
+    /// Its change's step within the epoch.
+    pub step: u16,
     /// The phase (0 electing, 1 growing, 2 done).
     pub phase: u8,
     /// Bit 0: in a session; bit 1: the seed of this attempt.
     pub flags: u8,
-    /// Padding (zero).
-    pub padding: [u8; 2],
 }
 
 impl StatusSample {
     fn new(status: &SggpStatus) -> Self {
-        let s = status.session.unwrap_or(SessionId { epoch: 0, part: 0, donor: TargetId(0), receiver: TargetId(0) });
+        let s = status.session.unwrap_or(SessionId {
+            epoch: 0,
+            step: 0,
+            part: 0,
+            donor: TargetId(0),
+            receiver: TargetId(0),
+            before: TargetSet(0),
+        });
         let phase = match status.phase {
             Phase::Electing => 0,
             Phase::Growing => 1,
@@ -67,22 +76,25 @@ impl StatusSample {
         let flags = u8::from(status.session.is_some()) | (u8::from(status.seed) << 1);
         Self {
             epoch: s.epoch,
+            before: s.before.0,
             donor: s.donor.0,
             receiver: s.receiver.0,
             part: s.part,
             attempt: status.attempt,
+            step: s.step,
             phase,
             flags,
-            padding: [0; 2],
         }
     }
 
     fn status(&self) -> SggpStatus {
         let session = (self.flags & 1 != 0).then_some(SessionId {
             epoch: self.epoch,
+            step: self.step,
             part: self.part,
             donor: TargetId(self.donor),
             receiver: TargetId(self.receiver),
+            before: TargetSet(self.before),
         });
         let phase = match self.phase {
             0 => Phase::Electing,

@@ -44,7 +44,14 @@ fn count(id: u32) -> Envelope {
     use flock_proto::sggp::{Count, SessionId};
     let key = |id: u32| Key::new(id as i16 - 20, Side::Both, id as u16);
     let members = (0..30).map(|id| Member { id: AgentId(id * 3), key: key(id), seq: id as u16 }).collect();
-    let session = SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) };
+    let session = SessionId {
+        epoch: 630,
+        step: 0,
+        part: 0,
+        donor: TargetId(1),
+        receiver: TargetId(2),
+        before: flock_proto::sggp::TargetSet(1 << 1),
+    };
     let tally =
         Tally { members, relays: vec![AgentId(7), AgentId(8)], held: vec![AgentId(6), AgentId(7)], earlier_win: true };
     let count = Count { session, attempt: 0, round: 700, seed: AgentId(17), anchor: AgentId(99), seq: 2, tally };

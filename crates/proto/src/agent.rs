@@ -116,7 +116,13 @@ impl SensorAgent {
             (PartitionMethod::Sggp, None) => {
                 let start = outbox.len();
                 collect_peers(&self.neighbours, cfg, self.spacing.r, obs, &mut self.peers);
-                let input = SggpInput { round: self.round, q: obs.q, targets: &obs.targets, peers: &self.peers };
+                let input = SggpInput {
+                    round: self.round,
+                    q: obs.q,
+                    range: self.spacing.r,
+                    targets: &obs.targets,
+                    peers: &self.peers,
+                };
                 let messages = heard().filter_map(|e| match &e.body {
                     Body::Protocol(m) => Some((e.from, m)),
                     Body::Beacon(_) => None,

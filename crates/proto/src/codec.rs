@@ -13,12 +13,12 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// Version of the wire format; bumped on any change of a message's shape or meaning.
-pub const WIRE_VERSION: u8 = 3;
+pub const WIRE_VERSION: u8 = 4;
 
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
 /// id, group, u, desired distance, active range, the SGGP status, the round's traffic); the
 /// in-process runtime counts the same.
-pub const CONTROL_WIRE_BYTES: usize = 72 + 8 * crate::traffic::MessageKind::ALL.len();
+pub const CONTROL_WIRE_BYTES: usize = 80 + 8 * crate::traffic::MessageKind::ALL.len();
 
 /// The types that travel through [`encode`] and [`decode`].
 pub trait WireMessage: Serialize + DeserializeOwned + sealed::Sealed {}
@@ -210,13 +210,20 @@ mod tests {
     }
 
     #[test]
-    fn a_digest_adds_69_bytes_to_a_beacon_and_round_trips() {
+    fn a_digest_adds_79_bytes_to_a_beacon_and_round_trips() {
         use crate::sggp::{Candidate, Digest, Phase, SessionId};
         let plain = envelope_with(3, 1.5);
         let Body::Beacon(mut beacon) = plain.body.clone() else { unreachable!("a beacon") };
         let best = Some(Candidate { distance: 12.5, id: AgentId(7) });
         beacon.sggp = Some(Digest {
-            session: SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) },
+            session: SessionId {
+                epoch: 630,
+                step: 0,
+                part: 0,
+                donor: TargetId(1),
+                receiver: TargetId(2),
+                before: crate::sggp::TargetSet(1 << 1),
+            },
             attempt: 1,
             phase: Phase::Growing,
             best,
@@ -228,7 +235,7 @@ mod tests {
             heard: 1 << 9,
         });
         let with = Envelope { body: Body::Beacon(beacon), ..plain.clone() };
-        assert_eq!(encoded_len(&with), encoded_len(&plain) + 69);
+        assert_eq!(encoded_len(&with), encoded_len(&plain) + 79);
         let mut bytes = Vec::new();
         encode(&with, &mut bytes);
         assert_eq!(decode::<Envelope>(&bytes), Ok(with));

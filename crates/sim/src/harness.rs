@@ -240,6 +240,16 @@ impl Harness {
         &self.graph
     }
 
+    /// Every sensor's protocol state, by id (a crashed sensor's as it was).
+    pub fn sensors(&self) -> &[Sggp] {
+        &self.sensors
+    }
+
+    /// The next round to run.
+    pub fn round(&self) -> u64 {
+        self.round
+    }
+
     /// Target `id` at `q` is present from round `at` on.
     pub fn target_appears(&mut self, id: TargetId, q: Vec2, at: u64) -> &mut Self {
         self.targets.push(Presence {
@@ -390,7 +400,7 @@ impl Harness {
             Body::Protocol(m) => Some((e.from, m)),
             Body::Beacon(_) => None,
         });
-        let input = SggpInput { round, q: self.graph.q[i], targets, peers: &peers };
+        let input = SggpInput { round, q: self.graph.q[i], range: RANGE, targets, peers: &peers };
         let sensor = &mut self.sensors[i];
         sensor.step(&input, messages, sent);
         let status = sensor.status();

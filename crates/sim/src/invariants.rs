@@ -5,8 +5,8 @@
 //! - `two-seeds`: two sensors acted as seed in one attempt of a session, or two live sensors
 //!   at once in one session.
 //! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
-//!   its share of `n` (no sensor is ever counted into two groups, so this is how a double
-//!   admission would show).
+//!   the largest share its open sessions' changes give it (or its share now): no sensor is ever
+//!   counted into two groups, so this is how a double admission would show.
 //! - `donor-disconnected`: when a split ends, the sensors it left in the donor are apart
 //!   although they are together with those it gave (the split cut the donor, not a crash:
 //!   counted over the donor's sensors when the split began, connected then, and up all along;
@@ -17,7 +17,7 @@
 
 use flock_core::components::UnionFind;
 use flock_core::Vec2;
-use flock_proto::sggp::quota::shares;
+use flock_proto::sggp::quota::share_of;
 use flock_proto::sggp::SessionId;
 use flock_proto::{AgentId, Control, TargetId};
 use serde::{Deserialize, Serialize};
@@ -185,8 +185,17 @@ impl InvariantChecker {
                     *size.entry(c.group).or_default() += 1;
                 }
             }
-            let receivers: BTreeSet<TargetId> = open.iter().map(|s| s.receiver).collect();
-            for (target, share) in shares(n, targets).into_iter().filter(|(t, _)| receivers.contains(t)) {
+            // A receiver may hold the share its open sessions' changes give it (the changes
+            // after them come one session at a time), never more than the largest of them.
+            let mut bound: BTreeMap<TargetId, usize> = BTreeMap::new();
+            for s in open {
+                let after =
+                    if s.before.contains(s.receiver) { s.before.without(s.donor) } else { s.before.with(s.receiver) };
+                let planned = share_of(n, &after.ids(), s.receiver).max(share_of(n, targets, s.receiver));
+                let b = bound.entry(s.receiver).or_default();
+                *b = (*b).max(planned);
+            }
+            for (target, share) in bound {
                 let have = size.get(&target).copied().unwrap_or(0);
                 // Reported once per group and number of targets (a share changes with it).
                 if have > share && self.overfull_reported.insert((targets.len() as u64, target)) {
@@ -198,13 +207,15 @@ impl InvariantChecker {
                 }
             }
         }
-        for &session in open.iter().filter(|s| targets.contains(&s.donor)) {
+        for &session in open.iter().filter(|s| !s.before.contains(s.receiver)) {
             let watch =
                 self.splits.entry(session).or_insert_with(|| SplitWatch::new(positions, controls, live, session.donor));
             let down: Vec<usize> = watch.members.iter().copied().filter(|&i| !is_live(i)).collect();
             watch.went_down.extend(down);
         }
-        for &session in ended.iter().filter(|s| targets.contains(&s.donor)) {
+        // A split whose receiver's target vanished meanwhile gives its sensors back by the
+        // merge rules: its donor is judged by those, not here.
+        for &session in ended.iter().filter(|s| !s.before.contains(s.receiver) && targets.contains(&s.receiver)) {
             let Some(watch) = self.splits.get(&session) else { continue };
             if watch.connected_at_start && watch.cut(positions, controls, live, session) {
                 new.push(self.violation(
@@ -255,7 +266,14 @@ mod tests {
     use super::*;
     use flock_proto::sggp::SggpStatus;
 
-    const SPLIT: SessionId = SessionId { epoch: 10, part: 0, donor: TargetId(1), receiver: TargetId(2) };
+    const SPLIT: SessionId = SessionId {
+        epoch: 10,
+        step: 0,
+        part: 0,
+        donor: TargetId(1),
+        receiver: TargetId(2),
+        before: flock_proto::sggp::TargetSet(1 << 1),
+    };
 
     /// The rules the checker reports over a split of a line of five sensors 5 apart (active
     /// range 6: neighbours only), all of group 1, through three rounds: the split begins with

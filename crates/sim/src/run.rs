@@ -12,6 +12,7 @@ use flock_core::Vec2;
 use flock_model::initial::initial_states;
 use flock_model::scenario::{Scenario, ScenarioError};
 use flock_model::World;
+use flock_proto::sggp::change::{changes, TargetSet};
 use flock_proto::{AgentId, Control, TargetId, TrafficTally};
 use std::time::Instant;
 
@@ -131,23 +132,18 @@ pub fn run_rounds(
         detector.observe(tick, t, &targets, &metrics, &mut events);
         let live: Vec<bool> = (0..controls.len()).map(|i| world.is_live(AgentId::of_index(i))).collect();
         if tick > 0 {
-            for &gone in previous_targets.iter().filter(|g| !targets.contains(g)) {
-                if let [only] = targets.as_slice() {
-                    sessions.direct_merge(tick, gone, *only);
+            let (before, after) =
+                (TargetSet::of(previous_targets.iter().copied()), TargetSet::of(targets.iter().copied()));
+            for change in changes(tick, before, after).iter().filter(|c| !c.appears()) {
+                if let [only] = change.after().ids()[..] {
+                    sessions.direct_merge(change, only);
                 }
             }
         }
         previous_targets.clone_from(&targets);
         session_events.clear();
-        let ended = sessions.observe(
-            tick,
-            &targets,
-            world.positions(),
-            controls,
-            runtime.round_traffic(),
-            &live,
-            &mut session_events,
-        );
+        let ended =
+            sessions.observe(tick, world.positions(), controls, runtime.round_traffic(), &live, &mut session_events);
         let open: Vec<_> = sessions.open().copied().collect();
         let facts = RoundFacts {
             sggp,

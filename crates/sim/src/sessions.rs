@@ -4,7 +4,7 @@
 
 use crate::events::EventKind;
 use flock_core::Vec2;
-use flock_proto::sggp::{Phase, SessionId};
+use flock_proto::sggp::{Change, Phase, SessionId};
 use flock_proto::{AgentId, Control, TargetId, TrafficTally};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -76,7 +76,6 @@ impl SessionTracker {
     pub fn observe(
         &mut self,
         tick: u64,
-        targets: &[TargetId],
         positions: &[Vec2],
         controls: &[Control],
         traffic: &[TrafficTally],
@@ -95,7 +94,7 @@ impl SessionTracker {
             let session = status.session.or(newest);
             if let Some(id) = session {
                 let tracked = self.open.entry(id).or_insert_with(|| {
-                    let mut summary = new_summary(id, targets);
+                    let mut summary = new_summary(id);
                     summary.donor_hop_diameter = Some(hop_diameter(positions, &self.groups, controls, live, id.donor));
                     Tracked { summary, last_seen: tick }
                 });
@@ -158,9 +157,16 @@ impl SessionTracker {
 
     /// A merge into the one group left needs no session: the runtime records it from the
     /// target's disappearance so that `merges` lists it too.
-    pub fn direct_merge(&mut self, tick: u64, vanished: TargetId, into: TargetId) {
-        let id = SessionId { epoch: tick, part: 0, donor: vanished, receiver: into };
-        self.open.entry(id).or_insert_with(|| Tracked { summary: new_summary(id, &[]), last_seen: tick + 1 });
+    pub fn direct_merge(&mut self, change: &Change, into: TargetId) {
+        let id = SessionId {
+            epoch: change.epoch,
+            step: change.step,
+            part: 0,
+            donor: change.target,
+            receiver: into,
+            before: change.before,
+        };
+        self.open.entry(id).or_insert_with(|| Tracked { summary: new_summary(id), last_seen: change.epoch + 1 });
     }
 
     /// The sessions open now (for the invariant checker).
@@ -178,10 +184,10 @@ impl SessionTracker {
     }
 }
 
-fn new_summary(id: SessionId, targets: &[TargetId]) -> SessionSummary {
+fn new_summary(id: SessionId) -> SessionSummary {
     SessionSummary {
         epoch: id.epoch,
-        kind: if targets.contains(&id.donor) { SessionKind::Split } else { SessionKind::Merge },
+        kind: if id.before.contains(id.receiver) { SessionKind::Merge } else { SessionKind::Split },
         part: id.part,
         donor: id.donor,
         receiver: id.receiver,

@@ -2,6 +2,7 @@
 
 use super::{ObstacleSpec, Scenario, ValidationError};
 use crate::target::TargetPath;
+use flock_proto::sggp::change::MAX_TARGET_ID;
 
 fn validate_faults(v: &mut Rules, s: &Scenario) {
     let f = &s.faults;
@@ -107,6 +108,13 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
         if s.targets[..i].iter().any(|o| o.id == t.id) {
             v.fail(&format!("{at}.id"), t.id, "ids must be unique");
         }
+        if t.id.0 > MAX_TARGET_ID {
+            v.fail(
+                &format!("{at}.id"),
+                t.id,
+                format!("at most {MAX_TARGET_ID} (the protocol names targets in a 64-bit mask)"),
+            );
+        }
         v.non_negative(&format!("{at}.appear"), t.appear);
         if let Some(end) = t.disappear {
             v.finite(&format!("{at}.disappear"), end);
@@ -142,18 +150,6 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
         }
     }
 
-    if s.dt > 0.0 && s.targets.iter().all(|t| t.appear.is_finite() && t.disappear.is_none_or(f64::is_finite)) {
-        for pair in s.target_events().windows(2) {
-            if pair[0].0 == pair[1].0 {
-                let (a, b) = (pair[0].1, pair[1].1);
-                v.fail(
-                    &format!("targets[{b}]"),
-                    format!("an event at tick {}", pair[1].0),
-                    format!("targets[{a}] has an event in the same tick; one target may appear or disappear per tick"),
-                );
-            }
-        }
-    }
     let p = &s.sggp;
     v.at_least("sggp.attempt_rounds", p.attempt_rounds as f64, 10.0);
     v.at_least("sggp.retry_rounds", p.retry_rounds as f64, 1.0);

@@ -1,30 +1,42 @@
 //! What identifies an SGGP session and what every sensor tells its neighbours about it in each
 //! beacon (the digest).
 
+use crate::sggp::change::TargetSet;
 use crate::{AgentId, TargetId};
 use serde::{Deserialize, Serialize};
 
 /// One SGGP session: the sensors of group `donor` give some of their members to group
-/// `receiver`. A target event (an epoch, numbered by the world tick at which it was observed)
-/// opens one session per donor group (a split) or a sequence of parts (a merge). Ordered by
-/// epoch, then part: a larger id is newer.
+/// `receiver`. An elementary target change (the tick it was observed at, its step within the
+/// tick, the targets tracked before it: [`crate::sggp::change`]) opens one session per donor
+/// group (a split) or a sequence of parts (a merge). Ordered by epoch, step, then part: a
+/// larger id is newer. Everything a session asks follows from its id and `n`
+/// ([`crate::sggp::plan::plan`]), so a sensor that only hears of it knows it too.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct SessionId {
-    /// The tick at which the target event was observed.
+    /// The tick at which the target change was observed.
     pub epoch: u64,
+    /// Its step among that tick's changes.
+    pub step: u16,
     /// Index of the part within a merge (0 for a split).
     pub part: u16,
     /// The group that gives sensors away.
     pub donor: TargetId,
     /// The group they join.
     pub receiver: TargetId,
+    /// The targets tracked before the change.
+    pub before: TargetSet,
 }
 
 impl SessionId {
-    /// Whether this session's epoch and part come after `other`'s (a newer event or a later
-    /// part of the same merge).
+    /// Whether this session comes after `other`: a later change, or a later part of the same
+    /// merge.
     pub fn is_newer_than(&self, other: &SessionId) -> bool {
-        (self.epoch, self.part) > (other.epoch, other.part)
+        (self.epoch, self.step, self.part) > (other.epoch, other.step, other.part)
+    }
+
+    /// The place in time of its change: tick, then step.
+    pub fn change_key(&self) -> (u64, u16) {
+        (self.epoch, self.step)
     }
 }
 

@@ -560,7 +560,14 @@ mod tests {
     use crate::TargetId;
     use flock_core::Vec2;
 
-    const SESSION: SessionId = SessionId { epoch: 1, part: 0, donor: TargetId(0), receiver: TargetId(1) };
+    const SESSION: SessionId = SessionId {
+        epoch: 1,
+        step: 0,
+        part: 0,
+        donor: TargetId(0),
+        receiver: TargetId(1),
+        before: crate::sggp::TargetSet(1 << 0),
+    };
     const SEED: Candidate = Candidate { distance: 10.0, id: AgentId(5) };
     const ANCHOR: Candidate = Candidate { distance: 90.0, id: AgentId(104) };
 

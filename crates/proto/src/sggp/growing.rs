@@ -63,7 +63,7 @@ impl Sggp {
     fn admit(&mut self, session: &mut Session, admitted: bool) {
         let donor = self.group == session.id.donor && !session.joined;
         if donor && admitted {
-            self.group = session.id.receiver;
+            self.join(session.id);
             session.joined = true;
         }
     }
@@ -73,7 +73,7 @@ impl Sggp {
     pub(super) fn win(&mut self, session: &mut Session, tally: &Tally, input: &SggpInput<'_>, domain: &[&Peer]) {
         let give = gift(&session.plan, tally);
         self.won = Some((session.id, session.attempt));
-        let Some(admitted) = admitted(tally, give) else {
+        let Some(admitted) = admitted(tally, self.me, give) else {
             session.end();
             return;
         };

@@ -16,20 +16,22 @@ pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
     if tally.earlier_win {
         tally.total().saturating_sub(plan.keep)
     } else {
-        (plan.base - plan.keep).min(tally.total().saturating_sub(1))
+        // A donor that keeps someone keeps at least one it counted.
+        (plan.base - plan.keep).min(tally.total().saturating_sub(usize::from(plan.keep > 0)))
     }
 }
 
-/// The `k` donor sensors of `tally` of the smallest growth keys, ties to the smaller id (any
-/// choice within one key keeps both groups connected), sorted by id. `None` if `k` is 0 or
-/// more than all.
-pub fn admitted(tally: &Tally, k: usize) -> Option<Vec<AgentId>> {
+/// The `k` donor sensors of `tally` that the seed admits, sorted by id: the seed itself first
+/// (the paper's seed starts the new group), then those of the smallest growth keys, ties to
+/// the smaller id (any choice within one key keeps both groups connected). `None` if `k` is 0
+/// or more than all.
+pub fn admitted(tally: &Tally, seed: AgentId, k: usize) -> Option<Vec<AgentId>> {
     if k == 0 || k > tally.total() {
         return None;
     }
-    let mut order: Vec<_> = tally.members.iter().map(|m| (m.key, m.id)).collect();
+    let mut order: Vec<_> = tally.members.iter().map(|m| (m.id != seed, m.key, m.id)).collect();
     order.sort_unstable();
-    let mut chosen: Vec<AgentId> = order[..k].iter().map(|&(_, id)| id).collect();
+    let mut chosen: Vec<AgentId> = order[..k].iter().map(|&(_, _, id)| id).collect();
     chosen.sort_unstable();
     Some(chosen)
 }
@@ -63,11 +65,14 @@ mod tests {
     #[test]
     fn the_smallest_keys_are_admitted_then_the_smallest_ids_of_the_last_key() {
         let t = tally(&[(1, -9), (6, -7), (3, -7), (4, -5), (5, -5), (2, -5)]);
-        assert_eq!(admitted(&t, 5), Some(ids(&[1, 2, 3, 4, 6])));
-        assert_eq!(admitted(&t, 3), Some(ids(&[1, 3, 6])));
-        assert_eq!(admitted(&t, 2), Some(ids(&[1, 3])));
-        assert_eq!(admitted(&t, 7), None);
-        assert_eq!(admitted(&t, 0), None);
+        let seed = AgentId(1);
+        assert_eq!(admitted(&t, seed, 5), Some(ids(&[1, 2, 3, 4, 6])));
+        assert_eq!(admitted(&t, seed, 3), Some(ids(&[1, 3, 6])));
+        assert_eq!(admitted(&t, seed, 2), Some(ids(&[1, 3])));
+        assert_eq!(admitted(&t, seed, 7), None);
+        assert_eq!(admitted(&t, seed, 0), None);
+        // The seed starts the new group whatever its key.
+        assert_eq!(admitted(&t, AgentId(5), 2), Some(ids(&[1, 5])));
     }
 
     #[test]

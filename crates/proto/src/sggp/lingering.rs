@@ -46,8 +46,9 @@ impl Sggp {
         let ProtocolMessage::Grow(grow) = message else { return };
         let ours = grow.session == finished.id && grow.attempt == finished.attempt;
         if ours && self.group == finished.id.donor && grow.admitted.binary_search(&self.me).is_ok() {
-            self.group = finished.id.receiver;
             finished.admission = Some(grow.clone());
+            let id = finished.id;
+            self.join(id);
             self.timers.disarm(Timer::Admission);
         }
     }

@@ -5,11 +5,12 @@
 //! `growing.rs` and `lingering.rs`.
 
 use crate::envelope::{Body, Destination, Envelope};
-use crate::sggp::border::{candidacy, is_border};
+use crate::sggp::border::{candidacy, is_border, links_its_neighbours};
+use crate::sggp::change::{changes, Change, TargetSet};
 use crate::sggp::digest::{heard_bit, Digest, Phase, SessionId};
 use crate::sggp::election::Election;
 use crate::sggp::messages::{Grow, ProtocolMessage};
-use crate::sggp::plan::{merge_start, plan, MergeStart};
+use crate::sggp::plan::{plan, start, Start};
 use crate::sggp::session::{Session, Stage};
 use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::{Peer, SggpConfig, SggpStatus};
@@ -24,6 +25,8 @@ pub struct SggpInput<'a> {
     pub round: u64,
     /// Its position.
     pub q: Vec2,
+    /// Its active range `r_i` (two of its neighbours this close hear each other).
+    pub range: f64,
     /// The targets it senses, by id.
     pub targets: &'a [SensedTarget],
     /// The neighbours it hears (in radio range, heard lately), by id; [`Peer::near`] marks
@@ -50,6 +53,14 @@ pub struct Sggp {
     pub(super) group: TargetId,
     /// Target ids of the last observation (`None` before the first).
     targets: Option<Vec<TargetId>>,
+    /// Every target it has sensed, where it was last sensed (a session towards a target that
+    /// vanished meanwhile still elects by the distance to it).
+    seen: Vec<SensedTarget>,
+    /// The elementary target changes it observed, in order.
+    history: Vec<Change>,
+    /// The newest change (tick, step) it has dealt with in its group: the changes after it
+    /// are still to come, one session at a time.
+    handled: Option<(u64, u16)>,
     /// Whether the sensor began after the run's first round (a restart): it takes the group
     /// of its nearest neighbour once it hears one (the donor instead, if that group is
     /// receiving in a session).
@@ -84,6 +95,9 @@ impl Sggp {
             config,
             group,
             targets: None,
+            seen: Vec::new(),
+            history: Vec::new(),
+            handled: None,
             adopt_group: false,
             session: None,
             finished: None,
@@ -168,15 +182,27 @@ impl Sggp {
     pub fn handle_observation(&mut self, input: &SggpInput<'_>) {
         self.won = None;
         let ids: Vec<TargetId> = input.targets.iter().map(|t| t.id).collect();
+        for t in input.targets {
+            match self.seen.iter_mut().find(|s| s.id == t.id) {
+                Some(s) => *s = *t,
+                None => self.seen.push(*t),
+            }
+        }
         match self.targets.replace(ids.clone()) {
             None => self.adopt_group = input.round > 0,
-            Some(before) if before != ids => self.on_targets_changed(&before, &ids, input),
+            Some(before) if before != ids => {
+                let (before, after) = (TargetSet::of(before), TargetSet::of(ids));
+                self.history.extend(changes(input.round, before, after));
+            }
             Some(_) => {}
         }
         if self.adopt_group {
             self.adopt(input);
         }
-        self.follow_digests(input, &ids);
+        self.follow_digests(input);
+        if self.session.is_none() {
+            self.start_next(input);
+        }
     }
 
     /// A protocol message `from` a neighbour, heard in `round`.
@@ -247,7 +273,11 @@ impl Sggp {
             }
             Stage::Electing => {
                 let won_heard = growing_in(session.id, session.attempt, input.peers.iter());
-                if self.deadline(session).is_some_and(|deadline| round >= deadline) && !won_heard {
+                let began = self.timers.since(Timer::Attempt, round);
+                if began.is_some_and(|rounds| rounds >= self.config.election_rounds()) && !won_heard {
+                    // No attempt won in time: the session ends with what it moved.
+                    session.end();
+                } else if self.deadline(session).is_some_and(|deadline| round >= deadline) && !won_heard {
                     self.begin_attempt(session, session.attempt + 1, input);
                 }
             }
@@ -267,25 +297,30 @@ impl Sggp {
         Some(started + (session.attempt as u64 + 1) * rounds + if best { 0 } else { rounds / 2 })
     }
 
-    /// A target appeared or vanished between two observations: the epoch of this round.
-    fn on_targets_changed(&mut self, before: &[TargetId], after: &[TargetId], input: &SggpInput<'_>) {
-        let epoch = input.round;
-        let appeared = after.iter().find(|t| !before.contains(t));
-        let vanished = before.iter().find(|t| !after.contains(t));
-        if let Some(&new) = appeared {
-            let id = SessionId { epoch, part: 0, donor: self.group, receiver: new };
-            self.start(id, input);
-        } else if let Some(&gone) = vanished {
-            if gone != self.group {
-                return;
-            }
-            match merge_start(epoch, self.config.network_size, after, gone) {
-                MergeStart::Stay => {}
-                MergeStart::Join(group) => {
+    /// In no session: the next change of its group's that asks something of it, in order.
+    /// A group that a change dissolves into one other joins that one at once and goes on with
+    /// the changes after it; one that gives begins its session (the later changes wait until
+    /// that session, and a merge's later parts, are over: one session at a time, so every
+    /// session begins from the sizes the changes before it left).
+    fn start_next(&mut self, input: &SggpInput<'_>) {
+        let n = self.config.network_size;
+        let from = self.handled.map_or(0, |key| self.history.partition_point(|c| c.key() <= key));
+        for i in from..self.history.len() {
+            let change = self.history[i];
+            self.handled = Some(change.key());
+            match start(&change, n, self.group) {
+                Start::Stay => {}
+                Start::Join(group) => {
+                    // It leaves the group it grew: no admitted neighbour is to join that now.
+                    if let Some(finished) = &mut self.finished {
+                        finished.admission = None;
+                    }
                     self.group = group;
-                    self.drop_session();
                 }
-                MergeStart::Grow(id) => self.start(id, input),
+                Start::Grow(id) => {
+                    self.start(id, input);
+                    return;
+                }
             }
         }
     }
@@ -308,8 +343,8 @@ impl Sggp {
 
     /// Begins session `id` if it fits the targets now tracked and this sensor takes part.
     pub(super) fn start(&mut self, id: SessionId, input: &SggpInput<'_>) {
-        let targets: Vec<TargetId> = input.targets.iter().map(|t| t.id).collect();
-        let Some(plan) = plan(&id, self.config.network_size, &targets) else { return };
+        let Some(plan) = plan(&id, self.config.network_size) else { return };
+        self.handled = self.handled.max(Some(id.change_key()));
         let mut session = Session {
             id,
             plan,
@@ -331,10 +366,18 @@ impl Sggp {
         session.stage = Stage::Electing;
         self.timers.disarm_all(&Timer::OF_ATTEMPT);
         let donor = self.group == session.id.donor && !session.joined;
-        let candidate = (donor && is_border(input.peers, self.group))
-            .then(|| candidacy(self.me, input.q, input.targets, session.id.receiver))
-            .flatten();
+        let border = is_border(input.peers, self.group) && !links_its_neighbours(input.peers, self.group, input.range);
+        let candidate =
+            (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
         session.election = Election::new(candidate, session.won_before);
+    }
+
+    /// Joins the receiver of `session`, admitted: the changes after the session's are still to
+    /// come for the new group (one it dealt with in its old group may ask something of this
+    /// one: a target that vanished while its split ran dissolves the group it grew).
+    pub(super) fn join(&mut self, session: SessionId) {
+        self.group = session.receiver;
+        self.handled = Some(session.change_key());
     }
 
     /// Leaves the session without finishing it (the group was assigned from outside, or a
@@ -346,7 +389,7 @@ impl Sggp {
 
     /// Joins a newer session a neighbour is in (also after a restart), or keeps saying that a
     /// finished session is done while a neighbour still works on it.
-    fn follow_digests(&mut self, input: &SggpInput<'_>, targets: &[TargetId]) {
+    fn follow_digests(&mut self, input: &SggpInput<'_>) {
         let current = self.session.as_ref().map(|s| s.id).or(self.finished.as_ref().map(|f| f.id));
         let newest = input
             .peers
@@ -356,13 +399,17 @@ impl Sggp {
             .map(|d| d.session)
             .max();
         if let Some(id) = newest {
-            if plan(&id, self.config.network_size, targets).is_some() {
-                self.start(id, input);
-            }
+            self.start(id, input);
         }
         if let Some(finished) = &self.finished {
-            let behind =
-                input.peers.iter().filter_map(|p| p.digest).any(|d| d.session == finished.id && d.phase != Phase::Done);
+            // A neighbour still in this session, or in an earlier one of the same donor (it
+            // joined the group late): telling it that this one is done brings it forward.
+            let behind = input.peers.iter().any(|p| {
+                p.digest.is_some_and(|d| {
+                    (d.session == finished.id && d.phase != Phase::Done)
+                        || (p.group == finished.id.donor && finished.id.is_newer_than(&d.session))
+                })
+            });
             if behind && self.session.is_none() {
                 self.timers.arm(Timer::Linger, input.round);
             }

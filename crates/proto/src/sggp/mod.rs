@@ -37,6 +37,7 @@
 //!   and merge moves. [`digest`] and [`messages`]: what travels.
 
 pub mod border;
+pub mod change;
 pub mod digest;
 mod electing;
 pub mod election;
@@ -51,6 +52,7 @@ mod session;
 pub mod tally;
 pub mod timers;
 
+pub use change::{Change, TargetSet};
 pub use digest::{heard_bit, Candidate, Digest, Phase, SessionId};
 pub use machine::{Sggp, SggpInput};
 pub use messages::{Count, Grow, Grown, ProtocolMessage};
@@ -75,6 +77,9 @@ pub struct Peer {
     pub near: bool,
 }
 
+/// How many attempts' worth of rounds a session's election may take before it ends.
+pub const ELECTION_ATTEMPTS: u64 = 3;
+
 /// How the protocol is tuned (scenario table `[partition]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SggpConfig {
@@ -96,6 +101,18 @@ impl SggpConfig {
     /// The project's defaults (docs/scenario.md) for a network of `n` sensors.
     pub fn for_network(n: usize) -> Self {
         Self { network_size: n, attempt_rounds: 600, retry_rounds: 4, linger_rounds: 50, presence_rounds: 12 }
+    }
+
+    /// A sensor that has not learnt of a win this many rounds after it began a session ends
+    /// it (three attempts' worth): whatever moved stays moved.
+    pub fn election_rounds(&self) -> u64 {
+        ELECTION_ATTEMPTS * self.attempt_rounds
+    }
+
+    /// The most rounds a sensor stays in one session: an election of
+    /// [`SggpConfig::election_rounds`], then a growth of at most `attempt_rounds`.
+    pub fn session_rounds(&self) -> u64 {
+        self.election_rounds() + self.attempt_rounds
     }
 }
 

@@ -1,7 +1,9 @@
-//! What a session asks of its donor, derived from its id, the network's nominal size and the
-//! targets now tracked, so any sensor that learns of a session (also one that restarted after
-//! the event) knows the same numbers.
+//! What a session asks of its donor, derived from its id (which carries the targets tracked
+//! before its change) and the network's nominal size, so any sensor that learns of a session
+//! (also one that restarted after the change) knows the same numbers; and what a group does
+//! at an elementary change.
 
+use crate::sggp::change::Change;
 use crate::sggp::quota::{merge_parts, split_share};
 use crate::sggp::SessionId;
 use crate::TargetId;
@@ -23,20 +25,22 @@ pub struct SessionPlan {
     pub remainder: Option<TargetId>,
 }
 
-/// The plan of `session` when `targets` (sorted) are tracked by `n` sensors; `None` if the
-/// session does not fit them (a stale id).
-pub fn plan(session: &SessionId, n: usize, targets: &[TargetId]) -> Option<SessionPlan> {
-    if targets.contains(&session.donor) {
-        if session.part != 0 || !targets.contains(&session.receiver) {
+/// The plan of `session` in a network of `n` sensors; `None` if the id names no session of
+/// its change (a forged or corrupt id).
+pub fn plan(session: &SessionId, n: usize) -> Option<SessionPlan> {
+    let before = session.before.ids();
+    if !session.before.contains(session.donor) || session.donor == session.receiver {
+        return None;
+    }
+    if !session.before.contains(session.receiver) {
+        // A split: the receiver's target appears.
+        if session.part != 0 {
             return None;
         }
-        let before: Vec<TargetId> = targets.iter().copied().filter(|&t| t != session.receiver).collect();
         let share = split_share(n, &before, session.receiver, session.donor)?;
         return Some(SessionPlan { base: share.before, keep: share.keep, next: None, remainder: None });
     }
-    let mut before = targets.to_vec();
-    before.push(session.donor);
-    before.sort_unstable();
+    // A merge: the donor's target vanishes.
     let parts = merge_parts(n, &before, session.donor);
     let grown = parts.len().checked_sub(1)?;
     let j = session.part as usize;
@@ -49,68 +53,85 @@ pub fn plan(session: &SessionId, n: usize, targets: &[TargetId]) -> Option<Sessi
     Some(SessionPlan { base: sizes(j), keep: sizes(j + 1), next, remainder })
 }
 
-/// What the sensors of group `group` do when target `vanished` is gone and `targets` remain
-/// (sorted) with `n` sensors in all.
+/// What the sensors of one group do at an elementary change.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MergeStart {
-    /// No target is left: the group keeps its name and has nothing to track.
+pub enum Start {
+    /// Nothing: the group neither gives nor dissolves (it may receive, which asks nothing of
+    /// its sensors), or its target vanished and none is left to join.
     Stay,
-    /// One group is left: everyone joins it at once.
+    /// Its target vanished and one group is left: everyone joins it at once.
     Join(TargetId),
-    /// Several are left: the first grown part begins.
+    /// It gives: session `0` begins (a split's, or a merge's first grown part).
     Grow(SessionId),
 }
 
-/// How a merge begins for the group of `vanished` (epoch `epoch`).
-pub fn merge_start(epoch: u64, n: usize, targets: &[TargetId], vanished: TargetId) -> MergeStart {
-    match targets {
-        [] => MergeStart::Stay,
-        [only] => MergeStart::Join(*only),
-        _ => {
-            let mut before = targets.to_vec();
-            before.push(vanished);
-            before.sort_unstable();
-            let parts = merge_parts(n, &before, vanished);
-            MergeStart::Grow(SessionId { epoch, part: 0, donor: vanished, receiver: parts[0].0 })
-        }
+/// What group `group` does at `change` in a network of `n` sensors.
+pub fn start(change: &Change, n: usize, group: TargetId) -> Start {
+    let before = change.before.ids();
+    let session = |receiver| SessionId {
+        epoch: change.epoch,
+        step: change.step,
+        part: 0,
+        donor: group,
+        receiver,
+        before: change.before,
+    };
+    if change.appears() {
+        return match split_share(n, &before, change.target, group) {
+            Some(_) => Start::Grow(session(change.target)),
+            None => Start::Stay,
+        };
+    }
+    if group != change.target {
+        return Start::Stay;
+    }
+    match change.after().ids()[..] {
+        [] => Start::Stay,
+        [only] => Start::Join(only),
+        _ => Start::Grow(session(merge_parts(n, &before, group)[0].0)),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sggp::change::TargetSet;
 
-    fn t(ids: &[u32]) -> Vec<TargetId> {
-        ids.iter().copied().map(TargetId).collect()
+    fn set(ids: &[u32]) -> TargetSet {
+        TargetSet::of(ids.iter().copied().map(TargetId))
+    }
+
+    fn change(before: &[u32], target: u32) -> Change {
+        Change { epoch: 9, step: 0, before: set(before), target: TargetId(target) }
     }
 
     #[test]
     fn a_split_of_one_group_into_halves() {
-        let s = SessionId { epoch: 630, part: 0, donor: TargetId(1), receiver: TargetId(2) };
-        assert_eq!(plan(&s, 120, &t(&[1, 2])), Some(SessionPlan { base: 120, keep: 60, next: None, remainder: None }));
-        assert_eq!(plan(&s, 120, &t(&[1])), None);
+        let Start::Grow(s) = start(&change(&[1], 2), 120, TargetId(1)) else { panic!() };
+        assert_eq!((s.donor, s.receiver, s.part), (TargetId(1), TargetId(2), 0));
+        assert_eq!(plan(&s, 120), Some(SessionPlan { base: 120, keep: 60, next: None, remainder: None }));
+        assert_eq!(plan(&SessionId { part: 1, ..s }, 120), None);
+        assert_eq!(plan(&SessionId { before: set(&[2]), ..s }, 120), None);
     }
 
     #[test]
     fn a_merge_into_two_groups_grows_one_part_and_the_rest_joins_the_other() {
-        let start = merge_start(4200, 120, &t(&[1, 3]), TargetId(2));
-        let MergeStart::Grow(s) = start else { panic!("{start:?}") };
-        assert_eq!(s, SessionId { epoch: 4200, part: 0, donor: TargetId(2), receiver: TargetId(1) });
-        assert_eq!(
-            plan(&s, 120, &t(&[1, 3])),
-            Some(SessionPlan { base: 40, keep: 20, next: None, remainder: Some(TargetId(3)) })
-        );
-        assert_eq!(merge_start(4200, 120, &t(&[1]), TargetId(2)), MergeStart::Join(TargetId(1)));
+        let Start::Grow(s) = start(&change(&[1, 2, 3], 2), 120, TargetId(2)) else { panic!() };
+        assert_eq!((s.donor, s.receiver, s.part), (TargetId(2), TargetId(1), 0));
+        assert_eq!(plan(&s, 120), Some(SessionPlan { base: 40, keep: 20, next: None, remainder: Some(TargetId(3)) }));
+        assert_eq!(start(&change(&[1, 2], 2), 120, TargetId(2)), Start::Join(TargetId(1)));
+        assert_eq!(start(&change(&[1, 2], 2), 120, TargetId(1)), Start::Stay);
+        assert_eq!(start(&change(&[2], 2), 120, TargetId(2)), Start::Stay);
     }
 
     #[test]
     fn a_merge_into_three_groups_has_two_grown_parts() {
-        let MergeStart::Grow(s) = merge_start(9, 120, &t(&[1, 2, 4]), TargetId(3)) else { panic!() };
-        let first = plan(&s, 120, &t(&[1, 2, 4])).expect("the first part fits");
+        let Start::Grow(s) = start(&change(&[1, 2, 3, 4], 3), 120, TargetId(3)) else { panic!() };
+        let first = plan(&s, 120).expect("the first part fits");
         assert_eq!((first.base, first.keep, first.remainder), (30, 20, None));
         let second = first.next.expect("a second part");
         assert_eq!(second.receiver, TargetId(2));
-        let p2 = plan(&second, 120, &t(&[1, 2, 4])).expect("the second part fits");
+        let p2 = plan(&second, 120).expect("the second part fits");
         assert_eq!((p2.base, p2.keep, p2.remainder, p2.next), (20, 10, Some(TargetId(4)), None));
     }
 
@@ -121,22 +142,20 @@ mod tests {
         let mut checked = 0;
         for n in 2..=300usize {
             for m in 1..=5u32 {
-                let tracked: Vec<TargetId> = (1..=m).map(TargetId).collect();
+                let tracked: Vec<u32> = (1..=m).collect();
                 // A split: target m + 1 appears; every group gives.
-                let mut after = tracked.clone();
-                after.push(TargetId(m + 1));
                 for donor in 1..=m {
-                    let s = SessionId { epoch: 1, part: 0, donor: TargetId(donor), receiver: TargetId(m + 1) };
-                    if let Some(p) = plan(&s, n, &after) {
+                    if let Start::Grow(s) = start(&change(&tracked, m + 1), n, TargetId(donor)) {
+                        let p = plan(&s, n).expect("a split's session has a plan");
                         assert!(2 * (p.keep + 1) > p.base, "split n {n} m {m} donor {donor}: {p:?}");
                         checked += 1;
                     }
                 }
                 // A merge: target `gone` vanishes from m + 1; every grown part.
+                let all: Vec<u32> = (1..=m + 1).collect();
                 for gone in 1..=m + 1 {
-                    let left: Vec<TargetId> = (1..=m + 1).filter(|&t| t != gone).map(TargetId).collect();
-                    let MergeStart::Grow(mut s) = merge_start(1, n, &left, TargetId(gone)) else { continue };
-                    while let Some(p) = plan(&s, n, &left) {
+                    let Start::Grow(mut s) = start(&change(&all, gone), n, TargetId(gone)) else { continue };
+                    while let Some(p) = plan(&s, n) {
                         assert!(2 * (p.keep + 1) > p.base, "merge n {n} gone {gone} part {}: {p:?}", s.part);
                         checked += 1;
                         let Some(next) = p.next else { break };

@@ -1,0 +1,183 @@
+//! SGGP under generated timelines of target events ([`flock_sim::harness`]): on random lattice
+//! networks of 5–300 sensors, 1–6 targets appear and vanish at arbitrary rounds (several in one
+//! round, one round apart, lifetimes from one round up), with perfect or faulty links. However
+//! the events overlap, the network must settle with every live sensor in the group of a present
+//! target and every group at its share of the present targets, off by no more than the sensors
+//! that crashed.
+//!
+//! The suite runs a few dozen timelines; `FLOCK_TIMELINE_CASES=1000 cargo test --release -p
+//! flock-sim --test sggp_timelines` is the long run (docs/protocol.md, "Testing").
+
+use flock_proto::sggp::quota::shares;
+use flock_proto::{AgentId, TargetId};
+use flock_sim::harness::{Graph, Harness, Lcg, Outcome};
+use proptest::prelude::*;
+
+/// How many generated timelines each property runs (`FLOCK_TIMELINE_CASES`, default `default`).
+fn cases(default: u32) -> u32 {
+    std::env::var("FLOCK_TIMELINE_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
+/// One target's life in a timeline: it appears at `appears` (0: present from the start, only
+/// target 0) and vanishes at `vanishes` (`None`: never).
+#[derive(Debug, Clone)]
+struct Life {
+    id: TargetId,
+    appears: u64,
+    vanishes: Option<u64>,
+    angle: f64,
+}
+
+/// A timeline: target 0 present from the start (it may vanish), up to five more appearing at
+/// arbitrary rounds, clustered so that events overlap: several in one round, one apart, or
+/// while an earlier split runs; lifetimes from one round up.
+fn timeline() -> impl Strategy<Value = Vec<Life>> {
+    let life = (1u64..120, prop_oneof![Just(None), (1u64..200).prop_map(Some)], 0.0f64..std::f64::consts::TAU);
+    (prop::option::of(1u64..250), prop::collection::vec(life, 0..=5)).prop_map(|(home_ends, others)| {
+        let mut lives = vec![Life { id: TargetId(0), appears: 0, vanishes: home_ends, angle: 0.0 }];
+        for (k, (at, lifetime, angle)) in others.into_iter().enumerate() {
+            // Appearances cluster: a quarter of them in one round, others spread.
+            let appears = if at % 4 == 0 { 10 } else { at };
+            lives.push(Life { id: TargetId(k as u32 + 1), appears, vanishes: lifetime.map(|l| appears + l), angle });
+        }
+        lives
+    })
+}
+
+/// The targets present after the last event.
+fn present_at_end(lives: &[Life]) -> Vec<TargetId> {
+    lives.iter().filter(|l| l.vanishes.is_none()).map(|l| l.id).collect()
+}
+
+/// The harness of `lives` on `graph`.
+fn harness(graph: &Graph, lives: &[Life], seed: u64) -> Harness {
+    let mut h = Harness::new(graph.clone(), seed);
+    for l in lives {
+        if l.id != TargetId(0) {
+            h.target_appears(l.id, graph.point_at(l.angle, 120.0), l.appears);
+        }
+        if let Some(at) = l.vanishes {
+            h.target_vanishes(l.id, at);
+        }
+    }
+    h
+}
+
+/// Every live sensor is in the group of a present target, and every group holds its share of
+/// `n` among them, off by no more than `crashed`; nothing is asked when no target is left.
+fn check_final(out: &Outcome, n: usize, present: &[TargetId], crashed: usize) -> Result<(), String> {
+    if present.is_empty() {
+        return Ok(());
+    }
+    let lost: Vec<usize> = (0..n).filter(|&i| out.alive[i] && !present.contains(&out.groups[i])).collect();
+    if !lost.is_empty() {
+        return Err(format!(
+            "sensors {lost:?} track no present target (groups {:?})",
+            lost.iter().map(|&i| out.groups[i]).collect::<Vec<_>>()
+        ));
+    }
+    for (t, share) in shares(n, present) {
+        let have = out.members(t).len();
+        if have.abs_diff(share) > crashed {
+            let sizes: Vec<(TargetId, usize, usize)> =
+                shares(n, present).into_iter().map(|(t, s)| (t, out.members(t).len(), s)).collect();
+            return Err(format!(
+                "group {t}: {have} sensors, share {share}, {crashed} crashed; (group, size, share): {sizes:?}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
+
+    #[test]
+    #[ignore = "open (issue 15): on a fixed graph the groups successive sessions grow are not always connected (no flocking gathers them), and a donor in pieces never counts its majority"]
+    fn overlapping_target_events_on_perfect_links_end_with_the_shares(
+        n in 5usize..300, seed in any::<u64>(), lives in timeline(),
+    ) {
+        let graph = Graph::lattice(n, seed);
+        let out = harness(&graph, &lives, seed).run_until_settled(6000);
+        prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
+        if let Err(why) = check_final(&out, n, &present_at_end(&lives), 0) {
+            prop_assert!(false, "{}", why);
+        }
+    }
+
+    #[test]
+    #[ignore = "open (issue 15): as above, and no repair of a group cut in two yet"]
+    fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(
+        n in 5usize..200, seed in any::<u64>(), lives in timeline(), loss in 0.0f64..0.3,
+        duplicate in 0.0f64..0.2, max_delay in 0u64..=5, reorder in any::<bool>(), crashes in 0usize..4,
+        crash_round in 1u64..150, restart in any::<bool>(),
+    ) {
+        let graph = Graph::lattice(n, seed);
+        let mut h = harness(&graph, &lives, seed);
+        h.links(loss, duplicate, max_delay, reorder);
+        let mut rng = Lcg(seed ^ 91);
+        let crashes = crashes.min(n / 10);
+        for k in 0..crashes {
+            let at = crash_round + 9 * k as u64;
+            h.crash(AgentId::of_index(rng.below(n)), at, restart.then_some(at + 30));
+        }
+        let out = h.run_until_settled(12000);
+        prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
+        if let Err(why) = check_final(&out, n, &present_at_end(&lives), crashes) {
+            prop_assert!(false, "{}", why);
+        }
+    }
+}
+
+/// The issue's path 0–1–2 at (0, 0), (5, 0), (10, 0) with the new target at (4, 10): sensor 1 is
+/// nearest but links its two neighbours, so it is no candidate; the seed (0) starts the new
+/// group and both groups stay connected.
+#[test]
+fn the_seed_starts_the_new_group_and_never_cuts_the_donor() {
+    let q = vec![flock_core::Vec2::new(0.0, 0.0), flock_core::Vec2::new(5.0, 0.0), flock_core::Vec2::new(10.0, 0.0)];
+    let graph = Graph { q, edges: vec![vec![1], vec![0, 2], vec![1]] };
+    let mut h = Harness::new(graph.clone(), 1);
+    let out = h.target_appears(TargetId(1), flock_core::Vec2::new(4.0, 10.0), 1).run_until_settled(2000);
+    assert!(out.settled);
+    let new = out.members(TargetId(1));
+    assert_eq!(new.len(), 1);
+    let seeds: Vec<usize> = out.seeds.iter().map(|s| s.1.index()).collect();
+    assert!(seeds.iter().all(|s| new.contains(s)), "seeds {seeds:?}, new group {new:?}");
+    assert!(graph.connected(&out.members(TargetId(0))));
+}
+
+/// A target's id, the rounds it appears and vanishes at, and its direction from the network.
+type Event = (u32, u64, Option<u64>, f64);
+
+/// Targets that come while a split runs, or go before it ends, on a lattice of 120 sensors:
+/// the sessions of each group run one after the other, so every group ends at its share.
+#[test]
+fn events_during_a_split_end_with_the_shares() {
+    let graph = Graph::lattice(120, 4);
+    let cases: [(&str, Vec<Event>); 3] = [
+        ("a third target two rounds after the second", vec![(1, 1, None, 0.3), (2, 3, None, 2.4)]),
+        ("the second target gone before its split ends", vec![(1, 1, Some(5), 0.3)]),
+        (
+            "a target gone while the next one splits",
+            vec![(1, 1, None, 0.3), (2, 30, Some(34), 2.4), (3, 32, None, 4.0)],
+        ),
+    ];
+    for (name, lives) in cases {
+        let mut h = Harness::new(graph.clone(), 4);
+        let mut present = vec![TargetId(0)];
+        for &(id, appears, vanishes, angle) in &lives {
+            h.target_appears(TargetId(id), graph.point_at(angle, 120.0), appears);
+            match vanishes {
+                Some(at) => {
+                    h.target_vanishes(TargetId(id), at);
+                }
+                None => present.push(TargetId(id)),
+            }
+        }
+        let out = h.run_until_settled(6000);
+        assert!(out.settled, "{name}: did not settle");
+        if let Err(why) = check_final(&out, 120, &present, 0) {
+            panic!("{name}: {why}");
+        }
+    }
+}
