@@ -196,6 +196,8 @@ pub struct Harness {
     /// Envelopes sent in the last round.
     sent: Vec<Envelope>,
     layer: Option<FaultLayer>,
+    /// Every this many rounds a group in pieces gathers a little ([`Harness::gather`]).
+    gather_every: Option<u64>,
     round: u64,
     outcome: Outcome,
 }
@@ -219,6 +221,7 @@ impl Harness {
             targets: vec![Presence { target: home, appears: 0, vanishes: u64::MAX }],
             faults: FaultsSpec { seed: Some(seed), ..FaultsSpec::default() },
             layer: None,
+            gather_every: None,
             round: 0,
             outcome: Outcome {
                 groups: vec![TargetId(0); n],
@@ -290,6 +293,43 @@ impl Harness {
         self
     }
 
+    /// The groups gather as the flocking law makes them do (a fixed graph has no motion):
+    /// every `every` rounds, each group whose live sensors lie in pieces gets one new link,
+    /// between the nearest two sensors of its largest piece and another, as if they had flown
+    /// together. Without it, a group that successive sessions built from the pieces of
+    /// several donors stays apart for ever, which no flock does.
+    pub fn gather(&mut self, every: u64) -> &mut Self {
+        self.gather_every = Some(every.max(1));
+        self
+    }
+
+    /// One step of [`Harness::gather`].
+    fn gather_groups(&mut self) {
+        let mut groups: BTreeMap<TargetId, Vec<usize>> = BTreeMap::new();
+        for (i, s) in self.sensors.iter().enumerate().filter(|&(i, _)| self.alive[i]) {
+            groups.entry(s.group()).or_default().push(i);
+        }
+        for members in groups.values() {
+            let mut pieces = self.graph.components(members);
+            if pieces.len() < 2 {
+                continue;
+            }
+            pieces.sort_by_key(|p| std::cmp::Reverse(p.len()));
+            let q = &self.graph.q;
+            let nearest = pieces[1..]
+                .iter()
+                .flatten()
+                .flat_map(|&j| pieces[0].iter().map(move |&i| (i, j)))
+                .min_by(|a, b| (q[a.0] - q[a.1]).norm_squared().total_cmp(&(q[b.0] - q[b.1]).norm_squared()));
+            if let Some((i, j)) = nearest {
+                self.graph.edges[i].push(j);
+                self.graph.edges[i].sort_unstable();
+                self.graph.edges[j].push(i);
+                self.graph.edges[j].sort_unstable();
+            }
+        }
+    }
+
     /// The targets present in round `round`, by id.
     fn targets_at(&self, round: u64) -> Vec<SensedTarget> {
         let mut present: Vec<SensedTarget> =
@@ -336,6 +376,9 @@ impl Harness {
             self.outcome.groups[i] = group;
         }
         self.sent = sent;
+        if self.gather_every.is_some_and(|every| round % every == every - 1) {
+            self.gather_groups();
+        }
         self.round += 1;
     }
 

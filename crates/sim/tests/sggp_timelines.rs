@@ -5,13 +5,18 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! The suite runs a few dozen timelines; `FLOCK_TIMELINE_CASES=1000 cargo test --release -p
-//! flock-sim --test sggp_timelines` is the long run (docs/protocol.md, "Testing").
+//! The generated properties are the long run, not yet in the suite (they still find failures):
+//! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
+//! --ignored`. The rebuilt failures of docs/protocol.md run in the suite.
 
 use flock_proto::sggp::quota::shares;
 use flock_proto::{AgentId, TargetId};
 use flock_sim::harness::{Graph, Harness, Lcg, Outcome};
 use proptest::prelude::*;
+
+/// Every this many rounds a group in pieces gathers a little, as flocking makes it do
+/// ([`Harness::gather`]).
+const GATHER_ROUNDS: u64 = 10;
 
 /// How many generated timelines each property runs (`FLOCK_TIMELINE_CASES`, default `default`).
 fn cases(default: u32) -> u32 {
@@ -52,6 +57,7 @@ fn present_at_end(lives: &[Life]) -> Vec<TargetId> {
 /// The harness of `lives` on `graph`.
 fn harness(graph: &Graph, lives: &[Life], seed: u64) -> Harness {
     let mut h = Harness::new(graph.clone(), seed);
+    h.gather(GATHER_ROUNDS);
     for l in lives {
         if l.id != TargetId(0) {
             h.target_appears(l.id, graph.point_at(l.angle, 120.0), l.appears);
@@ -93,7 +99,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
 
     #[test]
-    #[ignore = "open (issue 15): on a fixed graph the groups successive sessions grow are not always connected (no flocking gathers them), and a donor in pieces never counts its majority"]
+    #[ignore = "open: about 1 timeline in 150 still ends off the shares (a sensor that comes into a group after the group's merge is over); run with --ignored"]
     fn overlapping_target_events_on_perfect_links_end_with_the_shares(
         n in 5usize..300, seed in any::<u64>(), lives in timeline(),
     ) {
@@ -106,7 +112,7 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "open (issue 15): as above, and no repair of a group cut in two yet"]
+    #[ignore = "open: as above, and no repair yet of a group that crashes cut in two; run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(
         n in 5usize..200, seed in any::<u64>(), lives in timeline(), loss in 0.0f64..0.3,
         duplicate in 0.0f64..0.2, max_delay in 0u64..=5, reorder in any::<bool>(), crashes in 0usize..4,

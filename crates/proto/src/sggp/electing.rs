@@ -11,14 +11,32 @@ use crate::sggp::timers::Timer;
 use crate::sggp::{Candidate, Digest, Peer, Phase, Sggp};
 
 impl Sggp {
-    /// One round of `session`, in order: a neighbour done ends it; a newer attempt a neighbour
+    /// One round of `session`, in order: a neighbour done with it, or with a later session of
+    /// the group, ends it; a newer attempt a neighbour
     /// is in is joined, or else the timers fire; a win heard of, an earlier win learnt, or a
     /// gone source of the election's waves moves the attempt on; then the election, and the
     /// growth once won.
     pub(super) fn session_round(&mut self, session: &mut Session, input: &SggpInput<'_>) {
         let id = session.id;
         let of_session = |d: &Digest| d.session == id;
-        if input.peers.iter().filter_map(|p| p.digest).any(|d| of_session(&d) && d.phase == Phase::Done) {
+        // Done, or a later session of the sensor's group done: this one is long over (a
+        // group's sessions run one after the other), and the sensor missed its end.
+        let group = self.group;
+        let over = |p: &Peer| {
+            p.digest.is_some_and(|d| {
+                d.phase == Phase::Done
+                    && (of_session(&d)
+                        || (p.group == group && d.session.donor == group && d.session.is_newer_than(&id)))
+            })
+        };
+        // Left behind: none of its group's neighbours is in this session, and some are in a
+        // later one of the group (it came into the group after the group was done with this
+        // one, and no neighbour told it so).
+        let mates = || input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest);
+        let left_behind = group == id.donor
+            && !mates().any(|d| of_session(&d))
+            && mates().any(|d| d.session.donor == group && d.session.is_newer_than(&id));
+        if input.peers.iter().any(over) || left_behind {
             session.end();
             return;
         }
@@ -31,10 +49,19 @@ impl Sggp {
                 return;
             }
         }
+        // The donor sensors that take part: in this session, or in an earlier one they will
+        // finish first. One in a later session, or, once every sensor that takes part has
+        // told so (`presence_rounds` into the session), in none, has none of this session to
+        // come: it joined the donor after this session's change, with that change behind it.
+        let early = self.timers.since(Timer::Attempt, input.round).is_none_or(|r| r < self.config.presence_rounds);
+        let takes_part = |d: Option<Digest>| d.map_or(early, |d| of_session(&d) || id.is_newer_than(&d.session));
         let domain: Vec<&Peer> = input
             .peers
             .iter()
-            .filter(|p| p.group == id.donor || (p.group == id.receiver && p.digest.is_some_and(|d| of_session(&d))))
+            .filter(|p| {
+                (p.group == id.donor && takes_part(p.digest))
+                    || (p.group == id.receiver && p.digest.is_some_and(|d| of_session(&d)))
+            })
             .collect();
         self.learn_win(session, &domain, input.round);
         self.learn_earlier_win(session, input);
@@ -112,7 +139,11 @@ impl Sggp {
     /// nothing to give; then send the count again if the father's digest does not show it.
     fn elect(&mut self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], member: bool) {
         let (id, round) = (session.id, input.round);
-        let thresholds = Thresholds { keep: session.plan.keep, to_end: session.plan.base / 2 + 1 };
+        // A donor that holds no more than it keeps may still be receiving in an earlier
+        // change's session: it ends with nothing to give only after an attempt's rounds.
+        let waited = self.timers.since(Timer::Attempt, round).is_some_and(|r| r >= self.config.attempt_rounds);
+        let to_end = if waited { session.plan.base / 2 + 1 } else { usize::MAX };
+        let thresholds = Thresholds { keep: session.plan.keep, to_end };
         let step = session.election.step(self.me, (id, session.attempt), domain, member, thresholds, &mut self.timers);
         match step {
             ElectionStep::Wait => {}

@@ -11,10 +11,15 @@ use crate::AgentId;
 /// counted fewer), whatever the count missed: late counts, or a part cut off by crashes, stay
 /// in the donor. After an earlier win ([`Tally::earlier_win`]) sensors may have moved already,
 /// so it gives only what it counted above the keep: the donor holds at most `base` less those
-/// moved, so the receiver never exceeds its share however many moved before.
+/// moved, so the receiver never exceeds its share however many moved before; and never more
+/// than the share less the relays it counted.
 pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
     if tally.earlier_win {
-        tally.total().saturating_sub(plan.keep)
+        // Never more than the session's share less the relays counted (sensors it moved
+        // before): the donor may hold more than `base` while it still receives in an earlier
+        // change's session, and those belong to what it keeps.
+        let left = (plan.base - plan.keep).saturating_sub(tally.relays.len());
+        tally.total().saturating_sub(plan.keep).min(left)
     } else {
         // A donor that keeps someone keeps at least one it counted.
         (plan.base - plan.keep).min(tally.total().saturating_sub(usize::from(plan.keep > 0)))
@@ -93,6 +98,11 @@ mod tests {
         // exceeds its share (30 moved before, 80 left and counted: 20 more, 50 in all).
         assert_eq!(gift(&plan, &counted(80, true)), 20);
         assert_eq!(gift(&plan, &counted(55, true)), 0);
+        // A donor that grew past its base while the session ran (it received in an earlier
+        // change's session) gives no more than the share less the relays it counted.
+        let mut grown = counted(110, true);
+        grown.relays = (200..240).map(AgentId).collect();
+        assert_eq!(gift(&plan, &grown), 20);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! After a session: a sensor keeps telling that it is done for a while (lingering), so that
 //! neighbours still in it end it too, and tells the admission of the won attempt to admitted
 //! neighbours still in the donor (their father crashed during the growth, and the seed's `Done`
-//! outran the admission to their subtree). A merge goes on with its next part.
+//! outran the admission to their subtree). A merge goes on with its next part once the
+//! sensor has handed over.
 
 use crate::envelope::Destination;
 use crate::sggp::digest::SessionId;
@@ -25,7 +26,7 @@ impl Sggp {
         input: &SggpInput<'_>,
     ) {
         let admission = admission.filter(|g| !g.admitted.is_empty());
-        self.finished = Some(Finished { id, attempt, admission });
+        self.finished = Some(Finished { id, attempt, admission, next: None });
         self.timers.disarm_all(&Timer::OF_SESSION);
         self.timers.disarm(Timer::Admission);
         self.timers.arm(Timer::Linger, input.round);
@@ -33,7 +34,9 @@ impl Sggp {
             return;
         }
         if let Some(next) = plan.next {
-            self.start(next, input);
+            if let Some(finished) = &mut self.finished {
+                finished.next = Some(next);
+            }
         } else if let Some(remainder) = plan.remainder {
             self.group = remainder;
         }

@@ -85,6 +85,8 @@ pub(super) struct Finished {
     /// The admission of the won attempt, if this sensor grew in it: while it lingers it tells
     /// admitted neighbours still in the donor, which join even after their session ended.
     pub admission: Option<Grow>,
+    /// In a merge, the next part, begun once the sensor has handed over ([`Sggp::handed_over`]).
+    pub next: Option<SessionId>,
 }
 
 impl Sggp {
@@ -199,10 +201,28 @@ impl Sggp {
         if self.adopt_group {
             self.adopt(input);
         }
+        if self.session.is_some() || !self.handed_over(input.round) {
+            self.keep_telling(input);
+            return;
+        }
         self.follow_digests(input);
         if self.session.is_none() {
-            self.start_next(input);
+            match self.finished.as_mut().and_then(|f| f.next.take()) {
+                Some(next) => self.start(next, input),
+                None => self.start_next(input),
+            }
         }
+        self.keep_telling(input);
+    }
+
+    /// Whether a sensor that finished a session has told so long enough to go on with the
+    /// next: `presence_rounds` of saying `Done` with no neighbour behind (each one behind
+    /// starts the count again). A neighbour that missed the end would otherwise only hear of
+    /// the next session, and could not tell a neighbour that finished this one from one that
+    /// never took part in it.
+    fn handed_over(&self, round: u64) -> bool {
+        self.finished.is_none()
+            || self.timers.since(Timer::Linger, round).is_none_or(|rounds| rounds >= self.config.presence_rounds)
     }
 
     /// A protocol message `from` a neighbour, heard in `round`.
@@ -333,10 +353,11 @@ impl Sggp {
             (a.q - input.q).norm_squared().total_cmp(&(b.q - input.q).norm_squared()).then(a.id.cmp(&b.id))
         });
         if let Some(nearest) = nearest {
-            self.group = match nearest.digest {
+            let group = match nearest.digest {
                 Some(d) if d.session.receiver == nearest.group => d.session.donor,
                 _ => nearest.group,
             };
+            self.group = group;
             self.adopt_group = false;
         }
     }
@@ -387,8 +408,8 @@ impl Sggp {
         self.timers.disarm_all(&Timer::OF_SESSION);
     }
 
-    /// Joins a newer session a neighbour is in (also after a restart), or keeps saying that a
-    /// finished session is done while a neighbour still works on it.
+    /// In no session: joins a newer session of its group a neighbour is in (also after a
+    /// restart: it knows no changes from before).
     fn follow_digests(&mut self, input: &SggpInput<'_>) {
         let current = self.session.as_ref().map(|s| s.id).or(self.finished.as_ref().map(|f| f.id));
         let newest = input
@@ -401,6 +422,10 @@ impl Sggp {
         if let Some(id) = newest {
             self.start(id, input);
         }
+    }
+
+    /// Keeps saying that a finished session is done while a neighbour still works on it.
+    fn keep_telling(&mut self, input: &SggpInput<'_>) {
         if let Some(finished) = &self.finished {
             // A neighbour still in this session, or in an earlier one of the same donor (it
             // joined the group late): telling it that this one is done brings it forward.

@@ -59,7 +59,8 @@ pub enum Start {
     /// Nothing: the group neither gives nor dissolves (it may receive, which asks nothing of
     /// its sensors), or its target vanished and none is left to join.
     Stay,
-    /// Its target vanished and one group is left: everyone joins it at once.
+    /// Everyone joins this group at once: its target vanished and one group is left, or no
+    /// target was tracked and this one appears.
     Join(TargetId),
     /// It gives: session `0` begins (a split's, or a merge's first grown part).
     Grow(SessionId),
@@ -77,6 +78,10 @@ pub fn start(change: &Change, n: usize, group: TargetId) -> Start {
         before: change.before,
     };
     if change.appears() {
+        if before.is_empty() {
+            // No target was tracked: every group joins the one that appears.
+            return Start::Join(change.target);
+        }
         return match split_share(n, &before, change.target, group) {
             Some(_) => Start::Grow(session(change.target)),
             None => Start::Stay,
@@ -85,10 +90,10 @@ pub fn start(change: &Change, n: usize, group: TargetId) -> Start {
     if group != change.target {
         return Start::Stay;
     }
-    match change.after().ids()[..] {
+    match merge_parts(n, &before, group)[..] {
         [] => Start::Stay,
-        [only] => Start::Join(only),
-        _ => Start::Grow(session(merge_parts(n, &before, group)[0].0)),
+        [(only, _)] => Start::Join(only),
+        [(first, _), ..] => Start::Grow(session(first)),
     }
 }
 
@@ -122,6 +127,8 @@ mod tests {
         assert_eq!(start(&change(&[1, 2], 2), 120, TargetId(2)), Start::Join(TargetId(1)));
         assert_eq!(start(&change(&[1, 2], 2), 120, TargetId(1)), Start::Stay);
         assert_eq!(start(&change(&[2], 2), 120, TargetId(2)), Start::Stay);
+        // After the last target vanished, the next one to appear takes everyone.
+        assert_eq!(start(&change(&[], 5), 120, TargetId(2)), Start::Join(TargetId(5)));
     }
 
     #[test]

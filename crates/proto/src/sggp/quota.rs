@@ -41,11 +41,21 @@ pub fn split_share(n: usize, before: &[TargetId], new: TargetId, donor: TargetId
     (had > keep && before.contains(&donor)).then_some(SplitShare { before: had, keep })
 }
 
-/// How the group of a vanished target divides: one part per remaining target, in increasing
-/// target id, each the size that brings that group to its new share.
+/// How the group of a vanished target divides: one part per remaining target whose share
+/// grows, in increasing target id, each the size that brings that group to its new share (the
+/// last one takes whatever is left). With more targets than sensors no share may grow: then
+/// the last remaining target takes it all. Empty when no target remains.
 pub fn merge_parts(n: usize, before: &[TargetId], vanished: TargetId) -> Vec<(TargetId, usize)> {
     let after: Vec<TargetId> = before.iter().copied().filter(|&t| t != vanished).collect();
-    shares(n, &after).into_iter().map(|(t, s)| (t, s.saturating_sub(share_of(n, before, t)))).collect()
+    let mut parts: Vec<(TargetId, usize)> = shares(n, &after)
+        .into_iter()
+        .map(|(t, s)| (t, s.saturating_sub(share_of(n, before, t))))
+        .filter(|&(_, grows)| grows > 0)
+        .collect();
+    if parts.is_empty() {
+        parts.extend(after.last().map(|&t| (t, 0)));
+    }
+    parts
 }
 
 #[cfg(test)]
@@ -56,6 +66,16 @@ mod tests {
     /// Targets `0..m`.
     fn targets(m: usize) -> Vec<TargetId> {
         (0..m as u32).map(TargetId).collect()
+    }
+
+    #[test]
+    fn a_merge_with_more_targets_than_sensors_names_only_groups_that_grow() {
+        let t = |ids: &[u32]| ids.iter().copied().map(TargetId).collect::<Vec<_>>();
+        // 5 sensors, 4 targets (2, 1, 1, 1): target 1 goes; 2 and 3 grow to 2, 4 keeps 1.
+        assert_eq!(merge_parts(5, &t(&[1, 2, 3, 4]), TargetId(1)), vec![(TargetId(2), 1), (TargetId(3), 1)]);
+        // 2 sensors, 4 targets (1, 1, 0, 0): target 3 (none) goes; nobody grows.
+        assert_eq!(merge_parts(2, &t(&[1, 2, 3, 4]), TargetId(3)), vec![(TargetId(4), 0)]);
+        assert_eq!(merge_parts(2, &t(&[3]), TargetId(3)), vec![]);
     }
 
     #[test]
