@@ -5,20 +5,23 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! The generated properties are the long run, not yet in the suite (they still find failures):
-//! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
-//! --ignored`. The rebuilt failures of docs/protocol.md run in the suite.
+//! The generated properties still find failures (docs/protocol.md, "Known limits"), so they
+//! are not in the suite yet: `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim
+//! --test sggp_timelines -- --ignored` runs them; the failures they found are kept in
+//! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures of the
+//! protocol's known cases run in the suite.
 
 use flock_proto::sggp::quota::shares;
 use flock_proto::{AgentId, TargetId};
 use flock_sim::harness::{Graph, Harness, Lcg, Outcome};
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 /// Every this many rounds a group in pieces gathers a little, as flocking makes it do
 /// ([`Harness::gather`]).
 const GATHER_ROUNDS: u64 = 10;
 
-/// How many generated timelines each property runs (`FLOCK_TIMELINE_CASES`, default `default`).
+/// How many generated timelines the long run draws (`FLOCK_TIMELINE_CASES`, default `default`).
 fn cases(default: u32) -> u32 {
     std::env::var("FLOCK_TIMELINE_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
@@ -95,43 +98,81 @@ fn check_final(out: &Outcome, n: usize, present: &[TargetId], crashed: usize) ->
     Ok(())
 }
 
+/// A timeline on perfect links settles with the shares.
+fn perfect_links(n: usize, seed: u64, lives: &[Life]) -> Result<(), TestCaseError> {
+    let graph = Graph::lattice(n, seed);
+    let out = harness(&graph, lives, seed).run_until_settled(6000);
+    prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
+    if let Err(why) = check_final(&out, n, &present_at_end(lives), 0) {
+        prop_assert!(false, "{}", why);
+    }
+    Ok(())
+}
+
+/// The link faults and crashes of one generated schedule.
+#[derive(Debug, Clone)]
+struct Faults {
+    loss: f64,
+    duplicate: f64,
+    max_delay: u64,
+    reorder: bool,
+    crashes: usize,
+    crash_round: u64,
+    restart: bool,
+}
+
+fn faults() -> impl Strategy<Value = Faults> {
+    (0.0f64..0.3, 0.0f64..0.2, 0u64..=5, any::<bool>(), 0usize..4, 1u64..150, any::<bool>()).prop_map(
+        |(loss, duplicate, max_delay, reorder, crashes, crash_round, restart)| Faults {
+            loss,
+            duplicate,
+            max_delay,
+            reorder,
+            crashes,
+            crash_round,
+            restart,
+        },
+    )
+}
+
+/// A timeline under `f` settles with the shares, off by no more than the crashed sensors.
+fn under_faults(n: usize, seed: u64, lives: &[Life], f: &Faults) -> Result<(), TestCaseError> {
+    let graph = Graph::lattice(n, seed);
+    let mut h = harness(&graph, lives, seed);
+    h.links(f.loss, f.duplicate, f.max_delay, f.reorder);
+    let mut rng = Lcg(seed ^ 91);
+    let crashes = f.crashes.min(n / 10);
+    for k in 0..crashes {
+        let at = f.crash_round + 9 * k as u64;
+        h.crash(AgentId::of_index(rng.below(n)), at, f.restart.then_some(at + 30));
+    }
+    let out = h.run_until_settled(12000);
+    prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
+    if let Err(why) = check_final(&out, n, &present_at_end(lives), crashes) {
+        prop_assert!(false, "{}", why);
+    }
+    Ok(())
+}
+
+/// The generated run: fresh timelines each time, `FLOCK_TIMELINE_CASES` of them (1 000 by
+/// default).
+fn long_run() -> ProptestConfig {
+    ProptestConfig { cases: cases(1000), ..ProptestConfig::default() }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
+    #![proptest_config(long_run())]
 
     #[test]
-    #[ignore = "open: about 1 timeline in 150 still ends off the shares (a sensor that comes into a group after the group's merge is over); run with --ignored"]
-    fn overlapping_target_events_on_perfect_links_end_with_the_shares(
-        n in 5usize..300, seed in any::<u64>(), lives in timeline(),
-    ) {
-        let graph = Graph::lattice(n, seed);
-        let out = harness(&graph, &lives, seed).run_until_settled(6000);
-        prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
-        if let Err(why) = check_final(&out, n, &present_at_end(&lives), 0) {
-            prop_assert!(false, "{}", why);
-        }
+    #[ignore = "open: some timelines still end off the shares (docs/protocol.md, Known limits); run with --ignored"]
+    fn overlapping_target_events_on_perfect_links_end_with_the_shares(n in 5usize..300, seed in any::<u64>(), lives in timeline()) {
+        perfect_links(n, seed, &lives)?;
     }
 
     #[test]
     #[ignore = "open: as above, and no repair yet of a group that crashes cut in two; run with --ignored"]
-    fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(
-        n in 5usize..200, seed in any::<u64>(), lives in timeline(), loss in 0.0f64..0.3,
-        duplicate in 0.0f64..0.2, max_delay in 0u64..=5, reorder in any::<bool>(), crashes in 0usize..4,
-        crash_round in 1u64..150, restart in any::<bool>(),
-    ) {
-        let graph = Graph::lattice(n, seed);
-        let mut h = harness(&graph, &lives, seed);
-        h.links(loss, duplicate, max_delay, reorder);
-        let mut rng = Lcg(seed ^ 91);
-        let crashes = crashes.min(n / 10);
-        for k in 0..crashes {
-            let at = crash_round + 9 * k as u64;
-            h.crash(AgentId::of_index(rng.below(n)), at, restart.then_some(at + 30));
-        }
-        let out = h.run_until_settled(12000);
-        prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
-        if let Err(why) = check_final(&out, n, &present_at_end(&lives), crashes) {
-            prop_assert!(false, "{}", why);
-        }
+    fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
+        under_faults(n, seed, &lives, &f)?;
     }
 }
 
