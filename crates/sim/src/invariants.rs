@@ -13,6 +13,10 @@
 //!   a merge dissolves its donor on purpose; while the growth runs, sensors about to leave may
 //!   be cut off for a round or two). An edge wherever either of two sensors is within the
 //!   other's active range, as in the metrics.
+//! - `receiver-disconnected`: when a session ends, the sensors it gave (of the donor's when it
+//!   began, up all along) lie in more components of the receiver's live sensors than of the
+//!   donor's and the receiver's together: the new part of the receiver starts in pieces that
+//!   only the donor links (a crash that cuts the network is no fault of the session).
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
 
 use flock_core::components::UnionFind;
@@ -44,6 +48,8 @@ pub enum Rule {
     GroupOverfull,
     /// A live sensor tracks no present target.
     NoGroup,
+    /// A session gave sensors that only the donor links.
+    ReceiverDisconnected,
     /// Two seeds acted in one attempt.
     TwoSeeds,
 }
@@ -55,6 +61,7 @@ impl Rule {
             Rule::DonorDisconnected => "donor-disconnected",
             Rule::GroupOverfull => "group-overfull",
             Rule::NoGroup => "no-group",
+            Rule::ReceiverDisconnected => "receiver-disconnected",
             Rule::TwoSeeds => "two-seeds",
         }
     }
@@ -103,18 +110,18 @@ fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(
     (sets.components(), roots.len())
 }
 
-/// What the checker follows of one split while it runs: the donor's live sensors when it began
+/// What the checker follows of one session while it runs: the donor's live sensors when it began
 /// (the sensors that take part), whether they were connected then, and those of them that
 /// went down at some point since (a crashed and restarted sensor is a new sensor, somewhere
 /// behind, that took no part).
 #[derive(Debug)]
-struct SplitWatch {
+struct SessionWatch {
     connected_at_start: bool,
     members: Vec<usize>,
     went_down: BTreeSet<usize>,
 }
 
-impl SplitWatch {
+impl SessionWatch {
     fn new(q: &[Vec2], controls: &[Control], live: &[bool], donor: TargetId) -> Self {
         let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == donor).collect();
         let connected_at_start = linked(q, controls, &members, |_| true).0 <= 1;
@@ -138,13 +145,32 @@ impl SplitWatch {
         let (_, together) = linked(q, controls, &live_in(&[session.donor, session.receiver]), kept);
         alone > together
     }
+
+    /// Whether the session gave sensors that only the donor links: those of its members that
+    /// are up all along and now in the receiver lie in more components of the receiver's live
+    /// sensors than of the donor's and the receiver's together.
+    fn gave_apart(&self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> bool {
+        let given = |i: usize| {
+            controls[i].group == session.receiver
+                && self.members.binary_search(&i).is_ok()
+                && !self.went_down.contains(&i)
+        };
+        let live_in = |groups: &[TargetId]| -> Vec<usize> {
+            (0..controls.len())
+                .filter(|&i| live.get(i).copied().unwrap_or(false) && groups.contains(&controls[i].group))
+                .collect()
+        };
+        let (_, alone) = linked(q, controls, &live_in(&[session.receiver]), given);
+        let (_, together) = linked(q, controls, &live_in(&[session.donor, session.receiver]), given);
+        alone > together
+    }
 }
 
 /// The checker's memory between rounds.
 #[derive(Debug, Default)]
 pub struct InvariantChecker {
     seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
-    splits: BTreeMap<SessionId, SplitWatch>,
+    watches: BTreeMap<SessionId, SessionWatch>,
     reported: BTreeSet<(SessionId, Rule)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
     violations: Vec<Violation>,
@@ -207,21 +233,33 @@ impl InvariantChecker {
                 }
             }
         }
-        for &session in open.iter().filter(|s| !s.before.contains(s.receiver)) {
-            let watch =
-                self.splits.entry(session).or_insert_with(|| SplitWatch::new(positions, controls, live, session.donor));
+        for &session in open {
+            let watch = self
+                .watches
+                .entry(session)
+                .or_insert_with(|| SessionWatch::new(positions, controls, live, session.donor));
             let down: Vec<usize> = watch.members.iter().copied().filter(|&i| !is_live(i)).collect();
             watch.went_down.extend(down);
         }
         // A split whose receiver's target vanished meanwhile gives its sensors back by the
         // merge rules: its donor is judged by those, not here.
-        for &session in ended.iter().filter(|s| !s.before.contains(s.receiver) && targets.contains(&s.receiver)) {
-            let Some(watch) = self.splits.get(&session) else { continue };
-            if watch.connected_at_start && watch.cut(positions, controls, live, session) {
+        for &session in ended.iter().filter(|s| targets.contains(&s.receiver)) {
+            let Some(watch) = self.watches.get(&session) else { continue };
+            let split = !session.before.contains(session.receiver);
+            let cut = split && watch.connected_at_start && watch.cut(positions, controls, live, session);
+            let apart = watch.connected_at_start && watch.gave_apart(positions, controls, live, session);
+            if cut {
                 new.push(self.violation(
                     tick,
                     Rule::DonorDisconnected,
                     format!("{session:?}: group {} fell apart", session.donor),
+                ));
+            }
+            if apart {
+                new.push(self.violation(
+                    tick,
+                    Rule::ReceiverDisconnected,
+                    format!("{session:?}: the sensors given to group {} are apart", session.receiver),
                 ));
             }
         }
@@ -316,6 +354,16 @@ mod tests {
         }
         round(&controls, &live(dead), &[SPLIT], &mut checker, 12);
         checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    #[test]
+    fn a_split_that_gives_sensors_only_the_donor_links_starts_the_receiver_apart() {
+        assert_eq!(split(&[3, 4], &[], &[]), Vec::<Rule>::new());
+        // 2 and 4 are linked only through the donor's 3.
+        assert_eq!(split(&[2, 4], &[], &[]), vec![Rule::DonorDisconnected, Rule::ReceiverDisconnected]);
+        assert_eq!(split(&[0, 4], &[], &[]), vec![Rule::ReceiverDisconnected]);
+        // A crash that cuts the line is no fault of the split.
+        assert!(split(&[0, 4], &[2], &[2]).is_empty());
     }
 
     #[test]
