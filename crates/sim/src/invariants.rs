@@ -133,35 +133,30 @@ impl SessionWatch {
     /// and the receiver's together. A restarted sensor need not be connected, but it links
     /// those it lies between like any live donor sensor.
     fn cut(&self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> bool {
-        let kept = |i: usize| {
-            controls[i].group == session.donor && self.members.binary_search(&i).is_ok() && !self.went_down.contains(&i)
-        };
-        let live_in = |groups: &[TargetId]| -> Vec<usize> {
-            (0..controls.len())
-                .filter(|&i| live.get(i).copied().unwrap_or(false) && groups.contains(&controls[i].group))
-                .collect()
-        };
-        let (_, alone) = linked(q, controls, &live_in(&[session.donor]), kept);
-        let (_, together) = linked(q, controls, &live_in(&[session.donor, session.receiver]), kept);
-        alone > together
+        self.apart_in(q, controls, live, session, session.donor)
     }
 
     /// Whether the session gave sensors that only the donor links: those of its members that
     /// are up all along and now in the receiver lie in more components of the receiver's live
     /// sensors than of the donor's and the receiver's together.
     fn gave_apart(&self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> bool {
-        let given = |i: usize| {
-            controls[i].group == session.receiver
-                && self.members.binary_search(&i).is_ok()
-                && !self.went_down.contains(&i)
+        self.apart_in(q, controls, live, session, session.receiver)
+    }
+
+    /// Whether the members that are up all along and now in `group` (the session's donor or
+    /// receiver) lie in more components of `group`'s live sensors than of the donor's and
+    /// the receiver's together.
+    fn apart_in(&self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId, group: TargetId) -> bool {
+        let ours = |i: usize| {
+            controls[i].group == group && self.members.binary_search(&i).is_ok() && !self.went_down.contains(&i)
         };
         let live_in = |groups: &[TargetId]| -> Vec<usize> {
             (0..controls.len())
                 .filter(|&i| live.get(i).copied().unwrap_or(false) && groups.contains(&controls[i].group))
                 .collect()
         };
-        let (_, alone) = linked(q, controls, &live_in(&[session.receiver]), given);
-        let (_, together) = linked(q, controls, &live_in(&[session.donor, session.receiver]), given);
+        let (_, alone) = linked(q, controls, &live_in(&[group]), ours);
+        let (_, together) = linked(q, controls, &live_in(&[session.donor, session.receiver]), ours);
         alone > together
     }
 }
