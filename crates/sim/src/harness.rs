@@ -243,16 +243,6 @@ impl Harness {
         &self.graph
     }
 
-    /// Every sensor's protocol state, by id (a crashed sensor's as it was).
-    pub fn sensors(&self) -> &[Sggp] {
-        &self.sensors
-    }
-
-    /// The next round to run.
-    pub fn round(&self) -> u64 {
-        self.round
-    }
-
     /// Target `id` at `q` is present from round `at` on.
     pub fn target_appears(&mut self, id: TargetId, q: Vec2, at: u64) -> &mut Self {
         self.targets.push(Presence {

@@ -108,12 +108,6 @@ impl SggpConfig {
     pub fn election_rounds(&self) -> u64 {
         ELECTION_ATTEMPTS * self.attempt_rounds
     }
-
-    /// The most rounds a sensor stays in one session: an election of
-    /// [`SggpConfig::election_rounds`], then a growth of at most `attempt_rounds`.
-    pub fn session_rounds(&self) -> u64 {
-        self.election_rounds() + self.attempt_rounds
-    }
 }
 
 /// What a sensor reports of the protocol to the world with its control (the runtime's
