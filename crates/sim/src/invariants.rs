@@ -210,9 +210,7 @@ impl InvariantChecker {
             // after them come one session at a time), never more than the largest of them.
             let mut bound: BTreeMap<TargetId, usize> = BTreeMap::new();
             for s in open {
-                let after =
-                    if s.before.contains(s.receiver) { s.before.without(s.donor) } else { s.before.with(s.receiver) };
-                let planned = share_of(n, &after.ids(), s.receiver).max(share_of(n, targets, s.receiver));
+                let planned = share_of(n, &s.after().ids(), s.receiver).max(share_of(n, targets, s.receiver));
                 let b = bound.entry(s.receiver).or_default();
                 *b = (*b).max(planned);
             }
@@ -240,7 +238,7 @@ impl InvariantChecker {
         // merge rules: its donor is judged by those, not here.
         for &session in ended.iter().filter(|s| targets.contains(&s.receiver)) {
             let Some(watch) = self.watches.get(&session) else { continue };
-            let split = !session.before.contains(session.receiver);
+            let split = !session.is_merge();
             let cut = split && watch.connected_at_start && watch.cut(positions, controls, live, session);
             let apart = watch.connected_at_start && watch.gave_apart(positions, controls, live, session);
             if cut {

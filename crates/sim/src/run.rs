@@ -13,6 +13,7 @@ use flock_model::initial::initial_states;
 use flock_model::scenario::{Scenario, ScenarioError};
 use flock_model::World;
 use flock_proto::sggp::change::{changes, TargetSet};
+use flock_proto::sggp::plan::{start, Start};
 use flock_proto::{AgentId, Control, TargetId, TrafficTally};
 use std::time::Instant;
 
@@ -134,9 +135,11 @@ pub fn run_rounds(
         if tick > 0 {
             let (before, after) =
                 (TargetSet::of(previous_targets.iter().copied()), TargetSet::of(targets.iter().copied()));
+            // A group that a change dissolves into one other joins it at once, with no session:
+            // the protocol's own rule says when.
             for change in changes(tick, before, after).iter().filter(|c| !c.appears()) {
-                if let [only] = change.after().ids()[..] {
-                    sessions.direct_merge(change, only);
+                if let Start::Join(into) = start(change, sensors, change.target) {
+                    sessions.direct_merge(change, into);
                 }
             }
         }

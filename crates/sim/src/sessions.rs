@@ -187,7 +187,7 @@ impl SessionTracker {
 fn new_summary(id: SessionId) -> SessionSummary {
     SessionSummary {
         epoch: id.epoch,
-        kind: if id.before.contains(id.receiver) { SessionKind::Merge } else { SessionKind::Split },
+        kind: if id.is_merge() { SessionKind::Merge } else { SessionKind::Split },
         part: id.part,
         donor: id.donor,
         receiver: id.receiver,

@@ -34,6 +34,21 @@ impl SessionId {
         (self.epoch, self.step, self.part) > (other.epoch, other.step, other.part)
     }
 
+    /// Whether it is a part of a merge (the donor's target vanished; the receiver was tracked
+    /// before) rather than a split (the receiver's target appeared).
+    pub fn is_merge(&self) -> bool {
+        self.before.contains(self.receiver)
+    }
+
+    /// The targets tracked after its change.
+    pub fn after(&self) -> TargetSet {
+        if self.is_merge() {
+            self.before.without(self.donor)
+        } else {
+            self.before.with(self.receiver)
+        }
+    }
+
     /// The place in time of its change: tick, then step.
     pub fn change_key(&self) -> (u64, u16) {
         (self.epoch, self.step)

@@ -353,16 +353,15 @@ impl Sggp {
             (a.q - input.q).norm_squared().total_cmp(&(b.q - input.q).norm_squared()).then(a.id.cmp(&b.id))
         });
         if let Some(nearest) = nearest {
-            let group = match nearest.digest {
+            self.group = match nearest.digest {
                 Some(d) if d.session.receiver == nearest.group => d.session.donor,
                 _ => nearest.group,
             };
-            self.group = group;
             self.adopt_group = false;
         }
     }
 
-    /// Begins session `id` if it fits the targets now tracked and this sensor takes part.
+    /// Begins session `id` if its id names a session of its change (a corrupt one has no plan).
     pub(super) fn start(&mut self, id: SessionId, input: &SggpInput<'_>) {
         let Some(plan) = plan(&id, self.config.network_size) else { return };
         self.handled = self.handled.max(Some(id.change_key()));
@@ -401,8 +400,7 @@ impl Sggp {
         self.handled = Some(session.change_key());
     }
 
-    /// Leaves the session without finishing it (the group was assigned from outside, or a
-    /// merge left one group that everyone joins).
+    /// Leaves the session without finishing it (the group was assigned from outside).
     fn drop_session(&mut self) {
         self.session = None;
         self.timers.disarm_all(&Timer::OF_SESSION);
@@ -411,7 +409,7 @@ impl Sggp {
     /// In no session: joins a newer session of its group a neighbour is in (also after a
     /// restart: it knows no changes from before).
     fn follow_digests(&mut self, input: &SggpInput<'_>) {
-        let current = self.session.as_ref().map(|s| s.id).or(self.finished.as_ref().map(|f| f.id));
+        let current = self.finished.as_ref().map(|f| f.id);
         let newest = input
             .peers
             .iter()

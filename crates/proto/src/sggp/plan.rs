@@ -32,7 +32,7 @@ pub fn plan(session: &SessionId, n: usize) -> Option<SessionPlan> {
     if !session.before.contains(session.donor) || session.donor == session.receiver {
         return None;
     }
-    if !session.before.contains(session.receiver) {
+    if !session.is_merge() {
         // A split: the receiver's target appears.
         if session.part != 0 {
             return None;
