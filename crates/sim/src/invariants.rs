@@ -18,11 +18,27 @@
 //!   donor's and the receiver's together: the new part of the receiver starts in pieces that
 //!   only the donor links (a crash that cuts the network is no fault of the session).
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
+//! - `session-overdue`: a live sensor has been in one session (electing or growing) for more
+//!   than [`SggpConfig::session_rounds`].
+//! - `vanished-group`: a live sensor is still in the group of a target that vanished, after
+//!   the change's deadline (below).
+//! - `sizes-unsettled`: after the last change's deadline, a group of a present target holds a
+//!   number of live sensors off its share by more than the sensors that ever went down
+//!   (judged only when the groups began at their shares: nothing rebalances a network that
+//!   starts off them).
+//!
+//! **Deadlines.** The checker takes each round's change of targets apart into elementary
+//! changes as the sensors do. The changes are served one after another: change `c` is over
+//! by `deadline(c) = max(epoch(c), deadline(c − 1)) + change_rounds(parts)`
+//! ([`SggpConfig::change_rounds`]; `parts` is 1 for a split and the number of remaining
+//! targets for a merge). Sessions of different groups may run side by side, so this bound
+//! is generous, never tight.
 
 use flock_core::components::UnionFind;
 use flock_core::Vec2;
-use flock_proto::sggp::quota::share_of;
-use flock_proto::sggp::SessionId;
+use flock_proto::sggp::change::{changes, TargetSet};
+use flock_proto::sggp::quota::{share_of, shares};
+use flock_proto::sggp::{Phase, SessionId, SggpConfig};
 use flock_proto::{AgentId, Control, TargetId};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -50,8 +66,14 @@ pub enum Rule {
     NoGroup,
     /// A session gave sensors that only the donor links.
     ReceiverDisconnected,
+    /// A sensor stayed in one session beyond the session bound.
+    SessionOverdue,
+    /// Group sizes off the shares after the last change's deadline.
+    SizesUnsettled,
     /// Two seeds acted in one attempt.
     TwoSeeds,
+    /// A sensor still in a vanished target's group after the change's deadline.
+    VanishedGroup,
 }
 
 impl Rule {
@@ -62,7 +84,10 @@ impl Rule {
             Rule::GroupOverfull => "group-overfull",
             Rule::NoGroup => "no-group",
             Rule::ReceiverDisconnected => "receiver-disconnected",
+            Rule::SessionOverdue => "session-overdue",
+            Rule::SizesUnsettled => "sizes-unsettled",
             Rule::TwoSeeds => "two-seeds",
+            Rule::VanishedGroup => "vanished-group",
         }
     }
 }
@@ -108,6 +133,15 @@ fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(
     }
     let roots: BTreeSet<usize> = (0..members.len()).filter(|&a| counted(members[a])).map(|a| sets.find(a)).collect();
     (sets.components(), roots.len())
+}
+
+/// How many live sensors each group holds.
+fn live_sizes(controls: &[Control], live: &[bool]) -> BTreeMap<TargetId, usize> {
+    let mut size = BTreeMap::new();
+    for (c, _) in controls.iter().zip(live).filter(|&(_, &up)| up) {
+        *size.entry(c.group).or_default() += 1;
+    }
+    size
 }
 
 /// What the checker follows of one session while it runs: the donor's live sensors when it began
@@ -161,19 +195,85 @@ impl SessionWatch {
     }
 }
 
-/// The checker's memory between rounds.
+/// The deadlines of the elementary changes seen so far (module doc, "Deadlines").
 #[derive(Debug, Default)]
+struct Deadlines {
+    /// The targets of the last round seen (`None` before the first).
+    targets: Option<TargetSet>,
+    /// The deadline of the last change (0: none yet).
+    last: u64,
+    /// The vanished targets, with the epoch and the deadline of their change.
+    vanished: Vec<(TargetId, u64, u64)>,
+}
+
+impl Deadlines {
+    /// Takes in the targets of round `tick`.
+    fn observe(&mut self, config: &SggpConfig, tick: u64, targets: TargetSet) {
+        let before = *self.targets.get_or_insert(targets);
+        for change in changes(tick, before, targets) {
+            let parts = if change.appears() { 1 } else { change.after().ids().len() };
+            self.last = tick.max(self.last) + config.change_rounds(parts);
+            if !change.appears() {
+                self.vanished.push((change.target, tick, self.last));
+            }
+        }
+        self.targets = Some(targets);
+    }
+}
+
+/// The checker's memory between rounds.
+#[derive(Debug)]
 pub struct InvariantChecker {
+    config: SggpConfig,
     seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
     watches: BTreeMap<SessionId, SessionWatch>,
     reported: BTreeSet<(SessionId, Rule)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
+    deadlines: Deadlines,
+    /// Whether the groups were at their shares in the first round (else sizes are not judged).
+    began_at_shares: Option<bool>,
+    /// Every sensor that was ever down (crashed, restarted or not).
+    ever_down: BTreeSet<usize>,
+    /// Each sensor's session (electing or growing) and the round it was first seen in it.
+    in_session: Vec<Option<(SessionId, u64)>>,
+    /// Vanishings (by epoch and target) and deadlines (by tick) already reported.
+    late_reported: BTreeSet<(Rule, u64, TargetId)>,
     violations: Vec<Violation>,
 }
 
 impl InvariantChecker {
+    /// A checker for sensors tuned by `config` (its bounds).
+    pub fn new(config: SggpConfig) -> Self {
+        Self {
+            config,
+            seeds: BTreeMap::new(),
+            watches: BTreeMap::new(),
+            reported: BTreeSet::new(),
+            overfull_reported: BTreeSet::new(),
+            deadlines: Deadlines::default(),
+            began_at_shares: None,
+            ever_down: BTreeSet::new(),
+            in_session: Vec::new(),
+            late_reported: BTreeSet::new(),
+            violations: Vec::new(),
+        }
+    }
+
     /// Checks round `tick` of `round`; returns the new violations.
     pub fn check(&mut self, tick: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
+        let RoundFacts { sggp, targets, controls, live, .. } = *round;
+        let mut new = self.check_sessions(tick, round);
+        let is_live = |i: usize| live.get(i).copied().unwrap_or(false);
+        self.ever_down.extend((0..controls.len()).filter(|&i| !is_live(i)));
+        if sggp {
+            self.deadlines.observe(&self.config, tick, TargetSet::of(targets.iter().copied()));
+            new.extend(self.check_bounds(tick, round));
+        }
+        new
+    }
+
+    /// The rules of the sessions: seeds, overfull receivers, cut donors and receivers.
+    fn check_sessions(&mut self, tick: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
         let RoundFacts { sggp, n, targets, controls, live, positions, open, ended } = *round;
         let mut new = Vec::new();
         let is_live = |i: usize| live.get(i).copied().unwrap_or(false);
@@ -200,12 +300,7 @@ impl InvariantChecker {
             }
         }
         if sggp {
-            let mut size: BTreeMap<TargetId, usize> = BTreeMap::new();
-            for (i, c) in controls.iter().enumerate() {
-                if is_live(i) {
-                    *size.entry(c.group).or_default() += 1;
-                }
-            }
+            let size = live_sizes(controls, live);
             // A receiver may hold the share its open sessions' changes give it (the changes
             // after them come one session at a time), never more than the largest of them.
             let mut bound: BTreeMap<TargetId, usize> = BTreeMap::new();
@@ -255,6 +350,76 @@ impl InvariantChecker {
                     format!("{session:?}: the sensors given to group {} are apart", session.receiver),
                 ));
             }
+        }
+        new
+    }
+
+    /// The rules of the bounds: sessions overdue, vanished groups and unsettled sizes after
+    /// their deadlines.
+    fn check_bounds(&mut self, tick: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
+        let RoundFacts { n, targets, controls, live, .. } = *round;
+        let is_live = |i: usize| live.get(i).copied().unwrap_or(false);
+        let mut new = Vec::new();
+        self.in_session.resize(controls.len(), None);
+        let bound = self.config.session_rounds();
+        for (i, c) in controls.iter().enumerate() {
+            let now = match (is_live(i), c.sggp.session) {
+                (true, Some(s)) if c.sggp.phase != Phase::Done => Some(s),
+                _ => None,
+            };
+            let since = match (self.in_session[i], now) {
+                (Some((s, since)), Some(now)) if s == now => since,
+                (_, Some(_)) => tick,
+                (_, None) => {
+                    self.in_session[i] = None;
+                    continue;
+                }
+            };
+            let session = now.expect("in a session");
+            self.in_session[i] = Some((session, since));
+            if tick - since > bound && self.reported.insert((session, Rule::SessionOverdue)) {
+                new.push(self.violation(
+                    tick,
+                    Rule::SessionOverdue,
+                    format!("{session:?}: sensor {i} in it since tick {since}, bound {bound} rounds"),
+                ));
+            }
+        }
+        let size = live_sizes(controls, live);
+        let vanished: Vec<(TargetId, u64)> = self
+            .deadlines
+            .vanished
+            .iter()
+            .filter(|&&(t, _, deadline)| tick > deadline && !targets.contains(&t))
+            .map(|&(t, epoch, _)| (t, epoch))
+            .collect();
+        for (t, epoch) in vanished {
+            let left = size.get(&t).copied().unwrap_or(0);
+            if left > 0 && self.late_reported.insert((Rule::VanishedGroup, epoch, t)) {
+                new.push(self.violation(
+                    tick,
+                    Rule::VanishedGroup,
+                    format!("group {t}: {left} live sensors, its target vanished at tick {epoch}"),
+                ));
+            }
+        }
+        let at_shares = |down: usize| {
+            shares(n, targets).iter().all(|&(t, s)| size.get(&t).copied().unwrap_or(0).abs_diff(s) <= down)
+        };
+        let began = *self.began_at_shares.get_or_insert_with(|| at_shares(0));
+        let last = self.deadlines.last;
+        let unsettled = began && tick > last && !targets.is_empty() && !at_shares(self.ever_down.len());
+        if unsettled && self.late_reported.insert((Rule::SizesUnsettled, last, TargetId(0))) {
+            let sizes: Vec<(TargetId, usize, usize)> =
+                shares(n, targets).into_iter().map(|(t, s)| (t, size.get(&t).copied().unwrap_or(0), s)).collect();
+            new.push(self.violation(
+                tick,
+                Rule::SizesUnsettled,
+                format!(
+                    "(group, size, share) {sizes:?}, {} sensors ever down, deadline tick {last}",
+                    self.ever_down.len()
+                ),
+            ));
         }
         new
     }
@@ -325,7 +490,7 @@ mod tests {
             sggp: SggpStatus::default(),
         };
         let mut controls = vec![control; 5];
-        let mut checker = InvariantChecker::default();
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
         let live = |off: &[usize]| -> Vec<bool> { (0..5).map(|i| !off.contains(&i)).collect() };
         let round = |controls: &[Control], live: &[bool], ended: &[SessionId], checker: &mut InvariantChecker, tick| {
             let facts = RoundFacts {
@@ -391,5 +556,128 @@ mod tests {
         assert_eq!(split_at(&q, &[4], &[2], &[2]), vec![Rule::DonorDisconnected]);
         // Giving 1 cuts 0 off.
         assert_eq!(split_at(&q, &[1], &[], &[]), vec![Rule::DonorDisconnected]);
+    }
+
+    /// Bounds of the rule tests: a sensor in one session at most 40 rounds, a change over 45
+    /// rounds after the end of the one before.
+    fn quick() -> SggpConfig {
+        SggpConfig { attempt_rounds: 10, linger_rounds: 5, ..SggpConfig::for_network(5) }
+    }
+
+    /// One round of the five sensors of the line: the targets, each sensor's group and
+    /// whether it lives, and which sensors elect in `SPLIT`.
+    struct Frame {
+        targets: Vec<u32>,
+        groups: [u32; 5],
+        live: [bool; 5],
+        electing: Vec<usize>,
+    }
+
+    /// The rules reported, with their ticks, over ticks `0..ticks` of `frame(tick)`.
+    fn bounds(ticks: u64, frame: impl Fn(u64) -> Frame) -> Vec<(u64, Rule)> {
+        let line: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let mut checker = InvariantChecker::new(quick());
+        for tick in 0..ticks {
+            let f = frame(tick);
+            let targets: Vec<TargetId> = f.targets.iter().map(|&t| TargetId(t)).collect();
+            let controls: Vec<Control> = (0..5)
+                .map(|i| Control {
+                    u: Vec2::zeros(),
+                    desired_distance: 5.0,
+                    active_range: 6.0,
+                    group: TargetId(f.groups[i]),
+                    sggp: match f.electing.contains(&i) {
+                        true => SggpStatus { session: Some(SPLIT), phase: Phase::Electing, ..SggpStatus::default() },
+                        false => SggpStatus::default(),
+                    },
+                })
+                .collect();
+            let facts = RoundFacts {
+                sggp: true,
+                n: 5,
+                targets: &targets,
+                controls: &controls,
+                live: &f.live,
+                positions: &line,
+                open: &[],
+                ended: &[],
+            };
+            checker.check(tick, &facts);
+        }
+        checker.into_violations().into_iter().map(|v| (v.tick, v.rule)).collect()
+    }
+
+    fn frame(targets: &[u32], groups: [u32; 5]) -> Frame {
+        Frame { targets: targets.to_vec(), groups, live: [true; 5], electing: Vec::new() }
+    }
+
+    #[test]
+    fn a_sensor_in_one_session_beyond_the_bound_is_overdue() {
+        let electing = |from: u64, until: u64| {
+            move |tick: u64| Frame {
+                electing: if (from..until).contains(&tick) { vec![2] } else { Vec::new() },
+                ..frame(&[1], [1; 5])
+            }
+        };
+        // Bound 40: in the session for rounds 5..=45 is 40 rounds after the first.
+        assert!(bounds(60, electing(5, 46)).is_empty());
+        assert_eq!(bounds(60, electing(5, 47)), vec![(46, Rule::SessionOverdue)]);
+        // Out of the session in between: the count starts again.
+        let twice = |tick: u64| Frame {
+            electing: if (5..30).contains(&tick) || (31..60).contains(&tick) { vec![2] } else { Vec::new() },
+            ..frame(&[1], [1; 5])
+        };
+        assert!(bounds(60, twice).is_empty());
+        // A sensor that is down is in no session.
+        let down = |tick: u64| Frame {
+            live: if tick == 30 { [true, true, false, true, true] } else { [true; 5] },
+            ..electing(5, 60)(tick)
+        };
+        assert!(bounds(60, down).is_empty());
+    }
+
+    #[test]
+    fn sensors_left_in_a_vanished_group_after_the_deadline_break_the_rule() {
+        // Target 2 vanishes at tick 10: the merge is over by 10 + 45 = 55.
+        let merge = |moved_at: u64| {
+            move |tick: u64| match tick {
+                0..10 => frame(&[1, 2], [1, 1, 1, 2, 2]),
+                _ if tick < moved_at => frame(&[1], [1, 1, 1, 2, 2]),
+                _ => frame(&[1], [1; 5]),
+            }
+        };
+        assert!(bounds(80, merge(56)).is_empty());
+        assert_eq!(bounds(80, merge(57)), vec![(56, Rule::VanishedGroup), (56, Rule::SizesUnsettled)]);
+        // A dead sensor of the vanished group is not left in it.
+        let dead = |tick: u64| Frame {
+            live: if tick >= 20 { [true, true, true, false, false] } else { [true; 5] },
+            ..merge(80)(tick)
+        };
+        assert!(bounds(80, dead).is_empty());
+    }
+
+    #[test]
+    fn sizes_off_the_shares_after_the_last_deadline_are_unsettled() {
+        // Target 2 appears at tick 10 (share 2 of 5), target 3 at 11 (shares 2, 2, 1):
+        // over by 11 + 45 = 56 at the latest, one change after the other: 10 + 45 + 45 = 100.
+        let splits = |groups: [u32; 5], at: u64| {
+            move |tick: u64| match tick {
+                0..10 => frame(&[1], [1; 5]),
+                10 => frame(&[1, 2], [1; 5]),
+                _ if tick < at => frame(&[1, 2, 3], [1; 5]),
+                _ => frame(&[1, 2, 3], groups),
+            }
+        };
+        assert!(bounds(120, splits([1, 1, 2, 2, 3], 101)).is_empty());
+        assert_eq!(bounds(120, splits([1, 1, 2, 2, 3], 102)), vec![(101, Rule::SizesUnsettled)]);
+        assert_eq!(bounds(120, splits([1, 1, 1, 2, 3], 50)), vec![(101, Rule::SizesUnsettled)]);
+        // Off by one with one sensor down at some point: within the crashed.
+        let crashed = |tick: u64| Frame {
+            live: if tick == 60 { [true, true, true, true, false] } else { [true; 5] },
+            ..splits([1, 1, 1, 2, 3], 50)(tick)
+        };
+        assert!(bounds(120, crashed).is_empty());
+        // Groups that start off the shares are not judged: nothing rebalances them.
+        assert!(bounds(120, |_| frame(&[1, 2], [1, 1, 1, 1, 2])).is_empty());
     }
 }

@@ -96,7 +96,7 @@ pub fn run_rounds(
     let mut died = Vec::new();
     let mut traffic = TrafficTally::default();
     let mut sessions = SessionTracker::default();
-    let mut checker = InvariantChecker::default();
+    let mut checker = InvariantChecker::new(scenario.sensor_config().sggp);
     let mut session_events = Vec::new();
     let mut previous_targets: Vec<TargetId> = Vec::new();
     let sggp = scenario.partition == flock_proto::PartitionMethod::Sggp;

@@ -108,6 +108,19 @@ impl SggpConfig {
     pub fn election_rounds(&self) -> u64 {
         ELECTION_ATTEMPTS * self.attempt_rounds
     }
+
+    /// A sensor is in one session for at most this many rounds: the election, then a growth
+    /// of at most `attempt_rounds`.
+    pub fn session_rounds(&self) -> u64 {
+        self.election_rounds() + self.attempt_rounds
+    }
+
+    /// The rounds a network may take over one elementary change whose sessions are `parts`
+    /// (1 for a split, one per remaining group for a merge), once the changes before it are
+    /// over: each part a session, then a hand-over while its sensors linger.
+    pub fn change_rounds(&self, parts: usize) -> u64 {
+        parts.max(1) as u64 * (self.session_rounds() + self.linger_rounds)
+    }
 }
 
 /// What a sensor reports of the protocol to the world with its control (the runtime's
