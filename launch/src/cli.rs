@@ -68,6 +68,14 @@ pub struct SimArgs {
     /// No progress bar and no summary on stdout.
     #[arg(long)]
     pub quiet: bool,
+    /// Save the whole run before the tick at this time (s) to `snapshot.bin` in the run
+    /// directory, and go on (in process only).
+    #[arg(long, value_name = "SECONDS")]
+    pub save_at: Option<f64>,
+    /// Go on from a `snapshot.bin` saved by `--save-at` of this scenario: the run directory
+    /// comes out as the uninterrupted run's (in process only).
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
 }
 
 /// `flock run`.
@@ -203,6 +211,16 @@ pub struct FaultsArgs {
     /// The scenario (its split is the one studied).
     #[arg(long, default_value = "scenarios/case1-split.toml")]
     pub scenario: PathBuf,
+    /// Hunt for the worst schedules instead (an evolutionary search from `--seed`): invariant
+    /// violations, splits that never complete, sizes off the shares, the most rounds.
+    #[arg(long)]
+    pub search: bool,
+    /// With `--search`: stop after this many minutes.
+    #[arg(long, default_value_t = 30.0)]
+    pub minutes: f64,
+    /// With `--search`: schedules kept from one generation to the next.
+    #[arg(long, default_value_t = 16)]
+    pub population: usize,
     /// What every study takes.
     #[command(flatten)]
     pub options: StudyOptions,

@@ -41,7 +41,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.downcast_ref::<flock_model::scenario::ScenarioError>().is_some() {
+            let bad_input = e.downcast_ref::<flock_model::scenario::ScenarioError>().is_some()
+                || e.downcast_ref::<commands::BadInput>().is_some()
+                || e.downcast_ref::<flock_report::SavedRunError>().is_some();
+            if bad_input {
                 ExitCode::from(EXIT_BAD_INPUT)
             } else if e.downcast_ref::<commands::run::SensorsDied>().is_some() {
                 ExitCode::from(EXIT_SENSORS_DIED)

@@ -205,3 +205,68 @@ fn a_fault_schedule_replays_from_its_seed_alone() {
     assert_eq!(again[0], second[1]);
     assert_eq!(again[1..], second[1..], "{out}");
 }
+
+/// The files of run directory `dir` by name, but the snapshot.
+fn files_of(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    for entry in std::fs::read_dir(dir).expect("run directory") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().expect("a name").to_string_lossy().into_owned();
+        if path.is_file() && name != "snapshot.bin" {
+            files.insert(name, std::fs::read(&path).expect("a file"));
+        }
+    }
+    files
+}
+
+/// `summary.json` without the figures of the machine's speed.
+fn summary_without_timing(bytes: &[u8]) -> serde_json::Value {
+    let mut summary: serde_json::Value = serde_json::from_slice(bytes).expect("summary.json");
+    for key in ["wall_seconds", "stepping_seconds", "agent_steps_per_second", "ticks_per_second"] {
+        summary.as_object_mut().expect("an object").remove(key).expect("a timing figure");
+    }
+    summary
+}
+
+#[test]
+fn a_resumed_run_is_byte_identical_to_the_uninterrupted_one() {
+    // Case 1 under message faults and crashes (one restarted), saved while the split grows:
+    // delayed copies, sessions, timers, the checker and the figures' data are all in flight.
+    let tmp = TempDir::new("cli-resume");
+    let text = std::fs::read_to_string(workspace().join("scenarios/case1-split.toml")).expect("scenario");
+    let faulty = tmp.path("faulty.toml");
+    let faults = "\n[faults]\nseed = 7\nloss = 0.2\nduplicate = 0.1\nmax_delay_rounds = 3\nreorder = true\n\
+                  [[faults.crashes]]\nsensor = 3\nround = 640\nrestart_round = 660\n\
+                  [[faults.crashes]]\nsensor = 17\nround = 650\n";
+    std::fs::write(&faulty, text + faults).expect("write");
+    let (whole, resumed) = (tmp.arg("whole"), tmp.arg("resumed"));
+    let common = ["--set", "duration=1.45", "--quiet"];
+    let o =
+        flock(&[&["sim", &faulty.display().to_string(), "--save-at", "1.31", "--out", &whole][..], &common].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (scenario, snapshot) = (tmp.path("whole/scenario.toml"), tmp.path("whole/snapshot.bin"));
+    let (scenario, snapshot) = (scenario.display().to_string(), snapshot.display().to_string());
+    let o = flock(&["sim", &scenario, "--resume", &snapshot, "--out", &resumed, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (mut a, mut b) = (files_of(&tmp.path("whole")), files_of(&tmp.path("resumed")));
+    let (sa, sb) = (a.remove("summary.json").expect("summary"), b.remove("summary.json").expect("summary"));
+    assert_eq!(summary_without_timing(&sa), summary_without_timing(&sb));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(bytes == &b[name], "{name} differs after resuming");
+    }
+    assert!(a.contains_key("trajectory.csv") && a.contains_key("replay.html"), "{:?}", a.keys());
+    let events = String::from_utf8_lossy(&a["events.jsonl"]).into_owned();
+    assert!(events.contains("sensor-restarted") && events.contains("seed-acted"), "{events}");
+
+    // Another scenario, or no snapshot at all: bad input, named.
+    let o = flock(&["sim", "scenarios/case1-split.toml", "--resume", &snapshot, "--out", &tmp.arg("x"), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("snapshot.bin") && stderr(&o).contains("another scenario"), "{}", stderr(&o));
+    let o = flock(&["sim", &scenario, "--resume", &scenario, "--out", &tmp.arg("y"), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("scenario.toml: not a flocknet snapshot"), "{}", stderr(&o));
+    let o = flock(&["sim", &scenario, "--save-at", "9", "--out", &tmp.arg("z"), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--save-at 9"), "{}", stderr(&o));
+}

@@ -1,8 +1,9 @@
 //! Connected components by union-find, for the connectivity metric
 //! `C(t) = rank(L)/(n − 1) = (n − components)/(n − 1)` (36).
+use serde::{Deserialize, Serialize};
 
 /// Disjoint sets over `0..n` with path halving and union by size.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct UnionFind {
     parent: Vec<u32>,
     size: Vec<u32>,

@@ -2,10 +2,11 @@
 //! "who is within range of whom" never costs O(n²).
 
 use crate::{AgentId, Vec2};
+use serde::{Deserialize, Serialize};
 
 /// Cells over the bounding box of the points; each cell holds its points' positions and
 /// indices contiguously, so a query reads memory in order.
-#[derive(Debug, Default, Clone)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 pub struct SpatialGrid {
     cell: f64,
     origin: Vec2,

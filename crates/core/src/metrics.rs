@@ -5,6 +5,7 @@ use crate::components::{connectivity, UnionFind};
 use crate::grid::SpatialGrid;
 use crate::obstacle::Obstacle;
 use crate::{TargetId, Vec2};
+use serde::{Deserialize, Serialize};
 
 /// Ground truth of one tick, indexed by sensor.
 #[derive(Debug, Clone, Copy)]
@@ -24,7 +25,7 @@ pub struct MetricsInput<'a> {
 }
 
 /// Metrics of one group (the sensors tracking one target).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GroupMetrics {
     /// The target the group tracks.
     pub target: TargetId,
@@ -41,7 +42,7 @@ pub struct GroupMetrics {
 }
 
 /// Metrics of the whole network in one tick.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct NetworkMetrics {
     /// `C(t) = (n − components)/(n − 1)` over the undirected neighbour graph (an edge when
     /// either sensor has the other within its active range).
@@ -65,7 +66,7 @@ pub struct NetworkMetrics {
 }
 
 /// Reusable buffers for computing [`NetworkMetrics`] in O(n) per tick.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct MetricsEngine {
     grid: SpatialGrid,
     network: UnionFind,

@@ -4,9 +4,10 @@
 use flock_core::grid::SpatialGrid;
 use flock_core::Vec2;
 use flock_proto::AgentId;
+use serde::{Deserialize, Serialize};
 
 /// Reusable state of the radio model.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 pub struct Radio {
     grid: SpatialGrid,
 }

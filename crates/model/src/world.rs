@@ -7,9 +7,10 @@ use crate::target::{ScriptedTarget, TargetVelocity};
 use flock_core::obstacle::Obstacle;
 use flock_core::Vec2;
 use flock_proto::{AgentId, Control, Observation, PartitionMethod, SensedTarget, TargetId};
+use serde::{Deserialize, Serialize};
 
 /// Everything the world needs to know of the scenario.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WorldConfig {
     /// Tick length (s).
     pub dt: f64,
@@ -36,7 +37,7 @@ pub struct WorldConfig {
 pub const BRAKE_GAIN: f64 = 5.0;
 
 /// The ground truth of a run and the observations it hands out.
-#[derive(Debug)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct World {
     config: WorldConfig,
     tick: u64,

@@ -15,10 +15,11 @@ use flock_core::control::{
 };
 use flock_core::params::FlockingParams;
 use flock_core::Vec2;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// One sensor: its configuration, what it has heard, and its adaptive state.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SensorAgent {
     id: AgentId,
     config: Arc<SensorConfig>,

@@ -5,6 +5,10 @@
 //! and trailing bytes, and never panics. Fixed-size messages (controls) travel as plain
 //! `#[repr(C)]` values instead ([`CONTROL_WIRE_BYTES`]).
 //!
+//! Snapshots of whole runs ([`encode_snapshot`], [`decode_snapshot`]) are CBOR (ciborium)
+//! instead: the state holds serde shapes bincode cannot read back (internally tagged enums,
+//! skipped defaults, maps keyed by structs).
+//!
 //! bincode is unmaintained: 2.0.1 is its last release that builds (docs/architecture.md).
 
 use crate::envelope::Envelope;
@@ -82,6 +86,49 @@ pub fn decode<T: WireMessage>(bytes: &[u8]) -> Result<T, DecodeError> {
         0 => Ok(message),
         left => Err(DecodeError::TrailingBytes(left)),
     }
+}
+
+/// First bytes of a snapshot file, then [`SNAPSHOT_VERSION`].
+const SNAPSHOT_MAGIC: &[u8; 8] = b"FLOCKRUN";
+
+/// Version of the snapshot format; bumped on any change of the shape of a run's state.
+pub const SNAPSHOT_VERSION: u8 = 1;
+
+/// Why a snapshot could not be read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SnapshotError {
+    /// The bytes do not begin like a snapshot.
+    #[error("not a flocknet snapshot")]
+    NotASnapshot,
+    /// Another version of the format wrote it.
+    #[error("snapshot version {found}, expected {SNAPSHOT_VERSION} (saved by another version of flocknet)")]
+    Version {
+        /// The version byte found.
+        found: u8,
+    },
+    /// The bytes do not form the expected state.
+    #[error("malformed snapshot: {0}")]
+    Malformed(String),
+}
+
+/// The snapshot form of `state`: the magic, the version, then the state in CBOR (exact for
+/// every `f64`, NaN included).
+pub fn encode_snapshot<T: Serialize>(state: &T) -> Vec<u8> {
+    let mut out = SNAPSHOT_MAGIC.to_vec();
+    out.push(SNAPSHOT_VERSION);
+    // Writing into a Vec cannot fail; a state that cannot be serialized is a bug.
+    ciborium::into_writer(state, &mut out).expect("a run's state serializes");
+    out
+}
+
+/// The state in `bytes` ([`encode_snapshot`]).
+pub fn decode_snapshot<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, SnapshotError> {
+    let body = bytes.strip_prefix(&SNAPSHOT_MAGIC[..]).ok_or(SnapshotError::NotASnapshot)?;
+    let (&version, body) = body.split_first().ok_or(SnapshotError::NotASnapshot)?;
+    if version != SNAPSHOT_VERSION {
+        return Err(SnapshotError::Version { found: version });
+    }
+    ciborium::from_reader(body).map_err(|e| SnapshotError::Malformed(e.to_string()))
 }
 
 #[cfg(test)]

@@ -71,7 +71,7 @@ pub enum AcrossGroups {
 }
 
 /// Everything a sensor is told before the run starts.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SensorConfig {
     /// Flocking parameters.
     pub params: FlockingParams,

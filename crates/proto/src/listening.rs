@@ -12,9 +12,10 @@
 //! both are cut down to exactly this.
 
 use crate::AgentId;
+use serde::{Deserialize, Serialize};
 
 /// One sender listened to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 struct Port {
     sender: AgentId,
     /// Tick in which listening started.
@@ -24,7 +25,7 @@ struct Port {
 }
 
 /// The senders a sensor listens to, by increasing id, with what changed in the last update.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct ListeningSet {
     ports: Vec<Port>,
     scratch: Vec<Port>,

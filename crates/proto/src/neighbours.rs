@@ -3,9 +3,10 @@
 
 use crate::beacon::Beacon;
 use crate::AgentId;
+use serde::{Deserialize, Serialize};
 
 /// One neighbour's newest beacon and the round in which it arrived.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Heard {
     /// The newest beacon of this sender.
     pub beacon: Beacon,
@@ -14,7 +15,7 @@ pub struct Heard {
 }
 
 /// Newest beacon per neighbour, by increasing id.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighbourTable {
     entries: Vec<Heard>,
 }

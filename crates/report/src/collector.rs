@@ -5,9 +5,10 @@ use crate::figures::SeriesPoint;
 use flock_core::Vec2;
 use flock_sim::summary::worst_tracking_error;
 use flock_sim::{RunObserver, TickView};
+use serde::{Deserialize, Serialize};
 
 /// Samples every `every`-th tick, and the state of the run's last tick.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SeriesCollector {
     every: u64,
     last_tick: u64,

@@ -7,7 +7,9 @@ pub mod figures;
 pub mod recorder;
 pub mod replay;
 pub mod run_dir;
+pub mod saved_run;
 
 pub use collector::SeriesCollector;
-pub use recorder::RunRecorder;
-pub use run_dir::{create_run_directory, write_json, write_scenario};
+pub use recorder::{RunRecorder, SavedRecorder};
+pub use run_dir::{create_run_directory, scenario_text, write_json, write_scenario};
+pub use saved_run::{SavedRun, SavedRunError};

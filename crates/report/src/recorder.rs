@@ -12,6 +12,7 @@ use flock_core::Vec2;
 use flock_model::scenario::Scenario;
 use flock_proto::{MessageKind, TargetId};
 use flock_sim::{RunObserver, RunSummary, TickView};
+use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -19,26 +20,43 @@ use std::path::{Path, PathBuf};
 /// At most this many samples per time series kept for the figures.
 const MAX_SERIES_POINTS: u64 = 4000;
 
+/// The files a recorder writes tick by tick.
+const FILES: [&str; 4] = ["trajectory.csv", "metrics.csv", "traffic.csv", "events.jsonl"];
+
 /// Writes `trajectory.csv`, `metrics.csv`, `traffic.csv` and `events.jsonl` tick by tick and keeps what the
 /// figures need; [`RunRecorder::finish`] writes `summary.json` and the figures.
 pub struct RunRecorder {
     dir: PathBuf,
+    trajectory: BufWriter<File>,
+    metrics: BufWriter<File>,
+    traffic: BufWriter<File>,
+    events: BufWriter<File>,
+    line: String,
+    kept: Kept,
+}
+
+/// What a recorder keeps between ticks besides its files.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Kept {
     title: String,
     record_every: u64,
     snapshot_ticks: Vec<u64>,
     group_ids: Vec<TargetId>,
     /// Every group's samples for the groups figure, by target id.
     groups: Vec<GroupSeries>,
-    trajectory: BufWriter<File>,
-    metrics: BufWriter<File>,
-    traffic: BufWriter<File>,
-    events: BufWriter<File>,
-    line: String,
     series: SeriesCollector,
     replay_every: u64,
     last_tick: u64,
     replay: Vec<ReplayFrame>,
     scene: SceneData,
+}
+
+/// A recorder saved between two ticks: what it keeps and the bytes of its files so far
+/// ([`RunRecorder::save`], [`RunRecorder::resume`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SavedRecorder {
+    kept: Kept,
+    files: Vec<(String, Vec<u8>)>,
 }
 
 impl RunRecorder {
@@ -53,16 +71,10 @@ impl RunRecorder {
         };
         let mut group_ids: Vec<TargetId> = scenario.targets.iter().map(|t| t.id).collect();
         group_ids.sort_unstable();
-        let mut recorder = Self {
-            dir: dir.to_path_buf(),
+        let kept = Kept {
             title: format!("{} ({:?}, seed {})", scenario.name, scenario.controller, scenario.seed).to_lowercase(),
             record_every: scenario.output.record_every,
             snapshot_ticks,
-            trajectory: open("trajectory.csv")?,
-            metrics: open("metrics.csv")?,
-            traffic: open("traffic.csv")?,
-            events: open("events.jsonl")?,
-            line: String::new(),
             series: SeriesCollector::new(steps, MAX_SERIES_POINTS),
             replay_every: frame_interval(steps, scenario.sensors.count),
             last_tick: steps,
@@ -71,11 +83,12 @@ impl RunRecorder {
             group_ids,
             groups: Vec::new(),
         };
+        let mut recorder = Self::with_files(dir, open, kept)?;
         writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i,group")?;
         let mut header = String::from(
             "tick,t,connectivity,components,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
         );
-        for g in &recorder.group_ids {
+        for g in &recorder.kept.group_ids {
             for col in ["size", "connectivity", "velocity_mismatch", "tracking_error", "edge_length_variance"] {
                 header.push_str(&format!(",g{g}_{col}"));
             }
@@ -87,6 +100,53 @@ impl RunRecorder {
         }
         writeln!(recorder.traffic, "{header}")?;
         Ok(recorder)
+    }
+
+    /// What the recorder holds now, its files flushed and read back: with the run's
+    /// [`flock_sim::Snapshot`] it resumes the run's outputs exactly.
+    pub fn save(&mut self) -> std::io::Result<SavedRecorder> {
+        self.flush()?;
+        let files = FILES
+            .iter()
+            .map(|name| Ok((name.to_string(), std::fs::read(self.dir.join(name))?)))
+            .collect::<std::io::Result<_>>()?;
+        Ok(SavedRecorder { kept: self.kept.clone(), files })
+    }
+
+    /// The recorder of `saved` writing on in `dir` (which must exist): its files are written
+    /// again as they were when it was saved.
+    pub fn resume(dir: &Path, saved: &SavedRecorder) -> std::io::Result<Self> {
+        let open = |name: &str| -> std::io::Result<BufWriter<File>> {
+            let bytes = saved.files.iter().find(|(n, _)| n == name).map_or(&[][..], |(_, b)| &b[..]);
+            let mut file = BufWriter::new(File::create(dir.join(name))?);
+            file.write_all(bytes)?;
+            Ok(file)
+        };
+        Self::with_files(dir, open, saved.kept.clone())
+    }
+
+    /// The recorder in `dir` keeping `kept`, its [`FILES`] opened by `open`.
+    fn with_files(
+        dir: &Path,
+        open: impl Fn(&str) -> std::io::Result<BufWriter<File>>,
+        kept: Kept,
+    ) -> std::io::Result<Self> {
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            trajectory: open(FILES[0])?,
+            metrics: open(FILES[1])?,
+            traffic: open(FILES[2])?,
+            events: open(FILES[3])?,
+            line: String::new(),
+            kept,
+        })
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.trajectory.flush()?;
+        self.metrics.flush()?;
+        self.traffic.flush()?;
+        self.events.flush()
     }
 
     fn write_traffic(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
@@ -119,7 +179,7 @@ impl RunRecorder {
         line.cell(view.tick).cell(view.t).cell(m.connectivity).cell(m.components).cell(m.velocity_mismatch);
         line.opt(m.mean_neighbour_distance).cell(m.neighbour_distance_variance).cell(m.edges);
         line.opt(m.min_pair_distance).opt(m.min_obstacle_clearance);
-        for g in &self.group_ids {
+        for g in &self.kept.group_ids {
             match m.groups.iter().find(|x| x.target == *g) {
                 Some(x) => {
                     line.cell(x.size).cell(x.connectivity).cell(x.velocity_mismatch);
@@ -134,8 +194,8 @@ impl RunRecorder {
     }
 
     fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
-        self.series.on_tick(view)?;
-        if self.series.samples(view.tick) {
+        self.kept.series.on_tick(view)?;
+        if self.kept.series.samples(view.tick) {
             for g in view.metrics.groups.iter().filter(|g| g.size > 0) {
                 let point = GroupPoint {
                     t: view.t,
@@ -143,25 +203,25 @@ impl RunRecorder {
                     tracking_error: g.tracking_error.unwrap_or(f64::NAN),
                     connectivity: g.connectivity,
                 };
-                match self.groups.iter_mut().find(|s| s.target == g.target) {
+                match self.kept.groups.iter_mut().find(|s| s.target == g.target) {
                     Some(series) => series.points.push(point),
-                    None => self.groups.push(GroupSeries { target: g.target, points: vec![point] }),
+                    None => self.kept.groups.push(GroupSeries { target: g.target, points: vec![point] }),
                 }
             }
         }
         let targets: Vec<(TargetId, Vec2)> = view.world.active_targets().iter().map(|x| (x.id, x.q)).collect();
         for &(id, q) in &targets {
-            match self.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
+            match self.kept.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
                 Some((_, path)) => {
-                    if self.series.samples(view.tick) {
+                    if self.kept.series.samples(view.tick) {
                         path.push(q)
                     }
                 }
-                None => self.scene.target_paths.push((id, vec![q])),
+                None => self.kept.scene.target_paths.push((id, vec![q])),
             }
         }
-        let snapshot = self.snapshot_ticks.contains(&view.tick);
-        let replayed = view.tick.is_multiple_of(self.replay_every) || view.tick == self.last_tick;
+        let snapshot = self.kept.snapshot_ticks.contains(&view.tick);
+        let replayed = view.tick.is_multiple_of(self.kept.replay_every) || view.tick == self.kept.last_tick;
         if snapshot || replayed {
             let frame = Frame {
                 t: view.t,
@@ -171,10 +231,10 @@ impl RunRecorder {
                 targets,
             };
             if replayed {
-                self.replay.push(ReplayFrame { frame: frame.clone(), connectivity: view.metrics.connectivity });
+                self.kept.replay.push(ReplayFrame { frame: frame.clone(), connectivity: view.metrics.connectivity });
             }
             if snapshot {
-                self.scene.frames.push(frame);
+                self.kept.scene.frames.push(frame);
             }
         }
         Ok(())
@@ -183,30 +243,27 @@ impl RunRecorder {
     /// Flushes the files, writes `summary.json`, `snapshots.{png,svg}`,
     /// `timeseries.{png,svg}` and `replay.html`.
     pub fn finish(mut self, summary: &RunSummary) -> std::io::Result<()> {
-        self.trajectory.flush()?;
-        self.metrics.flush()?;
-        self.traffic.flush()?;
-        self.events.flush()?;
+        self.flush()?;
         write_json(&self.dir.join("summary.json"), summary)?;
-        draw_snapshot_figure(&self.dir, "snapshots", &self.title, &self.scene)?;
-        write_replay(&self.dir, &self.title, &self.scene, &self.replay)?;
-        if self.group_ids.len() > 1 {
-            self.groups.sort_by_key(|g| g.target);
-            draw_groups_figure(&self.dir, "groups", &self.title, &self.groups)?;
+        draw_snapshot_figure(&self.dir, "snapshots", &self.kept.title, &self.kept.scene)?;
+        write_replay(&self.dir, &self.kept.title, &self.kept.scene, &self.kept.replay)?;
+        if self.kept.group_ids.len() > 1 {
+            self.kept.groups.sort_by_key(|g| g.target);
+            draw_groups_figure(&self.dir, "groups", &self.kept.title, &self.kept.groups)?;
         }
-        let series = [LabelledSeries { label: String::new(), points: self.series.into_points() }];
-        draw_series_figure(&self.dir, "timeseries", &self.title, &series)
+        let series = [LabelledSeries { label: String::new(), points: self.kept.series.into_points() }];
+        draw_series_figure(&self.dir, "timeseries", &self.kept.title, &series)
     }
 
     /// The sampled time series and final state.
     pub fn series(&self) -> &SeriesCollector {
-        &self.series
+        &self.kept.series
     }
 }
 
 impl RunObserver for RunRecorder {
     fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
-        if view.tick.is_multiple_of(self.record_every) {
+        if view.tick.is_multiple_of(self.kept.record_every) {
             self.write_trajectory(view)?;
             self.write_metrics(view)?;
             self.write_traffic(view)?;

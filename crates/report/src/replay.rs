@@ -5,6 +5,7 @@ use crate::figures::snapshots::neighbour_links;
 use crate::figures::{Frame, SceneData};
 use flock_core::obstacle::Obstacle;
 use flock_core::Vec2;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -25,7 +26,7 @@ pub fn frame_interval(steps: u64, sensors: usize) -> u64 {
 }
 
 /// One frame of the replay and the network's connectivity then.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReplayFrame {
     /// The network.
     pub frame: Frame,

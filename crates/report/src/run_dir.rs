@@ -30,8 +30,12 @@ pub fn create_run_directory(out: Option<&Path>, scenario: &Scenario) -> std::io:
 /// Writes `scenario` resolved (every default filled in) as TOML to `path`: `flock sim` runs it
 /// again exactly.
 pub fn write_scenario(path: &Path, scenario: &Scenario) -> std::io::Result<()> {
-    let text = toml::to_string(scenario).map_err(std::io::Error::other)?;
-    std::fs::write(path, text)
+    std::fs::write(path, scenario_text(scenario)?)
+}
+
+/// `scenario` resolved as TOML, as [`write_scenario`] writes it.
+pub fn scenario_text(scenario: &Scenario) -> std::io::Result<String> {
+    toml::to_string(scenario).map_err(std::io::Error::other)
 }
 
 /// Writes `value` as pretty JSON to `path`.

@@ -2,9 +2,10 @@
 //! round so that stepping them in spatial order reads memory in sequence.
 
 use flock_proto::{AgentId, SensorAgent};
+use serde::{Deserialize, Serialize};
 
 /// Sensors `0..n`, looked up by id, stored in a layout of the runtime's choosing.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct AgentStore {
     agents: Vec<SensorAgent>,
     /// `slot[id]` is where sensor `id` is stored.

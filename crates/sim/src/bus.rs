@@ -3,10 +3,11 @@
 //! k + 1), and only to them.
 
 use flock_proto::{AgentId, Envelope};
+use serde::{Deserialize, Serialize};
 
 /// Where one sender's envelopes lie in a round's buffer: `start..start + len` (compact, as
 /// the table is indexed by sender id and read at random).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 struct Span {
     start: u32,
     len: u32,
@@ -19,7 +20,7 @@ impl Span {
 }
 
 /// Double-buffered envelopes, grouped by sender.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct MessageBus {
     /// Envelopes published in the previous round, grouped by sender.
     delivering: Vec<Envelope>,

@@ -5,7 +5,7 @@
 
 use flock_core::metrics::NetworkMetrics;
 use flock_core::{AgentId, TargetId};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Something that happened at a tick.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -117,7 +117,7 @@ pub enum EventKind {
 }
 
 /// Turns per-tick observations into events at their transitions.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct EventDetector {
     targets: Vec<TargetId>,
     formed: bool,

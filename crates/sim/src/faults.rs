@@ -4,9 +4,8 @@
 //! place, so a schedule replays exactly from its seed whatever order the sensors are stepped in.
 
 use flock_model::scenario::FaultsSpec;
-use flock_proto::{AgentId, Envelope};
+use flock_proto::{AgentId, Body, Envelope};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 
 /// What the fault layer did over a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -26,12 +25,12 @@ pub struct FaultCounts {
 }
 
 /// The faults of one run and the messages they hold back.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FaultLayer {
     spec: FaultsSpec,
     seed: u64,
-    /// Delayed copies by (round of delivery, receiver).
-    delayed: BTreeMap<(u64, AgentId), Vec<Envelope>>,
+    /// Delayed copies: slot `r % (max_delay_rounds + 1)` holds those due in round `r`.
+    delayed: Vec<Due>,
     counts: FaultCounts,
 }
 
@@ -44,6 +43,38 @@ fn uniform(key: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
+/// The delayed copies due in one round, by receiver index (a slot of the ring is reused,
+/// its buffers kept, once its round is over).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Due {
+    round: u64,
+    by_receiver: Vec<Vec<Envelope>>,
+}
+
+impl Due {
+    /// The copies due for `receiver` in `round`, taken out.
+    fn take(&mut self, round: u64, receiver: AgentId, inbox: &mut Vec<Envelope>) {
+        if self.round == round {
+            if let Some(due) = self.by_receiver.get_mut(receiver.index()) {
+                inbox.append(due);
+            }
+        }
+    }
+
+    /// Keeps `envelope` for `receiver` in `round` (forgetting what was due in an older round).
+    fn keep(&mut self, round: u64, receiver: AgentId, envelope: Envelope) {
+        if self.round != round {
+            self.by_receiver.iter_mut().for_each(Vec::clear);
+            self.round = round;
+        }
+        let i = receiver.index();
+        if self.by_receiver.len() <= i {
+            self.by_receiver.resize_with(i + 1, Vec::new);
+        }
+        self.by_receiver[i].push(envelope);
+    }
+}
+
 /// What a draw decides.
 #[derive(Debug, Clone, Copy)]
 enum Draw {
@@ -53,6 +84,22 @@ enum Draw {
     Order,
 }
 
+/// One step of the keys' hash (FNV-like, rotated).
+fn mix(key: u64, part: u64) -> u64 {
+    (key ^ part).wrapping_mul(0x1000_0000_01B3).rotate_left(29)
+}
+
+/// The draw `what` of the message of `key` ([`FaultLayer::key`]).
+fn draw(key: u64, what: Draw) -> f64 {
+    let salt = match what {
+        Draw::Loss => 1,
+        Draw::Duplicate => 2,
+        Draw::Delay(copy) => 3 + copy,
+        Draw::Order => 11,
+    };
+    uniform(mix(key, salt))
+}
+
 impl FaultLayer {
     /// The layer of `spec`, drawing from `spec.seed` or else `scenario_seed`; `None` without
     /// any fault.
@@ -60,23 +107,14 @@ impl FaultLayer {
         spec.any().then(|| Self {
             spec: spec.clone(),
             seed: spec.seed.unwrap_or(scenario_seed),
-            delayed: BTreeMap::new(),
+            delayed: vec![Due::default(); spec.max_delay_rounds as usize + 1],
             counts: FaultCounts::default(),
         })
     }
 
-    fn draw(&self, round: u64, from: AgentId, to: AgentId, nth: usize, what: Draw) -> f64 {
-        let salt = match what {
-            Draw::Loss => 1,
-            Draw::Duplicate => 2,
-            Draw::Delay(copy) => 3 + copy,
-            Draw::Order => 11,
-        };
-        let mut key = self.seed;
-        for part in [round, from.0 as u64, to.0 as u64, nth as u64, salt] {
-            key = (key ^ part).wrapping_mul(0x1000_0000_01B3).rotate_left(29);
-        }
-        uniform(key)
+    /// The key of every draw about the `nth` message from `from` to `to` in `round`.
+    fn key(&self, round: u64, from: AgentId, to: AgentId, nth: usize) -> u64 {
+        [round, from.0 as u64, to.0 as u64, nth as u64].into_iter().fold(self.seed, mix)
     }
 
     /// Whether a partition separates `a` and `b` in `round`.
@@ -88,41 +126,59 @@ impl FaultLayer {
     }
 
     /// Appends to `inbox` what `receiver` gets in `round` of `offered` (what the bus would
-    /// deliver), after loss, partitions, duplication and delay, plus the delayed copies due
-    /// now; then reorders the inbox if configured.
-    pub fn pass(&mut self, round: u64, receiver: AgentId, offered: &[Envelope], inbox: &mut Vec<Envelope>) {
+    /// deliver; taken out), after loss, partitions, duplication and delay, plus the delayed
+    /// copies due now; then reorders the inbox if configured.
+    pub fn pass(&mut self, round: u64, receiver: AgentId, offered: &mut Vec<Envelope>, inbox: &mut Vec<Envelope>) {
         let start = inbox.len();
-        if let Some(due) = self.delayed.remove(&(round, receiver)) {
-            inbox.extend(due);
+        if round < self.spec.from_round && self.spec.partitions.is_empty() {
+            inbox.append(offered);
+            return;
         }
-        for (nth, envelope) in offered.iter().enumerate() {
+        let faulty = round >= self.spec.from_round;
+        let span = self.spec.max_delay_rounds + 1;
+        self.delayed[(round % span) as usize].take(round, receiver, inbox);
+        for (nth, envelope) in offered.drain(..).enumerate() {
             let from = envelope.from;
             if self.partitioned(round, from, receiver) {
                 self.counts.partitioned += 1;
                 continue;
             }
-            if self.draw(round, from, receiver, nth, Draw::Loss) < self.spec.loss {
+            if !faulty {
+                inbox.push(envelope);
+                continue;
+            }
+            let key = self.key(round, from, receiver, nth);
+            if draw(key, Draw::Loss) < self.spec.loss {
                 self.counts.lost += 1;
                 continue;
             }
-            let copies =
-                if self.draw(round, from, receiver, nth, Draw::Duplicate) < self.spec.duplicate { 2 } else { 1 };
+            // A rate of 0 needs no draw (each draw is its own hash: skipping one changes no other).
+            let duplicated = self.spec.duplicate > 0.0 && draw(key, Draw::Duplicate) < self.spec.duplicate;
+            let copies = if duplicated { 2 } else { 1 };
             self.counts.duplicated += copies - 1;
+            let mut envelope = Some(envelope);
             for copy in 0..copies {
-                let span = self.spec.max_delay_rounds + 1;
-                let delay = (self.draw(round, from, receiver, nth, Draw::Delay(copy)) * span as f64) as u64;
+                let delay = match span {
+                    1 => 0,
+                    _ => ((draw(key, Draw::Delay(copy)) * span as f64) as u64).min(span - 1),
+                };
+                // The last copy takes the message itself; a first of two takes a clone.
+                let this = match copy + 1 == copies {
+                    true => envelope.take().expect("one message per last copy"),
+                    false => envelope.clone().expect("the message before its last copy"),
+                };
                 if delay == 0 {
-                    inbox.push(envelope.clone());
+                    inbox.push(this);
                 } else {
                     self.counts.delayed += 1;
-                    self.delayed.entry((round + delay.min(span - 1), receiver)).or_default().push(envelope.clone());
+                    self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, this);
                 }
             }
         }
-        if self.spec.reorder {
+        if self.spec.reorder && faulty {
             let mine = &mut inbox[start..];
             for i in (1..mine.len()).rev() {
-                let j = (self.draw(round, receiver, receiver, i, Draw::Order) * (i + 1) as f64) as usize;
+                let j = (draw(self.key(round, receiver, receiver, i), Draw::Order) * (i + 1) as f64) as usize;
                 mine.swap(i, j.min(i));
             }
         }
@@ -130,7 +186,24 @@ impl FaultLayer {
 
     /// Drops delayed copies due before `round` that nobody took (their receiver was dead).
     pub fn forget_before(&mut self, round: u64) {
-        self.delayed = self.delayed.split_off(&(round, AgentId(0)));
+        for slot in self.delayed.iter_mut().filter(|d| d.round < round) {
+            slot.by_receiver.iter_mut().for_each(Vec::clear);
+        }
+    }
+
+    /// Whether the schedule holds nothing more that could move the protocol from round
+    /// `round` on: no crash, restart or partition boundary to come, and no delayed protocol
+    /// message or digest (delayed plain beacons keep coming while loss and delay last).
+    pub fn settled_from(&self, round: u64) -> bool {
+        let spec = &self.spec;
+        spec.crashes.iter().all(|c| c.round < round && c.restart_round.is_none_or(|r| r < round))
+            && spec.partitions.iter().all(|p| p.end_round < round)
+            && self.delayed.iter().filter(|d| d.round >= round).flat_map(|d| d.by_receiver.iter().flatten()).all(|e| {
+                match &e.body {
+                    Body::Beacon(b) => b.sggp.is_none(),
+                    Body::Protocol(_) => false,
+                }
+            })
     }
 
     /// The partitions of the schedule.
@@ -167,7 +240,8 @@ impl FaultLayer {
 mod tests {
     use super::*;
     use flock_model::scenario::PartitionSpec;
-    use flock_proto::{Beacon, Body, Destination};
+    use flock_proto::{Beacon, Destination};
+    use std::collections::BTreeMap;
 
     fn beacon(from: AgentId, round: u64) -> Envelope {
         let b = Beacon::resting(from, round);
@@ -182,12 +256,24 @@ mod tests {
     fn certain_loss_and_certain_duplication() {
         let offered: Vec<Envelope> = (0..10).map(|i| beacon(AgentId(i), 3)).collect();
         let mut inbox = Vec::new();
-        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, AgentId(99), &offered, &mut inbox);
+        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, AgentId(99), &mut offered.clone(), &mut inbox);
         assert!(inbox.is_empty());
         let mut twice = layer(FaultsSpec { duplicate: 1.0, ..FaultsSpec::default() });
-        twice.pass(4, AgentId(99), &offered, &mut inbox);
+        twice.pass(4, AgentId(99), &mut offered.clone(), &mut inbox);
         assert_eq!(inbox.len(), 20);
         assert_eq!(twice.counts().duplicated, 10);
+    }
+
+    #[test]
+    fn message_faults_begin_at_their_round() {
+        let offered: Vec<Envelope> = (0..4).map(|i| beacon(AgentId(i), 3)).collect();
+        let mut faults = layer(FaultsSpec { loss: 1.0, reorder: true, from_round: 5, ..FaultsSpec::default() });
+        let mut inbox = Vec::new();
+        faults.pass(4, AgentId(99), &mut offered.clone(), &mut inbox);
+        assert_eq!(inbox, offered);
+        inbox.clear();
+        faults.pass(5, AgentId(99), &mut offered.clone(), &mut inbox);
+        assert!(inbox.is_empty());
     }
 
     #[test]
@@ -197,7 +283,7 @@ mod tests {
         let mut total = 0;
         for round in 4..10 {
             let mut inbox = Vec::new();
-            faults.pass(round, AgentId(7), if round == 4 { &offered } else { &[] }, &mut inbox);
+            faults.pass(round, AgentId(7), &mut if round == 4 { offered.clone() } else { Vec::new() }, &mut inbox);
             assert!(round < 8 || inbox.is_empty(), "nothing is late by more than 3 rounds");
             total += inbox.len();
         }
@@ -228,7 +314,7 @@ mod tests {
             for round in 2..6 {
                 for &r in order {
                     let mut inbox = Vec::new();
-                    f.pass(round, r, &offered, &mut inbox);
+                    f.pass(round, r, &mut offered.clone(), &mut inbox);
                     got.insert((round, r), inbox.iter().map(|e| (e.from, e.sent_round())).collect::<Vec<_>>());
                 }
             }
@@ -237,8 +323,8 @@ mod tests {
         assert_eq!(run(&[AgentId(40), AgentId(41), AgentId(42)]), run(&[AgentId(42), AgentId(40), AgentId(41)]));
         let mut other = FaultLayer::new(&FaultsSpec { seed: Some(6), ..spec.clone() }, 5).expect("faults");
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        layer(spec.clone()).pass(2, AgentId(40), &offered, &mut a);
-        other.pass(2, AgentId(40), &offered, &mut b);
+        layer(spec.clone()).pass(2, AgentId(40), &mut offered.clone(), &mut a);
+        other.pass(2, AgentId(40), &mut offered.clone(), &mut b);
         let senders = |inbox: &[Envelope]| inbox.iter().map(|e| e.from).collect::<Vec<_>>();
         assert_ne!(senders(&a), senders(&b), "another fault seed draws other faults");
     }

@@ -391,12 +391,12 @@ impl Harness {
     fn deliver(&mut self, round: u64, i: usize, offered: &[Envelope]) -> Vec<Envelope> {
         let me = AgentId::of_index(i);
         let edges = &self.graph.edges[i];
-        let meant: Vec<Envelope> =
+        let mut meant: Vec<Envelope> =
             offered.iter().filter(|e| edges.binary_search(&e.from.index()).is_ok() && e.is_for(me)).cloned().collect();
         match &mut self.layer {
             Some(layer) => {
                 let mut inbox = Vec::new();
-                layer.pass(round, me, &meant, &mut inbox);
+                layer.pass(round, me, &mut meant, &mut inbox);
                 inbox
             }
             None => meant,
@@ -453,7 +453,7 @@ impl Harness {
     pub fn settled(&self) -> bool {
         let live: Vec<usize> = (0..self.sensors.len()).filter(|&i| self.alive[i]).collect();
         let bulk = self.graph.components(&live).into_iter().max_by_key(Vec::len).unwrap_or_default();
-        self.round > self.last_event() + 3 && bulk.iter().all(|&i| self.sensors[i].poll_timeout().is_none())
+        self.round > self.last_event() + 3 && bulk.iter().all(|&i| self.sensors[i].settled())
     }
 
     /// Steps until [`Harness::settled`] or `max_rounds` have run.

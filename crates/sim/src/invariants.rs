@@ -148,7 +148,7 @@ fn live_sizes(controls: &[Control], live: &[bool]) -> BTreeMap<TargetId, usize> 
 /// (the sensors that take part), whether they were connected then, and those of them that
 /// went down at some point since (a crashed and restarted sensor is a new sensor, somewhere
 /// behind, that took no part).
-#[derive(Debug)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct SessionWatch {
     connected_at_start: bool,
     members: Vec<usize>,
@@ -196,7 +196,7 @@ impl SessionWatch {
 }
 
 /// The deadlines of the elementary changes seen so far (module doc, "Deadlines").
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 struct Deadlines {
     /// The targets of the last round seen (`None` before the first).
     targets: Option<TargetSet>,
@@ -222,7 +222,7 @@ impl Deadlines {
 }
 
 /// The checker's memory between rounds.
-#[derive(Debug)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InvariantChecker {
     config: SggpConfig,
     seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
@@ -422,6 +422,15 @@ impl InvariantChecker {
             ));
         }
         new
+    }
+
+    /// What checking every tick of `from..=to` would report when nothing changes in them
+    /// any more (the protocol settled before `from`, and `round` stays as it is): the rules of
+    /// the bounds at the ticks they would fire, without running those ticks.
+    pub fn check_settled(&mut self, from: u64, to: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
+        let deadlines = self.deadlines.vanished.iter().map(|&(_, _, d)| d).chain([self.deadlines.last]);
+        let ticks: BTreeSet<u64> = deadlines.map(|d| (d + 1).max(from)).filter(|&t| t <= to).collect();
+        ticks.into_iter().flat_map(|tick| self.check_bounds(tick, round)).collect()
     }
 
     /// The end of the run: every live sensor must be in a tracked target's group.

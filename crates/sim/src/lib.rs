@@ -15,6 +15,7 @@ pub mod rounds;
 pub mod run;
 pub mod runtime;
 pub mod sessions;
+pub mod snapshot;
 pub mod summary;
 
 pub use agent_store::AgentStore;
@@ -22,9 +23,10 @@ pub use events::{Event, EventKind};
 pub use faults::{FaultCounts, FaultLayer};
 pub use invariants::{InvariantChecker, Rule, Violation};
 pub use rounds::{Death, RoundError, Rounds, RuntimeEvent};
-pub use run::{run, run_rounds, tick_metrics, RunError, RunObserver, TickView};
+pub use run::{run, run_rounds, tick_metrics, Discard, RunError, RunObserver, RunState, TickView};
 pub use runtime::InProcessRuntime;
 pub use sessions::{SessionKind, SessionSummary, SessionTracker};
+pub use snapshot::Snapshot;
 pub use summary::{
     AgentFigures, DeathRecord, GroupSummary, LaunchReport, MultiProcessReport, RunSummary, SummaryBuilder,
 };

@@ -4,6 +4,7 @@
 
 use flock_model::World;
 use flock_proto::{AgentId, Control, TrafficTally};
+use serde::{Deserialize, Serialize};
 
 /// A runtime failure that ends the run.
 #[derive(Debug, thiserror::Error)]
@@ -18,7 +19,7 @@ pub enum RoundError {
 }
 
 /// A sensor the runtime declared dead in the last round, and why.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Death {
     /// The sensor.
     pub sensor: AgentId,
@@ -27,7 +28,7 @@ pub struct Death {
 }
 
 /// Something the runtime did to its sensors, for `events.jsonl`.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RuntimeEvent {
     /// A sensor was declared dead.
     Died(Death),

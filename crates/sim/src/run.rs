@@ -4,18 +4,19 @@
 use crate::events::{Event, EventDetector, EventKind};
 use crate::invariants::{InvariantChecker, RoundFacts};
 use crate::rounds::{RoundError, Rounds, RuntimeEvent};
-use crate::runtime::InProcessRuntime;
 use crate::sessions::SessionTracker;
+use crate::snapshot::Snapshot;
 use crate::summary::{DeathRecord, RunIdentity, RunSummary, SummaryBuilder, Timing};
 use flock_core::metrics::{MetricsEngine, MetricsInput, NetworkMetrics};
 use flock_core::Vec2;
-use flock_model::initial::initial_states;
 use flock_model::scenario::{Scenario, ScenarioError};
 use flock_model::World;
 use flock_proto::sggp::change::{changes, TargetSet};
 use flock_proto::sggp::plan::{start, Start};
+use flock_proto::sggp::SessionId;
 use flock_proto::{AgentId, Control, TargetId, TrafficTally};
-use std::time::Instant;
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
 
 /// Why a run stopped before its end.
 #[derive(Debug, thiserror::Error)]
@@ -69,10 +70,19 @@ pub fn run(
     observer: &mut dyn RunObserver,
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, RunError> {
-    let initial = initial_states(scenario)?;
-    let mut runtime = InProcessRuntime::new(scenario.world_config(), scenario.sensor_config(), &initial)
-        .with_faults(crate::faults::FaultLayer::new(&scenario.faults, scenario.seed));
-    run_rounds(scenario, &mut runtime, "in-process", observer, progress)
+    let mut snapshot = Snapshot::start(scenario)?;
+    snapshot.run_until(scenario.steps() + 1, observer, progress)?;
+    Ok(snapshot.finish(scenario))
+}
+
+/// An observer that keeps nothing (studies that need only the summary).
+#[derive(Debug, Default)]
+pub struct Discard;
+
+impl RunObserver for Discard {
+    fn on_tick(&mut self, _: &TickView<'_>) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Runs `scenario` to its end on `runtime` (already holding the scenario's initial states),
@@ -84,123 +94,235 @@ pub fn run_rounds(
     observer: &mut dyn RunObserver,
     progress: &mut dyn FnMut(u64),
 ) -> Result<RunSummary, RunError> {
-    let steps = scenario.steps();
-    let sensors = runtime.controls().len();
-    let mut engine = MetricsEngine::new();
-    let mut detector = EventDetector::default();
-    let mut builder = SummaryBuilder::default();
-    let mut events = Vec::new();
-    let mut ranges = Vec::new();
-    let mut groups = Vec::new();
-    let mut happened: Vec<RuntimeEvent> = Vec::new();
-    let mut died = Vec::new();
-    let mut traffic = TrafficTally::default();
-    let mut sessions = SessionTracker::default();
-    let mut checker = InvariantChecker::new(scenario.sensor_config().sggp);
-    let mut session_events = Vec::new();
-    let mut previous_targets: Vec<TargetId> = Vec::new();
-    let sggp = scenario.partition == flock_proto::PartitionMethod::Sggp;
-    let started = Instant::now();
-    let mut stepping = std::time::Duration::ZERO;
-    let failed = |tick| move |error| RunError::Runtime { tick, error };
-    for tick in 0..=steps {
-        let round = Instant::now();
-        runtime.sense_and_decide().map_err(failed(tick))?;
-        stepping += round.elapsed();
-        let world = runtime.world();
-        let controls = runtime.controls();
-        let metrics = tick_metrics(world, controls, &mut engine, &mut ranges, &mut groups);
-        let t = world.time();
-        let targets: Vec<TargetId> = world.active_targets().iter().map(|x| x.id).collect();
-        events.clear();
-        happened.clear();
-        runtime.take_events(&mut happened);
-        for h in happened.drain(..) {
-            let kind = match h {
-                RuntimeEvent::Died(death) => {
-                    died.push(DeathRecord { sensor: death.sensor, tick, reason: death.reason.clone() });
-                    EventKind::SensorDied { sensor: death.sensor, reason: death.reason }
-                }
-                RuntimeEvent::Restarted(sensor) => EventKind::SensorRestarted { sensor },
-                RuntimeEvent::PartitionStarted { index, side } => {
-                    EventKind::PartitionStarted { partition: index, side }
-                }
-                RuntimeEvent::PartitionEnded { index } => EventKind::PartitionEnded { partition: index },
-            };
-            events.push(Event { tick, t, kind });
+    let mut state = RunState::new(scenario, runtime.controls().len());
+    state.run_until(runtime, scenario.steps() + 1, observer, progress)?;
+    Ok(state.finish(scenario, runtime, runtime_name))
+}
+
+/// A run between two ticks: everything the run loop keeps besides the runtime and the
+/// observer (metrics, events, sessions, the checker, the summary so far). With a copy of the
+/// runtime it forks the run: the fault study runs the fault-free ticks before the event once
+/// and every schedule on from there.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunState {
+    next: u64,
+    steps: u64,
+    sensors: usize,
+    sggp: bool,
+    engine: MetricsEngine,
+    detector: EventDetector,
+    builder: SummaryBuilder,
+    ranges: Vec<f64>,
+    groups: Vec<TargetId>,
+    died: Vec<DeathRecord>,
+    traffic: TrafficTally,
+    sessions: SessionTracker,
+    checker: InvariantChecker,
+    previous_targets: Vec<TargetId>,
+    stepping: Duration,
+    wall: Duration,
+    settled_at: Option<u64>,
+}
+
+impl RunState {
+    /// The state before tick 0 of `scenario` with `sensors` sensors.
+    pub fn new(scenario: &Scenario, sensors: usize) -> Self {
+        Self {
+            next: 0,
+            steps: scenario.steps(),
+            sensors,
+            sggp: scenario.partition == flock_proto::PartitionMethod::Sggp,
+            engine: MetricsEngine::new(),
+            detector: EventDetector::default(),
+            builder: SummaryBuilder::default(),
+            ranges: Vec::new(),
+            groups: Vec::new(),
+            died: Vec::new(),
+            traffic: TrafficTally::default(),
+            sessions: SessionTracker::default(),
+            checker: InvariantChecker::new(scenario.sensor_config().sggp),
+            previous_targets: Vec::new(),
+            stepping: Duration::ZERO,
+            wall: Duration::ZERO,
+            settled_at: None,
         }
-        let (world, controls) = (runtime.world(), runtime.controls());
-        detector.observe(tick, t, &targets, &metrics, &mut events);
-        let live: Vec<bool> = (0..controls.len()).map(|i| world.is_live(AgentId::of_index(i))).collect();
-        if tick > 0 {
-            let (before, after) =
-                (TargetSet::of(previous_targets.iter().copied()), TargetSet::of(targets.iter().copied()));
-            // A group that a change dissolves into one other joins it at once, with no session:
-            // the protocol's own rule says when.
-            for change in changes(tick, before, after).iter().filter(|c| !c.appears()) {
-                if let Start::Join(into) = start(change, sensors, change.target) {
-                    sessions.direct_merge(change, into);
+    }
+
+    /// The next tick to run (past the last: the run is over).
+    pub fn next_tick(&self) -> u64 {
+        self.next
+    }
+
+    /// Runs the ticks from the next one up to `until` (exclusive; at most to the last tick)
+    /// on `runtime`, which must be where this state left it.
+    pub fn run_until(
+        &mut self,
+        runtime: &mut dyn Rounds,
+        until: u64,
+        observer: &mut dyn RunObserver,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<(), RunError> {
+        let started = Instant::now();
+        let mut events = Vec::new();
+        let mut happened: Vec<RuntimeEvent> = Vec::new();
+        let mut session_events = Vec::new();
+        let failed = |tick| move |error| RunError::Runtime { tick, error };
+        while self.next < until.min(self.steps + 1) {
+            let tick = self.next;
+            let round = Instant::now();
+            runtime.sense_and_decide().map_err(failed(tick))?;
+            self.stepping += round.elapsed();
+            let world = runtime.world();
+            let controls = runtime.controls();
+            let metrics = tick_metrics(world, controls, &mut self.engine, &mut self.ranges, &mut self.groups);
+            let t = world.time();
+            let targets: Vec<TargetId> = world.active_targets().iter().map(|x| x.id).collect();
+            events.clear();
+            runtime.take_events(&mut happened);
+            for h in happened.drain(..) {
+                let kind = match h {
+                    RuntimeEvent::Died(death) => {
+                        self.died.push(DeathRecord { sensor: death.sensor, tick, reason: death.reason.clone() });
+                        EventKind::SensorDied { sensor: death.sensor, reason: death.reason }
+                    }
+                    RuntimeEvent::Restarted(sensor) => EventKind::SensorRestarted { sensor },
+                    RuntimeEvent::PartitionStarted { index, side } => {
+                        EventKind::PartitionStarted { partition: index, side }
+                    }
+                    RuntimeEvent::PartitionEnded { index } => EventKind::PartitionEnded { partition: index },
+                };
+                events.push(Event { tick, t, kind });
+            }
+            let (world, controls) = (runtime.world(), runtime.controls());
+            self.detector.observe(tick, t, &targets, &metrics, &mut events);
+            let live = live_of(world, controls.len());
+            if tick > 0 {
+                let (before, after) =
+                    (TargetSet::of(self.previous_targets.iter().copied()), TargetSet::of(targets.iter().copied()));
+                // A group that a change dissolves into one other joins it at once, with no
+                // session: the protocol's own rule says when.
+                for change in changes(tick, before, after).iter().filter(|c| !c.appears()) {
+                    if let Start::Join(into) = start(change, self.sensors, change.target) {
+                        self.sessions.direct_merge(change, into);
+                    }
                 }
             }
+            self.previous_targets.clone_from(&targets);
+            session_events.clear();
+            let ended = self.sessions.observe(
+                tick,
+                world.positions(),
+                controls,
+                runtime.round_traffic(),
+                &live,
+                &mut session_events,
+            );
+            let open: Vec<_> = self.sessions.open().copied().collect();
+            let facts = self.facts(world, controls, &targets, &live, &open, &ended);
+            let mut violations = self.checker.check(tick, &facts);
+            if tick == self.steps {
+                violations.extend(self.checker.check_end(tick, &targets, controls, &live));
+            }
+            events.extend(session_events.drain(..).map(|kind| Event { tick, t, kind }));
+            events.extend(violations.into_iter().map(|v| Event {
+                tick,
+                t,
+                kind: EventKind::InvariantViolated { rule: v.rule.name().to_string(), detail: v.detail },
+            }));
+            self.builder.observe(t, &metrics);
+            for tally in runtime.round_traffic() {
+                self.traffic.add(tally);
+            }
+            let view = TickView {
+                tick,
+                t,
+                world,
+                controls,
+                traffic: runtime.round_traffic(),
+                metrics: &metrics,
+                events: &events,
+            };
+            observer.on_tick(&view)?;
+            if tick < self.steps {
+                let round = Instant::now();
+                runtime.integrate().map_err(failed(tick))?;
+                self.stepping += round.elapsed();
+            }
+            self.next += 1;
+            progress(tick);
         }
-        previous_targets.clone_from(&targets);
-        session_events.clear();
-        let ended =
-            sessions.observe(tick, world.positions(), controls, runtime.round_traffic(), &live, &mut session_events);
-        let open: Vec<_> = sessions.open().copied().collect();
-        let facts = RoundFacts {
-            sggp,
-            n: sensors,
-            targets: &targets,
-            controls,
-            live: &live,
-            positions: world.positions(),
-            open: &open,
-            ended: &ended,
-        };
-        let mut violations = checker.check(tick, &facts);
-        if tick == steps {
-            violations.extend(checker.check_end(tick, &targets, controls, &live));
-        }
-        events.extend(session_events.drain(..).map(|kind| Event { tick, t, kind }));
-        events.extend(violations.into_iter().map(|v| Event {
-            tick,
-            t,
-            kind: EventKind::InvariantViolated { rule: v.rule.name().to_string(), detail: v.detail },
-        }));
-        builder.observe(t, &metrics);
-        for tally in runtime.round_traffic() {
-            traffic.add(tally);
-        }
-        let view =
-            TickView { tick, t, world, controls, traffic: runtime.round_traffic(), metrics: &metrics, events: &events };
-        observer.on_tick(&view)?;
-        if tick < steps {
-            let round = Instant::now();
-            runtime.integrate().map_err(failed(tick))?;
-            stepping += round.elapsed();
-        }
-        progress(tick);
+        self.wall += started.elapsed();
+        Ok(())
     }
-    let wall = started.elapsed().as_secs_f64();
-    let identity = RunIdentity {
-        scenario: scenario.name.clone(),
-        sensors,
-        steps,
-        dt: scenario.dt,
-        seed: scenario.seed,
-        controller: controller_name(scenario),
-        runtime: runtime_name.to_string(),
-    };
-    let mut summary =
-        builder.finish(identity, &traffic, Timing { wall_seconds: wall, stepping_seconds: stepping.as_secs_f64() });
-    summary.deaths = died;
-    let (splits, merges) = sessions.finish();
-    summary.splits = splits;
-    summary.merges = merges;
-    summary.invariant_violations = checker.into_violations();
-    summary.faults = runtime.fault_counts();
-    Ok(summary)
+
+    /// What the checker judges of a round.
+    fn facts<'a>(
+        &self,
+        world: &'a World,
+        controls: &'a [Control],
+        targets: &'a [TargetId],
+        live: &'a [bool],
+        open: &'a [SessionId],
+        ended: &'a [SessionId],
+    ) -> RoundFacts<'a> {
+        RoundFacts {
+            sggp: self.sggp,
+            n: self.sensors,
+            targets,
+            controls,
+            live,
+            positions: world.positions(),
+            open,
+            ended,
+        }
+    }
+
+    /// Ends a run whose protocol settled ([`crate::InProcessRuntime::protocol_settled`]) with no
+    /// target event left: from here on no sensor changes group, so the checker judges the
+    /// remaining ticks as they would be without running them. The summary's figures of motion
+    /// then stop at this tick; its sessions, groups and violations are those of the whole run.
+    pub fn skip_settled(&mut self, runtime: &dyn Rounds) {
+        if self.next > self.steps {
+            return;
+        }
+        let (world, controls) = (runtime.world(), runtime.controls());
+        let targets: Vec<TargetId> = world.active_targets().iter().map(|x| x.id).collect();
+        let live = live_of(world, controls.len());
+        let open: Vec<_> = self.sessions.open().copied().collect();
+        let facts = self.facts(world, controls, &targets, &live, &open, &[]);
+        self.checker.check_settled(self.next, self.steps, &facts);
+        self.checker.check_end(self.steps, &targets, controls, &live);
+        self.settled_at = Some(self.next - 1);
+        self.next = self.steps + 1;
+    }
+
+    /// The summary of the run on `runtime`, named `runtime_name`.
+    pub fn finish(self, scenario: &Scenario, runtime: &dyn Rounds, runtime_name: &str) -> RunSummary {
+        let identity = RunIdentity {
+            scenario: scenario.name.clone(),
+            sensors: self.sensors,
+            steps: self.steps,
+            dt: scenario.dt,
+            seed: scenario.seed,
+            controller: controller_name(scenario),
+            runtime: runtime_name.to_string(),
+        };
+        let timing = Timing { wall_seconds: self.wall.as_secs_f64(), stepping_seconds: self.stepping.as_secs_f64() };
+        let mut summary = self.builder.finish(identity, &self.traffic, timing);
+        summary.deaths = self.died;
+        let (splits, merges) = self.sessions.finish();
+        summary.splits = splits;
+        summary.merges = merges;
+        summary.invariant_violations = self.checker.into_violations();
+        summary.faults = runtime.fault_counts();
+        summary.settled_at = self.settled_at;
+        summary
+    }
+}
+
+/// Whether each of the `n` sensors lives, by id.
+fn live_of(world: &World, n: usize) -> Vec<bool> {
+    (0..n).map(|i| world.is_live(AgentId::of_index(i))).collect()
 }
 
 fn controller_name(scenario: &Scenario) -> String {

@@ -7,13 +7,14 @@ use crate::rounds::{Death, RoundError, Rounds, RuntimeEvent};
 use flock_model::initial::InitialState;
 use flock_model::{World, WorldConfig};
 use flock_proto::{codec, AgentId, Control, Envelope, MessageKind, SensorAgent, SensorConfig, TrafficTally};
+use serde::{Deserialize, Serialize};
 
 /// Every this many rounds the sensors are stored anew in the world's spatial order (the order
 /// drifts slowly as sensors move; copying them costs about as much as one round).
 const RELOCATE_EVERY: u64 = 64;
 
 /// The world, every sensor and the bus between them.
-#[derive(Debug)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InProcessRuntime {
     world: World,
     agents: AgentStore,
@@ -110,7 +111,7 @@ impl InProcessRuntime {
                 Some(faults) => {
                     self.offered.clear();
                     self.bus.deliver(id, &obs.radio, &mut self.offered);
-                    faults.pass(tick, id, &self.offered, &mut self.inbox);
+                    faults.pass(tick, id, &mut self.offered, &mut self.inbox);
                 }
             }
             self.outbox.clear();
@@ -132,6 +133,16 @@ impl InProcessRuntime {
     /// Step 3 of a round: the world integrates the controls and moves to the next tick.
     pub fn integrate(&mut self) {
         self.world.step(&self.controls);
+    }
+
+    /// Whether the protocol can do nothing more unless a target appears or vanishes (the
+    /// caller rules that out): every live sensor is in no SGGP session and tells nothing, and
+    /// the fault schedule holds nothing more ([`FaultLayer::settled_from`]). From here on no
+    /// sensor changes group; the flock only moves.
+    pub fn protocol_settled(&self) -> bool {
+        let tick = self.world.tick();
+        let idle = self.agents.iter().filter(|a| self.world.is_live(a.id())).all(|a| a.sggp().settled());
+        idle && self.faults.as_ref().is_none_or(|f| f.settled_from(tick))
     }
 
     /// The world.

@@ -55,14 +55,14 @@ pub struct SessionSummary {
 }
 
 /// Follows every session over a run.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct SessionTracker {
     open: BTreeMap<SessionId, Tracked>,
     closed: Vec<SessionSummary>,
     groups: Vec<TargetId>,
 }
 
-#[derive(Debug)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct Tracked {
     summary: SessionSummary,
     last_seen: u64,

@@ -65,6 +65,10 @@ pub struct RunSummary {
     /// How the multi-process runtime ran (absent in process).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multi_process: Option<MultiProcessReport>,
+    /// The last tick run, when the run stopped early because its protocol had settled (the
+    /// fault study's forks; absent otherwise): the figures of motion stop there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settled_at: Option<u64>,
 }
 
 /// What only a multi-process run has: its options and its waiting.
@@ -148,7 +152,7 @@ pub struct DeathRecord {
 }
 
 /// Accumulates the per-tick figures of a [`RunSummary`].
-#[derive(Debug, Default, Clone)]
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
 pub struct SummaryBuilder {
     formation_time: Option<f64>,
     min_connectivity_after: Option<f64>,
@@ -240,6 +244,7 @@ impl SummaryBuilder {
             deaths: Vec::new(),
             faults: None,
             multi_process: None,
+            settled_at: None,
         }
     }
 }

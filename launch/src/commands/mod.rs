@@ -1,5 +1,10 @@
 //! One module per subcommand.
 
+/// Bad input that is not a scenario's (an option's value, a snapshot file): exit status 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
 pub mod clean;
 pub mod run;
 pub mod sim;

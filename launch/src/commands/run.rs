@@ -31,11 +31,14 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&sim.scenario.scenario, &overrides)?;
     let initial = flock_model::initial::initial_states(&scenario)?;
-    anyhow::ensure!(
-        !scenario.faults.any(),
-        "{}: the [faults] table is injected by the in-process runtime only; run it with `flock sim`",
-        sim.scenario.scenario.display()
-    );
+    if scenario.faults.any() {
+        let why = "the [faults] table is injected by the in-process runtime only; run it with `flock sim`";
+        return Err(super::BadInput(format!("{}: {why}", sim.scenario.scenario.display())).into());
+    }
+    if sim.save_at.is_some() || sim.resume.is_some() {
+        let why = "--save-at and --resume save and resume in-process runs only; use `flock sim`";
+        return Err(super::BadInput(why.to_string()).into());
+    }
     let wait = args.wait;
     let run_id = match &args.run_id {
         Some(id) => RunId::new(id)?,

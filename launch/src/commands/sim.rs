@@ -1,11 +1,14 @@
 //! `flock sim SCENARIO`: one run in process, written to a run directory.
 
+use super::BadInput;
 use crate::cli::SimArgs;
 use anyhow::Context;
-use flock_model::scenario::load;
-use flock_report::{create_run_directory, RunRecorder};
+use flock_model::scenario::{load, Scenario};
+use flock_report::{create_run_directory, scenario_text, RunRecorder, SavedRun};
+use flock_sim::Snapshot;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
+use std::path::Path;
 
 /// Runs the scenario and prints where its outputs are.
 pub fn run(args: SimArgs) -> anyhow::Result<()> {
@@ -15,17 +18,36 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&args.scenario.scenario, &overrides)?;
     flock_model::initial::initial_states(&scenario)?;
+    let save_at = args.save_at.map(|t| save_tick(&scenario, t)).transpose()?;
+    let resumed = args.resume.as_deref().map(|path| resume(path, &scenario)).transpose()?;
     let dir = create_run_directory(args.out.as_deref(), &scenario).context("creating the run directory")?;
     tracing::info!(dir = %dir.display(), sensors = scenario.sensors.count, steps = scenario.steps(), "run starts");
-    let mut recorder =
-        RunRecorder::create(&dir, &scenario).with_context(|| format!("opening outputs in {}", dir.display()))?;
+    let opened = match &resumed {
+        Some(saved) => RunRecorder::resume(&dir, &saved.recorder),
+        None => RunRecorder::create(&dir, &scenario),
+    };
+    let mut recorder = opened.with_context(|| format!("opening outputs in {}", dir.display()))?;
+    let mut run = match resumed {
+        Some(saved) => saved.run,
+        None => Snapshot::start(&scenario)?,
+    };
     let bar = progress_bar(scenario.steps() + 1, args.quiet);
-    let summary = flock_sim::run(&scenario, &mut recorder, &mut |tick| {
+    bar.set_position(run.next_tick());
+    let mut progress = |tick: u64| {
         if tick.is_multiple_of(64) {
             bar.set_position(tick + 1);
         }
-    })
-    .with_context(|| format!("run {}", dir.display()))?;
+    };
+    let failed = || format!("run {}", dir.display());
+    if let Some(tick) = save_at.filter(|&tick| tick >= run.next_tick()) {
+        run.run_until(tick, &mut recorder, &mut progress).with_context(failed)?;
+        let saved = SavedRun { scenario: scenario_text(&scenario)?, run: run.clone(), recorder: recorder.save()? };
+        let path = dir.join("snapshot.bin");
+        saved.write(&path).with_context(|| format!("writing {}", path.display()))?;
+        tracing::info!(tick, path = %path.display(), "run saved");
+    }
+    run.run_until(scenario.steps() + 1, &mut recorder, &mut progress).with_context(failed)?;
+    let summary = run.finish(&scenario);
     bar.finish_and_clear();
     recorder.finish(&summary).with_context(|| format!("writing outputs in {}", dir.display()))?;
     if !args.quiet {
@@ -33,6 +55,25 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     }
     Ok(())
+}
+
+/// The tick `--save-at SECONDS` saves before: the first at or after that time.
+fn save_tick(scenario: &Scenario, seconds: f64) -> Result<u64, BadInput> {
+    let duration = scenario.steps() as f64 * scenario.dt;
+    if !(0.0..=duration).contains(&seconds) {
+        return Err(BadInput(format!("--save-at {seconds}: not a time of the run (0 to {duration} s)")));
+    }
+    Ok((seconds / scenario.dt - 1e-9).ceil().max(0.0) as u64)
+}
+
+/// The run saved in `path`, which must have been saved from `scenario` (as resolved here).
+fn resume(path: &Path, scenario: &Scenario) -> anyhow::Result<SavedRun> {
+    let saved = SavedRun::read(path)?;
+    if saved.scenario != scenario_text(scenario)? {
+        let why = "was saved from another scenario (or other --set values); give the run directory's scenario.toml";
+        return Err(BadInput(format!("--resume {}: {why}", path.display())).into());
+    }
+    Ok(saved)
 }
 
 /// A progress bar on a terminal, nothing elsewhere or with `--quiet`.

@@ -9,18 +9,18 @@ use anyhow::Context;
 use flock_model::scenario::{load, CrashSpec, FaultsSpec, Scenario};
 use flock_proto::{AgentId, TargetId};
 use flock_report::{create_run_directory, RunRecorder};
-use flock_sim::{RunObserver, RunSummary, TickView};
+use flock_sim::{Discard, RunSummary, Snapshot};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 /// The largest rates a schedule draws.
-const MAX_LOSS: f64 = 0.3;
-const MAX_DUPLICATE: f64 = 0.2;
-const MAX_DELAY: u64 = 5;
+pub(super) const MAX_LOSS: f64 = 0.3;
+pub(super) const MAX_DUPLICATE: f64 = 0.2;
+pub(super) const MAX_DELAY: u64 = 5;
 /// At most this fraction of the sensors crashes.
-const MAX_CRASHED: f64 = 0.1;
+pub(super) const MAX_CRASHED: f64 = 0.1;
 /// Rounds after the split event in which crashes fall (election and growth take about 50).
-const CRASH_WINDOW: u64 = 80;
+pub(super) const CRASH_WINDOW: u64 = 80;
 
 /// A fault schedule drawn from `seed` for `n` sensors, a split at tick `split` whose seed
 /// sensor (without faults) is `seed_sensor`.
@@ -43,6 +43,7 @@ pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<AgentId>) -
     }
     FaultsSpec {
         seed: Some(seed),
+        from_round: split,
         loss: draws.unit() * MAX_LOSS,
         duplicate: draws.unit() * MAX_DUPLICATE,
         max_delay_rounds: draws.below(MAX_DELAY + 1),
@@ -53,20 +54,20 @@ pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<AgentId>) -
 }
 
 /// splitmix64: the study's own stream of draws.
-struct Draws(u64);
+pub(super) struct Draws(pub(super) u64);
 
 impl Draws {
-    fn next(&mut self) -> u64 {
+    pub(super) fn next(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
-    fn unit(&mut self) -> f64 {
+    pub(super) fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
-    fn below(&mut self, n: u64) -> u64 {
+    pub(super) fn below(&mut self, n: u64) -> u64 {
         if n == 0 {
             0
         } else {
@@ -75,65 +76,108 @@ impl Draws {
     }
 }
 
-/// Keeps nothing of a run but its summary.
-struct Discard;
-
-impl RunObserver for Discard {
-    fn on_tick(&mut self, _: &TickView<'_>) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
 /// One schedule's outcome.
 #[derive(Debug, Clone)]
-struct Row {
-    index: u64,
-    faults: FaultsSpec,
-    seed_crashed: bool,
-    completed: bool,
-    rounds: Option<u64>,
-    attempts: u16,
+pub(super) struct Row {
+    pub(super) index: u64,
+    pub(super) faults: FaultsSpec,
+    pub(super) seed_crashed: bool,
+    pub(super) completed: bool,
+    pub(super) rounds: Option<u64>,
+    pub(super) attempts: u16,
     /// The rules violated, by name, with how often.
-    rules: BTreeMap<flock_sim::Rule, usize>,
-    sizes: Vec<(TargetId, usize)>,
+    pub(super) rules: BTreeMap<flock_sim::Rule, usize>,
+    pub(super) sizes: Vec<(TargetId, usize)>,
     /// Sensors that crashed (restarted or not), and those that stayed down.
-    crashed: usize,
-    crashed_for_good: usize,
+    pub(super) crashed: usize,
+    pub(super) crashed_for_good: usize,
     /// Whether the final sizes are off the shares by no more than `crashed`, and than
     /// `crashed_for_good` (a restarted sensor comes back with nothing and takes the group of
     /// its nearest neighbour).
-    within_crashed: bool,
-    within_crashed_for_good: bool,
-    protocol_messages: u64,
+    pub(super) within_crashed: bool,
+    pub(super) within_crashed_for_good: bool,
+    pub(super) protocol_messages: u64,
+    /// Rounds from the split until the protocol settled (no session, nothing told, nothing
+    /// more in the schedule), if it did before the end.
+    pub(super) settled: Option<u64>,
 }
 
 impl Row {
     /// The invariant violations of the run.
-    fn violations(&self) -> usize {
+    pub(super) fn violations(&self) -> usize {
         self.rules.values().sum()
+    }
+}
+
+/// What every schedule of a study shares: the scenario (4 s by default), its split, and the
+/// fault-free run up to the split, which runs once; each schedule forks from there (its faults
+/// begin at the split) and stops once its protocol has settled.
+pub(super) struct Campaign {
+    pub(super) base: Scenario,
+    pub(super) split: u64,
+    last_event: u64,
+    pub(super) before_split: Snapshot,
+    /// The seed of the fault-free split.
+    pub(super) seed_sensor: Option<AgentId>,
+}
+
+impl Campaign {
+    /// The campaign on `scenario` with `overrides`.
+    pub(super) fn new(scenario: &std::path::Path, overrides: &[String]) -> anyhow::Result<Self> {
+        // 4 s by default: the split is at 1.26 s and an attempt lasts at most 0.6 s.
+        let mut all = vec!["duration=4".to_string()];
+        all.extend(overrides.iter().cloned());
+        let base = load(scenario, &all)?;
+        let Some(&(split, _)) = base.target_events().first() else {
+            anyhow::bail!("{}: no target appears after the start, so nothing splits", scenario.display());
+        };
+        let last_event = base.target_events().last().map_or(0, |&(tick, _)| tick);
+        let mut before_split = Snapshot::start(&base)?;
+        before_split.run_until(split, &mut Discard, &mut |_| {})?;
+        let clean = before_split.clone().finish_when_settled(&base, last_event)?;
+        let seed_sensor = clean.splits.first().and_then(|s| s.seed);
+        Ok(Self { base, split, last_event, before_split, seed_sensor })
+    }
+
+    /// The scenario of `faults`.
+    pub(super) fn scenario(&self, faults: FaultsSpec) -> Scenario {
+        let mut s = self.base.clone();
+        s.faults = faults;
+        s
+    }
+
+    /// The summary of `scenario` (the base with a schedule), forked at the split and stopped
+    /// once settled.
+    pub(super) fn summary(&self, scenario: &Scenario) -> anyhow::Result<RunSummary> {
+        let fork = self.before_split.clone().with_faults(&scenario.faults, scenario.seed);
+        Ok(fork.finish_when_settled(scenario, self.last_event)?)
+    }
+
+    /// The row of `scenario`, schedule number `index`.
+    pub(super) fn run(&self, index: u64, scenario: &Scenario) -> anyhow::Result<Row> {
+        Ok(row(index, scenario, &self.summary(scenario)?, self.seed_sensor))
     }
 }
 
 /// Runs the study.
 pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
-    // 4 s by default: the split is at 1.26 s and an attempt lasts at most 0.6 s.
-    let mut overrides = vec!["duration=4".to_string()];
-    overrides.extend(args.options.overrides.iter().cloned());
-    let base = load(&args.scenario, &overrides)?;
-    let Some(&(split, _)) = base.target_events().first() else {
-        anyhow::bail!("{}: no target appears after the start, so nothing splits", args.scenario.display());
-    };
+    let campaign = Campaign::new(&args.scenario, &args.options.overrides)?;
     let out = super::study_directory(args.options.out.as_deref(), "faults-study")?;
-    let clean = flock_sim::run(&base, &mut Discard, &mut |_| {})?;
-    let seed_sensor = clean.splits.first().and_then(|s| s.seed);
+    if args.search {
+        return super::search::run(&campaign, &args, &out);
+    }
+    let (base, split, seed_sensor) = (&campaign.base, campaign.split, campaign.seed_sensor);
     let n = base.sensors.count;
     if let Some(only) = args.only {
-        let scenario = with_faults(&base, schedule(only, n, split, seed_sensor));
+        let scenario = campaign.scenario(schedule(only, n, split, seed_sensor));
         let dir = create_run_directory(Some(&out.join(format!("schedule-{only}"))), &scenario)?;
         let mut recorder = RunRecorder::create(&dir, &scenario)?;
         let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {})?;
         recorder.finish(&summary)?;
-        let row = row(only, &scenario, &summary, seed_sensor);
+        // The whole run is in the directory; the row is the study's (which also says when
+        // the protocol settled): the same but for that.
+        let mut row = row(only, &scenario, &summary, seed_sensor);
+        row.settled = campaign.run(only, &scenario)?.settled;
         println!("{}", csv_header());
         println!("{}", csv_line(&row));
         println!("run directory: {}", dir.display());
@@ -142,16 +186,13 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     let seeds: Vec<(u64, u64)> = (0..args.schedules).map(|i| (i, schedule_seed(args.seed, i))).collect();
     let started = std::time::Instant::now();
     let results = super::parallel(&seeds, args.options.jobs, |&(index, seed)| {
-        let scenario = with_faults(&base, schedule(seed, n, split, seed_sensor));
-        let summary = flock_sim::run(&scenario, &mut Discard, &mut |_| {})?;
-        let r = row(index, &scenario, &summary, seed_sensor);
+        let scenario = campaign.scenario(schedule(seed, n, split, seed_sensor));
+        let r = campaign.run(index, &scenario)?;
         if !args.options.quiet && (index + 1) % 100 == 0 {
             eprintln!("{} schedules run", index + 1);
         }
         if r.violations() > 0 || !r.completed {
-            let dir = out.join("failures");
-            std::fs::create_dir_all(&dir)?;
-            flock_report::write_scenario(&dir.join(format!("schedule-{seed}.toml")), &scenario)?;
+            write_failure(&out, &format!("schedule-{seed}"), &scenario)?;
         }
         Ok::<Row, anyhow::Error>(r)
     });
@@ -165,7 +206,7 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
         text += &(csv_line(r) + "\n");
     }
     std::fs::write(out.join("faults.csv"), text).context("writing faults.csv")?;
-    let table = markdown(&rows, &base, args.seed, seconds);
+    let table = markdown(&rows, base, args.seed, seconds);
     std::fs::write(out.join("faults.md"), &table).context("writing faults.md")?;
     println!("{table}");
     println!("study directory: {}", out.display());
@@ -179,13 +220,15 @@ pub fn schedule_seed(study: u64, index: u64) -> u64 {
     d.next() >> 11
 }
 
-fn with_faults(base: &Scenario, faults: FaultsSpec) -> Scenario {
-    let mut s = base.clone();
-    s.faults = faults;
-    s
+/// Writes the scenario of a schedule that failed to `failures/NAME.toml` in `out`.
+pub(super) fn write_failure(out: &std::path::Path, name: &str, scenario: &Scenario) -> anyhow::Result<()> {
+    let dir = out.join("failures");
+    std::fs::create_dir_all(&dir)?;
+    flock_report::write_scenario(&dir.join(format!("{name}.toml")), scenario)?;
+    Ok(())
 }
 
-fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<AgentId>) -> Row {
+pub(super) fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Option<AgentId>) -> Row {
     let split = summary.splits.first();
     let crashed: BTreeSet<AgentId> = scenario.faults.crashes.iter().map(|c| c.sensor).collect();
     let for_good: BTreeSet<AgentId> =
@@ -217,14 +260,15 @@ fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_sensor: Optio
         within_crashed: off <= crashed.len(),
         within_crashed_for_good: off <= for_good.len(),
         protocol_messages: split.map_or(0, |s| s.protocol_messages),
+        settled: summary.settled_at.zip(split).map(|(at, s)| at - s.epoch),
     }
 }
 
-fn csv_header() -> String {
-    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,violated_rules,group_sizes,sizes_within_crashed,sizes_within_crashed_for_good,protocol_messages".into()
+pub(super) fn csv_header() -> String {
+    "schedule,fault_seed,loss,duplicate,max_delay_rounds,reorder,crashes,crashed,crashed_for_good,seed_crashed,completed,rounds_to_complete,attempts,invariant_violations,violated_rules,group_sizes,sizes_within_crashed,sizes_within_crashed_for_good,protocol_messages,rounds_to_settle".into()
 }
 
-fn csv_line(r: &Row) -> String {
+pub(super) fn csv_line(r: &Row) -> String {
     let crashes: Vec<String> = r
         .faults
         .crashes
@@ -236,7 +280,7 @@ fn csv_line(r: &Row) -> String {
         .collect();
     let sizes: Vec<String> = r.sizes.iter().map(|(t, s)| format!("{t}:{s}")).collect();
     format!(
-        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.index,
         r.faults.seed.unwrap_or(0),
         r.faults.loss,
@@ -255,7 +299,8 @@ fn csv_line(r: &Row) -> String {
         sizes.join(" "),
         r.within_crashed,
         r.within_crashed_for_good,
-        r.protocol_messages
+        r.protocol_messages,
+        r.settled.map_or(String::new(), |x| x.to_string())
     )
 }
 
@@ -306,4 +351,40 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     );
     let _ = writeln!(t, "| attempts > 1 | {} |", count(&|r| r.attempts > 1));
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A schedule forked from the fault-free run at the split and stopped once its protocol
+    /// settled gives the row, sessions and violations of the same schedule run from scratch
+    /// to the end (six schedules; `FLOCK_FORK_CASES=N` for more: 60 passed).
+    #[test]
+    fn a_forked_schedule_stopped_when_settled_is_the_run_from_scratch() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/case1-split.toml");
+        let campaign = Campaign::new(&path, &["duration=3".to_string()]).expect("case 1");
+        let (base, split, seed) = (&campaign.base, campaign.split, campaign.seed_sensor);
+        let n = base.sensors.count;
+        let (mut stopped_early, mut seed_crashed, mut restarts) = (0, 0, 0);
+        let schedules = std::env::var("FLOCK_FORK_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(6);
+        for index in 0..schedules {
+            let scenario = campaign.scenario(schedule(schedule_seed(1, index), n, split, seed));
+            let forked = campaign.summary(&scenario).expect("forked");
+            let scratch = flock_sim::run(&scenario, &mut Discard, &mut |_| {}).expect("from scratch");
+            let (mut a, b) = (row(index, &scenario, &forked, seed), row(index, &scenario, &scratch, seed));
+            let settled = a.settled.take();
+            assert_eq!(csv_line(&a), csv_line(&b), "schedule {index}");
+            assert_eq!(forked.splits, scratch.splits, "schedule {index}");
+            assert_eq!(forked.invariant_violations, scratch.invariant_violations, "schedule {index}");
+            assert_eq!(scratch.settled_at, None);
+            stopped_early += usize::from(settled.is_some() && forked.settled_at < Some(base.steps()));
+            let crashes = &scenario.faults.crashes;
+            seed_crashed += usize::from(a.seed_crashed);
+            restarts += usize::from(crashes.iter().any(|c| c.restart_round.is_some()));
+        }
+        // The schedules stop early, crash the seed and restart sensors.
+        let figures = format!("{stopped_early} stopped early, {seed_crashed} crashed the seed, {restarts} restart");
+        assert!(stopped_early >= 3 && seed_crashed >= 1 && restarts >= 1, "{figures}");
+    }
 }

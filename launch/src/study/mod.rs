@@ -5,6 +5,7 @@ pub mod faults;
 pub mod ipc;
 pub mod narrow_gap;
 mod obstacles_passed;
+mod search;
 mod split_metrics;
 pub mod table1;
 

@@ -3,9 +3,10 @@
 
 use crate::params::FlockingParams;
 use crate::sigma::{sigma_inverse, sigma_norm_of_length};
+use serde::{Deserialize, Serialize};
 
 /// A sensor's spacing, active range in σ-units, and Euclidean active range.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AdaptiveSpacing {
     /// `d_i^α`, σ-units.
     pub d_alpha: f64,

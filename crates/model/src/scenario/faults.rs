@@ -19,6 +19,10 @@ pub struct FaultsSpec {
     pub max_delay_rounds: u64,
     /// Each inbox arrives in a random order.
     pub reorder: bool,
+    /// Loss, duplicates, delay and reordering begin at this round (before it every message
+    /// arrives as sent); partitions and crashes have their own rounds.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub from_round: u64,
     /// Rounds during which no message crosses between a set of sensors and the rest.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub partitions: Vec<PartitionSpec>,
@@ -52,6 +56,10 @@ pub struct CrashSpec {
     /// The round of the restart, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restart_round: Option<u64>,
+}
+
+fn is_zero(x: &u64) -> bool {
+    *x == 0
 }
 
 impl FaultsSpec {

@@ -49,7 +49,7 @@ impl TargetSet {
 }
 
 /// One elementary change: target `target` appears in, or vanishes from, the targets `before`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Change {
     /// The tick at which it was observed.
     pub epoch: u64,

@@ -14,13 +14,14 @@ use crate::sggp::tally::{Key, Tally};
 use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::Peer;
 use crate::AgentId;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A generation (or hops from the anchor) not yet known.
 pub const UNKNOWN_GENERATION: u16 = u16::MAX;
 
 /// One sensor's election state in one attempt.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Election {
     /// Its own candidacy (a border sensor of the donor), fixed for the attempt.
     candidate: Option<Candidate>,

@@ -16,6 +16,7 @@ use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::{Peer, SggpConfig, SggpStatus};
 use crate::{AgentId, SensedTarget, TargetId};
 use flock_core::Vec2;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// What the sensor knows this round, as the protocol needs it.
@@ -46,7 +47,7 @@ pub struct SggpInput<'a> {
 ///    beacon tells; [`Sggp::group`] and [`Sggp::status`]: what the control reports.
 ///
 /// [`Sggp::poll_timeout`] says in which round the next timer runs out.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Sggp {
     pub(super) me: AgentId,
     pub(super) config: SggpConfig,
@@ -76,7 +77,7 @@ pub struct Sggp {
 }
 
 /// The newest session a sensor saw done.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) struct Finished {
     /// The session.
     pub id: SessionId,
@@ -257,9 +258,16 @@ impl Sggp {
         self.transmits.pop_front()
     }
 
+    /// Whether the sensor has nothing left to do until the targets change: in no session,
+    /// telling nothing ([`Sggp::poll_timeout`] is `None`), and, after a restart, in the group
+    /// it adopted.
+    pub fn settled(&self) -> bool {
+        self.poll_timeout().is_none() && !self.adopt_group
+    }
+
     /// The round at which the next timer that changes the sensor's stage runs out: its
     /// attempt's deadline (electing), its growth's end (growing), or the end of its lingering;
-    /// `None` when it is in no session and tells nothing (settled). Messages are sent again on
+    /// `None` when it is in no session and tells nothing (see [`Sggp::settled`]). Messages are sent again on
     /// their own timers, while their receivers have not acknowledged them.
     pub fn poll_timeout(&self) -> Option<u64> {
         match &self.session {

@@ -62,7 +62,7 @@ use flock_core::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// A neighbour as the protocol sees it: from its newest beacon.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Peer {
     /// Its id.
     pub id: AgentId,

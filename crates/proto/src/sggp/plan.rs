@@ -7,9 +7,10 @@ use crate::sggp::change::Change;
 use crate::sggp::quota::{merge_parts, split_share};
 use crate::sggp::SessionId;
 use crate::TargetId;
+use serde::{Deserialize, Serialize};
 
 /// The numbers of one session.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SessionPlan {
     /// The donor's nominal size when the session begins; a seed acts only on a count of more
     /// than half of it (two disjoint parts of the donor can never both win).

@@ -7,10 +7,11 @@ use crate::sggp::election::Election;
 use crate::sggp::messages::Grow;
 use crate::sggp::plan::SessionPlan;
 use crate::AgentId;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
 /// A sensor's part in one session.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) struct Session {
     /// The session.
     pub id: SessionId,
@@ -29,7 +30,7 @@ pub(super) struct Session {
 }
 
 /// Where a sensor is in an attempt.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) enum Stage {
     /// Electing the seed.
     Electing,
@@ -55,7 +56,7 @@ impl Stage {
 }
 
 /// How a sensor learnt of the growth of a won attempt, and so what it does in it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub(super) enum Place {
     /// It won: it gave `given` donor sensors, passes the growth on and ends the session.
     Seed {
@@ -74,7 +75,7 @@ pub(super) enum Place {
 }
 
 /// A sensor's part in the growth of one attempt.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) struct Growth {
     /// How it learnt of the growth.
     pub place: Place,

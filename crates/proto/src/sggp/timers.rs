@@ -15,6 +15,7 @@
 //! retransmission timers, read where their message is built
 //! ([`Timers::resend_due`]): a message goes again once its timer has run and its receiver has
 //! not acknowledged it. [`crate::sggp::Sggp::poll_timeout`] says when the next one runs out.
+use serde::{Deserialize, Serialize};
 
 /// A message unacknowledged after this many retries is sent again even though its receiver
 /// seems to hold it: the acknowledgement is a bit of a 64-bit mask ([`crate::sggp::heard_bit`])
@@ -55,7 +56,7 @@ impl Timer {
 }
 
 /// The round each timer was armed at (`None`: not armed).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Timers {
     armed: [Option<u64>; Timer::ALL.len()],
 }

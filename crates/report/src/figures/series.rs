@@ -6,10 +6,11 @@ use super::style::{colour, LABEL_SIZE};
 use flock_core::TargetId;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// One sample of a run's time series.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SeriesPoint {
     /// Time (s).
     pub t: f64,
@@ -34,7 +35,7 @@ pub struct LabelledSeries {
 }
 
 /// One group at one sample time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GroupPoint {
     /// Time (s).
     pub t: f64,
@@ -47,7 +48,7 @@ pub struct GroupPoint {
 }
 
 /// A group's series, named by its target.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GroupSeries {
     /// The target id.
     pub target: TargetId,

@@ -8,10 +8,11 @@ use flock_core::obstacle::{Obstacle, Wall};
 use flock_core::{TargetId, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The network at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Frame {
     /// Time (s).
     pub t: f64,
@@ -26,7 +27,7 @@ pub struct Frame {
 }
 
 /// What the snapshot figure shows besides the frames.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SceneData {
     /// Obstacles.
     pub obstacles: Vec<Obstacle<2>>,
