@@ -4,8 +4,9 @@
 use crate::message_port::PortLimits;
 
 /// Largest beacon or protocol message on the wire (a beacon is 94 bytes without and 162
-/// with an SGGP digest; an SGGP count grows by 11 bytes per sensor of its subtree).
-pub const MAX_ENVELOPE_BYTES: usize = 1024;
+/// with an SGGP digest; an SGGP count grows by up to 16 bytes per sensor of its subtree: id,
+/// growth key, sequence number, father).
+pub const MAX_ENVELOPE_BYTES: usize = 2048;
 
 /// A sensor's observation service in a run of `n` sensors, `targets` targets and `obstacles`
 /// obstacles: the world publishes, the sensor subscribes. Four samples buffered (lock-step

@@ -10,7 +10,7 @@ use flock_testkit::RunGuard;
 use iceoryx2::prelude::*;
 
 const LIMITS: PortLimits =
-    PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8, max_message_bytes: 512 };
+    PortLimits { max_publishers: 2, max_subscribers: 4, max_nodes: 4, buffer: 8, max_message_bytes: 1024 };
 
 /// A run no other test or test process uses; its files are removed when it is dropped, also
 /// when the test fails. Declare it before the nodes so that they are dropped first.
@@ -43,7 +43,9 @@ fn count(id: u32) -> Envelope {
     use flock_proto::sggp::tally::{Key, Member, Side, Tally};
     use flock_proto::sggp::{Count, SessionId};
     let key = |id: u32| Key::new(id as i16 - 20, Side::Both, id as u16);
-    let members = (0..30).map(|id| Member { id: AgentId(id * 3), key: key(id), seq: id as u16 }).collect();
+    let members = (0..30)
+        .map(|id| Member { id: AgentId(id * 3), key: key(id), seq: id as u16, father: Some(AgentId(id * 3 + 1)) })
+        .collect();
     let session = SessionId {
         epoch: 630,
         step: 0,

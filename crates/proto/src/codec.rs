@@ -17,7 +17,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// Version of the wire format; bumped on any change of a message's shape or meaning.
-pub const WIRE_VERSION: u8 = 4;
+pub const WIRE_VERSION: u8 = 5;
 
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
 /// id, group, u, desired distance, active range, the SGGP status, the round's traffic); the

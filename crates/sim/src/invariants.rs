@@ -7,16 +7,18 @@
 //! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
 //!   the largest share its open sessions' changes give it (or its share now): no sensor is ever
 //!   counted into two groups, so this is how a double admission would show.
-//! - `donor-disconnected`: when a split ends, the sensors it left in the donor are apart
-//!   although they are together with those it gave (the split cut the donor, not a crash:
-//!   counted over the donor's sensors when the split began, connected then, and up all along;
-//!   a merge dissolves its donor on purpose; while the growth runs, sensors about to leave may
-//!   be cut off for a round or two). An edge wherever either of two sensors is within the
-//!   other's active range, as in the metrics.
-//! - `receiver-disconnected`: when a session ends, the sensors it gave (of the donor's when it
-//!   began, up all along) lie in more components of the receiver's live sensors than of the
-//!   donor's and the receiver's together: the new part of the receiver starts in pieces that
-//!   only the donor links (a crash that cuts the network is no fault of the session).
+//! - `donor-disconnected`: when a split's growth ends (the last round in which one of its
+//!   sensors joined the receiver), the sensors it left in the donor are apart although they
+//!   are together with those it gave (the split cut the donor, not a crash: counted over the
+//!   donor's sensors when the split began, connected then, and up all along; a merge
+//!   dissolves its donor on purpose). Reported when the session ends. An edge wherever either
+//!   of two sensors is within the other's active range, as in the metrics.
+//! - `receiver-disconnected`: when a session's growth ends, the sensors it gave (of the
+//!   donor's when it began, up all along) lie in more components of the receiver's live
+//!   sensors than of the donor's and the receiver's together: the new part of the receiver
+//!   starts in pieces that only the donor links (a crash that cuts the network is no fault of
+//!   the session). How the groups move apart after the growth is the control law's, reported
+//!   as `connectivity-lost`.
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
 //! - `session-overdue`: a live sensor has been in one session (electing or growing) for more
 //!   than [`SggpConfig::session_rounds`].
@@ -153,13 +155,30 @@ struct SessionWatch {
     connected_at_start: bool,
     members: Vec<usize>,
     went_down: BTreeSet<usize>,
+    /// How many of the members were in the receiver in the last round that added one.
+    given: usize,
+    /// The groups as the growth left them: whether the donor was cut and the sensors given
+    /// were apart, in the last round a member joined the receiver (`None`: none yet).
+    at_growth_end: Option<(bool, bool)>,
 }
 
 impl SessionWatch {
     fn new(q: &[Vec2], controls: &[Control], live: &[bool], donor: TargetId) -> Self {
         let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == donor).collect();
         let connected_at_start = linked(q, controls, &members, |_| true).0 <= 1;
-        Self { connected_at_start, members, went_down: BTreeSet::new() }
+        Self { connected_at_start, members, went_down: BTreeSet::new(), given: 0, at_growth_end: None }
+    }
+
+    /// Follows the growth of `session` in one round: when a member joins the receiver, the
+    /// groups are judged as they are now (the growth ends with the last round that adds one;
+    /// how the groups move apart after it is the control law's, reported as connectivity).
+    fn follow(&mut self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) {
+        let given = self.members.iter().filter(|&&i| controls[i].group == session.receiver).count();
+        if given > self.given && self.connected_at_start {
+            let cut = !session.is_merge() && self.cut(q, controls, live, session);
+            self.at_growth_end = Some((cut, self.gave_apart(q, controls, live, session)));
+        }
+        self.given = given;
     }
 
     /// Whether the split cut its donor: the sensors that took part, are up all along and stay
@@ -328,14 +347,15 @@ impl InvariantChecker {
                 .or_insert_with(|| SessionWatch::new(positions, controls, live, session.donor));
             let down: Vec<usize> = watch.members.iter().copied().filter(|&i| !is_live(i)).collect();
             watch.went_down.extend(down);
+            watch.follow(positions, controls, live, session);
         }
         // A split whose receiver's target vanished meanwhile gives its sensors back by the
         // merge rules: its donor is judged by those, not here.
         for &session in ended.iter().filter(|s| targets.contains(&s.receiver)) {
-            let Some(watch) = self.watches.get(&session) else { continue };
-            let split = !session.is_merge();
-            let cut = split && watch.connected_at_start && watch.cut(positions, controls, live, session);
-            let apart = watch.connected_at_start && watch.gave_apart(positions, controls, live, session);
+            let Some(watch) = self.watches.get_mut(&session) else { continue };
+            // Its last round may add the last member.
+            watch.follow(positions, controls, live, session);
+            let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
             if cut {
                 new.push(self.violation(
                     tick,

@@ -10,7 +10,7 @@
 //! never agree with it.
 
 use crate::sggp::digest::{heard_bit, Candidate, Digest, Phase, SessionId};
-use crate::sggp::tally::{Key, Tally};
+use crate::sggp::tally::{Key, Member, Tally};
 use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::Peer;
 use crate::AgentId;
@@ -413,7 +413,8 @@ impl Election {
     /// measured it) over every count it holds (those of senders no longer `present` as held:
     /// [`Tally::held`]).
     fn tally_of(&self, me: AgentId, key: Option<(Key, u16)>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
-        let mut tally = Tally::of(me, key, self.counts.iter().map(|(id, count)| (count, present(id))));
+        let own = key.map(|(key, seq)| Member { id: me, key, seq, father: self.father });
+        let mut tally = Tally::of(me, own, self.counts.iter().map(|(id, count)| (count, present(id))));
         tally.earlier_win |= self.earlier_win;
         tally
     }
@@ -589,7 +590,8 @@ mod tests {
     }
 
     fn count_of(ids: &[AgentId], seq: u16) -> Tally {
-        let key = |n| Some((Key::new(0, crate::sggp::tally::Side::Both, 3), n));
+        let key =
+            |seq| Some(Member { id: ids[0], key: Key::new(0, crate::sggp::tally::Side::Both, 3), seq, father: None });
         let leaves: Vec<Tally> = ids[1..].iter().map(|&id| Tally::of(id, key(1), std::iter::empty())).collect();
         Tally::of(ids[0], key(seq), leaves.iter().map(|t| (t, true)))
     }
@@ -630,10 +632,11 @@ mod tests {
     /// count that missed most of the donor (18 of the 111 left after a first growth moved 5).
     #[test]
     fn nothing_to_give_ends_the_session_only_with_enough_of_the_donor_counted() {
-        use crate::sggp::tally::{Member, Side};
+        use crate::sggp::tally::Side;
         let count = |live: u32, relays: u32, earlier_win: bool| {
-            let members =
-                (0..live).map(|id| Member { id: AgentId(id), key: Key::new(0, Side::Both, 1), seq: 1 }).collect();
+            let members = (0..live)
+                .map(|id| Member { id: AgentId(id), key: Key::new(0, Side::Both, 1), seq: 1, father: None })
+                .collect();
             Tally { members, relays: (500..500 + relays).map(AgentId).collect(), held: Vec::new(), earlier_win }
         };
         assert!(may_end(&count(61, 0, false), 60, 61));

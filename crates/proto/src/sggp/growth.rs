@@ -3,8 +3,9 @@
 //! them; the running count is exact), and which sons a father passes the growth on to.
 
 use crate::sggp::plan::SessionPlan;
-use crate::sggp::tally::Tally;
+use crate::sggp::tally::{Member, Tally};
 use crate::AgentId;
+use std::collections::BTreeSet;
 
 /// How many donor sensors a seed that won with `tally` gives in a session of `plan`. The
 /// first win of a session gives the whole share (`base − keep`; all but the seed's count if it
@@ -27,18 +28,62 @@ pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
 }
 
 /// The `k` donor sensors of `tally` that the seed admits, sorted by id: the seed itself first
-/// (the paper's seed starts the new group), then those of the smallest growth keys, ties to
-/// the smaller id (any choice within one key keeps both groups connected). `None` if `k` is 0
-/// or more than all.
+/// (the paper's seed starts the new group), then, in the order of the growth keys (ties to the
+/// smaller id), each sensor together with its fathers up to one admitted already or a relay,
+/// if they all fit ([`links_of`]). The count tree's fathers are neighbours, so the new group
+/// hangs together on the graph as counted: within the last level the key order alone would
+/// admit a dead end of the level without the neighbours that link it to the seed. A sensor
+/// that nothing links (its fathers reach a held sensor, perhaps crashed, or one never
+/// counted) is taken in key order only when no other can be. `None` if `k` is 0 or more than
+/// all.
 pub fn admitted(tally: &Tally, seed: AgentId, k: usize) -> Option<Vec<AgentId>> {
     if k == 0 || k > tally.total() {
         return None;
     }
-    let mut order: Vec<_> = tally.members.iter().map(|m| (m.id != seed, m.key, m.id)).collect();
-    order.sort_unstable();
-    let mut chosen: Vec<AgentId> = order[..k].iter().map(|&(_, _, id)| id).collect();
-    chosen.sort_unstable();
-    Some(chosen)
+    let mut order: Vec<&Member> = tally.members.iter().collect();
+    order.sort_unstable_by_key(|m| (m.id != seed, m.key, m.id));
+    let mut chosen: BTreeSet<AgentId> = BTreeSet::new();
+    if order[0].id == seed {
+        chosen.insert(seed);
+    }
+    while chosen.len() < k {
+        let next = order
+            .iter()
+            .filter(|m| !chosen.contains(&m.id))
+            .find_map(|m| links_of(tally, m, &chosen).filter(|links| chosen.len() + links.len() <= k));
+        let Some(links) = next else { break };
+        chosen.extend(links);
+    }
+    for m in &order {
+        if chosen.len() == k {
+            break;
+        }
+        chosen.insert(m.id);
+    }
+    Some(chosen.into_iter().collect())
+}
+
+/// `member` and its fathers in `tally` up to one of `chosen` or a relay: the sensors that
+/// link it to the new group. `None` if they do not lead there: a father held (known only
+/// through a sender that vanished, so perhaps gone) or not counted, or the fathers loop.
+fn links_of(tally: &Tally, member: &Member, chosen: &BTreeSet<AgentId>) -> Option<Vec<AgentId>> {
+    let held = |id: &AgentId| tally.held.binary_search(id).is_ok();
+    let mut links = vec![member.id];
+    let mut at = member;
+    loop {
+        let father = at.father?;
+        if held(&father) {
+            return None;
+        }
+        if chosen.contains(&father) || tally.relays.binary_search(&father).is_ok() {
+            return Some(links);
+        }
+        if links.contains(&father) {
+            return None;
+        }
+        at = tally.members.binary_search_by_key(&father, |m| m.id).ok().map(|i| &tally.members[i])?;
+        links.push(father);
+    }
 }
 
 /// The sons a father names in its growth message: those whose subtree holds one of the
@@ -50,7 +95,7 @@ pub fn sons_to_grow<'a>(admitted: &[AgentId], sons: impl Iterator<Item = (AgentI
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sggp::tally::{Key, Member, Side};
+    use crate::sggp::tally::{Key, Side};
 
     fn key(p: i16) -> Key {
         Key::new(p, Side::Both, 0)
@@ -62,7 +107,7 @@ mod tests {
 
     fn tally(members: &[(u32, i16)]) -> Tally {
         let mut members: Vec<Member> =
-            members.iter().map(|&(id, p)| Member { id: AgentId(id), key: key(p), seq: 1 }).collect();
+            members.iter().map(|&(id, p)| Member { id: AgentId(id), key: key(p), seq: 1, father: None }).collect();
         members.sort_by_key(|m| m.id);
         Tally { members, relays: Vec::new(), held: Vec::new(), earlier_win: false }
     }
@@ -78,6 +123,38 @@ mod tests {
         assert_eq!(admitted(&t, seed, 0), None);
         // The seed starts the new group whatever its key.
         assert_eq!(admitted(&t, AgentId(5), 2), Some(ids(&[1, 5])));
+    }
+
+    /// The path 1 – 2 – 3 – 4 from seed 1, and 5 hanging on 3: 4 and 5 are of smaller keys
+    /// than 2 and 3 (dead ends of the last level), yet each comes only with the fathers that
+    /// link it to the seed.
+    #[test]
+    fn a_sensor_is_admitted_only_with_its_fathers_up_to_the_seed_or_a_relay() {
+        let mut t = tally(&[(1, -9), (2, -5), (3, -5), (4, -6), (5, -7)]);
+        for (son, father) in [(2, 1), (3, 2), (4, 3), (5, 3)] {
+            t.members[son - 1].father = Some(AgentId(father as u32));
+        }
+        let seed = AgentId(1);
+        assert_eq!(admitted(&t, seed, 2), Some(ids(&[1, 2])), "5 and 4 need 3 and 2");
+        assert_eq!(admitted(&t, seed, 3), Some(ids(&[1, 2, 3])));
+        assert_eq!(admitted(&t, seed, 4), Some(ids(&[1, 2, 3, 5])), "5 before 4, with its fathers");
+        // Sensor 2 is a relay of an earlier attempt (in the receiver already): 5 and 3 hang on it.
+        let mut later = t.clone();
+        later.members.remove(1);
+        later.relays = ids(&[2]);
+        assert_eq!(admitted(&later, seed, 3), Some(ids(&[1, 3, 5])));
+        // With 3's father unknown (never counted), nothing leads 3, 4 or 5 there: key order
+        // fills in.
+        let mut cut = t.clone();
+        cut.members[2].father = Some(AgentId(99));
+        assert_eq!(admitted(&cut, seed, 2), Some(ids(&[1, 2])));
+        assert_eq!(admitted(&cut, seed, 3), Some(ids(&[1, 2, 5])), "filled in key order");
+        // 3 held (perhaps crashed): it is no one's link.
+        let mut held = t.clone();
+        held.held = ids(&[3]);
+        assert_eq!(admitted(&held, seed, 3), Some(ids(&[1, 2, 3])));
+        assert_eq!(admitted(&held, seed, 4), Some(ids(&[1, 2, 3, 5])), "5 in key order, not through 3");
+        assert_eq!(admitted(&held, seed, 5), Some(ids(&[1, 2, 3, 4, 5])));
     }
 
     #[test]

@@ -103,10 +103,11 @@ pub fn potential(generation: u16, anchor_hops: u16) -> i16 {
     (generation as i32 - anchor_hops as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16
 }
 
-/// One donor sensor of a count: its growth key, as it measured it for its count of sequence
-/// number `seq`. A sensor counted along two paths (the tree changed under late messages or
-/// crashes) may reach a father with two keys; the newer measurement wins in every union, so a
-/// key measured before the hops changed never outlives the sensor's newer count.
+/// One donor sensor of a count: its growth key and its father, as it measured them for its
+/// count of sequence number `seq`. A sensor counted along two paths (the tree changed under
+/// late messages or crashes) may reach a father with two keys; the newer measurement wins in
+/// every union, so a key measured before the hops changed never outlives the sensor's newer
+/// count.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Member {
     /// The sensor.
@@ -115,6 +116,10 @@ pub struct Member {
     pub key: Key,
     /// The sequence number of its own count that measured the key.
     pub seq: u16,
+    /// Its father in the count tree, a neighbour one generation nearer the seed (`None`: the
+    /// seed). The seed admits a sensor only after its father ([`crate::sggp::growth::admitted`]),
+    /// so the new group hangs together.
+    pub father: Option<AgentId>,
 }
 
 /// The donor sensors of a subtree, each with its key, and its relays: sets of ids, so that a
@@ -139,17 +144,16 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// The tally of sensor `me` with key `own` measured for its count of sequence number `seq`
-    /// (`None`: a relay) over the counts it holds: `(count, whether its sender is still
-    /// present)`.
-    pub fn of<'a>(me: AgentId, own: Option<(Key, u16)>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
+    /// The tally of sensor `me` with its own entry `own` (`None`: a relay) over the counts it
+    /// holds: `(count, whether its sender is still present)`.
+    pub fn of<'a>(me: AgentId, own: Option<Member>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
         let mut members: BTreeMap<AgentId, Member> = BTreeMap::new();
         let mut relays: BTreeSet<AgentId> = BTreeSet::new();
         // An id is held if every count that names it is held (its sender vanished).
         let mut vouched: BTreeSet<AgentId> = BTreeSet::from([me]);
         match own {
-            Some((key, seq)) => {
-                members.insert(me, Member { id: me, key, seq });
+            Some(own) => {
+                members.insert(me, Member { id: me, ..own });
             }
             None => {
                 relays.insert(me);
@@ -208,11 +212,11 @@ mod tests {
     #[test]
     fn tallies_are_sets_so_a_sensor_counted_twice_counts_once() {
         let key = |p: i16, side: Side| Key::new(p, side, 3);
-        let a = Tally::of(AgentId(4), Some((key(-3, Side::Both), 1)), std::iter::empty());
-        let b = Tally::of(AgentId(5), Some((key(-3, Side::Both), 1)), std::iter::empty());
+        let a = Tally::of(AgentId(4), own(key(-3, Side::Both), 1), std::iter::empty());
+        let b = Tally::of(AgentId(5), own(key(-3, Side::Both), 1), std::iter::empty());
         let relay = Tally::of(AgentId(6), None, std::iter::empty());
         let counts = [(&a, true), (&b, true), (&relay, true), (&a, true)];
-        let father = Tally::of(AgentId(1), Some((key(-5, Side::Higher), 1)), counts.into_iter());
+        let father = Tally::of(AgentId(1), own(key(-5, Side::Higher), 1), counts.into_iter());
         assert_eq!(father.total(), 3);
         assert_eq!(father.live(), 3);
         assert!(father.held.is_empty());
@@ -226,9 +230,15 @@ mod tests {
         assert_eq!(Side::of(true, false), Side::Lower);
     }
 
+    /// A sensor's own entry at `key`, measured for its count `seq` (its father does not
+    /// matter here).
+    fn own(key: Key, seq: u16) -> Option<Member> {
+        Some(Member { id: AgentId(0), key, seq, father: None })
+    }
+
     /// The count of sensor `id` at `key` over `counts` (each with whether its sender is present).
-    fn count(id: u32, key: (Key, u16), counts: &[(&Tally, bool)]) -> Tally {
-        Tally::of(AgentId(id), Some(key), counts.iter().copied())
+    fn count(id: u32, (key, seq): (Key, u16), counts: &[(&Tally, bool)]) -> Tally {
+        Tally::of(AgentId(id), own(key, seq), counts.iter().copied())
     }
 
     #[test]
@@ -238,24 +248,24 @@ mod tests {
         let son = count(4, key, &[(&eight, true)]);
         let other = count(5, key, &[(&eight, true)]);
         // Son 4 vanished: 4 and 8 are held, 8 is vouched for again by son 5.
-        let father = Tally::of(AgentId(1), Some(key), [(&son, false)].into_iter());
+        let father = Tally::of(AgentId(1), own(key.0, key.1), [(&son, false)].into_iter());
         assert_eq!((father.total(), father.live(), father.held.clone()), (3, 1, vec![AgentId(4), AgentId(8)]));
-        let both = Tally::of(AgentId(1), Some(key), [(&son, false), (&other, true)].into_iter());
+        let both = Tally::of(AgentId(1), own(key.0, key.1), [(&son, false), (&other, true)].into_iter());
         assert_eq!((both.total(), both.live(), both.held.clone()), (4, 3, vec![AgentId(4)]));
         // Held stays held one level up, even through a present sender.
-        let grandfather = Tally::of(AgentId(0), Some(key), [(&father, true)].into_iter());
+        let grandfather = Tally::of(AgentId(0), own(key.0, key.1), [(&father, true)].into_iter());
         assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![AgentId(4), AgentId(8)]));
     }
 
     #[test]
     fn one_sensor_that_knew_of_an_earlier_win_marks_the_whole_count() {
         let key = (Key::new(0, Side::Both, 3), 1);
-        let mut knew = Tally::of(AgentId(4), Some(key), std::iter::empty());
+        let mut knew = Tally::of(AgentId(4), own(key.0, key.1), std::iter::empty());
         knew.earlier_win = true;
-        let unaware = Tally::of(AgentId(5), Some(key), std::iter::empty());
-        let father = Tally::of(AgentId(1), Some(key), [(&unaware, true), (&knew, false)].into_iter());
+        let unaware = Tally::of(AgentId(5), own(key.0, key.1), std::iter::empty());
+        let father = Tally::of(AgentId(1), own(key.0, key.1), [(&unaware, true), (&knew, false)].into_iter());
         assert!(father.earlier_win, "a held count marks it too");
-        assert!(!Tally::of(AgentId(1), Some(key), [(&unaware, true)].into_iter()).earlier_win);
+        assert!(!Tally::of(AgentId(1), own(key.0, key.1), [(&unaware, true)].into_iter()).earlier_win);
     }
 
     #[test]
@@ -265,7 +275,7 @@ mod tests {
         let via_8 = count(8, old, &[(&count(7, old, &[]), true)]);
         let via_6 = count(6, old, &[(&count(7, new, &[]), true)]);
         for counts in [[(&via_8, true), (&via_6, true)], [(&via_6, true), (&via_8, false)]] {
-            let seed = Tally::of(AgentId(5), Some(old), counts.into_iter());
+            let seed = Tally::of(AgentId(5), own(old.0, old.1), counts.into_iter());
             let seven = seed.members.iter().find(|m| m.id == AgentId(7)).copied();
             assert_eq!(seven.map(|m| (m.key, m.seq)), Some(new));
         }
