@@ -500,6 +500,39 @@ mod tests {
         before: flock_proto::sggp::TargetSet(1 << 1),
     };
 
+    /// A sensor of the five in group 1, active range 6.
+    fn line_member() -> Control {
+        Control {
+            u: Vec2::zeros(),
+            desired_distance: 5.0,
+            active_range: 6.0,
+            group: TargetId(1),
+            sggp: SggpStatus::default(),
+        }
+    }
+
+    /// One round of the split of five sensors at `q` for `checker`.
+    fn split_round(
+        checker: &mut InvariantChecker,
+        q: &[Vec2],
+        controls: &[Control],
+        live: &[bool],
+        ended: &[SessionId],
+        tick: u64,
+    ) {
+        let facts = RoundFacts {
+            sggp: true,
+            n: 5,
+            targets: &[TargetId(1), TargetId(2)],
+            controls,
+            live,
+            positions: q,
+            open: &[SPLIT],
+            ended,
+        };
+        checker.check(tick, &facts);
+    }
+
     /// The rules the checker reports over a split of a line of five sensors 5 apart (active
     /// range 6: neighbours only), all of group 1, through three rounds: the split begins with
     /// everyone live, in the second round the sensors `down` are not, in the third the split
@@ -511,28 +544,11 @@ mod tests {
 
     /// [`split`] with the five sensors at `q`.
     fn split_at(q: &[Vec2], given: &[usize], down: &[usize], dead: &[usize]) -> Vec<Rule> {
-        let control = Control {
-            u: Vec2::zeros(),
-            desired_distance: 5.0,
-            active_range: 6.0,
-            group: TargetId(1),
-            sggp: SggpStatus::default(),
-        };
-        let mut controls = vec![control; 5];
+        let mut controls = vec![line_member(); 5];
         let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
         let live = |off: &[usize]| -> Vec<bool> { (0..5).map(|i| !off.contains(&i)).collect() };
         let round = |controls: &[Control], live: &[bool], ended: &[SessionId], checker: &mut InvariantChecker, tick| {
-            let facts = RoundFacts {
-                sggp: true,
-                n: 5,
-                targets: &[TargetId(1), TargetId(2)],
-                controls,
-                live,
-                positions: q,
-                open: &[SPLIT],
-                ended,
-            };
-            checker.check(tick, &facts);
+            split_round(checker, q, controls, live, ended, tick)
         };
         round(&controls, &live(&[]), &[], &mut checker, 10);
         round(&controls, &live(down), &[], &mut checker, 11);
@@ -551,6 +567,35 @@ mod tests {
         assert_eq!(split(&[0, 4], &[], &[]), vec![Rule::ReceiverDisconnected]);
         // A crash that cuts the line is no fault of the split.
         assert!(split(&[0, 4], &[2], &[2]).is_empty());
+    }
+
+    /// The groups are judged as the growth leaves them (the last round a sensor joined), not
+    /// as motion moves them afterwards: on the line, 3 and 4 are given; in the round after,
+    /// before the session ends, sensor `after.0` moves to `after.1`.
+    fn judged_at_growth_end(given: &[usize], after: (usize, Vec2)) -> Vec<Rule> {
+        let mut q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let mut controls = vec![line_member(); 5];
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
+        let live = vec![true; 5];
+        let mut round = |q: &[Vec2], controls: &[Control], ended: &[SessionId], tick| {
+            split_round(&mut checker, q, controls, &live, ended, tick)
+        };
+        round(&q, &controls, &[], 10);
+        for &i in given {
+            controls[i].group = TargetId(2);
+        }
+        round(&q, &controls, &[], 11);
+        q[after.0] = after.1;
+        round(&q, &controls, &[SPLIT], 12);
+        checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    #[test]
+    fn connectivity_is_judged_when_the_growth_ends_not_after_the_groups_moved() {
+        // 4 lags behind 3 after the growth: the control law's doing, not the split's.
+        assert!(judged_at_growth_end(&[3, 4], (4, Vec2::new(40.0, 0.0))).is_empty());
+        // 0 and 4 given apart; 0 flying over to 4 afterwards does not mend the growth.
+        assert_eq!(judged_at_growth_end(&[0, 4], (0, Vec2::new(25.0, 0.0))), vec![Rule::ReceiverDisconnected]);
     }
 
     #[test]
