@@ -176,7 +176,7 @@ impl RunState {
             let controls = runtime.controls();
             let metrics = tick_metrics(world, controls, &mut self.engine, &mut self.ranges, &mut self.groups);
             let t = world.time();
-            let targets: Vec<TargetId> = world.active_targets().iter().map(|x| x.id).collect();
+            let targets = target_ids(world);
             events.clear();
             runtime.take_events(&mut happened);
             for h in happened.drain(..) {
@@ -286,7 +286,7 @@ impl RunState {
             return;
         }
         let (world, controls) = (runtime.world(), runtime.controls());
-        let targets: Vec<TargetId> = world.active_targets().iter().map(|x| x.id).collect();
+        let targets = target_ids(world);
         let live = live_of(world, controls.len());
         let open: Vec<_> = self.sessions.open().copied().collect();
         let facts = self.facts(world, controls, &targets, &live, &open, &[]);
@@ -318,6 +318,11 @@ impl RunState {
         summary.settled_at = self.settled_at;
         summary
     }
+}
+
+/// The ids of the targets present in `world`.
+fn target_ids(world: &World) -> Vec<TargetId> {
+    world.active_targets().iter().map(|x| x.id).collect()
 }
 
 /// Whether each of the `n` sensors lives, by id.

@@ -43,11 +43,17 @@ fn broke(r: &Row) -> bool {
 /// The worst `size` schedules found, by score, keeping the first of those with the same
 /// outcome (rounds to complete and to settle, messages, sizes).
 fn parents(all: &[Found], size: usize) -> Vec<&Found> {
-    let mut ranked: Vec<&Found> = all.iter().collect();
-    ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.index.cmp(&b.row.index)));
+    let mut ranked = by_score(all);
     let mut seen = std::collections::BTreeSet::new();
     ranked.retain(|f| seen.insert((f.row.rounds, f.row.settled, f.row.protocol_messages, f.row.sizes.clone())));
     ranked.truncate(size);
+    ranked
+}
+
+/// Every schedule found, the worst first (ties: the earlier schedule).
+fn by_score(all: &[Found]) -> Vec<&Found> {
+    let mut ranked: Vec<&Found> = all.iter().collect();
+    ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.index.cmp(&b.row.index)));
     ranked
 }
 
@@ -191,8 +197,7 @@ fn markdown(all: &[Found], campaign: &Campaign, args: &FaultsArgs, generations: 
     let _ = writeln!(t, "| sizes off the shares by more than the crashed | {} |", count(&|r| !r.within_crashed));
     let most = all.iter().filter_map(|f| f.row.settled).max().unwrap_or(0);
     let _ = writeln!(t, "| most rounds to settle | {most} |");
-    let mut ranked: Vec<&Found> = all.iter().collect();
-    ranked.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.row.index.cmp(&b.row.index)));
+    let ranked = by_score(all);
     let _ = writeln!(t, "\nThe ten worst (`failures/search-<schedule>.toml` replays each with `flock sim`):\n");
     let _ = writeln!(t, "| schedule | generation | score | row of faults.csv |\n| --- | --- | --- | --- |");
     for f in ranked.iter().take(10) {
