@@ -230,7 +230,8 @@ fn summary_without_timing(bytes: &[u8]) -> serde_json::Value {
 
 #[test]
 fn a_resumed_run_is_byte_identical_to_the_uninterrupted_one() {
-    // Case 1 under message faults and crashes (one restarted), saved while the split grows:
+    // Case 1 under message faults and crashes (one restarted), saved while the split grows (the
+    // seed acts at 1.632 s):
     // delayed copies, sessions, timers, the checker and the figures' data are all in flight.
     let tmp = TempDir::new("cli-resume");
     let text = std::fs::read_to_string(workspace().join("scenarios/case1-split.toml")).expect("scenario");
@@ -240,9 +241,9 @@ fn a_resumed_run_is_byte_identical_to_the_uninterrupted_one() {
                   [[faults.crashes]]\nsensor = 17\nround = 650\n";
     std::fs::write(&faulty, text + faults).expect("write");
     let (whole, resumed) = (tmp.arg("whole"), tmp.arg("resumed"));
-    let common = ["--set", "duration=1.45", "--quiet"];
+    let common = ["--set", "duration=1.75", "--quiet"];
     let o =
-        flock(&[&["sim", &faulty.display().to_string(), "--save-at", "1.31", "--out", &whole][..], &common].concat());
+        flock(&[&["sim", &faulty.display().to_string(), "--save-at", "1.66", "--out", &whole][..], &common].concat());
     assert!(o.status.success(), "{}", stderr(&o));
     let (scenario, snapshot) = (tmp.path("whole/scenario.toml"), tmp.path("whole/snapshot.bin"));
     let (scenario, snapshot) = (scenario.display().to_string(), snapshot.display().to_string());

@@ -109,7 +109,7 @@ impl Row {
     }
 }
 
-/// What every schedule of a study shares: the scenario (4 s by default), its split, and the
+/// What every schedule of a study shares: the scenario (6.5 s by default), its split, and the
 /// fault-free run up to the split, which runs once; each schedule forks from there (its faults
 /// begin at the split) and stops once its protocol has settled.
 pub(super) struct Campaign {
@@ -124,8 +124,10 @@ pub(super) struct Campaign {
 impl Campaign {
     /// The campaign on `scenario` with `overrides`.
     pub(super) fn new(scenario: &std::path::Path, overrides: &[String]) -> anyhow::Result<Self> {
-        // 4 s by default: the split is at 1.26 s and an attempt lasts at most 0.6 s.
-        let mut all = vec!["duration=4".to_string()];
+        // 6.5 s by default: the split is at 1.26 s, and a session may last its bound of
+        // 4 · attempt_rounds (4.8 s) and then linger (0.1 s), so a schedule still running at
+        // the end has overrun it (`session-overdue`).
+        let mut all = vec!["duration=6.5".to_string()];
         all.extend(overrides.iter().cloned());
         let base = load(scenario, &all)?;
         let Some(&(split, _)) = base.target_events().first() else {
@@ -386,5 +388,24 @@ mod tests {
         // The schedules stop early, crash the seed and restart sensors.
         let figures = format!("{stopped_early} stopped early, {seed_crashed} crashed the seed, {restarts} restart");
         assert!(stopped_early >= 3 && seed_crashed >= 1 && restarts >= 1, "{figures}");
+    }
+
+    /// Schedules of the 10 000-schedule study that cut the donor (docs/protocol.md, "Waiting
+    /// for the count to settle"): a sensor crashed 3–16 rounds before the win, and the seed won
+    /// without the sons it cut off (a peninsula of five or six sensors), which it left behind
+    /// among admitted ones. Now each split completes, sizes within the crashed, no violation.
+    #[test]
+    fn a_crash_just_before_the_win_leaves_no_pocket_of_the_donor() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/case1-split.toml");
+        let campaign = Campaign::new(&path, &[]).expect("case 1");
+        let (n, split, seed) = (campaign.base.sensors.count, campaign.split, campaign.seed_sensor);
+        // Schedules 1021 (sensor 8 crashed 16 rounds before the win), 1107 and 1403.
+        for fault_seed in [6_491_021_795_765_290, 8_061_163_506_847_581, 8_908_007_984_297_691] {
+            let scenario = campaign.scenario(schedule(fault_seed, n, split, seed));
+            let row = campaign.run(0, &scenario).expect("schedule");
+            let line = csv_line(&row);
+            assert!(row.completed && row.within_crashed, "{line}");
+            assert_eq!(row.violations(), 0, "{line}");
+        }
     }
 }

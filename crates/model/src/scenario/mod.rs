@@ -204,6 +204,8 @@ pub struct SggpSpec {
     pub linger_rounds: u64,
     /// A neighbour not heard for more than this many rounds no longer takes part.
     pub presence_rounds: u64,
+    /// A seed whose count misses some of the donor waits this many rounds of no change in it.
+    pub settle_rounds: u64,
 }
 
 impl Default for SggpSpec {
@@ -214,6 +216,7 @@ impl Default for SggpSpec {
             retry_rounds: c.retry_rounds,
             linger_rounds: c.linger_rounds,
             presence_rounds: c.presence_rounds,
+            settle_rounds: c.settle_rounds,
         }
     }
 }

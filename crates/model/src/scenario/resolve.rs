@@ -53,6 +53,7 @@ impl Scenario {
                 retry_rounds: self.sggp.retry_rounds,
                 linger_rounds: self.sggp.linger_rounds,
                 presence_rounds: self.sggp.presence_rounds,
+                settle_rounds: self.sggp.settle_rounds,
             },
         }
     }

@@ -143,7 +143,13 @@ impl Sggp {
         // change's session: it ends with nothing to give only after an attempt's rounds.
         let waited = self.timers.since(Timer::Attempt, round).is_some_and(|r| r >= self.config.attempt_rounds);
         let to_end = if waited { session.plan.base / 2 + 1 } else { usize::MAX };
-        let thresholds = Thresholds { keep: session.plan.keep, to_end };
+        let thresholds = Thresholds {
+            keep: session.plan.keep,
+            to_end,
+            base: session.plan.base,
+            round,
+            settle_rounds: self.config.settle_rounds,
+        };
         let step = session.election.step(self.me, (id, session.attempt), domain, member, thresholds, &mut self.timers);
         match step {
             ElectionStep::Wait => {}

@@ -59,6 +59,9 @@ pub struct Election {
     /// Whether it knows that an earlier attempt of the session was won, from the start of the
     /// attempt or learnt since (its counts say so: [`Tally::earlier_win`]).
     earlier_win: bool,
+    /// The sensors of its last tally (members, then held ones), and the round they last
+    /// changed: a candidate waits for a count that misses some of the donor to settle.
+    counted_since: (Vec<AgentId>, u64),
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -70,6 +73,13 @@ pub struct Thresholds {
     /// majority of the donor's nominal size); after an earlier win, `keep` of them and relays
     /// (`may_end`).
     pub to_end: usize,
+    /// The donor's nominal size: a count of fewer (held sensors aside) misses some of it.
+    pub base: usize,
+    /// This round.
+    pub round: u64,
+    /// A candidate whose count misses some of the donor wins only once the sensors it counts
+    /// have not changed for this many rounds (see [`Election::step`]).
+    pub settle_rounds: u64,
 }
 
 /// What the election asks of the sensor this round.
@@ -189,6 +199,7 @@ impl Election {
             key: None,
             recount: false,
             earlier_win,
+            counted_since: (Vec::new(), 0),
         }
     }
 
@@ -387,12 +398,13 @@ impl Election {
         key: Option<Key>,
         sons: Vec<AgentId>,
         present: &dyn Fn(&AgentId) -> bool,
-        Thresholds { keep, to_end }: Thresholds,
+        Thresholds { keep, to_end, base, round, settle_rounds }: Thresholds,
     ) -> ElectionStep {
         let tally = self.tally_of(me, key.map(|k| (k, self.seq + 1)), present);
         let nothing_to_give = tally.total() <= keep;
         if best.id == me
-            && ((!nothing_to_give && tally.live() <= keep) || (nothing_to_give && !may_end(&tally, keep, to_end)))
+            && ((!nothing_to_give && (tally.live() <= keep || !self.settled(&tally, base, round, settle_rounds)))
+                || (nothing_to_give && !may_end(&tally, keep, to_end)))
         {
             return ElectionStep::Wait;
         }
@@ -407,6 +419,21 @@ impl Election {
             _ if nothing_to_give => ElectionStep::Nothing,
             _ => ElectionStep::Won(tally),
         }
+    }
+
+    /// Whether the candidate's count `tally` may win as it is in `round`: it holds the whole
+    /// donor (`base` sensors, none held), or the sensors it counts have not changed for
+    /// `settle_rounds`. A sensor that lost its father to a crash counts again through another,
+    /// after the hops around it have settled, and climbs to the candidate some rounds later:
+    /// a seed that won without it kept it with keys that no longer hold, and it was often left
+    /// behind among admitted sensors (a pocket cut from the donor).
+    fn settled(&mut self, tally: &Tally, base: usize, round: u64, settle_rounds: u64) -> bool {
+        let counted: Vec<AgentId> = tally.members.iter().map(|m| m.id).chain(tally.held.iter().copied()).collect();
+        if self.counted_since.0 != counted {
+            self.counted_since = (counted, round);
+        }
+        let complete = tally.held.is_empty() && tally.total() + tally.relays.len() >= base;
+        complete || round >= self.counted_since.1 + settle_rounds
     }
 
     /// The count of sensor `me` with key `key` (and the sequence number of the count that
@@ -602,7 +629,7 @@ mod tests {
     /// to the seed, which would win without 16's subtree).
     #[test]
     fn a_count_waits_for_the_sensors_that_just_named_a_son_their_father() {
-        let thresholds = Thresholds { keep: 60, to_end: 61 };
+        let thresholds = Thresholds { keep: 60, to_end: 61, base: 120, round: 0, settle_rounds: 0 };
         let mut e = Election::new(None, false);
         let father = peer(AgentId(6), AgentId(5), 1, 0, true);
         let step = |e: &mut Election, peers: &[Peer]| {
@@ -625,6 +652,38 @@ mod tests {
             }
             other => panic!("expected a count to 6, got {other:?}"),
         }
+    }
+
+    /// A candidate whose count holds the whole donor wins at once; one whose count misses a
+    /// sensor waits until the sensors it counts have not changed for `settle_rounds`, and a
+    /// sensor that comes into its count starts the wait again.
+    #[test]
+    fn a_count_that_misses_some_of_the_donor_wins_only_once_it_has_settled() {
+        let thresholds = |round| Thresholds { keep: 2, to_end: 3, base: 5, round, settle_rounds: 10 };
+        // The seed 5 and its son 6, whose digest holds to its count `seq`.
+        let step = |e: &mut Election, round: u64, seq: u16| {
+            let son = [peer(AgentId(6), AgentId(5), 1, seq, true)];
+            let refs: Vec<&Peer> = son.iter().collect();
+            e.step(AgentId(5), (SESSION, 0), &refs, true, thresholds(round), &mut Timers::default())
+        };
+        let count = |e: &mut Election, seq: u16, ids: &[u32]| {
+            let ids: Vec<AgentId> = ids.iter().copied().map(AgentId).collect();
+            e.hear_count(AgentId(6), AgentId(5), AgentId(104), seq, &count_of(&ids, seq));
+        };
+        let mut whole = Election::new(Some(SEED), false);
+        assert_eq!(step(&mut whole, 99, 1), ElectionStep::Wait, "the anchor's wave comes first");
+        count(&mut whole, 1, &[6, 7, 8, 9]);
+        assert!(matches!(step(&mut whole, 100, 1), ElectionStep::Won(t) if t.total() == 5), "the whole donor");
+
+        let mut missing = Election::new(Some(SEED), false);
+        step(&mut missing, 99, 1);
+        count(&mut missing, 1, &[6, 7, 8]);
+        assert_eq!(step(&mut missing, 100, 1), ElectionStep::Wait, "one of five missing");
+        assert_eq!(step(&mut missing, 105, 1), ElectionStep::Wait);
+        count(&mut missing, 2, &[6, 7, 10]);
+        assert_eq!(step(&mut missing, 109, 2), ElectionStep::Wait, "sensor 10 came into the count at 109");
+        assert_eq!(step(&mut missing, 118, 2), ElectionStep::Wait);
+        assert!(matches!(step(&mut missing, 119, 2), ElectionStep::Won(t) if t.total() == 4), "settled since 109");
     }
 
     /// A seed with nothing to give ends the session only with a majority of the donor counted,

@@ -95,12 +95,23 @@ pub struct SggpConfig {
     pub linger_rounds: u64,
     /// A neighbour not heard for more than this many rounds no longer takes part.
     pub presence_rounds: u64,
+    /// A candidate whose count misses some of the donor (held sensors, or fewer than the
+    /// donor's nominal size) wins only once the sensors it counts have not changed for this
+    /// many rounds: a part of the donor a crash cut from its fathers is still counting again.
+    pub settle_rounds: u64,
 }
 
 impl SggpConfig {
     /// The project's defaults (docs/scenario.md) for a network of `n` sensors.
     pub fn for_network(n: usize) -> Self {
-        Self { network_size: n, attempt_rounds: 600, retry_rounds: 4, linger_rounds: 50, presence_rounds: 12 }
+        Self {
+            network_size: n,
+            attempt_rounds: 600,
+            retry_rounds: 4,
+            linger_rounds: 50,
+            presence_rounds: 12,
+            settle_rounds: 80,
+        }
     }
 
     /// A sensor that has not learnt of a win this many rounds after it began a session ends
