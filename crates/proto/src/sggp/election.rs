@@ -433,7 +433,7 @@ impl Election {
             self.counted_since = (counted, round);
         }
         let complete = tally.held.is_empty() && tally.total() + tally.relays.len() >= base;
-        complete || round >= self.counted_since.1 + settle_rounds
+        complete || round >= self.counted_since.1.saturating_add(settle_rounds)
     }
 
     /// The count of sensor `me` with key `key` (and the sequence number of the count that
