@@ -359,13 +359,17 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
 mod tests {
     use super::*;
 
+    /// The shipped Case 1 scenario.
+    fn case1() -> std::path::PathBuf {
+        flock_testkit::workspace().join("scenarios/case1-split.toml")
+    }
+
     /// A schedule forked from the fault-free run at the split and stopped once its protocol
     /// settled gives the row, sessions and violations of the same schedule run from scratch
     /// to the end (six schedules; `FLOCK_FORK_CASES=N` for more: 60 passed).
     #[test]
     fn a_forked_schedule_stopped_when_settled_is_the_run_from_scratch() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/case1-split.toml");
-        let campaign = Campaign::new(&path, &["duration=3".to_string()]).expect("case 1");
+        let campaign = Campaign::new(&case1(), &["duration=3".to_string()]).expect("case 1");
         let (base, split, seed) = (&campaign.base, campaign.split, campaign.seed_sensor);
         let n = base.sensors.count;
         let (mut stopped_early, mut seed_crashed, mut restarts) = (0, 0, 0);
@@ -392,12 +396,11 @@ mod tests {
 
     /// Schedules of the 10 000-schedule study that cut the donor (docs/protocol.md, "Waiting
     /// for the count to settle"): a sensor crashed 3–16 rounds before the win, and the seed won
-    /// without the sons it cut off (a peninsula of five or six sensors), which it left behind
+    /// without the sons it cut off (a peninsula of three or five sensors), which it left behind
     /// among admitted ones. Now each split completes, sizes within the crashed, no violation.
     #[test]
     fn a_crash_just_before_the_win_leaves_no_pocket_of_the_donor() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/case1-split.toml");
-        let campaign = Campaign::new(&path, &[]).expect("case 1");
+        let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         let (n, split, seed) = (campaign.base.sensors.count, campaign.split, campaign.seed_sensor);
         // Schedules 1021 (sensor 8 crashed 16 rounds before the win), 1107 and 1403.
         for fault_seed in [6_491_021_795_765_290, 8_061_163_506_847_581, 8_908_007_984_297_691] {

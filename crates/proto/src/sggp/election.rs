@@ -428,9 +428,9 @@ impl Election {
     /// a seed that won without it kept it with keys that no longer hold, and it was often left
     /// behind among admitted sensors (a pocket cut from the donor).
     fn settled(&mut self, tally: &Tally, base: usize, round: u64, settle_rounds: u64) -> bool {
-        let counted: Vec<AgentId> = tally.members.iter().map(|m| m.id).chain(tally.held.iter().copied()).collect();
-        if self.counted_since.0 != counted {
-            self.counted_since = (counted, round);
+        let counted = || tally.members.iter().map(|m| m.id).chain(tally.held.iter().copied());
+        if !self.counted_since.0.iter().copied().eq(counted()) {
+            self.counted_since = (counted().collect(), round);
         }
         let complete = tally.held.is_empty() && tally.total() + tally.relays.len() >= base;
         complete || round >= self.counted_since.1.saturating_add(settle_rounds)
