@@ -51,10 +51,15 @@ impl MessageBus {
     /// Appends to `inbox` what `receiver` gets this round from the senders in `radio` (the
     /// ids within radio range): their envelopes of the previous round meant for it.
     pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
-        for &sender in radio {
+        inbox.extend(self.offered(receiver, radio).cloned());
+    }
+
+    /// What [`MessageBus::deliver`] would append, in that order, without copying it.
+    pub fn offered<'a>(&'a self, receiver: AgentId, radio: &'a [AgentId]) -> impl Iterator<Item = &'a Envelope> + 'a {
+        radio.iter().flat_map(move |&sender| {
             let range = self.delivering_from[sender.index()].range();
-            inbox.extend(self.delivering[range].iter().filter(|e| e.is_for(receiver)).cloned());
-        }
+            self.delivering[range].iter().filter(move |e| e.is_for(receiver))
+        })
     }
 
     /// Ends the round: this round's envelopes become the next round's deliveries.

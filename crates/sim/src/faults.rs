@@ -126,25 +126,31 @@ impl FaultLayer {
     }
 
     /// Appends to `inbox` what `receiver` gets in `round` of `offered` (what the bus would
-    /// deliver; taken out), after loss, partitions, duplication and delay, plus the delayed
-    /// copies due now; then reorders the inbox if configured.
-    pub fn pass(&mut self, round: u64, receiver: AgentId, offered: &mut Vec<Envelope>, inbox: &mut Vec<Envelope>) {
+    /// deliver), after loss, partitions, duplication and delay, plus the delayed copies due
+    /// now; then reorders the inbox if configured. Only what arrives is copied.
+    pub fn pass<'e>(
+        &mut self,
+        round: u64,
+        receiver: AgentId,
+        offered: impl IntoIterator<Item = &'e Envelope>,
+        inbox: &mut Vec<Envelope>,
+    ) {
         let start = inbox.len();
         if round < self.spec.from_round && self.spec.partitions.is_empty() {
-            inbox.append(offered);
+            inbox.extend(offered.into_iter().cloned());
             return;
         }
         let faulty = round >= self.spec.from_round;
         let span = self.spec.max_delay_rounds + 1;
         self.delayed[(round % span) as usize].take(round, receiver, inbox);
-        for (nth, envelope) in offered.drain(..).enumerate() {
+        for (nth, envelope) in offered.into_iter().enumerate() {
             let from = envelope.from;
             if self.partitioned(round, from, receiver) {
                 self.counts.partitioned += 1;
                 continue;
             }
             if !faulty {
-                inbox.push(envelope);
+                inbox.push(envelope.clone());
                 continue;
             }
             let key = self.key(round, from, receiver, nth);
@@ -156,22 +162,16 @@ impl FaultLayer {
             let duplicated = self.spec.duplicate > 0.0 && draw(key, Draw::Duplicate) < self.spec.duplicate;
             let copies = if duplicated { 2 } else { 1 };
             self.counts.duplicated += copies - 1;
-            let mut envelope = Some(envelope);
             for copy in 0..copies {
                 let delay = match span {
                     1 => 0,
                     _ => ((draw(key, Draw::Delay(copy)) * span as f64) as u64).min(span - 1),
                 };
-                // The last copy takes the message itself; a first of two takes a clone.
-                let this = match copy + 1 == copies {
-                    true => envelope.take().expect("one message per last copy"),
-                    false => envelope.clone().expect("the message before its last copy"),
-                };
                 if delay == 0 {
-                    inbox.push(this);
+                    inbox.push(envelope.clone());
                 } else {
                     self.counts.delayed += 1;
-                    self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, this);
+                    self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, envelope.clone());
                 }
             }
         }
@@ -256,10 +256,10 @@ mod tests {
     fn certain_loss_and_certain_duplication() {
         let offered: Vec<Envelope> = (0..10).map(|i| beacon(AgentId(i), 3)).collect();
         let mut inbox = Vec::new();
-        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, AgentId(99), &mut offered.clone(), &mut inbox);
+        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, AgentId(99), &offered, &mut inbox);
         assert!(inbox.is_empty());
         let mut twice = layer(FaultsSpec { duplicate: 1.0, ..FaultsSpec::default() });
-        twice.pass(4, AgentId(99), &mut offered.clone(), &mut inbox);
+        twice.pass(4, AgentId(99), &offered, &mut inbox);
         assert_eq!(inbox.len(), 20);
         assert_eq!(twice.counts().duplicated, 10);
     }
@@ -269,10 +269,10 @@ mod tests {
         let offered: Vec<Envelope> = (0..4).map(|i| beacon(AgentId(i), 3)).collect();
         let mut faults = layer(FaultsSpec { loss: 1.0, reorder: true, from_round: 5, ..FaultsSpec::default() });
         let mut inbox = Vec::new();
-        faults.pass(4, AgentId(99), &mut offered.clone(), &mut inbox);
+        faults.pass(4, AgentId(99), &offered, &mut inbox);
         assert_eq!(inbox, offered);
         inbox.clear();
-        faults.pass(5, AgentId(99), &mut offered.clone(), &mut inbox);
+        faults.pass(5, AgentId(99), &offered, &mut inbox);
         assert!(inbox.is_empty());
     }
 
@@ -283,7 +283,7 @@ mod tests {
         let mut total = 0;
         for round in 4..10 {
             let mut inbox = Vec::new();
-            faults.pass(round, AgentId(7), &mut if round == 4 { offered.clone() } else { Vec::new() }, &mut inbox);
+            faults.pass(round, AgentId(7), if round == 4 { &offered[..] } else { &[] }, &mut inbox);
             assert!(round < 8 || inbox.is_empty(), "nothing is late by more than 3 rounds");
             total += inbox.len();
         }
@@ -314,7 +314,7 @@ mod tests {
             for round in 2..6 {
                 for &r in order {
                     let mut inbox = Vec::new();
-                    f.pass(round, r, &mut offered.clone(), &mut inbox);
+                    f.pass(round, r, &offered, &mut inbox);
                     got.insert((round, r), inbox.iter().map(|e| (e.from, e.sent_round())).collect::<Vec<_>>());
                 }
             }
@@ -323,8 +323,8 @@ mod tests {
         assert_eq!(run(&[AgentId(40), AgentId(41), AgentId(42)]), run(&[AgentId(42), AgentId(40), AgentId(41)]));
         let mut other = FaultLayer::new(&FaultsSpec { seed: Some(6), ..spec.clone() }, 5).expect("faults");
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        layer(spec.clone()).pass(2, AgentId(40), &mut offered.clone(), &mut a);
-        other.pass(2, AgentId(40), &mut offered.clone(), &mut b);
+        layer(spec.clone()).pass(2, AgentId(40), &offered, &mut a);
+        other.pass(2, AgentId(40), &offered, &mut b);
         let senders = |inbox: &[Envelope]| inbox.iter().map(|e| e.from).collect::<Vec<_>>();
         assert_ne!(senders(&a), senders(&b), "another fault seed draws other faults");
     }

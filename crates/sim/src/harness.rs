@@ -391,16 +391,13 @@ impl Harness {
     fn deliver(&mut self, round: u64, i: usize, offered: &[Envelope]) -> Vec<Envelope> {
         let me = AgentId::of_index(i);
         let edges = &self.graph.edges[i];
-        let mut meant: Vec<Envelope> =
-            offered.iter().filter(|e| edges.binary_search(&e.from.index()).is_ok() && e.is_for(me)).cloned().collect();
+        let meant = offered.iter().filter(|e| edges.binary_search(&e.from.index()).is_ok() && e.is_for(me));
+        let mut inbox = Vec::new();
         match &mut self.layer {
-            Some(layer) => {
-                let mut inbox = Vec::new();
-                layer.pass(round, me, &mut meant, &mut inbox);
-                inbox
-            }
-            None => meant,
+            Some(layer) => layer.pass(round, me, meant, &mut inbox),
+            None => inbox.extend(meant.cloned()),
         }
+        inbox
     }
 
     fn step_sensor(

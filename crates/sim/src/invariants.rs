@@ -6,15 +6,19 @@
 //!   at once in one session.
 //! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
 //!   the largest share its open sessions' changes give it (or its share now): no sensor is ever
-//!   counted into two groups, so this is how a double admission would show.
+//!   counted into two groups, so this is how a double admission would show. A sensor that went
+//!   over to the group alone, outside a session, with no live sensor of the group it left
+//!   within range, was not admitted and is not counted.
 //! - `donor-disconnected`: when a split's growth ends (the last round in which one of its
-//!   sensors joined the receiver), the sensors it left in the donor are apart although they
+//!   sensors changed group), the sensors it left in the donor are apart although they
 //!   are together with those it gave (the split cut the donor, not a crash: counted over the
 //!   donor's sensors when the split began, connected then, and up all along; a merge
-//!   dissolves its donor on purpose). Reported when the session ends. An edge wherever either
-//!   of two sensors is within the other's active range, as in the metrics.
-//! - `receiver-disconnected`: when a session's growth ends, the sensors it gave (of the
-//!   donor's when it began, up all along) lie in more components of the receiver's live
+//!   dissolves its donor on purpose). Judged again whenever one of those sensors changes
+//!   group until `linger_rounds` after the session ended (a sensor the growth left alone
+//!   goes over to a group it reaches while it lingers), and reported then. An edge wherever
+//!   either of two sensors is within the other's active range, as in the metrics.
+//! - `receiver-disconnected`: when a session's growth ends (judged and reported as the donor
+//!   is), the sensors it gave (of the donor's when it began, up all along) lie in more components of the receiver's live
 //!   sensors than of the donor's and the receiver's together: the new part of the receiver
 //!   starts in pieces that only the donor links (a crash that cuts the network is no fault of
 //!   the session). How the groups move apart after the growth is the control law's, reported
@@ -137,6 +141,19 @@ fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(
     (sets.components(), roots.len())
 }
 
+/// Whether sensor `i`, which left group `left`, had no live sensor of it within range (either
+/// within the other's active range): it went over alone (docs/protocol.md, "A sensor left
+/// alone"), not admitted.
+fn went_over_alone(q: &[Vec2], controls: &[Control], live: &[bool], i: usize, left: TargetId) -> bool {
+    !(0..controls.len()).any(|j| {
+        let range = controls[i].active_range.max(controls[j].active_range);
+        j != i
+            && live.get(j).copied().unwrap_or(false)
+            && controls[j].group == left
+            && (q[i] - q[j]).norm_squared() <= range * range
+    })
+}
+
 /// How many live sensors each group holds.
 fn live_sizes(controls: &[Control], live: &[bool]) -> BTreeMap<TargetId, usize> {
     let mut size = BTreeMap::new();
@@ -155,30 +172,60 @@ struct SessionWatch {
     connected_at_start: bool,
     members: Vec<usize>,
     went_down: BTreeSet<usize>,
-    /// How many of the members were in the receiver in the last round that added one.
+    /// How many of the members were in the receiver in the last round that moved one.
     given: usize,
     /// The groups as the growth left them: whether the donor was cut and the sensors given
-    /// were apart, in the last round a member joined the receiver (`None`: none yet).
+    /// were apart, in the last round a member changed group (`None`: none yet).
     at_growth_end: Option<(bool, bool)>,
+    /// The graph of that round.
+    graph: Option<Graph>,
+}
+
+/// Every sensor's position, control and liveness in one round.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Graph {
+    q: Vec<Vec2>,
+    controls: Vec<Control>,
+    live: Vec<bool>,
 }
 
 impl SessionWatch {
     fn new(q: &[Vec2], controls: &[Control], live: &[bool], donor: TargetId) -> Self {
         let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == donor).collect();
         let connected_at_start = linked(q, controls, &members, |_| true).0 <= 1;
-        Self { connected_at_start, members, went_down: BTreeSet::new(), given: 0, at_growth_end: None }
+        Self { connected_at_start, members, went_down: BTreeSet::new(), given: 0, at_growth_end: None, graph: None }
     }
 
-    /// Follows the growth of `session` in one round: when a member joins the receiver, the
-    /// groups are judged as they are now (the growth ends with the last round that adds one;
-    /// how the groups move apart after it is the control law's, reported as connectivity).
+    /// Follows the growth of `session` in one round while it runs: when a member joins the
+    /// receiver (or goes back to the donor), the groups are judged as they are now, and the
+    /// graph kept (the growth ends with the last round that moves one; how the groups move
+    /// apart after it is the control law's, reported as connectivity).
     fn follow(&mut self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) {
         let given = self.members.iter().filter(|&&i| controls[i].group == session.receiver).count();
-        if given > self.given && self.connected_at_start {
+        if given != self.given && self.connected_at_start {
             let cut = !session.is_merge() && self.cut(q, controls, live, session);
             self.at_growth_end = Some((cut, self.gave_apart(q, controls, live, session)));
+            self.graph = Some(Graph { q: q.to_vec(), controls: controls.to_vec(), live: live.to_vec() });
         }
         self.given = given;
+    }
+
+    /// Follows `session` after it ended, while its sensors linger: a member the growth left
+    /// alone that goes over to the other group ([`flock_proto::sggp::Sggp`]'s rejoin) has the
+    /// groups judged again on the graph as the growth left it, with every sensor in its group
+    /// of now, so that motion since neither mends nor cuts them.
+    fn follow_ended(&mut self, controls: &[Control], session: SessionId) {
+        let given = self.members.iter().filter(|&&i| controls[i].group == session.receiver).count();
+        if given == self.given {
+            return;
+        }
+        self.given = given;
+        let Some(graph) = self.graph.take() else { return };
+        let now: Vec<Control> =
+            graph.controls.iter().zip(controls).map(|(then, now)| Control { group: now.group, ..*then }).collect();
+        let cut = !session.is_merge() && self.cut(&graph.q, &now, &graph.live, session);
+        self.at_growth_end = Some((cut, self.gave_apart(&graph.q, &now, &graph.live, session)));
+        self.graph = Some(graph);
     }
 
     /// Whether the split cut its donor: the sensors that took part, are up all along and stay
@@ -246,8 +293,17 @@ pub struct InvariantChecker {
     config: SggpConfig,
     seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
     watches: BTreeMap<SessionId, SessionWatch>,
+    /// Sessions that ended, with the tick they ended in: judged `linger_rounds` later, when
+    /// the sensors their growth left alone have gone over to a group they reach.
+    ending: BTreeMap<SessionId, u64>,
     reported: BTreeSet<(SessionId, Rule)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
+    /// Every sensor's group in the last round seen.
+    groups: Vec<TargetId>,
+    /// The sensors that went over to their group alone, outside a session: no live sensor
+    /// of the group they left within range ([`went_over_alone`]). Not admitted, so not
+    /// counted against a receiver's share.
+    alone: BTreeSet<usize>,
     deadlines: Deadlines,
     /// Whether the groups were at their shares in the first round (else sizes are not judged).
     began_at_shares: Option<bool>,
@@ -267,8 +323,11 @@ impl InvariantChecker {
             config,
             seeds: BTreeMap::new(),
             watches: BTreeMap::new(),
+            ending: BTreeMap::new(),
             reported: BTreeSet::new(),
             overfull_reported: BTreeSet::new(),
+            groups: Vec::new(),
+            alone: BTreeSet::new(),
             deadlines: Deadlines::default(),
             began_at_shares: None,
             ever_down: BTreeSet::new(),
@@ -319,7 +378,11 @@ impl InvariantChecker {
             }
         }
         if sggp {
-            let size = live_sizes(controls, live);
+            self.note_moves(positions, controls, live);
+            let mut size = live_sizes(controls, live);
+            for &i in self.alone.iter().filter(|&&i| is_live(i)) {
+                size.entry(controls[i].group).and_modify(|s| *s -= 1);
+            }
             // A receiver may hold the share its open sessions' changes give it (the changes
             // after them come one session at a time), never more than the largest of them.
             let mut bound: BTreeMap<TargetId, usize> = BTreeMap::new();
@@ -352,26 +415,74 @@ impl InvariantChecker {
         // A split whose receiver's target vanished meanwhile gives its sensors back by the
         // merge rules: its donor is judged by those, not here.
         for &session in ended.iter().filter(|s| targets.contains(&s.receiver)) {
-            let Some(watch) = self.watches.get_mut(&session) else { continue };
-            // Its last round may add the last member.
-            watch.follow(positions, controls, live, session);
-            let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
-            if cut {
-                new.push(self.violation(
-                    tick,
-                    Rule::DonorDisconnected,
-                    format!("{session:?}: group {} fell apart", session.donor),
-                ));
+            self.ending.entry(session).or_insert(tick);
+        }
+        let linger = self.config.linger_rounds;
+        let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
+        for (session, ended_at) in ending {
+            if let Some(watch) = self.watches.get_mut(&session) {
+                // Its last round may add the last member; a sensor left alone moves later.
+                match tick == ended_at {
+                    true => watch.follow(positions, controls, live, session),
+                    false => watch.follow_ended(controls, session),
+                }
             }
-            if apart {
-                new.push(self.violation(
-                    tick,
-                    Rule::ReceiverDisconnected,
-                    format!("{session:?}: the sensors given to group {} are apart", session.receiver),
-                ));
+            if !targets.contains(&session.receiver) {
+                self.ending.remove(&session);
+            } else if tick >= ended_at + linger {
+                new.extend(self.judge(tick, session));
             }
         }
         new
+    }
+
+    /// Reports how `session`'s growth left its groups ([`SessionWatch::at_growth_end`]) and
+    /// stops following it.
+    fn judge(&mut self, tick: u64, session: SessionId) -> Vec<Violation> {
+        self.ending.remove(&session);
+        let Some(watch) = self.watches.get(&session) else { return Vec::new() };
+        let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
+        let mut new = Vec::new();
+        if cut {
+            new.push(self.violation(
+                tick,
+                Rule::DonorDisconnected,
+                format!("{session:?}: group {} fell apart", session.donor),
+            ));
+        }
+        if apart {
+            new.push(self.violation(
+                tick,
+                Rule::ReceiverDisconnected,
+                format!("{session:?}: the sensors given to group {} are apart", session.receiver),
+            ));
+        }
+        new
+    }
+
+    /// Judges every session that ended and is still waiting for its sensors to linger.
+    fn judge_ending(&mut self, tick: u64) -> Vec<Violation> {
+        let ending: Vec<SessionId> = self.ending.keys().copied().collect();
+        ending.into_iter().flat_map(|s| self.judge(tick, s)).collect()
+    }
+
+    /// Notes the sensors that changed group since the last round: one that went over alone
+    /// joins [`InvariantChecker::alone`], any other leaves it.
+    fn note_moves(&mut self, q: &[Vec2], controls: &[Control], live: &[bool]) {
+        if self.groups.len() != controls.len() {
+            self.groups = controls.iter().map(|c| c.group).collect();
+        }
+        for i in 0..controls.len() {
+            let before = self.groups[i];
+            if before == controls[i].group {
+                continue;
+            }
+            self.groups[i] = controls[i].group;
+            match controls[i].sggp.session.is_none() && went_over_alone(q, controls, live, i, before) {
+                true => self.alone.insert(i),
+                false => self.alone.remove(&i),
+            };
+        }
     }
 
     /// The rules of the bounds: sessions overdue, vanished groups and unsettled sizes after
@@ -461,17 +572,18 @@ impl InvariantChecker {
         controls: &[Control],
         live: &[bool],
     ) -> Vec<Violation> {
+        let mut new = self.judge_ending(tick);
         if targets.is_empty() {
-            return Vec::new();
+            return new;
         }
         let lost: Vec<AgentId> = (0..controls.len())
             .filter(|&i| live.get(i).copied().unwrap_or(false) && !targets.contains(&controls[i].group))
             .map(AgentId::of_index)
             .collect();
-        if lost.is_empty() {
-            return Vec::new();
+        if !lost.is_empty() {
+            new.push(self.violation(tick, Rule::NoGroup, format!("sensors {lost:?} track no present target")));
         }
-        vec![self.violation(tick, Rule::NoGroup, format!("sensors {lost:?} track no present target"))]
+        new
     }
 
     fn violation(&mut self, tick: u64, rule: Rule, detail: String) -> Violation {
@@ -480,8 +592,13 @@ impl InvariantChecker {
         v
     }
 
-    /// Every violation of the run.
-    pub fn into_violations(self) -> Vec<Violation> {
+    /// Every violation of the run (the sessions still waiting to be judged judged now, at the
+    /// tick they ended).
+    pub fn into_violations(mut self) -> Vec<Violation> {
+        let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
+        for (session, ended_at) in ending {
+            self.judge(ended_at, session);
+        }
         self.violations
     }
 }
@@ -596,6 +713,84 @@ mod tests {
         assert!(judged_at_growth_end(&[3, 4], (4, Vec2::new(40.0, 0.0))).is_empty());
         // 0 and 4 given apart; 0 flying over to 4 afterwards does not mend the growth.
         assert_eq!(judged_at_growth_end(&[0, 4], (0, Vec2::new(25.0, 0.0))), vec![Rule::ReceiverDisconnected]);
+    }
+
+    /// The line's split gives 2 and 3 and ends in tick 12, leaving 4 alone in the donor; then
+    /// `rejoin`: in that tick (if any) sensor 4 goes over to the receiver, by then at
+    /// `moved_to`. The rules reported by tick 100.
+    fn left_alone(rejoin: Option<u64>, moved_to: Vec2) -> Vec<(u64, Rule)> {
+        let mut q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let mut controls = vec![line_member(); 5];
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
+        let live = vec![true; 5];
+        for tick in 10..100 {
+            if tick == 11 {
+                controls[2].group = TargetId(2);
+                controls[3].group = TargetId(2);
+            }
+            if tick > 12 {
+                q[4] = moved_to;
+            }
+            if Some(tick) == rejoin {
+                controls[4].group = TargetId(2);
+            }
+            let facts = RoundFacts {
+                sggp: true,
+                n: 5,
+                targets: &[TargetId(1), TargetId(2)],
+                controls: &controls,
+                live: &live,
+                positions: &q,
+                open: if tick <= 11 { &[SPLIT] } else { &[] },
+                ended: if tick == 12 { &[SPLIT] } else { &[] },
+            };
+            checker.check_sessions(tick, &facts);
+        }
+        checker.into_violations().into_iter().map(|v| (v.tick, v.rule)).collect()
+    }
+
+    #[test]
+    fn a_sensor_left_alone_that_rejoins_while_its_session_lingers_mends_the_cut() {
+        let there = Vec2::new(20.0, 0.0);
+        // Reported `linger_rounds` (50) after the session ended.
+        assert_eq!(left_alone(None, there), vec![(62, Rule::DonorDisconnected)]);
+        assert!(left_alone(Some(40), there).is_empty());
+        // Judged on the graph the growth left: 4 flew off meanwhile, yet its move mends the cut.
+        assert!(left_alone(Some(40), Vec2::new(90.0, 0.0)).is_empty());
+        // Too late: the cut was reported.
+        assert_eq!(left_alone(Some(70), there), vec![(62, Rule::DonorDisconnected)]);
+    }
+
+    /// The line's split admits 3 and 4 (the share of group 2 of five sensors: two), then
+    /// sensor 2 goes over to group 2 as well, outside a session, at `x` (its neighbour 1 of
+    /// group 1 within the active range 6 when `x` ≤ 11). The rules reported.
+    fn goes_over(x: f64) -> Vec<Rule> {
+        let mut q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let mut controls = vec![line_member(); 5];
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
+        let live = [true; 5];
+        for tick in 10..14 {
+            if tick == 11 {
+                // Admitted in the session.
+                for i in [3, 4] {
+                    controls[i].group = TargetId(2);
+                    controls[i].sggp =
+                        SggpStatus { session: Some(SPLIT), phase: Phase::Growing, ..SggpStatus::default() };
+                }
+            }
+            if tick == 12 {
+                q[2] = Vec2::new(x, 0.0);
+                controls[2].group = TargetId(2);
+            }
+            split_round(&mut checker, &q, &controls, &live, &[], tick);
+        }
+        checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    #[test]
+    fn a_sensor_that_went_over_alone_is_not_counted_against_the_share() {
+        assert_eq!(goes_over(10.0), vec![Rule::GroupOverfull]);
+        assert!(goes_over(11.5).is_empty());
     }
 
     #[test]

@@ -24,7 +24,6 @@ pub struct InProcessRuntime {
     by_id: Vec<Control>,
     traffic: Vec<TrafficTally>,
     inbox: Vec<Envelope>,
-    offered: Vec<Envelope>,
     outbox: Vec<Envelope>,
     config: std::sync::Arc<SensorConfig>,
     faults: Option<FaultLayer>,
@@ -45,7 +44,6 @@ impl InProcessRuntime {
             by_id: vec![Control::default(); n],
             traffic: vec![TrafficTally::default(); n],
             inbox: Vec::new(),
-            offered: Vec::new(),
             outbox: Vec::new(),
             config,
             faults: None,
@@ -108,11 +106,7 @@ impl InProcessRuntime {
             self.inbox.clear();
             match &mut self.faults {
                 None => self.bus.deliver(id, &obs.radio, &mut self.inbox),
-                Some(faults) => {
-                    self.offered.clear();
-                    self.bus.deliver(id, &obs.radio, &mut self.offered);
-                    faults.pass(tick, id, &mut self.offered, &mut self.inbox);
-                }
+                Some(faults) => faults.pass(tick, id, self.bus.offered(id, &obs.radio), &mut self.inbox),
             }
             self.outbox.clear();
             let control = agent.step(obs, &self.inbox, &mut self.outbox);

@@ -400,15 +400,35 @@ mod tests {
     /// among admitted ones. Now each split completes, sizes within the crashed, no violation.
     #[test]
     fn a_crash_just_before_the_win_leaves_no_pocket_of_the_donor() {
+        // Schedules 1021 (sensor 8 crashed 16 rounds before the win), 1107 and 1403.
+        clean_rows(&[6_491_021_795_765_290, 8_061_163_506_847_581, 8_908_007_984_297_691]);
+    }
+
+    /// The rows of the schedules of `fault_seeds` on Case 1, each asserted to complete with
+    /// sizes within the crashed and no violation.
+    fn clean_rows(fault_seeds: &[u64]) -> Vec<String> {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         let (n, split, seed) = (campaign.base.sensors.count, campaign.split, campaign.seed_sensor);
-        // Schedules 1021 (sensor 8 crashed 16 rounds before the win), 1107 and 1403.
-        for fault_seed in [6_491_021_795_765_290, 8_061_163_506_847_581, 8_908_007_984_297_691] {
+        let mut lines = Vec::new();
+        for &fault_seed in fault_seeds {
             let scenario = campaign.scenario(schedule(fault_seed, n, split, seed));
             let row = campaign.run(0, &scenario).expect("schedule");
             let line = csv_line(&row);
             assert!(row.completed && row.within_crashed, "{line}");
             assert_eq!(row.violations(), 0, "{line}");
+            lines.push(line);
+        }
+        lines
+    }
+
+    /// Schedules of the 10 000-schedule study whose growth left one border sensor of the donor
+    /// alone among admitted ones (docs/protocol.md, "A sensor left alone"): 22 (sensor 59),
+    /// 3720 (91) and 4862 (99). Each now goes over to the receiver when it stops lingering: no
+    /// violation, and the receiver holds that one sensor more than its share.
+    #[test]
+    fn a_sensor_the_growth_left_alone_goes_over_to_the_group_it_reaches() {
+        for line in clean_rows(&[1_679_332_989_713_984, 2_056_777_458_138_033, 136_599_616_574_235]) {
+            assert!(line.contains(",1:59 2:61,"), "{line}");
         }
     }
 }

@@ -2,7 +2,9 @@
 //! neighbours still in it end it too, and tells the admission of the won attempt to admitted
 //! neighbours still in the donor (their father crashed during the growth, and the seed's `Done`
 //! outran the admission to their subtree). A merge goes on with its next part once the
-//! sensor has handed over.
+//! sensor has handed over. A sensor the session left alone, with no neighbour of its group
+//! but some of the other group, goes over to that one when it stops lingering (it rejoins a
+//! group it can reach).
 
 use crate::envelope::Destination;
 use crate::sggp::digest::SessionId;
@@ -12,21 +14,25 @@ use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::plan::SessionPlan;
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
+use crate::{AgentId, TargetId};
 
 impl Sggp {
     /// `attempt` of session `id` (planned as `plan`) is done: the sensor lingers, and a merge
     /// goes on with its next part or the remainder's switch. `admission`: the `Grow` it passed
-    /// on, if it grew.
+    /// on, if it grew; `ends`: the seed and the anchor it knew.
     pub(super) fn finish(
         &mut self,
         id: SessionId,
         attempt: u16,
         plan: SessionPlan,
         admission: Option<Grow>,
+        ends: [Option<AgentId>; 2],
         input: &SggpInput<'_>,
     ) {
         let admission = admission.filter(|g| !g.admitted.is_empty());
-        self.finished = Some(Finished { id, attempt, admission, next: None });
+        let mut finished = Finished { id, attempt, admission, next: None, ends, alone_at_end: false };
+        finished.alone_at_end = self.stranded(&finished, input, true).is_some();
+        self.finished = Some(finished);
         self.timers.disarm_all(&Timer::OF_SESSION);
         self.timers.disarm(Timer::Admission);
         self.timers.arm(Timer::Linger, input.round);
@@ -71,6 +77,39 @@ impl Sggp {
             let message = Grow { round: input.round, sons: Vec::new(), ..grow.clone() };
             self.timers.arm(Timer::Admission, input.round);
             self.send(Destination::Broadcast, ProtocolMessage::Grow(message));
+        }
+    }
+
+    /// The group a sensor that a session left alone goes over to: the session's other group,
+    /// when the sensor has no near neighbour of its own and (`reaching`) some of that one, and
+    /// it is neither the seed nor the anchor (each starts the group it stands for). A donor
+    /// that a merge dissolves goes by the merge's rules.
+    fn stranded(&self, finished: &Finished, input: &SggpInput<'_>, reaching: bool) -> Option<TargetId> {
+        let id = finished.id;
+        let other = match self.group {
+            g if g == id.receiver => id.donor,
+            g if g == id.donor && !id.is_merge() => id.receiver,
+            _ => return None,
+        };
+        let near = || input.peers.iter().filter(|p| p.near);
+        let alone = near().all(|p| p.group != self.group) && (!reaching || near().any(|p| p.group == other));
+        (alone && !finished.ends.contains(&Some(self.me))).then_some(other)
+    }
+
+    /// When it stops lingering, a sensor that its session left alone (at its end among
+    /// neighbours of the other group, and still without one of its own now) goes over to the
+    /// session's other group: its neighbours were admitted and it was not, or it was admitted
+    /// through a link that no longer holds, and a sensor alone tracks its target with nobody.
+    /// Not earlier: the receiver never holds more than its share while the session runs
+    /// anywhere (each neighbour still in it keeps the sensor lingering). A sensor that motion
+    /// left alone only later does not move: that is the control law's.
+    pub(super) fn rejoin(&mut self, input: &SggpInput<'_>) {
+        let Some(finished) = &self.finished else { return };
+        let (id, to) = (finished.id, self.stranded(finished, input, false).filter(|_| finished.alone_at_end));
+        match to {
+            Some(receiver) if receiver == id.receiver => self.join(id),
+            Some(donor) => self.group = donor,
+            None => {}
         }
     }
 }

@@ -88,6 +88,12 @@ pub(super) struct Finished {
     pub admission: Option<Grow>,
     /// In a merge, the next part, begun once the sensor has handed over ([`Sggp::handed_over`]).
     pub next: Option<SessionId>,
+    /// The seed and the anchor of the session as this sensor knew them: each stays in the
+    /// group it starts, whatever its neighbours ([`Sggp::rejoin`]).
+    pub ends: [Option<AgentId>; 2],
+    /// Whether the session left the sensor alone: no near neighbour of its group, some of the
+    /// other ([`Sggp::rejoin`]).
+    pub alone_at_end: bool,
 }
 
 impl Sggp {
@@ -247,7 +253,8 @@ impl Sggp {
         };
         self.session_round(&mut session, input);
         if let Stage::Done { admission } = session.stage {
-            self.finish(session.id, session.attempt, session.plan, admission, input);
+            let ends = [session.election.best(), session.election.anchor()].map(|c| c.map(|c| c.id));
+            self.finish(session.id, session.attempt, session.plan, admission, ends, input);
         } else {
             self.session = Some(session);
         }
@@ -290,6 +297,7 @@ impl Sggp {
             let lingered = self.timers.since(Timer::Linger, round);
             if lingered.is_some_and(|rounds| rounds >= self.config.linger_rounds) {
                 self.timers.disarm(Timer::Linger);
+                self.rejoin(input);
             }
             return;
         };
