@@ -31,7 +31,13 @@ impl Sigmoid {
 /// `φ_α(z) = ρ_h(z/r_bump) φ(z − d)` in σ-units: (9) with `r_bump = r_α`, `d = d_α`, and the
 /// adaptive (31) with `d = d_i^α` and `r_bump` either `r_i^α` (project default) or `r_α`.
 pub fn phi_alpha(z: f64, r_bump: f64, d: f64, h: f64, sigmoid: &Sigmoid) -> f64 {
-    bump(z / r_bump, h) * sigmoid.eval(z - d)
+    phi_alpha_bumped(bump(z / r_bump, h), z, d, sigmoid)
+}
+
+/// [`phi_alpha`] with its bump `ρ_h(z/r)` already computed (the α term's adjacency weight is
+/// the same bump when both ranges are equal).
+pub fn phi_alpha_bumped(rho: f64, z: f64, d: f64, sigmoid: &Sigmoid) -> f64 {
+    rho * sigmoid.eval(z - d)
 }
 
 /// `φ_β(z) = ρ_h(z/d_β)(σ₁(z − d_β) − 1)` of (15): purely repulsive, vanishes for `z ≥ d_β`.

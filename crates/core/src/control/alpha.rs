@@ -1,6 +1,6 @@
 //! The α term `f_i^α` of (8), and its adaptive form in (32).
 
-use crate::action::{phi_alpha, Sigmoid};
+use crate::action::{phi_alpha, phi_alpha_bumped, Sigmoid};
 use crate::bump::bump;
 use crate::params::GainPair;
 use crate::sigma::{sigma_gradient, sigma_norm};
@@ -34,12 +34,18 @@ pub fn alpha_term<const D: usize>(
 ) -> VecN<D> {
     let mut gradient = VecN::<D>::zeros();
     let mut consensus = VecN::<D>::zeros();
+    // With equal ranges (the default) the gradient's bump is the adjacency weight: one cosine.
+    let same_range = shape.gradient_range == shape.adjacency_range;
     for (q_j, p_j) in neighbours {
         let z = q_j - q_i;
         let z_sigma = sigma_norm(&z, shape.epsilon);
-        let phi = phi_alpha(z_sigma, shape.gradient_range, shape.spacing, shape.h, &shape.sigmoid);
+        let a_ij = bump(z_sigma / shape.adjacency_range, shape.h);
+        let phi = match same_range {
+            true => phi_alpha_bumped(a_ij, z_sigma, shape.spacing, &shape.sigmoid),
+            false => phi_alpha(z_sigma, shape.gradient_range, shape.spacing, shape.h, &shape.sigmoid),
+        };
         gradient += sigma_gradient(&z, shape.epsilon) * phi;
-        consensus += (p_j - p_i) * bump(z_sigma / shape.adjacency_range, shape.h);
+        consensus += (p_j - p_i) * a_ij;
     }
     gradient * gains.c1 + consensus * gains.c2
 }

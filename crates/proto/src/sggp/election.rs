@@ -62,6 +62,9 @@ pub struct Election {
     /// The sensors of its last tally (members, then held ones), and the round they last
     /// changed: a candidate waits for a count that misses some of the donor to settle.
     counted_since: (Vec<AgentId>, u64),
+    /// Scratch room for the round's digests ([`View`]), kept to spare an allocation a round.
+    #[serde(skip)]
+    view_buffer: Vec<(AgentId, Digest)>,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -142,16 +145,21 @@ struct View<'p> {
     /// Every neighbour heard (its id is present).
     peers: &'p [&'p Peer],
     /// Their digests of the attempt, by sender.
-    digests: Vec<(AgentId, Digest)>,
+    digests: &'p [(AgentId, Digest)],
     /// Those of the near ones (the neighbours in the paper's sense).
-    near: Vec<(AgentId, Digest)>,
+    near: &'p [(AgentId, Digest)],
 }
 
 impl<'p> View<'p> {
-    fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16) -> Self {
+    /// The view of `peers`, its digests kept in `buffer` (emptied first).
+    fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16, buffer: &'p mut Vec<(AgentId, Digest)>) -> Self {
         let of_attempt = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
-        let digests = peers.iter().filter_map(|p| of_attempt(p).map(|d| (p.id, d))).collect();
-        View { session, attempt, peers, digests, near: near_digests(peers, session, attempt) }
+        buffer.clear();
+        buffer.extend(peers.iter().filter_map(|p| of_attempt(p).map(|d| (p.id, d))));
+        let all = buffer.len();
+        buffer.extend(peers.iter().filter(|p| p.near).filter_map(|p| of_attempt(p).map(|d| (p.id, d))));
+        let (digests, near) = buffer.split_at(all);
+        View { session, attempt, peers, digests, near }
     }
 
     /// The digest of the attempt that `peer` tells, if any.
@@ -200,6 +208,7 @@ impl Election {
             recount: false,
             earlier_win,
             counted_since: (Vec::new(), 0),
+            view_buffer: Vec::new(),
         }
     }
 
@@ -224,19 +233,34 @@ impl Election {
         thresholds: Thresholds,
         timers: &mut Timers,
     ) -> ElectionStep {
-        let view = View::of(peers, session, attempt);
-        if self.follow_waves(&view) {
+        let mut buffer = std::mem::take(&mut self.view_buffer);
+        let view = View::of(peers, session, attempt, &mut buffer);
+        let step = self.step_in(me, &view, counting_me, thresholds, timers);
+        self.view_buffer = buffer;
+        step
+    }
+
+    /// [`Election::step`] on the round's view of the neighbours.
+    fn step_in(
+        &mut self,
+        me: AgentId,
+        view: &View<'_>,
+        counting_me: bool,
+        thresholds: Thresholds,
+        timers: &mut Timers,
+    ) -> ElectionStep {
+        if self.follow_waves(view) {
             timers.disarm(Timer::Count);
         }
         let (Some(best), Some(anchor)) = (self.best, self.anchor) else { return ElectionStep::Wait };
-        self.note_announced(&view, best, anchor);
-        if self.locked && best.id != me && self.tree_changed(me, &view, best) {
+        self.note_announced(view, best, anchor);
+        if self.locked && best.id != me && self.tree_changed(me, view, best) {
             self.locked = false;
             self.recount = false;
         }
-        let hops = self.hops(me, &view, best, anchor);
+        let hops = self.hops(me, view, best, anchor);
         // The growth key at these hops, among the neighbours' levels as their digests say now.
-        let key = counting_me.then(|| Key::measure(hops.generation, hops.anchor_hops, hops_of(&view.near)));
+        let key = counting_me.then(|| Key::measure(hops.generation, hops.anchor_hops, hops_of(view.near)));
         if self.locked && best.id != me && self.key_moved(key, &hops) {
             self.locked = false;
         }
@@ -248,7 +272,7 @@ impl Election {
         if self.locked || self.generation == UNKNOWN_GENERATION || self.anchor_hops == UNKNOWN_GENERATION {
             return ElectionStep::Wait;
         }
-        let Some(sons) = self.sons_ready(me, &view, best, anchor) else { return ElectionStep::Wait };
+        let Some(sons) = self.sons_ready(me, view, best, anchor) else { return ElectionStep::Wait };
         self.conclude(me, best, key, sons, &|id| view.present(id), thresholds)
     }
 
@@ -280,7 +304,7 @@ impl Election {
 
     /// Notes the newest count each neighbour's digest announces for these waves.
     fn note_announced(&mut self, view: &View<'_>, best: Candidate, anchor: Candidate) {
-        for (id, d) in &view.digests {
+        for (id, d) in view.digests {
             if d.best == Some(best) && d.anchor == Some(anchor) && d.seq > 0 {
                 let seen = self.announced.entry(*id).or_insert(0);
                 *seen = (*seen).max(d.seq);
