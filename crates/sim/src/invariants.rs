@@ -125,14 +125,20 @@ pub struct RoundFacts<'a> {
     pub ended: &'a [SessionId],
 }
 
-/// Components among `members` (edge: either within the other's active range), and how many
-/// distinct components hold a member for which `counted` holds.
+/// Whether sensors `i` and `j` are neighbours: either within the other's active range, as in
+/// the metrics.
+fn adjacent(q: &[Vec2], controls: &[Control], i: usize, j: usize) -> bool {
+    let range = controls[i].active_range.max(controls[j].active_range);
+    (q[i] - q[j]).norm_squared() <= range * range
+}
+
+/// Components among `members` ([`adjacent`]), and how many distinct components hold a member
+/// for which `counted` holds.
 fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(usize) -> bool) -> (usize, usize) {
     let mut sets = UnionFind::new(members.len());
     for (a, &i) in members.iter().enumerate() {
         for (b, &j) in members.iter().enumerate().skip(a + 1) {
-            let range = controls[i].active_range.max(controls[j].active_range);
-            if (q[i] - q[j]).norm_squared() <= range * range {
+            if adjacent(q, controls, i, j) {
                 sets.union(a, b);
             }
         }
@@ -141,16 +147,11 @@ fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(
     (sets.components(), roots.len())
 }
 
-/// Whether sensor `i`, which left group `left`, had no live sensor of it within range (either
-/// within the other's active range): it went over alone (docs/protocol.md, "A sensor left
-/// alone"), not admitted.
+/// Whether sensor `i`, which left group `left`, had no live sensor of it as a neighbour
+/// ([`adjacent`]): it went over alone (docs/protocol.md, "A sensor left alone"), not admitted.
 fn went_over_alone(q: &[Vec2], controls: &[Control], live: &[bool], i: usize, left: TargetId) -> bool {
     !(0..controls.len()).any(|j| {
-        let range = controls[i].active_range.max(controls[j].active_range);
-        j != i
-            && live.get(j).copied().unwrap_or(false)
-            && controls[j].group == left
-            && (q[i] - q[j]).norm_squared() <= range * range
+        j != i && live.get(j).copied().unwrap_or(false) && controls[j].group == left && adjacent(q, controls, i, j)
     })
 }
 

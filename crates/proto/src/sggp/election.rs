@@ -102,11 +102,12 @@ pub enum ElectionStep {
 /// The digests of `session`'s `attempt` among the near ones of `peers` (a sensor's
 /// neighbours in the paper's sense), by sender.
 pub fn near_digests(peers: &[&Peer], session: SessionId, attempt: u16) -> Vec<(AgentId, Digest)> {
-    peers
-        .iter()
-        .filter(|p| p.near)
-        .filter_map(|p| p.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (p.id, d)))
-        .collect()
+    peers.iter().filter(|p| p.near).filter_map(|p| attempt_digest(p, session, attempt)).collect()
+}
+
+/// `peer`'s digest of `session`'s `attempt`, with its id, if it tells one.
+fn attempt_digest(peer: &Peer, session: SessionId, attempt: u16) -> Option<(AgentId, Digest)> {
+    peer.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
 }
 
 /// The generation and the hops from the anchor of each of `near` (for [`Key::measure`]).
@@ -153,11 +154,10 @@ struct View<'p> {
 impl<'p> View<'p> {
     /// The view of `peers`, its digests kept in `buffer` (emptied first).
     fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16, buffer: &'p mut Vec<(AgentId, Digest)>) -> Self {
-        let of_attempt = |p: &&Peer| p.digest.filter(|d| d.session == session && d.attempt == attempt);
         buffer.clear();
-        buffer.extend(peers.iter().filter_map(|p| of_attempt(p).map(|d| (p.id, d))));
+        buffer.extend(peers.iter().filter_map(|p| attempt_digest(p, session, attempt)));
         let all = buffer.len();
-        buffer.extend(peers.iter().filter(|p| p.near).filter_map(|p| of_attempt(p).map(|d| (p.id, d))));
+        buffer.extend(peers.iter().filter(|p| p.near).filter_map(|p| attempt_digest(p, session, attempt)));
         let (digests, near) = buffer.split_at(all);
         View { session, attempt, peers, digests, near }
     }

@@ -100,9 +100,10 @@ impl Sggp {
     /// neighbours of the other group, and still without one of its own now) goes over to the
     /// session's other group: its neighbours were admitted and it was not, or it was admitted
     /// through a link that no longer holds, and a sensor alone tracks its target with nobody.
-    /// Not earlier: the receiver never holds more than its share while the session runs
-    /// anywhere (each neighbour still in it keeps the sensor lingering). A sensor that motion
-    /// left alone only later does not move: that is the control law's.
+    /// Not earlier: every neighbour still in the session keeps the sensor lingering, so the
+    /// session is over around it (elsewhere it may still run: the runtime's checker counts a
+    /// sensor that went over alone against no share). A sensor that motion left alone only
+    /// later does not move: that is the control law's.
     pub(super) fn rejoin(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &self.finished else { return };
         let (id, to) = (finished.id, self.stranded(finished, input, false).filter(|_| finished.alone_at_end));
