@@ -202,10 +202,9 @@ impl SessionWatch {
     /// graph kept (the growth ends with the last round that moves one; how the groups move
     /// apart after it is the control law's, reported as connectivity).
     fn follow(&mut self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) {
-        let given = self.members.iter().filter(|&&i| controls[i].group == session.receiver).count();
+        let given = self.given_in(controls, session);
         if given != self.given && self.connected_at_start {
-            let cut = !session.is_merge() && self.cut(q, controls, live, session);
-            self.at_growth_end = Some((cut, self.gave_apart(q, controls, live, session)));
+            self.at_growth_end = Some(self.judged(q, controls, live, session));
             self.graph = Some(Graph { q: q.to_vec(), controls: controls.to_vec(), live: live.to_vec() });
         }
         self.given = given;
@@ -216,17 +215,27 @@ impl SessionWatch {
     /// groups judged again on the graph as the growth left it, with every sensor in its group
     /// of now, so that motion since neither mends nor cuts them.
     fn follow_ended(&mut self, controls: &[Control], session: SessionId) {
-        let given = self.members.iter().filter(|&&i| controls[i].group == session.receiver).count();
+        let given = self.given_in(controls, session);
         if given == self.given {
             return;
         }
         self.given = given;
-        let Some(graph) = self.graph.take() else { return };
+        let Some(graph) = &self.graph else { return };
         let now: Vec<Control> =
             graph.controls.iter().zip(controls).map(|(then, now)| Control { group: now.group, ..*then }).collect();
-        let cut = !session.is_merge() && self.cut(&graph.q, &now, &graph.live, session);
-        self.at_growth_end = Some((cut, self.gave_apart(&graph.q, &now, &graph.live, session)));
-        self.graph = Some(graph);
+        self.at_growth_end = Some(self.judged(&graph.q, &now, &graph.live, session));
+    }
+
+    /// How many of the members are in the receiver of `session`.
+    fn given_in(&self, controls: &[Control], session: SessionId) -> usize {
+        self.members.iter().filter(|&&i| controls[i].group == session.receiver).count()
+    }
+
+    /// Whether the donor is cut (never for a merge, which dissolves it) and whether the
+    /// sensors given are apart, on this graph.
+    fn judged(&self, q: &[Vec2], controls: &[Control], live: &[bool], session: SessionId) -> (bool, bool) {
+        let cut = !session.is_merge() && self.cut(q, controls, live, session);
+        (cut, self.gave_apart(q, controls, live, session))
     }
 
     /// Whether the split cut its donor: the sensors that took part, are up all along and stay
@@ -461,10 +470,11 @@ impl InvariantChecker {
         new
     }
 
-    /// Judges every session that ended and is still waiting for its sensors to linger.
-    fn judge_ending(&mut self, tick: u64) -> Vec<Violation> {
-        let ending: Vec<SessionId> = self.ending.keys().copied().collect();
-        ending.into_iter().flat_map(|s| self.judge(tick, s)).collect()
+    /// Judges every session that ended and is still waiting for its sensors to linger, at
+    /// `tick` (`None`: at the tick each ended).
+    fn judge_ending(&mut self, tick: Option<u64>) -> Vec<Violation> {
+        let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
+        ending.into_iter().flat_map(|(s, ended_at)| self.judge(tick.unwrap_or(ended_at), s)).collect()
     }
 
     /// Notes the sensors that changed group since the last round: one that went over alone
@@ -573,7 +583,7 @@ impl InvariantChecker {
         controls: &[Control],
         live: &[bool],
     ) -> Vec<Violation> {
-        let mut new = self.judge_ending(tick);
+        let mut new = self.judge_ending(Some(tick));
         if targets.is_empty() {
             return new;
         }
@@ -596,10 +606,7 @@ impl InvariantChecker {
     /// Every violation of the run (the sessions still waiting to be judged judged now, at the
     /// tick they ended).
     pub fn into_violations(mut self) -> Vec<Violation> {
-        let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
-        for (session, ended_at) in ending {
-            self.judge(ended_at, session);
-        }
+        self.judge_ending(None);
         self.violations
     }
 }
