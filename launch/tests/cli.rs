@@ -43,6 +43,19 @@ fn bad_input_exits_with_2_and_names_file_field_and_value() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("flocking.a = 9"), "{}", stderr(&o));
     assert!(!out.exists(), "a run directory was created for bad input");
+
+    // Count numbers are rounds since a change in 16 bits: an attempt has a bound.
+    let o = flock(&[
+        "sim",
+        "scenarios/case1-split.toml",
+        "--set",
+        "sggp.attempt_rounds=20000",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("sggp.attempt_rounds = 20000") && stderr(&o).contains("[10, 10000]"), "{}", stderr(&o));
+    assert!(!out.exists(), "a run directory was created for bad input");
 }
 
 #[test]

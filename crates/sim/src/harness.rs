@@ -166,6 +166,10 @@ pub struct Outcome {
     pub won: Option<u64>,
     /// The last round a sensor changed group.
     pub last_join: u64,
+    /// The sensors that changed group while in no session: one its session left alone, with no
+    /// neighbour of its group, going over to the group it reaches (docs/protocol.md, step 6 of
+    /// a round), or one that restarted taking its nearest neighbour's group.
+    pub moved_outside_sessions: BTreeSet<AgentId>,
     /// Whether the network settled (every sensor up and linked to the bulk of the network is
     /// in no session and tells nothing) before the rounds ran out.
     pub settled: bool,
@@ -229,6 +233,7 @@ impl Harness {
                 seeds: BTreeSet::new(),
                 won: None,
                 last_join: 0,
+                moved_outside_sessions: BTreeSet::new(),
                 settled: false,
                 messages: 0,
                 rounds: 0,
@@ -351,9 +356,12 @@ impl Harness {
                 continue;
             }
             let inbox = self.deliver(round, i, &offered);
-            let before = sent.len();
+            let (before, outside) = (sent.len(), self.sensors[i].status().session.is_none());
             self.step_sensor(round, i, &targets, &inbox, &mut sent);
             self.outcome.messages += sent.len() - before - 1;
+            if outside && self.sensors[i].group() != self.outcome.groups[i] {
+                self.outcome.moved_outside_sessions.insert(AgentId::of_index(i));
+            }
         }
         if let Some(layer) = &mut self.layer {
             layer.forget_before(round);

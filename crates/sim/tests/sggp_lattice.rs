@@ -66,7 +66,10 @@ proptest! {
         let out = harness.run_until_settled(6000);
         let new = out.members(TargetId(1));
         let dead = out.alive.iter().filter(|a| !**a).count();
-        prop_assert!(new.len() <= new_group_share(n), "the new group grew past its share: {}", new.len());
+        // A sensor a crash left alone, with no live neighbour of its group, goes over to the
+        // new group it reaches once its session is over: beyond the share, but not cut off.
+        let went_over = out.moved_outside_sessions.len();
+        prop_assert!(new.len() <= new_group_share(n) + went_over, "the new group grew past its share: {} ({} went over)", new.len(), went_over);
         let attempts: BTreeSet<u16> = out.seeds.iter().map(|s| s.0).collect();
         prop_assert_eq!(attempts.len(), out.seeds.len(), "two seeds in one attempt: {:?}", out.seeds);
         prop_assert!(out.settled, "the split did not finish ({} dead)", dead);

@@ -431,4 +431,14 @@ mod tests {
             assert!(line.contains(",1:59 2:61,"), "{line}");
         }
     }
+
+    /// Schedule 1684 of the 10 000-schedule study: ten crashed, sensor 43 among them restarted
+    /// at round 773. Its father held a count of its earlier life, numbered above those of its
+    /// new one, and waited for ever; the session ended after `election_rounds` with nothing
+    /// moved (`sizes-unsettled`). Counts are numbered from the round they are made in now.
+    #[test]
+    fn a_restarted_sensor_does_not_stall_the_election() {
+        let lines = clean_rows(&[807_153_051_936_909]);
+        assert!(lines[0].contains(",1:61 2:59,"), "{}", lines[0]);
+    }
 }

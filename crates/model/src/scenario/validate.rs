@@ -151,7 +151,7 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     }
 
     let p = &s.sggp;
-    v.at_least("sggp.attempt_rounds", p.attempt_rounds as f64, 10.0);
+    v.within("sggp.attempt_rounds", p.attempt_rounds as f64, 10.0, flock_proto::sggp::MAX_ATTEMPT_ROUNDS as f64);
     v.at_least("sggp.retry_rounds", p.retry_rounds as f64, 1.0);
     v.at_least("sggp.linger_rounds", p.linger_rounds as f64, 1.0);
     v.at_least("sggp.presence_rounds", p.presence_rounds as f64, 1.0);
@@ -217,6 +217,11 @@ impl Rules {
     fn at_least(&mut self, field: &str, x: f64, min: f64) {
         if x < min {
             self.fail(field, x, format!("must be at least {min}"));
+        }
+    }
+    fn within(&mut self, field: &str, x: f64, min: f64, max: f64) {
+        if !(min..=max).contains(&x) {
+            self.fail(field, x, format!("must lie in [{min}, {max}]"));
         }
     }
     fn open_unit(&mut self, field: &str, x: f64) {

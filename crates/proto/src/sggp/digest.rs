@@ -116,8 +116,12 @@ pub struct Digest {
     /// named it; `None` for the seed itself.
     pub father: Option<AgentId>,
     /// The sequence number of the count it sent its father and holds to (its place in the
-    /// tree is then fixed), from 1 in the attempt; 0 while it is not counted (it counts
-    /// again). A father waits until it holds that count.
+    /// tree is then fixed); 0 while it is not counted (it counts again). A father waits until
+    /// it holds that count. A count's number is above the sensor's last one and at least the
+    /// rounds since the session's change plus one (saturating at `u16::MAX`): a sensor that
+    /// crashed and restarted begins again with nothing, and its new counts must still be newer
+    /// than those its fathers hold from its earlier life (a father ignores a count no newer
+    /// than the one it holds).
     pub seq: u16,
     /// The anchor it knows (the candidate farthest from the target).
     pub anchor: Option<Candidate>,

@@ -45,7 +45,8 @@ pub struct Election {
     seqs: BTreeMap<AgentId, u16>,
     /// The newest count sequence number each sender's digest announced.
     announced: BTreeMap<AgentId, u16>,
-    /// The sequence number of this sensor's own last count (0: none yet in this attempt).
+    /// The sequence number of this sensor's own last count (0: none yet in this attempt): see
+    /// [`Digest::seq`].
     seq: u16,
     /// Its sons when it counted, by id.
     sons: Vec<AgentId>,
@@ -273,7 +274,8 @@ impl Election {
             return ElectionStep::Wait;
         }
         let Some(sons) = self.sons_ready(me, view, best, anchor) else { return ElectionStep::Wait };
-        self.conclude(me, best, key, sons, &|id| view.present(id), thresholds)
+        let since_change = thresholds.round.saturating_sub(view.session.epoch);
+        self.conclude(me, best, key, (sons, since_change), &|id| view.present(id), thresholds)
     }
 
     /// Takes the best candidate and the anchor the digests tell of. The two waves are
@@ -413,18 +415,19 @@ impl Election {
 
     /// Counts, if the thresholds let it: the candidate itself waits until it may win or end
     /// the session. `key` is the one at the hops just taken, measured for the count about to be
-    /// sent (`seq + 1`). Held sensors (known only through vanished senders) may be gone: they
+    /// sent ([`Election::next_seq`]). Held sensors (known only through vanished senders) may be gone: they
     /// size the gift but never make the majority; the candidate waits for them to count again.
     fn conclude(
         &mut self,
         me: AgentId,
         best: Candidate,
         key: Option<Key>,
-        sons: Vec<AgentId>,
+        (sons, since_change): (Vec<AgentId>, u64),
         present: &dyn Fn(&AgentId) -> bool,
         Thresholds { keep, to_end, base, round, settle_rounds }: Thresholds,
     ) -> ElectionStep {
-        let tally = self.tally_of(me, key.map(|k| (k, self.seq + 1)), present);
+        let seq = self.next_seq(since_change);
+        let tally = self.tally_of(me, key.map(|k| (k, seq)), present);
         let nothing_to_give = tally.total() <= keep;
         if best.id == me
             && ((!nothing_to_give && (tally.live() <= keep || !self.settled(&tally, base, round, settle_rounds)))
@@ -434,7 +437,7 @@ impl Election {
         }
         self.locked = true;
         self.recount = false;
-        self.seq += 1;
+        self.seq = seq;
         self.key = key;
         self.sons = sons;
         self.tally = tally.clone();
@@ -472,7 +475,8 @@ impl Election {
 
     /// After the win, a count that changed since this sensor counted (a sensor lost its
     /// father to a crash and counted again through this one, or the count was still on its
-    /// way): this sensor counts again, with `sons`, so the count goes on up to the seed.
+    /// way): this sensor counts again, with `sons`, `since_change` rounds after the session's change
+    /// ([`Election::next_seq`]), so the count goes on up to the seed.
     /// `relay`: it joined the receiver in an earlier attempt. Its own key is the one of its
     /// last count; a donor sensor that had not counted again yet measures it now, among its
     /// `near` neighbours. `present`: whether a sender is still heard. Called when
@@ -480,21 +484,34 @@ impl Election {
     pub fn count_late(
         &mut self,
         me: AgentId,
-        sons: Vec<AgentId>,
+        (sons, since_change): (Vec<AgentId>, u64),
         relay: bool,
         near: &[(AgentId, Digest)],
         present: &dyn Fn(&AgentId) -> bool,
     ) {
         self.recount = false;
+        let seq = self.next_seq(since_change);
         let known = self.generation != UNKNOWN_GENERATION && self.anchor_hops != UNKNOWN_GENERATION;
-        if self.key.is_none() && !relay && known {
-            self.key = Some(Key::measure(self.generation, self.anchor_hops, hops_of(near)));
-        }
-        let own = self.key.map(|k| (k, self.seq.max(1)));
+        // The key of its last count keeps that count's number; one measured now, this one's.
+        let own = match self.key {
+            Some(key) => Some((key, self.seq)),
+            None if !relay && known => Some((Key::measure(self.generation, self.anchor_hops, hops_of(near)), seq)),
+            None => None,
+        };
+        self.key = own.map(|(key, _)| key);
         self.tally = self.tally_of(me, own, present);
         self.sons = sons;
-        self.seq += 1;
+        self.seq = seq;
         self.locked = true;
+    }
+
+    /// The sequence number of a count made `since_change` rounds after the session's change:
+    /// above the last one, and at least `since_change + 1`, so that the counts of a sensor
+    /// that crashed and restarted are newer than those its fathers hold from its earlier life
+    /// ([`Digest::seq`]).
+    fn next_seq(&self, since_change: u64) -> u16 {
+        let from_round = u16::try_from(since_change.saturating_add(1)).unwrap_or(u16::MAX);
+        self.seq.saturating_add(1).max(from_round)
     }
 
     /// Whether a count changed since this sensor last counted (see [`Election::count_late`]).
@@ -675,6 +692,49 @@ mod tests {
                 assert!(tally.contains(AgentId(16)) && tally.contains(AgentId(8)) && tally.contains(AgentId(7)))
             }
             other => panic!("expected a count to 6, got {other:?}"),
+        }
+    }
+
+    /// Sensor 8 counts through 7, crashes, restarts and counts again with nothing of its
+    /// earlier life (a hop deeper now): 7 takes the new count, whose number is above the one 7
+    /// holds from before the crash, and passes 8's new key on. When each life numbered its
+    /// counts from 1, 7 ignored the new ones (no newer than the one it held) and, once the
+    /// earlier life had counted twice, waited for ever (schedule 1684 of the fault study:
+    /// sensor 43 restarted at round 773, and the seed was never ready again).
+    #[test]
+    fn a_restarted_sensor_counts_anew_and_its_father_takes_it() {
+        let thresholds = |round| Thresholds { keep: 60, to_end: 61, base: 120, round, settle_rounds: 0 };
+        // A count of 8, in a life that began at `round`, through 7 at `generation`.
+        let life = |round: u64, generation: u16| {
+            let mut son = Election::new(None, false);
+            let peers = [peer(AgentId(7), AgentId(6), generation, 0, true)];
+            let refs: Vec<&Peer> = peers.iter().collect();
+            let mut step =
+                |round| son.step(AgentId(8), (SESSION, 0), &refs, true, thresholds(round), &mut Timers::default());
+            match step(round) {
+                ElectionStep::Count(AgentId(7), tally) => (son.seq(), tally),
+                other => panic!("expected a count to 7, got {other:?}"),
+            }
+        };
+        let key_of_8 = |tally: &Tally| tally.members.iter().find(|m| m.id == AgentId(8)).map(|m| m.key);
+        let father = peer(AgentId(6), AgentId(5), 1, 0, true);
+        let mut e = Election::new(None, false);
+        let step = |e: &mut Election, round: u64, son_seq: u16| {
+            let peers = [father, peer(AgentId(8), AgentId(7), 3, son_seq, true)];
+            let refs: Vec<&Peer> = peers.iter().collect();
+            e.step(AgentId(7), (SESSION, 0), &refs, true, thresholds(round), &mut Timers::default())
+        };
+        assert_eq!(step(&mut e, 39, 0), ElectionStep::Wait, "the waves come first");
+        let (before, first_life) = life(40, 2);
+        e.hear_count(AgentId(8), AgentId(5), AgentId(104), before, &first_life);
+        assert!(matches!(step(&mut e, 41, before), ElectionStep::Count(AgentId(6), _)));
+        let (after, second_life) = life(90, 3);
+        assert_ne!(key_of_8(&first_life), key_of_8(&second_life));
+        assert!(after > before, "count {after} of the new life after {before}");
+        e.hear_count(AgentId(8), AgentId(5), AgentId(104), after, &second_life);
+        match step(&mut e, 92, after) {
+            ElectionStep::Count(AgentId(6), tally) => assert_eq!(key_of_8(&tally), key_of_8(&second_life)),
+            other => panic!("expected 7 to count on, got {other:?}"),
         }
     }
 

@@ -111,7 +111,8 @@ impl Sggp {
         let relay = session.joined && session.growth().is_none_or(|g| g.message.admitted.binary_search(&me).is_err());
         let near = near_digests(domain, session.id, session.attempt);
         let present = |id: &AgentId| input.peers.iter().any(|p| p.id == *id);
-        session.election.count_late(me, sons, relay, &near, &present);
+        let since_change = input.round.saturating_sub(session.id.epoch);
+        session.election.count_late(me, (sons, since_change), relay, &near, &present);
         self.timers.arm(Timer::Count, input.round);
         if let (Some(father), false) = (session.election.father(), session.is_seed()) {
             let count = self.count(session, input.round, session.election.tally().clone());

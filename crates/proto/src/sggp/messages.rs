@@ -71,8 +71,7 @@ pub struct Count {
     pub seed: AgentId,
     /// The anchor its keys were measured from (a count for another anchor is ignored).
     pub anchor: AgentId,
-    /// The count's sequence number among the sender's counts of the attempt (from 1;
-    /// [`crate::sggp::Digest::seq`]).
+    /// The count's sequence number ([`crate::sggp::Digest::seq`]).
     pub seq: u16,
     /// Donor sensors of the subtree by growth key.
     pub tally: Tally,

@@ -80,6 +80,10 @@ pub struct Peer {
 /// How many attempts' worth of rounds a session's election may take before it ends.
 pub const ELECTION_ATTEMPTS: u64 = 3;
 
+/// The largest `attempt_rounds`: a session's rounds then stay far below the 65 535 that
+/// count numbers reach ([`Digest::seq`]: rounds since the change, saturating).
+pub const MAX_ATTEMPT_ROUNDS: u64 = 10_000;
+
 /// How the protocol is tuned (scenario table `[partition]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SggpConfig {

@@ -114,7 +114,7 @@ pub struct Member {
     pub id: AgentId,
     /// Its growth key.
     pub key: Key,
-    /// The sequence number of its own count that measured the key.
+    /// The sequence number of its own count that measured the key ([`crate::sggp::Digest::seq`]).
     pub seq: u16,
     /// Its father in the count tree, a neighbour one generation nearer the seed (`None`: the
     /// seed). The seed admits a sensor only after its father ([`crate::sggp::growth::admitted`]),
