@@ -441,4 +441,14 @@ mod tests {
         let lines = clean_rows(&[807_153_051_936_909]);
         assert!(lines[0].contains(",1:61 2:59,"), "{}", lines[0]);
     }
+
+    /// Schedules 1518 and 1657 of the 10 000-schedule study: a border sensor (91; and 63 before
+    /// it in 1657) was admitted through a count-tree edge that motion had stretched past the
+    /// active range (9.02 and 10.66 from the nearest sensor of the new group when it joined),
+    /// and the new group was apart when its growth ended (`receiver-disconnected`). An admitted
+    /// sensor now joins only once a near neighbour is in the new group.
+    #[test]
+    fn an_admitted_sensor_joins_only_where_it_touches_the_new_group() {
+        clean_rows(&[3_402_240_498_311_595, 2_629_308_812_910_284]);
+    }
 }

@@ -34,9 +34,9 @@ impl Sggp {
 
     /// Any `Grow` of the attempt tells of the seed's win (only one seed wins an attempt);
     /// being named in it makes the sender this sensor's father in the growth, which then
-    /// passes it on to its own sons and reports back. An admitted donor sensor joins.
+    /// passes it on to its own sons and reports back. An admitted donor sensor joins in the
+    /// round's growth step ([`Sggp::grow`]).
     fn hear_grow(&mut self, session: &mut Session, round: u64, from: AgentId, grow: &Grow) {
-        self.admit(session, grow.admitted.binary_search(&self.me).is_ok());
         let named = grow.sons.contains(&self.me).then_some(from);
         let place = named.map_or(Place::Overheard, |father| Place::Son { father });
         match &mut session.stage {
@@ -59,13 +59,19 @@ impl Sggp {
         }
     }
 
-    /// Joins the receiver if this sensor is a donor sensor of the session and `admitted`.
-    fn admit(&mut self, session: &mut Session, admitted: bool) {
+    /// Joins the receiver if this sensor is a donor sensor of the session, `admitted`, and
+    /// touches the receiver: it is the seed, or a near neighbour is in the receiver already.
+    /// An admitted sensor that motion took beyond the active range of the receiver's sensors
+    /// (its father in the count tree, heard, but stretched past the range) waits until it is
+    /// near one again, so the receiver grows connected. Whether it joined (or had before).
+    fn admit(&mut self, session: &mut Session, admitted: bool, peers: &[Peer]) -> bool {
         let donor = self.group == session.id.donor && !session.joined;
-        if donor && admitted {
+        let touches = || session.is_seed() || peers.iter().any(|p| p.near && p.group == session.id.receiver);
+        if donor && admitted && touches() {
             self.join(session.id);
             session.joined = true;
         }
+        !(donor && admitted) || session.joined
     }
 
     /// The seed won with `tally`: it gives away what it counted above the plan's keep
@@ -134,9 +140,10 @@ impl Sggp {
         }
         let Stage::Growing(growth) = &session.stage else { return };
         let admitted = growth.message.admitted.binary_search(&self.me).is_ok();
-        self.admit(session, admitted);
+        let in_place = self.admit(session, admitted, input.peers);
         let Stage::Growing(growth) = &session.stage else { return };
-        if !passes_on || !self.sons_grown(session.id, session.attempt, growth, input) {
+        // An admitted sensor not joined yet reports nothing: the growth is not over for it.
+        if !in_place || !passes_on || !self.sons_grown(session.id, session.attempt, growth, input) {
             return;
         }
         match growth.place {

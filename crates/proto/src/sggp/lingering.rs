@@ -48,17 +48,29 @@ impl Sggp {
         }
     }
 
-    /// A message heard outside a session: a donor sensor still in the donor joins if a `Grow`
-    /// of the finished session's won attempt admits it.
+    /// A message heard outside a session: a donor sensor still in the donor keeps a `Grow` of
+    /// the finished session's won attempt that admits it, and joins by it ([`Sggp::join_late`]).
     pub(super) fn hear_late(&mut self, message: &ProtocolMessage) {
         let Some(finished) = &mut self.finished else { return };
         let ProtocolMessage::Grow(grow) = message else { return };
         let ours = grow.session == finished.id && grow.attempt == finished.attempt;
         if ours && self.group == finished.id.donor && grow.admitted.binary_search(&self.me).is_ok() {
             finished.admission = Some(grow.clone());
-            let id = finished.id;
-            self.join(id);
             self.timers.disarm(Timer::Admission);
+        }
+    }
+
+    /// Outside a session, a donor sensor that the finished session's admission admits joins
+    /// the receiver once it touches it (a near neighbour is in it), as in the growth
+    /// ([`Sggp::admit`]): it learnt of its admission late, or its session ended before it was
+    /// near the receiver again.
+    pub(super) fn join_late(&mut self, input: &SggpInput<'_>) {
+        let Some(finished) = &self.finished else { return };
+        let Some(grow) = &finished.admission else { return };
+        let id = finished.id;
+        let admitted = self.group == id.donor && grow.admitted.binary_search(&self.me).is_ok();
+        if admitted && input.peers.iter().any(|p| p.near && p.group == id.receiver) {
+            self.join(id);
         }
     }
 

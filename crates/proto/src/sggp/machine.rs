@@ -248,6 +248,7 @@ impl Sggp {
     pub fn handle_round(&mut self, input: &SggpInput<'_>) {
         let Some(mut session) = self.session.take() else {
             self.handle_timeout(None, input);
+            self.join_late(input);
             self.linger(input);
             return;
         };
