@@ -450,5 +450,8 @@ mod tests {
     #[test]
     fn an_admitted_sensor_joins_only_where_it_touches_the_new_group() {
         clean_rows(&[3_402_240_498_311_595, 2_629_308_812_910_284]);
+        // Schedule 5175: sensor 76 joined 9.01 from its nearest new neighbour (range 9), by
+        // beacon positions two rounds old; a join needs 2 % within the range.
+        clean_rows(&[7_686_859_464_928_856]);
     }
 }

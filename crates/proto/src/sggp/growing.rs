@@ -11,7 +11,7 @@ use crate::sggp::session::{Growth, Place, Session, Stage};
 use crate::sggp::tally::Tally;
 use crate::sggp::timers::Timer;
 use crate::sggp::{heard_bit, Digest, Peer, Phase, SessionId, Sggp};
-use crate::AgentId;
+use crate::{AgentId, TargetId};
 
 impl Sggp {
     /// A protocol message of this sensor's session (others are ignored).
@@ -60,14 +60,14 @@ impl Sggp {
     }
 
     /// Joins the receiver if this sensor is a donor sensor of the session, `admitted`, and
-    /// touches the receiver: it is the seed, or a near neighbour is in the receiver already.
+    /// touches the receiver: it is the seed, or a neighbour in the receiver is near
+    /// ([`touches`]).
     /// An admitted sensor that motion took beyond the active range of the receiver's sensors
     /// (its father in the count tree, heard, but stretched past the range) waits until it is
     /// near one again, so the receiver grows connected. Whether it joined (or had before).
-    fn admit(&mut self, session: &mut Session, admitted: bool, peers: &[Peer]) -> bool {
+    fn admit(&mut self, session: &mut Session, admitted: bool, input: &SggpInput<'_>) -> bool {
         let donor = self.group == session.id.donor && !session.joined;
-        let touches = || session.is_seed() || peers.iter().any(|p| p.near && p.group == session.id.receiver);
-        if donor && admitted && touches() {
+        if donor && admitted && (session.is_seed() || touches(input, session.id.receiver)) {
             self.join(session.id);
             session.joined = true;
         }
@@ -140,7 +140,7 @@ impl Sggp {
         }
         let Stage::Growing(growth) = &session.stage else { return };
         let admitted = growth.message.admitted.binary_search(&self.me).is_ok();
-        let in_place = self.admit(session, admitted, input.peers);
+        let in_place = self.admit(session, admitted, input);
         let Stage::Growing(growth) = &session.stage else { return };
         // An admitted sensor not joined yet reports nothing: the growth is not over for it.
         if !in_place || !passes_on || !self.sons_grown(session.id, session.attempt, growth, input) {
@@ -237,6 +237,17 @@ impl Sggp {
             self.send(Destination::To(father), ProtocolMessage::Grown(Grown { session: id, attempt, round }));
         }
     }
+}
+
+/// Positions come from beacons a few rounds old: a sensor joins a group only where one of its
+/// sensors lies this fraction within the active range, so that it truly is in range.
+pub const JOIN_MARGIN: f64 = 0.02;
+
+/// Whether the sensor of `input` touches `group`: a neighbour in it lies within the active
+/// range less [`JOIN_MARGIN`].
+pub(super) fn touches(input: &SggpInput<'_>, group: TargetId) -> bool {
+    let within = input.range * (1.0 - JOIN_MARGIN);
+    input.peers.iter().any(|p| p.group == group && (p.q - input.q).norm_squared() <= within * within)
 }
 
 /// Whether `peer` is on `grow`'s admission list and still in the donor (not told yet).

@@ -8,7 +8,7 @@
 
 use crate::envelope::Destination;
 use crate::sggp::digest::SessionId;
-use crate::sggp::growing::admitted_in_donor;
+use crate::sggp::growing::{admitted_in_donor, touches};
 use crate::sggp::machine::{Finished, SggpInput};
 use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::plan::SessionPlan;
@@ -61,15 +61,14 @@ impl Sggp {
     }
 
     /// Outside a session, a donor sensor that the finished session's admission admits joins
-    /// the receiver once it touches it (a near neighbour is in it), as in the growth
-    /// ([`Sggp::admit`]): it learnt of its admission late, or its session ended before it was
+    /// the receiver once it touches it ([`touches`]), as in the growth: it learnt of its admission late, or its session ended before it was
     /// near the receiver again.
     pub(super) fn join_late(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &self.finished else { return };
         let Some(grow) = &finished.admission else { return };
         let id = finished.id;
         let admitted = self.group == id.donor && grow.admitted.binary_search(&self.me).is_ok();
-        if admitted && input.peers.iter().any(|p| p.near && p.group == id.receiver) {
+        if admitted && touches(input, id.receiver) {
             self.join(id);
         }
     }
