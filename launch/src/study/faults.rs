@@ -423,11 +423,14 @@ mod tests {
 
     /// Schedules of the 10 000-schedule study whose growth left one border sensor of the donor
     /// alone among admitted ones (docs/protocol.md, "A sensor left alone"): 22 (sensor 59),
-    /// 3720 (91) and 4862 (99). Each now goes over to the receiver when it stops lingering: no
+    /// 3720 (91), 4862 (99) and 8283 (91). Each now goes over to the receiver when it stops lingering: no
     /// violation, and the receiver holds that one sensor more than its share.
     #[test]
     fn a_sensor_the_growth_left_alone_goes_over_to_the_group_it_reaches() {
-        for line in clean_rows(&[1_679_332_989_713_984, 2_056_777_458_138_033, 136_599_616_574_235]) {
+        // 8283 (sensor 91): its receiver neighbour 90, drawn off by flocking, went back to the
+        // donor as 91 went over, when a receiver sensor could go back too.
+        let seeds = [1_679_332_989_713_984, 2_056_777_458_138_033, 136_599_616_574_235, 5_166_016_094_520_394];
+        for line in clean_rows(&seeds) {
             assert!(line.contains(",1:59 2:61,"), "{line}");
         }
     }

@@ -14,7 +14,7 @@ use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::plan::SessionPlan;
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
-use crate::{AgentId, TargetId};
+use crate::AgentId;
 
 impl Sggp {
     /// `attempt` of session `id` (planned as `plan`) is done: the sensor lingers, and a merge
@@ -31,7 +31,7 @@ impl Sggp {
     ) {
         let admission = admission.filter(|g| !g.admitted.is_empty());
         let mut finished = Finished { id, attempt, admission, next: None, ends, alone_at_end: false };
-        finished.alone_at_end = self.stranded(&finished, input, true).is_some();
+        finished.alone_at_end = self.stranded(&finished, input, true);
         self.finished = Some(finished);
         self.timers.disarm_all(&Timer::OF_SESSION);
         self.timers.disarm(Timer::Admission);
@@ -91,37 +91,32 @@ impl Sggp {
         }
     }
 
-    /// The group a sensor that a session left alone goes over to: the session's other group,
-    /// when the sensor has no near neighbour of its own and (`reaching`) some of that one, and
-    /// it is neither the seed nor the anchor (each starts the group it stands for). A donor
-    /// that a merge dissolves goes by the merge's rules.
-    fn stranded(&self, finished: &Finished, input: &SggpInput<'_>, reaching: bool) -> Option<TargetId> {
+    /// Whether this donor sensor of a split is left alone, so that it goes over to the
+    /// receiver: it has no near neighbour of its own group and (`reaching`) some of the receiver, and
+    /// it is not the anchor (which stands for the donor). A donor that a merge dissolves goes
+    /// by the merge's rules. A sensor of the receiver never goes back: it joined touching the
+    /// receiver ([`Sggp::admit`]), so only motion since can have left it alone, and that is
+    /// the control law's (moving back, it swapped groups with a donor sensor going over to
+    /// it: schedule 8283 of the fault study).
+    fn stranded(&self, finished: &Finished, input: &SggpInput<'_>, reaching: bool) -> bool {
         let id = finished.id;
-        let other = match self.group {
-            g if g == id.receiver => id.donor,
-            g if g == id.donor && !id.is_merge() => id.receiver,
-            _ => return None,
-        };
         let near = || input.peers.iter().filter(|p| p.near);
-        let alone = near().all(|p| p.group != self.group) && (!reaching || near().any(|p| p.group == other));
-        (alone && !finished.ends.contains(&Some(self.me))).then_some(other)
+        let alone = near().all(|p| p.group != self.group) && (!reaching || near().any(|p| p.group == id.receiver));
+        self.group == id.donor && !id.is_merge() && alone && !finished.ends.contains(&Some(self.me))
     }
 
-    /// When it stops lingering, a sensor that its session left alone (at its end among
-    /// neighbours of the other group, and still without one of its own now) goes over to the
-    /// session's other group: its neighbours were admitted and it was not, or it was admitted
-    /// through a link that no longer holds, and a sensor alone tracks its target with nobody.
+    /// When it stops lingering, a donor sensor that its split left alone (at its end among
+    /// neighbours of the receiver, and still without one of its own now) goes over to the
+    /// receiver: its neighbours were admitted and it was not, and a sensor alone tracks its
+    /// target with nobody.
     /// Not earlier: every neighbour still in the session keeps the sensor lingering, so the
     /// session is over around it (elsewhere it may still run: the runtime's checker counts a
     /// sensor that went over alone against no share). A sensor that motion left alone only
     /// later does not move: that is the control law's.
     pub(super) fn rejoin(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &self.finished else { return };
-        let (id, to) = (finished.id, self.stranded(finished, input, false).filter(|_| finished.alone_at_end));
-        match to {
-            Some(receiver) if receiver == id.receiver => self.join(id),
-            Some(donor) => self.group = donor,
-            None => {}
+        if finished.alone_at_end && self.stranded(finished, input, false) {
+            self.join(finished.id);
         }
     }
 }
