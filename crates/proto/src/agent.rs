@@ -7,7 +7,7 @@ use crate::envelope::{Body, Destination, Envelope};
 use crate::listening::ListeningSet;
 use crate::neighbours::NeighbourTable;
 use crate::observation::{Control, Observation};
-use crate::sggp::{Peer, Sggp, SggpInput};
+use crate::sggp::{Peer, Sggp, SggpInput, JOIN_MARGIN};
 use crate::traffic::TrafficCounters;
 use crate::{AgentId, TargetId};
 use flock_core::control::{
@@ -256,8 +256,10 @@ fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs:
             continue;
         }
         let q = predicted(b, obs.t, config.extrapolate_beacons);
-        let near = (q - obs.q).norm_squared() <= range * range;
-        peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp, near });
+        let dist2 = (q - obs.q).norm_squared();
+        let near = dist2 <= range * range;
+        let touching = dist2 <= (range * (1.0 - JOIN_MARGIN)).powi(2);
+        peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp, near, touching });
     }
 }
 

@@ -428,11 +428,19 @@ impl Harness {
         let presence = self.config.presence_rounds;
         self.heard[i].retain(|_, b| round.saturating_sub(b.round) <= presence);
         // A crashed sensor leaves every radio list at once, as the world's radio model says.
+        // Every link of the graph is a neighbour, and sure (its positions are not measured).
         let alive = &self.alive;
         let peers: Vec<Peer> = self.heard[i]
             .values()
             .filter(|b| alive[b.id.index()])
-            .map(|b| Peer { id: b.id, q: Vec2::new(b.q[0], b.q[1]), group: b.group, digest: b.sggp, near: true })
+            .map(|b| Peer {
+                id: b.id,
+                q: Vec2::new(b.q[0], b.q[1]),
+                group: b.group,
+                digest: b.sggp,
+                near: true,
+                touching: true,
+            })
             .collect();
         let messages = inbox.iter().filter_map(|e| match &e.body {
             Body::Protocol(m) => Some((e.from, m)),

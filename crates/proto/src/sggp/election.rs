@@ -654,7 +654,7 @@ mod tests {
             anchor_hops: 8,
             heard: 0,
         };
-        Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near }
+        Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near, touching: near }
     }
 
     fn count_of(ids: &[AgentId], seq: u16) -> Tally {

@@ -239,15 +239,9 @@ impl Sggp {
     }
 }
 
-/// Positions come from beacons a few rounds old: a sensor joins a group only where one of its
-/// sensors lies this fraction within the active range, so that it truly is in range.
-pub const JOIN_MARGIN: f64 = 0.02;
-
-/// Whether the sensor of `input` touches `group`: a neighbour in it lies within the active
-/// range less [`JOIN_MARGIN`].
+/// Whether the sensor of `input` touches `group`: a neighbour in it is [`Peer::touching`].
 pub(super) fn touches(input: &SggpInput<'_>, group: TargetId) -> bool {
-    let within = input.range * (1.0 - JOIN_MARGIN);
-    input.peers.iter().any(|p| p.group == group && (p.q - input.q).norm_squared() <= within * within)
+    input.peers.iter().any(|p| p.touching && p.group == group)
 }
 
 /// Whether `peer` is on `grow`'s admission list and still in the donor (not told yet).

@@ -75,7 +75,14 @@ pub struct Peer {
     /// Whether it is within the sensor's active range (a neighbour in the paper's sense); the
     /// others are heard but only keep the tree's edges and carry counts.
     pub near: bool,
+    /// Whether the link to it is sure enough to join a group by: near, and within the active
+    /// range less [`JOIN_MARGIN`], since positions come from beacons a few rounds old.
+    pub touching: bool,
 }
+
+/// A sensor joins a group only by a neighbour that lies this fraction within its active range
+/// ([`Peer::touching`]), so that it truly is in range of the group it joins.
+pub const JOIN_MARGIN: f64 = 0.02;
 
 /// How many attempts' worth of rounds a session's election may take before it ends.
 pub const ELECTION_ATTEMPTS: u64 = 3;
