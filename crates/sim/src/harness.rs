@@ -166,9 +166,10 @@ pub struct Outcome {
     pub won: Option<u64>,
     /// The last round a sensor changed group.
     pub last_join: u64,
-    /// The sensors that changed group while in no session: one its session left alone, with no
-    /// neighbour of its group, going over to the group it reaches (docs/protocol.md, step 6 of
-    /// a round), or one that restarted taking its nearest neighbour's group.
+    /// The sensors that changed group while in no session: a donor sensor its split left
+    /// alone, with no neighbour of its group, going over to the receiver (docs/protocol.md,
+    /// step 6 of a round), one admitted that joined late, or one that restarted taking its
+    /// nearest neighbour's group.
     pub moved_outside_sessions: BTreeSet<AgentId>,
     /// Whether the network settled (every sensor up and linked to the bulk of the network is
     /// in no session and tells nothing) before the rounds ran out.

@@ -68,7 +68,8 @@ proptest! {
         let dead = out.alive.iter().filter(|a| !**a).count();
         // A sensor a crash left alone, with no live neighbour of its group, goes over to the
         // new group it reaches once its session is over: beyond the share, but not cut off.
-        let went_over = out.moved_outside_sessions.len();
+        let alone = |s: &AgentId| graph.edges[s.index()].iter().all(|&j| !out.alive[j] || out.groups[j] != TargetId(0));
+        let went_over = out.moved_outside_sessions.iter().filter(|s| alone(s)).count();
         prop_assert!(new.len() <= new_group_share(n) + went_over, "the new group grew past its share: {} ({} went over)", new.len(), went_over);
         let attempts: BTreeSet<u16> = out.seeds.iter().map(|s| s.0).collect();
         prop_assert_eq!(attempts.len(), out.seeds.len(), "two seeds in one attempt: {:?}", out.seeds);

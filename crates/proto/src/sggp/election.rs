@@ -415,8 +415,9 @@ impl Election {
 
     /// Counts, if the thresholds let it: the candidate itself waits until it may win or end
     /// the session. `key` is the one at the hops just taken, measured for the count about to be
-    /// sent ([`Election::next_seq`]). Held sensors (known only through vanished senders) may be gone: they
-    /// size the gift but never make the majority; the candidate waits for them to count again.
+    /// sent, `since_change` rounds after the session's change ([`Election::next_seq`]). Held
+    /// sensors (known only through vanished senders) may be gone: they size the gift but never
+    /// make the majority; the candidate waits for them to count again.
     fn conclude(
         &mut self,
         me: AgentId,
@@ -475,8 +476,8 @@ impl Election {
 
     /// After the win, a count that changed since this sensor counted (a sensor lost its
     /// father to a crash and counted again through this one, or the count was still on its
-    /// way): this sensor counts again, with `sons`, `since_change` rounds after the session's change
-    /// ([`Election::next_seq`]), so the count goes on up to the seed.
+    /// way): this sensor counts again, with `sons`, `since_change` rounds after the session's
+    /// change ([`Election::next_seq`]), so the count goes on up to the seed.
     /// `relay`: it joined the receiver in an earlier attempt. Its own key is the one of its
     /// last count; a donor sensor that had not counted again yet measures it now, among its
     /// `near` neighbours. `present`: whether a sender is still heard. Called when

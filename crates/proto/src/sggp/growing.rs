@@ -60,11 +60,11 @@ impl Sggp {
     }
 
     /// Joins the receiver if this sensor is a donor sensor of the session, `admitted`, and
-    /// touches the receiver: it is the seed, or a neighbour in the receiver is near
-    /// ([`touches`]).
-    /// An admitted sensor that motion took beyond the active range of the receiver's sensors
-    /// (its father in the count tree, heard, but stretched past the range) waits until it is
-    /// near one again, so the receiver grows connected. Whether it joined (or had before).
+    /// touches the receiver: it is the seed, or a neighbour in the receiver is
+    /// [`Peer::touching`]. An admitted sensor that motion took beyond the active range of the
+    /// receiver's sensors (its father in the count tree, heard, but stretched past the range)
+    /// waits until it touches one again, so the receiver grows connected. Whether it is in
+    /// place: joined now or before, or not to join.
     fn admit(&mut self, session: &mut Session, admitted: bool, input: &SggpInput<'_>) -> bool {
         let donor = self.group == session.id.donor && !session.joined;
         if donor && admitted && (session.is_seed() || touches(input, session.id.receiver)) {

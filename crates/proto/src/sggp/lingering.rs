@@ -61,8 +61,8 @@ impl Sggp {
     }
 
     /// Outside a session, a donor sensor that the finished session's admission admits joins
-    /// the receiver once it touches it ([`touches`]), as in the growth: it learnt of its admission late, or its session ended before it was
-    /// near the receiver again.
+    /// the receiver once it touches it ([`touches`]), as in the growth: it learnt of its
+    /// admission late, or its session ended before it touched the receiver.
     pub(super) fn join_late(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &self.finished else { return };
         let Some(grow) = &finished.admission else { return };
@@ -92,9 +92,9 @@ impl Sggp {
     }
 
     /// Whether this donor sensor of a split is left alone, so that it goes over to the
-    /// receiver: it has no near neighbour of its own group and (`reaching`) some of the receiver, and
-    /// it is not the anchor (which stands for the donor). A donor that a merge dissolves goes
-    /// by the merge's rules. A sensor of the receiver never goes back: it joined touching the
+    /// receiver: it has no near neighbour of its own group and (`reaching`) some of the
+    /// receiver, and it is not the anchor (which stands for the donor). A donor that a merge
+    /// dissolves goes by the merge's rules. A sensor of the receiver never goes back: it joined touching the
     /// receiver ([`Sggp::admit`]), so only motion since can have left it alone, and that is
     /// the control law's (moving back, it swapped groups with a donor sensor going over to
     /// it: schedule 8283 of the fault study).
