@@ -423,8 +423,8 @@ mod tests {
 
     /// Schedules of the 10 000-schedule study whose growth left one border sensor of the donor
     /// alone among admitted ones (docs/protocol.md, "A sensor left alone"): 22 (sensor 59),
-    /// 3720 (91), 4862 (99) and 8283 (91). Each now goes over to the receiver when it stops lingering: no
-    /// violation, and the receiver holds that one sensor more than its share.
+    /// 3720 (91), 4862 (99) and 8283 (91). Each now goes over to the receiver when it stops
+    /// lingering: no violation, and the receiver holds that one sensor more than its share.
     #[test]
     fn a_sensor_the_growth_left_alone_goes_over_to_the_group_it_reaches() {
         // 8283 (sensor 91): its receiver neighbour 90, drawn off by flocking, went back to the
@@ -438,7 +438,8 @@ mod tests {
     /// Schedule 1684 of the 10 000-schedule study: ten crashed, sensor 43 among them restarted
     /// at round 773. Its father held a count of its earlier life, numbered above those of its
     /// new one, and waited for ever; the session ended after `election_rounds` with nothing
-    /// moved (`sizes-unsettled`). Counts are numbered from the round they are made in now.
+    /// moved (`sizes-unsettled`). A count's number is now at least the rounds since the
+    /// change plus one, so the new life's counts are newer.
     #[test]
     fn a_restarted_sensor_does_not_stall_the_election() {
         let lines = clean_rows(&[807_153_051_936_909]);
@@ -449,7 +450,7 @@ mod tests {
     /// it in 1657) was admitted through a count-tree edge that motion had stretched past the
     /// active range (9.02 and 10.66 from the nearest sensor of the new group when it joined),
     /// and the new group was apart when its growth ended (`receiver-disconnected`). An admitted
-    /// sensor now joins only once a near neighbour is in the new group.
+    /// sensor now joins only once it touches the new group (`Peer::touching`).
     #[test]
     fn an_admitted_sensor_joins_only_where_it_touches_the_new_group() {
         clean_rows(&[3_402_240_498_311_595, 2_629_308_812_910_284]);
