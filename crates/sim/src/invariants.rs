@@ -7,15 +7,17 @@
 //! - `group-overfull`: under SGGP, a group that receives sensors in a session holds more than
 //!   the largest share its open sessions' changes give it (or its share now): no sensor is ever
 //!   counted into two groups, so this is how a double admission would show. A sensor that went
-//!   over to the group alone, outside a session, with no live sensor of the group it left
-//!   within range, was not admitted and is not counted.
+//!   over to the group outside a session, alone or from a pocket of the group it left (its
+//!   component there held at most `POCKET_LIMIT` sensors and less than half of that group's
+//!   share), was not admitted and is not counted.
 //! - `donor-disconnected`: when a split's growth ends (the last round in which one of its
 //!   sensors changed group), the sensors it left in the donor are apart although they
 //!   are together with those it gave (the split cut the donor, not a crash: counted over the
 //!   donor's sensors when the split began, connected then, and up all along; a merge
 //!   dissolves its donor on purpose). Judged again whenever one of those sensors changes
-//!   group until `linger_rounds` after the session ended (a sensor the growth left alone
-//!   goes over to a group it reaches while it lingers), and reported then. An edge wherever
+//!   group until `linger_rounds` after the session ended (a sensor or a small pocket the
+//!   growth left apart goes over to the receiver it reaches when it stops lingering), and
+//!   reported then. An edge wherever
 //!   either of two sensors is within the other's active range, as in the metrics.
 //! - `receiver-disconnected`: when a session's growth ends (judged and reported as the donor
 //!   is), the sensors it gave (of the donor's when it began, up all along) lie in more components of the receiver's live
@@ -43,6 +45,7 @@
 use flock_core::components::UnionFind;
 use flock_core::Vec2;
 use flock_proto::sggp::change::{changes, TargetSet};
+use flock_proto::sggp::pocket::POCKET_LIMIT;
 use flock_proto::sggp::quota::{share_of, shares};
 use flock_proto::sggp::{Phase, SessionId, SggpConfig};
 use flock_proto::{AgentId, Control, TargetId};
@@ -147,12 +150,30 @@ fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(
     (sets.components(), roots.len())
 }
 
-/// Whether sensor `i`, which left group `left`, had no live sensor of it as a neighbour
-/// ([`adjacent`]): it went over alone (docs/protocol.md, "A sensor left alone"), not admitted.
-fn went_over_alone(q: &[Vec2], controls: &[Control], live: &[bool], i: usize, left: TargetId) -> bool {
-    !(0..controls.len()).any(|j| {
-        j != i && live.get(j).copied().unwrap_or(false) && controls[j].group == left && adjacent(q, controls, i, j)
-    })
+/// Whether sensor `i`, which left group `left`, went over from a pocket of it (docs/protocol.md,
+/// "A sensor left alone" and pockets): its component among `left`'s live sensors ([`adjacent`])
+/// held at most [`POCKET_LIMIT`] sensors, itself included (alone: itself only), and less than
+/// half of `keep`, the share of `left` (as the sensors' rule). Not admitted.
+fn went_over_from_a_pocket(
+    q: &[Vec2],
+    controls: &[Control],
+    live: &[bool],
+    (i, left): (usize, TargetId),
+    keep: usize,
+) -> bool {
+    let of_left = |j: usize| j != i && live.get(j).copied().unwrap_or(false) && controls[j].group == left;
+    let mut pocket = vec![i];
+    let mut next = 0;
+    while next < pocket.len() && pocket.len() <= POCKET_LIMIT {
+        let k = pocket[next];
+        next += 1;
+        for j in (0..controls.len()).filter(|&j| of_left(j) && adjacent(q, controls, k, j)) {
+            if !pocket.contains(&j) {
+                pocket.push(j);
+            }
+        }
+    }
+    pocket.len() <= POCKET_LIMIT && 2 * pocket.len() < keep
 }
 
 /// How many live sensors each group holds.
@@ -310,8 +331,8 @@ pub struct InvariantChecker {
     overfull_reported: BTreeSet<(u64, TargetId)>,
     /// Every sensor's group in the last round seen.
     groups: Vec<TargetId>,
-    /// The sensors that went over to their group alone, outside a session: no live sensor
-    /// of the group they left within range ([`went_over_alone`]). Not admitted, so not
+    /// The sensors that went over to their group outside a session, alone or from a small
+    /// pocket of the group they left ([`went_over_from_a_pocket`]). Not admitted, so not
     /// counted against a receiver's share.
     alone: BTreeSet<usize>,
     deadlines: Deadlines,
@@ -388,7 +409,7 @@ impl InvariantChecker {
             }
         }
         if sggp {
-            self.note_moves(positions, controls, live);
+            self.note_moves(positions, controls, live, (n, targets));
             let mut size = live_sizes(controls, live);
             for &i in self.alone.iter().filter(|&&i| is_live(i)) {
                 size.entry(controls[i].group).and_modify(|s| *s -= 1);
@@ -477,9 +498,9 @@ impl InvariantChecker {
         ending.into_iter().flat_map(|(s, ended_at)| self.judge(tick.unwrap_or(ended_at), s)).collect()
     }
 
-    /// Notes the sensors that changed group since the last round: one that went over alone
-    /// joins [`InvariantChecker::alone`], any other leaves it.
-    fn note_moves(&mut self, q: &[Vec2], controls: &[Control], live: &[bool]) {
+    /// Notes the sensors that changed group since the last round: one that went over from a
+    /// pocket joins [`InvariantChecker::alone`], any other leaves it.
+    fn note_moves(&mut self, q: &[Vec2], controls: &[Control], live: &[bool], (n, targets): (usize, &[TargetId])) {
         if self.groups.len() != controls.len() {
             self.groups = controls.iter().map(|c| c.group).collect();
         }
@@ -489,7 +510,9 @@ impl InvariantChecker {
                 continue;
             }
             self.groups[i] = controls[i].group;
-            match controls[i].sggp.session.is_none() && went_over_alone(q, controls, live, i, before) {
+            match controls[i].sggp.session.is_none()
+                && went_over_from_a_pocket(q, controls, live, (i, before), share_of(n, targets, before))
+            {
                 true => self.alone.insert(i),
                 false => self.alone.remove(&i),
             };
@@ -799,6 +822,52 @@ mod tests {
     fn a_sensor_that_went_over_alone_is_not_counted_against_the_share() {
         assert_eq!(goes_over(10.0), vec![Rule::GroupOverfull]);
         assert!(goes_over(11.5).is_empty());
+    }
+
+    /// Ten sensors 5 apart, shares 5 and 5: the split admits 5–9 (x = 50–70); group 1 keeps
+    /// 0–4, of which those of `pocket` lie apart at x = 45, 40, … (the rest from 0). Then the
+    /// pocket's sensors go over to group 2 outside a session, one a round, while the split is
+    /// still open elsewhere. The rules reported.
+    fn pocket_goes_over(pocket: &[usize]) -> Vec<Rule> {
+        let x = |i: usize| if i < 5 { 5.0 * i as f64 } else { 5.0 * i as f64 + 25.0 };
+        let mut q: Vec<Vec2> = (0..10).map(|i| Vec2::new(x(i), 0.0)).collect();
+        for (k, &i) in pocket.iter().enumerate() {
+            q[i] = Vec2::new(45.0 - 5.0 * k as f64, 0.0);
+        }
+        let mut controls = vec![line_member(); 10];
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(10));
+        let live = [true; 10];
+        for tick in 10..(12 + pocket.len() as u64) {
+            if tick == 11 {
+                for c in &mut controls[5..] {
+                    c.group = TargetId(2);
+                    c.sggp = SggpStatus { session: Some(SPLIT), phase: Phase::Growing, ..SggpStatus::default() };
+                }
+            }
+            if let Some(&i) = tick.checked_sub(12).and_then(|k| pocket.get(k as usize)) {
+                controls[i].group = TargetId(2);
+            }
+            let facts = RoundFacts {
+                sggp: true,
+                n: 10,
+                targets: &[TargetId(1), TargetId(2)],
+                controls: &controls,
+                live: &live,
+                positions: &q,
+                open: &[SPLIT],
+                ended: &[],
+            };
+            checker.check_sessions(tick, &facts);
+        }
+        checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    #[test]
+    fn a_pocket_that_goes_over_is_not_counted_against_the_share_unless_it_is_large() {
+        // Two of the five group 1 keeps: less than half of it, not admitted.
+        assert!(pocket_goes_over(&[4, 3]).is_empty());
+        // Three: as many as could be the part of the donor that holds it.
+        assert_eq!(pocket_goes_over(&[4, 3, 2]), vec![Rule::GroupOverfull]);
     }
 
     #[test]

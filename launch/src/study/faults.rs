@@ -435,6 +435,22 @@ mod tests {
         }
     }
 
+    /// Schedule 4745 of the 10 000-schedule study: ten crashed before the win (three for
+    /// good), and the growth left sensors 89, 99 and 118 of the donor among admitted ones,
+    /// linked to each other and to the receiver only (`donor-disconnected`). The pocket now
+    /// knows it is one and goes over when it stops lingering: 58/62, within the crashed.
+    #[test]
+    fn a_pocket_the_growth_cut_from_the_donor_goes_over_to_the_receiver() {
+        let lines = clean_rows(&[4_016_241_114_056_122]);
+        assert!(lines[0].contains(",1:58 2:62,"), "{}", lines[0]);
+        // Schedules 822 (no crash) and 1555 (seven): a donor sensor that motion drew off the
+        // donor while it lingered, not the growth; moved, it left the sizes off by more than
+        // the crashed. A pocket goes over only if it was one in every round it lingered.
+        for line in clean_rows(&[7_980_367_622_428_346, 6_762_909_918_768_438]) {
+            assert!(line.contains(",1:60 2:60,"), "{line}");
+        }
+    }
+
     /// Schedule 1684 of the 10 000-schedule study: ten crashed, sensor 43 among them restarted
     /// at round 773. Its father held a count of its earlier life, numbered above those of its
     /// new one, and waited for ever; the session ended after `election_rounds` with nothing

@@ -2,6 +2,7 @@
 //! beacon (the digest).
 
 use crate::sggp::change::TargetSet;
+use crate::sggp::pocket::Pocket;
 use crate::{AgentId, TargetId};
 use serde::{Deserialize, Serialize};
 
@@ -130,11 +131,14 @@ pub struct Digest {
     /// Bits ([`heard_bit`]) of the sensors whose count (while electing) or growth report
     /// (while growing) it holds.
     pub heard: u64,
+    /// Lingering as a donor sensor of a split: the donor sensors it reaches ([`Pocket`]).
+    pub pocket: Option<Pocket>,
 }
 
 impl Digest {
-    /// What a sensor tells while it lingers after `attempt` of `session` ended: done.
-    pub fn done(session: SessionId, attempt: u16) -> Self {
+    /// What a sensor tells while it lingers after `attempt` of `session` ended: done, and
+    /// (a donor sensor of a split) the donor sensors it reaches.
+    pub fn done(session: SessionId, attempt: u16, pocket: Option<Pocket>) -> Self {
         Digest {
             session,
             attempt,
@@ -146,6 +150,7 @@ impl Digest {
             anchor: None,
             anchor_hops: 0,
             heard: 0,
+            pocket,
         }
     }
 }

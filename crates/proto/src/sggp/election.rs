@@ -654,6 +654,7 @@ mod tests {
             anchor: Some(ANCHOR),
             anchor_hops: 8,
             heard: 0,
+            pocket: None,
         };
         Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near, touching: near }
     }

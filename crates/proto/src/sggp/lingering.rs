@@ -4,7 +4,8 @@
 //! outran the admission to their subtree). A merge goes on with its next part once the
 //! sensor has handed over. A sensor the session left alone, with no neighbour of its group
 //! but some of the other group, goes over to that one when it stops lingering (it rejoins a
-//! group it can reach).
+//! group it can reach), and so does a small pocket of the donor cut off from the rest of it
+//! ([`Pocket`]).
 
 use crate::envelope::Destination;
 use crate::sggp::digest::SessionId;
@@ -12,6 +13,7 @@ use crate::sggp::growing::{admitted_in_donor, touches};
 use crate::sggp::machine::{Finished, SggpInput};
 use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::plan::SessionPlan;
+use crate::sggp::pocket::Pocket;
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
 use crate::AgentId;
@@ -30,7 +32,17 @@ impl Sggp {
         input: &SggpInput<'_>,
     ) {
         let admission = admission.filter(|g| !g.admitted.is_empty());
-        let mut finished = Finished { id, attempt, admission, next: None, ends, alone_at_end: false };
+        let mut finished = Finished {
+            id,
+            attempt,
+            admission,
+            next: None,
+            ends,
+            alone_at_end: false,
+            keep: plan.keep,
+            pocket: None,
+            in_pocket: true,
+        };
         finished.alone_at_end = self.stranded(&finished, input, true);
         self.finished = Some(finished);
         self.timers.disarm_all(&Timer::OF_SESSION);
@@ -74,10 +86,23 @@ impl Sggp {
     }
 
     /// While lingering, a sensor that grew tells admitted neighbours still in the donor, every
-    /// `retry_rounds`; once it stops lingering it forgets the admission.
+    /// `retry_rounds`; once it stops lingering it forgets the admission. A donor sensor of a
+    /// split gathers its pocket from its near donor neighbours' digests of the session.
     pub(super) fn linger(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &mut self.finished else { return };
-        if !self.timers.is_armed(Timer::Linger) {
+        let id = finished.id;
+        let lingering = self.timers.is_armed(Timer::Linger);
+        let pocket = (lingering && self.group == id.donor && !id.is_merge()).then(|| {
+            let near = || input.peers.iter().filter(|p| p.near);
+            let touching = near().any(|p| p.group == id.receiver);
+            let heard = near()
+                .filter(|p| p.group == id.donor)
+                .filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket));
+            Pocket::around(self.me, touching, heard)
+        });
+        finished.in_pocket &= pocket.is_some_and(|p| cut_off(&p, finished));
+        finished.pocket = pocket;
+        if !lingering {
             finished.admission = None;
             return;
         }
@@ -112,11 +137,29 @@ impl Sggp {
     /// Not earlier: every neighbour still in the session keeps the sensor lingering, so the
     /// session is over around it (elsewhere it may still run: the runtime's checker counts a
     /// sensor that went over alone against no share). A sensor that motion left alone only
-    /// later does not move: that is the control law's.
+    /// later does not move: that is the control law's. So does a sensor whose pocket
+    /// ([`cut_off`]) has been cut off from the donor in every round it lingered: the growth
+    /// left it so, and its members stop lingering a few rounds apart, those left behind being
+    /// a smaller pocket that touches the ones that went.
     pub(super) fn rejoin(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &self.finished else { return };
-        if finished.alone_at_end && self.stranded(finished, input, false) {
+        let alone = finished.alone_at_end && self.stranded(finished, input, false);
+        let pocketed = finished.in_pocket && finished.pocket.is_some();
+        // Never to a group whose target is gone (its merge may be over already).
+        let tracked = input.targets.iter().any(|t| t.id == finished.id.receiver);
+        if (alone || pocketed) && tracked {
             self.join(finished.id);
         }
     }
+}
+
+/// Whether `pocket` is cut off from the donor as a pocket that goes over to the receiver
+/// ([`Sggp::rejoin`]): its sensor's whole component of the donor, touching the receiver,
+/// without the seed or the anchor the sensor knew (the anchor stands for the donor), and less
+/// than half of what the donor keeps (so it is not the donor's main part, which a crash of the
+/// anchor would otherwise send over).
+fn cut_off(pocket: &Pocket, finished: &Finished) -> bool {
+    let ends = || finished.ends.iter().flatten();
+    let small = pocket.is_closed() && 2 * pocket.len() < finished.keep;
+    small && pocket.touches() && !ends().any(|e| pocket.ids().contains(e))
 }

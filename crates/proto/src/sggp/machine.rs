@@ -11,6 +11,7 @@ use crate::sggp::digest::{heard_bit, Digest, Phase, SessionId};
 use crate::sggp::election::Election;
 use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::plan::{plan, start, Start};
+use crate::sggp::pocket::Pocket;
 use crate::sggp::session::{Session, Stage};
 use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::{Peer, SggpConfig, SggpStatus};
@@ -94,6 +95,16 @@ pub(super) struct Finished {
     /// Whether the session left the sensor alone: no near neighbour of its group, some of the
     /// other ([`Sggp::rejoin`]).
     pub alone_at_end: bool,
+    /// What the donor keeps ([`crate::sggp::plan::SessionPlan::keep`]): a pocket of less than half of it may go
+    /// over ([`Sggp::rejoin`]).
+    pub keep: usize,
+    /// While it lingers as a donor sensor of the split, the donor sensors it reaches, as of
+    /// its last round.
+    pub pocket: Option<Pocket>,
+    /// Whether its pocket has been cut off from the donor in every round it lingered so far
+    /// (a pocket the growth left, not one that motion made since): it then goes over to the
+    /// receiver when it stops lingering ([`Sggp::rejoin`]).
+    pub in_pocket: bool,
 }
 
 impl Sggp {
@@ -143,7 +154,7 @@ impl Sggp {
     pub fn digest(&self) -> Option<Digest> {
         let Some(s) = &self.session else {
             let finished = self.finished.as_ref().filter(|_| self.timers.is_armed(Timer::Linger))?;
-            return Some(Digest::done(finished.id, finished.attempt));
+            return Some(Digest::done(finished.id, finished.attempt, finished.pocket));
         };
         let e = &s.election;
         Some(Digest {
@@ -165,6 +176,7 @@ impl Sggp {
                 Stage::Growing(g) => g.grown.iter().fold(0, |m, &id| m | heard_bit(id)),
                 Stage::Done { .. } => 0,
             },
+            pocket: None,
         })
     }
 

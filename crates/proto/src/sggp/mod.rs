@@ -25,6 +25,7 @@
 //! | relay | a sensor that joined the receiver in an earlier attempt and passes counts on | [`tally::Tally::relays`] |
 //! | digest | what a sensor tells of its session in every beacon | [`Digest`] |
 //! | lingering | telling for a while after a session that it is done | [`timers::Timer::Linger`] |
+//! | pocket | a few donor sensors a split's growth cut off from the rest of the donor | [`pocket::Pocket`] |
 //!
 //! # Files
 //! - [`machine`]: [`Sggp`], the sensor's state machine and its whole public surface (what a
@@ -34,7 +35,7 @@
 //! - [`border`]: who may be a seed. [`election`]: the election with extinction and the count
 //!   tree. [`tally`]: the counts as sets of `(id, growth key)`. [`growth`]: whom the seed
 //!   admits and whom a father passes the growth on to. [`plan`] and [`quota`]: what each split
-//!   and merge moves. [`digest`] and [`messages`]: what travels.
+//!   and merge moves. [`pocket`]: what a lingering donor sensor reaches. [`digest`] and [`messages`]: what travels.
 
 pub mod border;
 pub mod change;
@@ -47,6 +48,7 @@ mod lingering;
 pub mod machine;
 pub mod messages;
 pub mod plan;
+pub mod pocket;
 pub mod quota;
 mod session;
 pub mod tally;
