@@ -1,6 +1,6 @@
 //! Golden byte vectors of every wire message: the exact bytes `codec::encode` writes for one
-//! fixed value of each (a beacon with and without an SGGP digest, a lingering one with a pocket, `Count`, `Grow`, `Grown`, an
-//! observation), as written by the wire format version these vectors were taken with. A change
+//! fixed value of each (a beacon with and without an SGGP digest, a lingering one with a
+//! pocket, `Count`, `Grow`, `Grown`, an observation), as written by the wire format version these vectors were taken with. A change
 //! of any message's shape or meaning changes them: bump `WIRE_VERSION` and take them again.
 //! Each vector also decodes back to its value.
 

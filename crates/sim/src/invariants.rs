@@ -45,7 +45,7 @@
 use flock_core::components::UnionFind;
 use flock_core::Vec2;
 use flock_proto::sggp::change::{changes, TargetSet};
-use flock_proto::sggp::pocket::POCKET_LIMIT;
+use flock_proto::sggp::pocket::{may_go_over, POCKET_LIMIT};
 use flock_proto::sggp::quota::{share_of, shares};
 use flock_proto::sggp::{Phase, SessionId, SggpConfig};
 use flock_proto::{AgentId, Control, TargetId};
@@ -152,8 +152,8 @@ fn linked(q: &[Vec2], controls: &[Control], members: &[usize], counted: impl Fn(
 
 /// Whether sensor `i`, which left group `left`, went over from a pocket of it (docs/protocol.md,
 /// "A sensor left alone" and pockets): its component among `left`'s live sensors ([`adjacent`])
-/// held at most [`POCKET_LIMIT`] sensors, itself included (alone: itself only), and less than
-/// half of `keep`, the share of `left` (as the sensors' rule). Not admitted.
+/// is small enough ([`may_go_over`], `keep` being the share of `left`), itself included
+/// (alone: itself only). Not admitted. The search stops past [`POCKET_LIMIT`] sensors.
 fn went_over_from_a_pocket(
     q: &[Vec2],
     controls: &[Control],
@@ -173,7 +173,7 @@ fn went_over_from_a_pocket(
             }
         }
     }
-    pocket.len() <= POCKET_LIMIT && 2 * pocket.len() < keep
+    may_go_over(pocket.len(), keep)
 }
 
 /// How many live sensors each group holds.

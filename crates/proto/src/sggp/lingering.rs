@@ -13,7 +13,7 @@ use crate::sggp::growing::{admitted_in_donor, touches};
 use crate::sggp::machine::{Finished, SggpInput};
 use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::plan::SessionPlan;
-use crate::sggp::pocket::Pocket;
+use crate::sggp::pocket::{may_go_over, Pocket};
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
 use crate::AgentId;
@@ -160,6 +160,8 @@ impl Sggp {
 /// anchor would otherwise send over).
 fn cut_off(pocket: &Pocket, finished: &Finished) -> bool {
     let ends = || finished.ends.iter().flatten();
-    let small = pocket.is_closed() && 2 * pocket.len() < finished.keep;
-    small && pocket.touches() && !ends().any(|e| pocket.ids().contains(e))
+    pocket.is_closed()
+        && may_go_over(pocket.len(), finished.keep)
+        && pocket.touches()
+        && !ends().any(|e| pocket.ids().contains(e))
 }

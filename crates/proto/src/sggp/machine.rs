@@ -95,8 +95,8 @@ pub(super) struct Finished {
     /// Whether the session left the sensor alone: no near neighbour of its group, some of the
     /// other ([`Sggp::rejoin`]).
     pub alone_at_end: bool,
-    /// What the donor keeps ([`crate::sggp::plan::SessionPlan::keep`]): a pocket of less than half of it may go
-    /// over ([`Sggp::rejoin`]).
+    /// What the donor keeps ([`crate::sggp::plan::SessionPlan::keep`]): a pocket of less than
+    /// half of it may go over ([`Sggp::rejoin`]).
     pub keep: usize,
     /// While it lingers as a donor sensor of the split, the donor sensors it reaches, as of
     /// its last round.

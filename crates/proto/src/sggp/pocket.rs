@@ -24,6 +24,13 @@ pub const POCKET_LIMIT: usize = 6;
 /// How many sensors a pocket tells: one more than [`POCKET_LIMIT`], to say there are more.
 pub const ROOM: usize = POCKET_LIMIT + 1;
 
+/// Whether a pocket of `sensors` may go over to the receiver, the donor keeping `keep`: at most
+/// [`POCKET_LIMIT`], and less than half of `keep` (so it is not the donor's main part). The
+/// sensors' rule and the invariant checker's both.
+pub fn may_go_over(sensors: usize, keep: usize) -> bool {
+    sensors <= POCKET_LIMIT && 2 * sensors < keep
+}
+
 /// The donor sensors nearest to a lingering donor sensor, itself first, by hops then id.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Pocket {
@@ -93,13 +100,8 @@ impl Pocket {
     }
 
     /// How many sensors it tells (`ROOM`: more than [`POCKET_LIMIT`] lie within its hops).
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         usize::from(self.len)
-    }
-
-    /// Never: it holds its own sensor at least.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 
     /// Whether it is its sensor's whole component of the donor: at most [`POCKET_LIMIT`].
