@@ -99,13 +99,16 @@ impl SensorAgent {
     /// from a sender in `obs.radio`, sent after this sensor started listening to it
     /// ([`ListeningSet`]) count, so a runtime may hand over more. Deterministic: the result
     /// depends on the contents of `inbox`, not on its order.
-    pub fn step(&mut self, obs: &Observation, inbox: &[Envelope], outbox: &mut Vec<Envelope>) -> Control {
+    pub fn step<'e, I>(&mut self, obs: &Observation, inbox: I, outbox: &mut Vec<Envelope>) -> Control
+    where
+        I: IntoIterator<Item = &'e Envelope> + Clone,
+    {
         self.round = obs.tick;
         self.listening.update(obs.tick, &obs.radio, self.config.port_linger_rounds);
         let (me, listening) = (self.id, &self.listening);
-        let heard = || inbox.iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
+        let heard = || inbox.clone().into_iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
         let beacons = heard().filter_map(|e| match &e.body {
-            Body::Beacon(beacon) if beacon.id == e.from => Some(*beacon),
+            Body::Beacon(beacon) if beacon.id == e.from => Some(beacon),
             _ => None,
         });
         self.neighbours.hear_all(beacons, self.round);

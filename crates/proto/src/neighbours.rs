@@ -24,14 +24,14 @@ impl NeighbourTable {
     /// Records `beacon`, received in round `round`. An older beacon of the same sender than the
     /// one held (a late or duplicated message) is ignored.
     pub fn hear(&mut self, beacon: Beacon, round: u64) {
-        self.hear_all(std::iter::once(beacon), round);
+        self.hear_all(std::iter::once(&beacon), round);
     }
 
     /// Records every beacon of `beacons`, received in round `round`, as [`NeighbourTable::hear`]
     /// would one by one. Beacons by increasing sender id (the usual order of an inbox) are
     /// merged in one forward pass over the table, which reads memory in order; any other order
     /// falls back to a binary search per beacon.
-    pub fn hear_all(&mut self, beacons: impl Iterator<Item = Beacon>, round: u64) {
+    pub fn hear_all<'b>(&mut self, beacons: impl Iterator<Item = &'b Beacon>, round: u64) {
         let mut cursor = 0;
         for beacon in beacons {
             let in_order = cursor == 0 || self.entries[cursor - 1].beacon.id < beacon.id;
@@ -47,10 +47,10 @@ impl NeighbourTable {
             match self.entries.get_mut(at) {
                 Some(held) if held.beacon.id == beacon.id => {
                     if beacon.round >= held.beacon.round {
-                        *held = Heard { beacon, heard_in: round };
+                        *held = Heard { beacon: *beacon, heard_in: round };
                     }
                 }
-                _ => self.entries.insert(at, Heard { beacon, heard_in: round }),
+                _ => self.entries.insert(at, Heard { beacon: *beacon, heard_in: round }),
             }
             cursor = at + 1;
         }
@@ -104,7 +104,8 @@ mod tests {
             if sort_batch { batch.sort_unstable(); }
             let mut one_by_one = t.clone();
             for &(id, round) in &batch { one_by_one.hear(beacon(AgentId(id), round), 101); }
-            t.hear_all(batch.iter().map(|&(id, round)| beacon(AgentId(id), round)), 101);
+            let beacons: Vec<Beacon> = batch.iter().map(|&(id, round)| beacon(AgentId(id), round)).collect();
+            t.hear_all(beacons.iter(), 101);
             prop_assert_eq!(&t.entries, &one_by_one.entries);
             let msgs: Vec<_> = msgs.iter().chain(batch.iter()).copied().collect();
             let ids: Vec<_> = t.iter().map(|h| h.beacon.id).collect();

@@ -19,6 +19,40 @@ impl Span {
     }
 }
 
+/// What the bus delivers this round: the envelopes of the previous one, by sender.
+#[derive(Debug, Clone, Copy)]
+pub struct Delivering<'b> {
+    envelopes: &'b [Envelope],
+    from: &'b [Span],
+}
+
+impl<'b> Delivering<'b> {
+    /// What `receiver` gets this round from the senders in `radio` (the ids within radio
+    /// range): their envelopes of the previous round meant for it, in the order of `radio`.
+    pub fn offered(self, receiver: AgentId, radio: &'b [AgentId]) -> impl Iterator<Item = &'b Envelope> + 'b {
+        radio.iter().flat_map(move |&sender| {
+            let range = self.from[sender.index()].range();
+            self.envelopes[range].iter().filter(move |e| e.is_for(receiver))
+        })
+    }
+}
+
+/// Where the envelopes published this round go.
+#[derive(Debug)]
+pub struct Publishing<'b> {
+    envelopes: &'b mut Vec<Envelope>,
+    from: &'b mut [Span],
+}
+
+impl Publishing<'_> {
+    /// Publishes `sender`'s outbox of this round (each sender once per round).
+    pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
+        let start = self.envelopes.len() as u32;
+        self.envelopes.extend_from_slice(outbox);
+        self.from[sender.index()] = Span { start, len: outbox.len() as u32 };
+    }
+}
+
 /// Double-buffered envelopes, grouped by sender.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct MessageBus {
@@ -43,23 +77,23 @@ impl MessageBus {
 
     /// Publishes `sender`'s outbox of this round (each sender once per round).
     pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
-        let start = self.publishing.len() as u32;
-        self.publishing.extend_from_slice(outbox);
-        self.publishing_from[sender.index()] = Span { start, len: outbox.len() as u32 };
+        self.halves().1.publish(sender, outbox);
     }
 
     /// Appends to `inbox` what `receiver` gets this round from the senders in `radio` (the
     /// ids within radio range): their envelopes of the previous round meant for it.
     pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
-        inbox.extend(self.offered(receiver, radio).cloned());
+        let delivering = Delivering { envelopes: &self.delivering, from: &self.delivering_from };
+        inbox.extend(delivering.offered(receiver, radio).cloned());
     }
 
-    /// What [`MessageBus::deliver`] would append, in that order, without copying it.
-    pub fn offered<'a>(&'a self, receiver: AgentId, radio: &'a [AgentId]) -> impl Iterator<Item = &'a Envelope> + 'a {
-        radio.iter().flat_map(move |&sender| {
-            let range = self.delivering_from[sender.index()].range();
-            self.delivering[range].iter().filter(move |e| e.is_for(receiver))
-        })
+    /// The round's two halves at once: what is delivered (read while the round runs) and
+    /// where this round's envelopes go.
+    pub fn halves(&mut self) -> (Delivering<'_>, Publishing<'_>) {
+        (
+            Delivering { envelopes: &self.delivering, from: &self.delivering_from },
+            Publishing { envelopes: &mut self.publishing, from: &mut self.publishing_from },
+        )
     }
 
     /// Ends the round: this round's envelopes become the next round's deliveries.

@@ -44,20 +44,21 @@ fn uniform(key: u64) -> f64 {
 }
 
 /// The delayed copies due in one round, by receiver index (a slot of the ring is reused,
-/// its buffers kept, once its round is over).
+/// its buffers kept, once its round is over). A round's slot is taken out of the ring while
+/// the round runs ([`FaultLayer::take_due`]), so that inboxes can point into it while the
+/// layer keeps the copies delayed to later rounds.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
-struct Due {
+pub struct Due {
     round: u64,
     by_receiver: Vec<Vec<Envelope>>,
 }
 
 impl Due {
-    /// The copies due for `receiver` in `round`, taken out.
-    fn take(&mut self, round: u64, receiver: AgentId, inbox: &mut Vec<Envelope>) {
-        if self.round == round {
-            if let Some(due) = self.by_receiver.get_mut(receiver.index()) {
-                inbox.append(due);
-            }
+    /// The copies due for `receiver` in `round`.
+    fn for_receiver(&self, round: u64, receiver: AgentId) -> &[Envelope] {
+        match self.round == round {
+            true => self.by_receiver.get(receiver.index()).map_or(&[], Vec::as_slice),
+            false => &[],
         }
     }
 
@@ -125,24 +126,40 @@ impl FaultLayer {
             .any(|p| (p.start_round..p.end_round).contains(&round) && p.side.contains(&a) != p.side.contains(&b))
     }
 
+    /// The delayed copies due in `round`, taken out of the ring until
+    /// [`FaultLayer::end_round`] gives them back: [`FaultLayer::pass`] points into them.
+    pub fn take_due(&mut self, round: u64) -> Due {
+        let span = self.spec.max_delay_rounds + 1;
+        std::mem::take(&mut self.delayed[(round % span) as usize])
+    }
+
+    /// Gives back the slot [`FaultLayer::take_due`] took for `round`, its copies delivered.
+    pub fn end_round(&mut self, round: u64, mut due: Due) {
+        due.by_receiver.iter_mut().for_each(Vec::clear);
+        let span = self.spec.max_delay_rounds + 1;
+        self.delayed[(round % span) as usize] = due;
+    }
+
     /// Appends to `inbox` what `receiver` gets in `round` of `offered` (what the bus would
     /// deliver), after loss, partitions, duplication and delay, plus the delayed copies due
-    /// now; then reorders the inbox if configured. Only what arrives is copied.
+    /// now (`due`, from [`FaultLayer::take_due`]); then reorders the inbox if configured.
+    /// Nothing that arrives now is copied: only the copies delayed to a later round.
     pub fn pass<'e>(
         &mut self,
         round: u64,
         receiver: AgentId,
         offered: impl IntoIterator<Item = &'e Envelope>,
-        inbox: &mut Vec<Envelope>,
+        due: &'e Due,
+        inbox: &mut Vec<&'e Envelope>,
     ) {
         let start = inbox.len();
         if round < self.spec.from_round && self.spec.partitions.is_empty() {
-            inbox.extend(offered.into_iter().cloned());
+            inbox.extend(offered);
             return;
         }
         let faulty = round >= self.spec.from_round;
         let span = self.spec.max_delay_rounds + 1;
-        self.delayed[(round % span) as usize].take(round, receiver, inbox);
+        inbox.extend(due.for_receiver(round, receiver));
         for (nth, envelope) in offered.into_iter().enumerate() {
             let from = envelope.from;
             if self.partitioned(round, from, receiver) {
@@ -150,7 +167,7 @@ impl FaultLayer {
                 continue;
             }
             if !faulty {
-                inbox.push(envelope.clone());
+                inbox.push(envelope);
                 continue;
             }
             let key = self.key(round, from, receiver, nth);
@@ -168,8 +185,9 @@ impl FaultLayer {
                     _ => ((draw(key, Draw::Delay(copy)) * span as f64) as u64).min(span - 1),
                 };
                 if delay == 0 {
-                    inbox.push(envelope.clone());
+                    inbox.push(envelope);
                 } else {
+                    // Never into `due`'s slot: a delay is below the ring's span.
                     self.counts.delayed += 1;
                     self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, envelope.clone());
                 }
@@ -252,14 +270,37 @@ mod tests {
         FaultLayer::new(&spec, 5).expect("a fault is configured")
     }
 
+    /// What each of `receivers` gets in `round` of `offered`, as the runtime passes it: the
+    /// round's due copies taken out, and given back after.
+    fn pass_round(
+        faults: &mut FaultLayer,
+        round: u64,
+        receivers: &[AgentId],
+        offered: &[Envelope],
+    ) -> Vec<Vec<Envelope>> {
+        let due = faults.take_due(round);
+        let mut got = Vec::new();
+        for &receiver in receivers {
+            let mut inbox = Vec::new();
+            faults.pass(round, receiver, offered, &due, &mut inbox);
+            got.push(inbox.into_iter().cloned().collect());
+        }
+        faults.end_round(round, due);
+        got
+    }
+
+    /// What `receiver` alone gets in `round` of `offered`.
+    fn pass(faults: &mut FaultLayer, round: u64, receiver: AgentId, offered: &[Envelope]) -> Vec<Envelope> {
+        pass_round(faults, round, &[receiver], offered).remove(0)
+    }
+
     #[test]
     fn certain_loss_and_certain_duplication() {
         let offered: Vec<Envelope> = (0..10).map(|i| beacon(AgentId(i), 3)).collect();
-        let mut inbox = Vec::new();
-        layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }).pass(4, AgentId(99), &offered, &mut inbox);
+        let inbox = pass(&mut layer(FaultsSpec { loss: 1.0, ..FaultsSpec::default() }), 4, AgentId(99), &offered);
         assert!(inbox.is_empty());
         let mut twice = layer(FaultsSpec { duplicate: 1.0, ..FaultsSpec::default() });
-        twice.pass(4, AgentId(99), &offered, &mut inbox);
+        let inbox = pass(&mut twice, 4, AgentId(99), &offered);
         assert_eq!(inbox.len(), 20);
         assert_eq!(twice.counts().duplicated, 10);
     }
@@ -268,12 +309,8 @@ mod tests {
     fn message_faults_begin_at_their_round() {
         let offered: Vec<Envelope> = (0..4).map(|i| beacon(AgentId(i), 3)).collect();
         let mut faults = layer(FaultsSpec { loss: 1.0, reorder: true, from_round: 5, ..FaultsSpec::default() });
-        let mut inbox = Vec::new();
-        faults.pass(4, AgentId(99), &offered, &mut inbox);
-        assert_eq!(inbox, offered);
-        inbox.clear();
-        faults.pass(5, AgentId(99), &offered, &mut inbox);
-        assert!(inbox.is_empty());
+        assert_eq!(pass(&mut faults, 4, AgentId(99), &offered), offered);
+        assert!(pass(&mut faults, 5, AgentId(99), &offered).is_empty());
     }
 
     #[test]
@@ -282,8 +319,7 @@ mod tests {
         let mut faults = layer(FaultsSpec { max_delay_rounds: 3, ..FaultsSpec::default() });
         let mut total = 0;
         for round in 4..10 {
-            let mut inbox = Vec::new();
-            faults.pass(round, AgentId(7), if round == 4 { &offered[..] } else { &[] }, &mut inbox);
+            let inbox = pass(&mut faults, round, AgentId(7), if round == 4 { &offered[..] } else { &[] });
             assert!(round < 8 || inbox.is_empty(), "nothing is late by more than 3 rounds");
             total += inbox.len();
         }
@@ -312,9 +348,7 @@ mod tests {
             let mut f = layer(spec.clone());
             let mut got = BTreeMap::new();
             for round in 2..6 {
-                for &r in order {
-                    let mut inbox = Vec::new();
-                    f.pass(round, r, &offered, &mut inbox);
+                for (&r, inbox) in order.iter().zip(pass_round(&mut f, round, order, &offered)) {
                     got.insert((round, r), inbox.iter().map(|e| (e.from, e.sent_round())).collect::<Vec<_>>());
                 }
             }
@@ -322,9 +356,8 @@ mod tests {
         };
         assert_eq!(run(&[AgentId(40), AgentId(41), AgentId(42)]), run(&[AgentId(42), AgentId(40), AgentId(41)]));
         let mut other = FaultLayer::new(&FaultsSpec { seed: Some(6), ..spec.clone() }, 5).expect("faults");
-        let (mut a, mut b) = (Vec::new(), Vec::new());
-        layer(spec.clone()).pass(2, AgentId(40), &offered, &mut a);
-        other.pass(2, AgentId(40), &offered, &mut b);
+        let a = pass(&mut layer(spec.clone()), 2, AgentId(40), &offered);
+        let b = pass(&mut other, 2, AgentId(40), &offered);
         let senders = |inbox: &[Envelope]| inbox.iter().map(|e| e.from).collect::<Vec<_>>();
         assert_ne!(senders(&a), senders(&b), "another fault seed draws other faults");
     }

@@ -17,7 +17,7 @@
 //! assert_eq!(outcome.members(TargetId(1)).len(), 20);
 //! ```
 
-use crate::faults::FaultLayer;
+use crate::faults::{Due, FaultLayer};
 use flock_core::Vec2;
 use flock_model::scenario::{CrashSpec, FaultsSpec, PartitionSpec};
 use flock_proto::sggp::{Peer, Sggp, SggpInput};
@@ -351,12 +351,13 @@ impl Harness {
         self.crash_and_restart(round);
         let targets = self.targets_at(round);
         let offered = std::mem::take(&mut self.sent);
+        let due = self.layer.as_mut().map(|layer| layer.take_due(round)).unwrap_or_default();
         let mut sent = Vec::new();
         for i in 0..self.sensors.len() {
             if !self.alive[i] {
                 continue;
             }
-            let inbox = self.deliver(round, i, &offered);
+            let inbox = self.deliver(round, i, &offered, &due);
             let (before, outside) = (sent.len(), self.sensors[i].status().session.is_none());
             self.step_sensor(round, i, &targets, &inbox, &mut sent);
             self.outcome.messages += sent.len() - before - 1;
@@ -365,6 +366,7 @@ impl Harness {
             }
         }
         if let Some(layer) = &mut self.layer {
+            layer.end_round(round, due);
             layer.forget_before(round);
         }
         for i in 0..self.sensors.len() {
@@ -397,16 +399,18 @@ impl Harness {
 
     /// What sensor `i` receives in `round` of `offered`: its radio neighbours' envelopes meant
     /// for it, through the fault layer.
-    fn deliver(&mut self, round: u64, i: usize, offered: &[Envelope]) -> Vec<Envelope> {
+    fn deliver(&mut self, round: u64, i: usize, offered: &[Envelope], due: &Due) -> Vec<Envelope> {
         let me = AgentId::of_index(i);
         let edges = &self.graph.edges[i];
         let meant = offered.iter().filter(|e| edges.binary_search(&e.from.index()).is_ok() && e.is_for(me));
-        let mut inbox = Vec::new();
         match &mut self.layer {
-            Some(layer) => layer.pass(round, me, meant, &mut inbox),
-            None => inbox.extend(meant.cloned()),
+            Some(layer) => {
+                let mut inbox = Vec::new();
+                layer.pass(round, me, meant, due, &mut inbox);
+                inbox.into_iter().cloned().collect()
+            }
+            None => meant.cloned().collect(),
         }
-        inbox
     }
 
     fn step_sensor(

@@ -23,7 +23,6 @@ pub struct InProcessRuntime {
     controls: Vec<(AgentId, Control)>,
     by_id: Vec<Control>,
     traffic: Vec<TrafficTally>,
-    inbox: Vec<Envelope>,
     outbox: Vec<Envelope>,
     config: std::sync::Arc<SensorConfig>,
     faults: Option<FaultLayer>,
@@ -43,7 +42,6 @@ impl InProcessRuntime {
             controls: Vec::with_capacity(n),
             by_id: vec![Control::default(); n],
             traffic: vec![TrafficTally::default(); n],
-            inbox: Vec::new(),
             outbox: Vec::new(),
             config,
             faults: None,
@@ -100,28 +98,39 @@ impl InProcessRuntime {
         self.rounds += 1;
         let tick = self.world.tick();
         self.apply_schedule(tick);
-        for obs in self.world.observations() {
-            let agent = self.agents.get_mut(obs.id);
+        let Self { world, agents, bus, controls, by_id, traffic, outbox, faults, .. } = self;
+        // The inboxes point into the bus and the fault layer's copies due now: nothing that
+        // arrives is copied.
+        let due = faults.as_mut().map(|f| f.take_due(tick)).unwrap_or_default();
+        let (delivering, mut publishing) = bus.halves();
+        let mut inbox: Vec<&Envelope> = Vec::new();
+        for obs in world.observations() {
+            let agent = agents.get_mut(obs.id);
             let id = agent.id();
-            self.inbox.clear();
-            match &mut self.faults {
-                None => self.bus.deliver(id, &obs.radio, &mut self.inbox),
-                Some(faults) => faults.pass(tick, id, self.bus.offered(id, &obs.radio), &mut self.inbox),
+            inbox.clear();
+            let offered = delivering.offered(id, &obs.radio);
+            match faults {
+                None => inbox.extend(offered),
+                Some(faults) => faults.pass(tick, id, offered, &due, &mut inbox),
             }
-            self.outbox.clear();
-            let control = agent.step(obs, &self.inbox, &mut self.outbox);
-            self.bus.publish(id, &self.outbox);
-            self.controls.push((id, control));
-            self.by_id[id.index()] = control;
-            let tally = &mut self.traffic[id.index()];
+            outbox.clear();
+            let control = agent.step(obs, inbox.iter().copied(), outbox);
+            publishing.publish(id, outbox);
+            controls.push((id, control));
+            by_id[id.index()] = control;
+            let tally = &mut traffic[id.index()];
             *tally = TrafficTally::default();
             tally.record(MessageKind::Observation, codec::encoded_len(obs));
-            for envelope in &self.outbox {
+            for envelope in outbox.iter() {
                 tally.record(envelope.kind(), codec::encoded_len(envelope));
             }
             tally.record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
         }
-        self.bus.end_round();
+        drop(inbox);
+        if let Some(faults) = faults {
+            faults.end_round(tick, due);
+        }
+        bus.end_round();
     }
 
     /// Step 3 of a round: the world integrates the controls and moves to the next tick.

@@ -63,9 +63,6 @@ pub struct Election {
     /// The sensors of its last tally (members, then held ones), and the round they last
     /// changed: a candidate waits for a count that misses some of the donor to settle.
     counted_since: (Vec<AgentId>, u64),
-    /// Scratch room for the round's digests ([`View`]), kept to spare an allocation a round.
-    #[serde(skip)]
-    view_buffer: Vec<(AgentId, Digest)>,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -102,17 +99,17 @@ pub enum ElectionStep {
 
 /// The digests of `session`'s `attempt` among the near ones of `peers` (a sensor's
 /// neighbours in the paper's sense), by sender.
-pub fn near_digests(peers: &[&Peer], session: SessionId, attempt: u16) -> Vec<(AgentId, Digest)> {
+pub fn near_digests<'p>(peers: &[&'p Peer], session: SessionId, attempt: u16) -> Vec<(AgentId, &'p Digest)> {
     peers.iter().filter(|p| p.near).filter_map(|p| attempt_digest(p, session, attempt)).collect()
 }
 
 /// `peer`'s digest of `session`'s `attempt`, with its id, if it tells one.
-fn attempt_digest(peer: &Peer, session: SessionId, attempt: u16) -> Option<(AgentId, Digest)> {
-    peer.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
+fn attempt_digest(peer: &Peer, session: SessionId, attempt: u16) -> Option<(AgentId, &Digest)> {
+    peer.digest.as_ref().filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
 }
 
 /// The generation and the hops from the anchor of each of `near` (for [`Key::measure`]).
-pub fn hops_of(near: &[(AgentId, Digest)]) -> impl Iterator<Item = (u16, u16)> + Clone + '_ {
+pub fn hops_of<'a>(near: &'a [(AgentId, &'a Digest)]) -> impl Iterator<Item = (u16, u16)> + Clone + 'a {
     near.iter().map(|(_, d)| (d.generation, d.anchor_hops))
 }
 
@@ -147,14 +144,14 @@ struct View<'p> {
     /// Every neighbour heard (its id is present).
     peers: &'p [&'p Peer],
     /// Their digests of the attempt, by sender.
-    digests: &'p [(AgentId, Digest)],
+    digests: &'p [(AgentId, &'p Digest)],
     /// Those of the near ones (the neighbours in the paper's sense).
-    near: &'p [(AgentId, Digest)],
+    near: &'p [(AgentId, &'p Digest)],
 }
 
 impl<'p> View<'p> {
     /// The view of `peers`, its digests kept in `buffer` (emptied first).
-    fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16, buffer: &'p mut Vec<(AgentId, Digest)>) -> Self {
+    fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16, buffer: &'p mut Vec<(AgentId, &'p Digest)>) -> Self {
         buffer.clear();
         buffer.extend(peers.iter().filter_map(|p| attempt_digest(p, session, attempt)));
         let all = buffer.len();
@@ -175,7 +172,7 @@ impl<'p> View<'p> {
 
     /// The digest of `id` of the attempt.
     fn digest(&self, id: AgentId) -> Option<&Digest> {
-        self.digests.iter().find(|(p, _)| *p == id).map(|(_, d)| d)
+        self.digests.iter().find(|(p, _)| *p == id).map(|&(_, d)| d)
     }
 }
 
@@ -209,7 +206,6 @@ impl Election {
             recount: false,
             earlier_win,
             counted_since: (Vec::new(), 0),
-            view_buffer: Vec::new(),
         }
     }
 
@@ -234,11 +230,9 @@ impl Election {
         thresholds: Thresholds,
         timers: &mut Timers,
     ) -> ElectionStep {
-        let mut buffer = std::mem::take(&mut self.view_buffer);
+        let mut buffer = Vec::with_capacity(2 * peers.len());
         let view = View::of(peers, session, attempt, &mut buffer);
-        let step = self.step_in(me, &view, counting_me, thresholds, timers);
-        self.view_buffer = buffer;
-        step
+        self.step_in(me, &view, counting_me, thresholds, timers)
     }
 
     /// [`Election::step`] on the round's view of the neighbours.
@@ -487,7 +481,7 @@ impl Election {
         me: AgentId,
         (sons, since_change): (Vec<AgentId>, u64),
         relay: bool,
-        near: &[(AgentId, Digest)],
+        near: &[(AgentId, &Digest)],
         present: &dyn Fn(&AgentId) -> bool,
     ) {
         self.recount = false;
