@@ -17,7 +17,10 @@
 //!   dissolves its donor on purpose). Judged again whenever one of those sensors changes
 //!   group until `linger_rounds` after the session ended (a sensor or a small pocket the
 //!   growth left apart goes over to the receiver it reaches when it stops lingering), and
-//!   reported then. An edge wherever
+//!   reported then unless the donor is whole on the graph of that round: a cut that flocking
+//!   mended before the session's sensors stopped lingering is none (no protocol that knows
+//!   positions from beacons a few rounds old can tell a link at 9.1 from one at 8.99 for a
+//!   range of 9: docs/protocol.md, "Known limits"). An edge wherever
 //!   either of two sensors is within the other's active range, as in the metrics.
 //! - `receiver-disconnected`: when a session's growth ends (judged and reported as the donor
 //!   is), the sensors it gave (of the donor's when it began, up all along) lie in more components of the receiver's live
@@ -461,20 +464,24 @@ impl InvariantChecker {
             if !targets.contains(&session.receiver) {
                 self.ending.remove(&session);
             } else if tick >= ended_at + linger {
-                new.extend(self.judge(tick, session));
+                new.extend(self.judge(tick, session, Some((positions, controls, live))));
             }
         }
         new
     }
 
     /// Reports how `session`'s growth left its groups ([`SessionWatch::at_growth_end`]) and
-    /// stops following it.
-    fn judge(&mut self, tick: u64, session: SessionId) -> Vec<Violation> {
+    /// stops following it. A donor the growth left cut is judged again on the graph of `now`
+    /// (its sensors have stopped lingering): a cut that flocking has mended by then is not
+    /// reported, for no protocol that knows positions from beacons a few rounds old can tell
+    /// it from a link just within the range (docs/protocol.md, "Known limits").
+    fn judge(&mut self, tick: u64, session: SessionId, now: Option<(&[Vec2], &[Control], &[bool])>) -> Vec<Violation> {
         self.ending.remove(&session);
         let Some(watch) = self.watches.get(&session) else { return Vec::new() };
         let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
+        let mended = now.is_some_and(|(q, controls, live)| !watch.cut(q, controls, live, session));
         let mut new = Vec::new();
-        if cut {
+        if cut && !mended {
             new.push(self.violation(
                 tick,
                 Rule::DonorDisconnected,
@@ -495,7 +502,7 @@ impl InvariantChecker {
     /// `tick` (`None`: at the tick each ended).
     fn judge_ending(&mut self, tick: Option<u64>) -> Vec<Violation> {
         let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
-        ending.into_iter().flat_map(|(s, ended_at)| self.judge(tick.unwrap_or(ended_at), s)).collect()
+        ending.into_iter().flat_map(|(s, ended_at)| self.judge(tick.unwrap_or(ended_at), s, None)).collect()
     }
 
     /// Notes the sensors that changed group since the last round: one that went over from a
@@ -790,6 +797,14 @@ mod tests {
         assert!(left_alone(Some(40), Vec2::new(90.0, 0.0)).is_empty());
         // Too late: the cut was reported.
         assert_eq!(left_alone(Some(70), there), vec![(62, Rule::DonorDisconnected)]);
+    }
+
+    #[test]
+    fn a_cut_that_flocking_mends_before_the_session_stops_lingering_is_not_reported() {
+        // 4 drifts back within the range of 1 (at x = 5) while the session lingers.
+        assert!(left_alone(None, Vec2::new(8.0, 3.0)).is_empty());
+        // Within the range of the given 3 only: still cut off from the donor.
+        assert_eq!(left_alone(None, Vec2::new(15.0, 4.0)), vec![(62, Rule::DonorDisconnected)]);
     }
 
     /// The line's split admits 3 and 4 (the share of group 2 of five sensors: two), then

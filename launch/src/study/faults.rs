@@ -421,34 +421,74 @@ mod tests {
         lines
     }
 
-    /// Schedules of the 10 000-schedule study whose growth left one border sensor of the donor
-    /// alone among admitted ones (docs/protocol.md, "A sensor left alone"): 22 (sensor 59),
-    /// 3720 (91), 4862 (99) and 8283 (91). Each now goes over to the receiver when it stops
-    /// lingering: no violation, and the receiver holds that one sensor more than its share.
+    /// Schedule 681 of the 10 000-schedule study (eleven crashed): the growth left sensor 101
+    /// of the donor alone among admitted ones (docs/protocol.md, "A sensor left alone"). It
+    /// goes over to the receiver when it stops lingering: no violation, and the receiver holds
+    /// that one sensor more than its share.
     #[test]
     fn a_sensor_the_growth_left_alone_goes_over_to_the_group_it_reaches() {
-        // 8283 (sensor 91): its receiver neighbour 90, drawn off by flocking, went back to the
-        // donor as 91 went over, when a receiver sensor could go back too.
-        let seeds = [1_679_332_989_713_984, 2_056_777_458_138_033, 136_599_616_574_235, 5_166_016_094_520_394];
-        for line in clean_rows(&seeds) {
-            assert!(line.contains(",1:59 2:61,"), "{line}");
+        let lines = clean_rows(&[3_466_244_633_570_719]);
+        assert!(lines[0].contains(",1:59 2:61,"), "{}", lines[0]);
+    }
+
+    /// Schedule 442 of the 10 000-schedule study (five crashed): the growth left sensors 99
+    /// and 101 of the donor linked to each other and to the receiver only. The pocket knows it
+    /// is one and goes over when it stops lingering: 58/62, within the crashed. Schedule 4745
+    /// (ten crashed), whose growth left a pocket of three before the attempt's links, ends
+    /// clean too.
+    #[test]
+    fn a_pocket_the_growth_cut_from_the_donor_goes_over_to_the_receiver() {
+        let lines = clean_rows(&[5_191_925_860_784_241, 4_016_241_114_056_122]);
+        assert!(lines[0].contains(",1:58 2:62,"), "{}", lines[0]);
+        // Schedule 822 (no crash): a donor sensor that motion drew off the donor while it
+        // lingered, not the growth; moved, it left the sizes off by more than the crashed. A
+        // pocket goes over only if it was one in every round it lingered. (1555, seven
+        // crashed, was another.)
+        let lines = clean_rows(&[7_980_367_622_428_346, 6_762_909_918_768_438]);
+        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+    }
+
+    /// Schedule 2200 of the 10 000-schedule study (ten crashed, 18 % loss): a link near the
+    /// seed hovered about the active range (8.93–9.10 for a range of 9, eight crossings in 260
+    /// rounds), every crossing changed the keys of a subtree and started a recount, and the
+    /// seed never held a count that stood still: the session ended after `election_rounds`
+    /// with nothing moved (`sizes-unsettled`). A link lost in the attempt now comes back only
+    /// once the neighbour touches the sensor again.
+    #[test]
+    fn a_link_hovering_about_the_range_does_not_stall_the_count() {
+        let lines = clean_rows(&[7_363_046_245_163_471]);
+        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+    }
+
+    /// Two of the worst the search (`--search --minutes 5 --seed 1`) found, replayed from
+    /// the scenarios it wrote (`launch/tests/data/search-*.toml`): 698, the seed crashed in
+    /// the round after the event, two partitions (18 and 96 rounds) and 24 % loss with
+    /// delays of 5 rounds, ended with nothing moved after three attempts (`sizes-unsettled`,
+    /// 10 740 messages), as most of the search's finds did; 284 (another fault seed and
+    /// partition) left a donor sensor alone among admitted ones, which flocking brought back
+    /// to the donor before it would have gone over (`donor-disconnected`). Both now end clean
+    /// at 60/60.
+    #[test]
+    fn the_worst_the_search_found_end_right() {
+        let campaign = Campaign::new(&case1(), &[]).expect("case 1");
+        for name in ["search-698", "search-284"] {
+            let path = flock_testkit::workspace().join(format!("launch/tests/data/{name}.toml"));
+            let found = load(&path, &[]).expect("a scenario the search wrote");
+            let row = campaign.run(0, &campaign.scenario(found.faults)).expect("schedule");
+            let line = csv_line(&row);
+            assert!(row.completed && row.within_crashed && row.violations() == 0, "{name}: {line}");
+            assert!(line.contains(",1:60 2:60,"), "{name}: {line}");
         }
     }
 
-    /// Schedule 4745 of the 10 000-schedule study: ten crashed before the win (three for
-    /// good), and the growth left sensors 89, 99 and 118 of the donor among admitted ones,
-    /// linked to each other and to the receiver only (`donor-disconnected`). The pocket now
-    /// knows it is one and goes over when it stops lingering: 58/62, within the crashed.
+    /// Schedule 7361 of the 10 000-schedule study (eight crashed): the growth ended with
+    /// sensor 91 apart from the donor, its donor neighbour 101 at 9.1 for a range of 9; by
+    /// the beacons, 101 was within range, so 91 did not go over, and flocking brought the two
+    /// within 8.4 before the session's sensors stopped lingering. The cut was mended in time:
+    /// no violation.
     #[test]
-    fn a_pocket_the_growth_cut_from_the_donor_goes_over_to_the_receiver() {
-        let lines = clean_rows(&[4_016_241_114_056_122]);
-        assert!(lines[0].contains(",1:58 2:62,"), "{}", lines[0]);
-        // Schedules 822 (no crash) and 1555 (seven): a donor sensor that motion drew off the
-        // donor while it lingered, not the growth; moved, it left the sizes off by more than
-        // the crashed. A pocket goes over only if it was one in every round it lingered.
-        for line in clean_rows(&[7_980_367_622_428_346, 6_762_909_918_768_438]) {
-            assert!(line.contains(",1:60 2:60,"), "{line}");
-        }
+    fn a_cut_that_flocking_mends_while_the_session_lingers_is_no_violation() {
+        clean_rows(&[3_619_608_465_313_730]);
     }
 
     /// Schedule 1684 of the 10 000-schedule study: ten crashed, sensor 43 among them restarted
@@ -459,7 +499,7 @@ mod tests {
     #[test]
     fn a_restarted_sensor_does_not_stall_the_election() {
         let lines = clean_rows(&[807_153_051_936_909]);
-        assert!(lines[0].contains(",1:61 2:59,"), "{}", lines[0]);
+        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
     }
 
     /// Schedules 1518 and 1657 of the 10 000-schedule study: a border sensor (91; and 63 before

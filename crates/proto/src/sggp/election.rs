@@ -63,6 +63,11 @@ pub struct Election {
     /// The sensors of its last tally (members, then held ones), and the round they last
     /// changed: a candidate waits for a count that misses some of the donor to settle.
     counted_since: (Vec<AgentId>, u64),
+    /// The attempt's links, by id (`None` before its first round): its near neighbours, but
+    /// a link lost in the attempt comes back only once the neighbour touches the sensor
+    /// ([`Peer::touching`]), so that a link hovering about the active range does not change
+    /// the hops, and the keys, every time it crosses it ([`Election::links_now`]).
+    links: Option<Vec<AgentId>>,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -143,21 +148,34 @@ struct View<'p> {
     attempt: u16,
     /// Every neighbour heard (its id is present).
     peers: &'p [&'p Peer],
+    /// The attempt's links ([`Election::links`]): the near neighbours.
+    links: &'p [AgentId],
     /// Their digests of the attempt, by sender.
     digests: &'p [(AgentId, &'p Digest)],
-    /// Those of the near ones (the neighbours in the paper's sense).
+    /// Those of the near ones (the neighbours in the paper's sense, linked in the attempt).
     near: &'p [(AgentId, &'p Digest)],
 }
 
 impl<'p> View<'p> {
     /// The view of `peers`, its digests kept in `buffer` (emptied first).
-    fn of(peers: &'p [&'p Peer], session: SessionId, attempt: u16, buffer: &'p mut Vec<(AgentId, &'p Digest)>) -> Self {
+    fn of(
+        peers: &'p [&'p Peer],
+        (session, attempt): (SessionId, u16),
+        links: &'p [AgentId],
+        buffer: &'p mut Vec<(AgentId, &'p Digest)>,
+    ) -> Self {
         buffer.clear();
         buffer.extend(peers.iter().filter_map(|p| attempt_digest(p, session, attempt)));
         let all = buffer.len();
-        buffer.extend(peers.iter().filter(|p| p.near).filter_map(|p| attempt_digest(p, session, attempt)));
+        let linked = |p: &&&Peer| links.binary_search(&p.id).is_ok();
+        buffer.extend(peers.iter().filter(linked).filter_map(|p| attempt_digest(p, session, attempt)));
         let (digests, near) = buffer.split_at(all);
-        View { session, attempt, peers, digests, near }
+        View { session, attempt, peers, links, digests, near }
+    }
+
+    /// Whether `peer` is a near neighbour in the attempt.
+    fn is_near(&self, peer: &Peer) -> bool {
+        self.links.binary_search(&peer.id).is_ok()
     }
 
     /// The digest of the attempt that `peer` tells, if any.
@@ -206,6 +224,7 @@ impl Election {
             recount: false,
             earlier_win,
             counted_since: (Vec::new(), 0),
+            links: None,
         }
     }
 
@@ -230,9 +249,24 @@ impl Election {
         thresholds: Thresholds,
         timers: &mut Timers,
     ) -> ElectionStep {
+        let links = self.links_now(peers);
         let mut buffer = Vec::with_capacity(2 * peers.len());
-        let view = View::of(peers, session, attempt, &mut buffer);
-        self.step_in(me, &view, counting_me, thresholds, timers)
+        let view = View::of(peers, (session, attempt), &links, &mut buffer);
+        let step = self.step_in(me, &view, counting_me, thresholds, timers);
+        self.links = Some(links);
+        step
+    }
+
+    /// The attempt's links this round, from those of the last ([`Election::links`]): the near
+    /// neighbours that were linked, or touch the sensor now; in the attempt's first round,
+    /// every near one.
+    fn links_now(&mut self, peers: &[&Peer]) -> Vec<AgentId> {
+        let before = self.links.take();
+        let linked =
+            |p: &&&Peer| p.near && (p.touching || before.as_ref().is_none_or(|l| l.binary_search(&p.id).is_ok()));
+        let mut links: Vec<AgentId> = peers.iter().filter(linked).map(|p| p.id).collect();
+        links.sort_unstable();
+        links
     }
 
     /// [`Election::step`] on the round's view of the neighbours.
@@ -377,7 +411,7 @@ impl Election {
         let mut sons = Vec::new();
         for peer in view.peers {
             let digest = view.digest_of(peer);
-            if !peer.near {
+            if !view.is_near(peer) {
                 if let Some(d) = digest.filter(|d| d.father == Some(me) && d.best == Some(best)) {
                     if !self.holds(peer.id, &d) || d.anchor != Some(anchor) {
                         return None;
