@@ -133,7 +133,8 @@ impl FaultLayer {
         std::mem::take(&mut self.delayed[(round % span) as usize])
     }
 
-    /// Gives back the slot [`FaultLayer::take_due`] took for `round`, its copies delivered.
+    /// Gives back the slot [`FaultLayer::take_due`] took for `round`, emptied: its copies were
+    /// delivered, and those for a receiver that is down are dropped.
     pub fn end_round(&mut self, round: u64, mut due: Due) {
         due.by_receiver.iter_mut().for_each(Vec::clear);
         let span = self.spec.max_delay_rounds + 1;
@@ -199,13 +200,6 @@ impl FaultLayer {
                 let j = (draw(self.key(round, receiver, receiver, i), Draw::Order) * (i + 1) as f64) as usize;
                 mine.swap(i, j.min(i));
             }
-        }
-    }
-
-    /// Drops delayed copies due before `round` that nobody took (their receiver was dead).
-    pub fn forget_before(&mut self, round: u64) {
-        for slot in self.delayed.iter_mut().filter(|d| d.round < round) {
-            slot.by_receiver.iter_mut().for_each(Vec::clear);
         }
     }
 

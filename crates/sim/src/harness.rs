@@ -367,7 +367,6 @@ impl Harness {
         }
         if let Some(layer) = &mut self.layer {
             layer.end_round(round, due);
-            layer.forget_before(round);
         }
         for i in 0..self.sensors.len() {
             let group = self.sensors[i].group();

@@ -58,7 +58,6 @@ impl InProcessRuntime {
     /// Crashes, restarts and partitions of the fault schedule that begin in round `tick`.
     fn apply_schedule(&mut self, tick: u64) {
         let Some(faults) = &mut self.faults else { return };
-        faults.forget_before(tick);
         let crashes: Vec<AgentId> = faults.crashes_at(tick).collect();
         let restarts: Vec<AgentId> = faults.restarts_at(tick).collect();
         for id in crashes {
