@@ -75,18 +75,6 @@ impl MessageBus {
         }
     }
 
-    /// Publishes `sender`'s outbox of this round (each sender once per round).
-    pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
-        self.halves().1.publish(sender, outbox);
-    }
-
-    /// Appends to `inbox` what `receiver` gets this round from the senders in `radio` (the
-    /// ids within radio range): their envelopes of the previous round meant for it.
-    pub fn deliver(&self, receiver: AgentId, radio: &[AgentId], inbox: &mut Vec<Envelope>) {
-        let delivering = Delivering { envelopes: &self.delivering, from: &self.delivering_from };
-        inbox.extend(delivering.offered(receiver, radio).cloned());
-    }
-
     /// The round's two halves at once: what is delivered (read while the round runs) and
     /// where this round's envelopes go.
     pub fn halves(&mut self) -> (Delivering<'_>, Publishing<'_>) {
@@ -115,29 +103,28 @@ mod tests {
         Envelope { from: id, to: Destination::Broadcast, body: Body::Beacon(b) }
     }
 
+    /// The senders of what `receiver` gets from those in `radio` this round.
+    fn heard(bus: &mut MessageBus, receiver: u32, radio: &[AgentId]) -> Vec<AgentId> {
+        bus.halves().0.offered(AgentId(receiver), radio).map(|e| e.from).collect()
+    }
+
     #[test]
     fn delivers_next_round_only_from_radio_neighbours() {
         let mut bus = MessageBus::new(3);
-        bus.publish(AgentId(0), &[beacon_from(AgentId(0))]);
-        bus.publish(
+        let (_, mut publishing) = bus.halves();
+        publishing.publish(AgentId(0), &[beacon_from(AgentId(0))]);
+        publishing.publish(
             AgentId(2),
             &[beacon_from(AgentId(2)), Envelope { to: Destination::To(AgentId(0)), ..beacon_from(AgentId(2)) }],
         );
-        let mut inbox = Vec::new();
-        bus.deliver(AgentId(1), &[AgentId(0), AgentId(2)], &mut inbox);
-        assert!(inbox.is_empty(), "nothing is delivered in the round it is sent");
+        let both = [AgentId(0), AgentId(2)];
+        assert!(heard(&mut bus, 1, &both).is_empty(), "nothing is delivered in the round it is sent");
         bus.end_round();
-        bus.deliver(AgentId(1), &[AgentId(0), AgentId(2)], &mut inbox);
-        assert_eq!(inbox.iter().map(|e| e.from).collect::<Vec<_>>(), vec![AgentId(0), AgentId(2)]);
-        inbox.clear();
-        bus.deliver(AgentId(1), &[AgentId(2)], &mut inbox);
-        assert_eq!(inbox.len(), 1, "only radio neighbours are heard; addressed mail only by its addressee");
-        inbox.clear();
-        bus.deliver(AgentId(0), &[AgentId(2)], &mut inbox);
-        assert_eq!(inbox.len(), 2);
+        assert_eq!(heard(&mut bus, 1, &both), vec![AgentId(0), AgentId(2)]);
+        let only_2 = heard(&mut bus, 1, &[AgentId(2)]);
+        assert_eq!(only_2.len(), 1, "only radio neighbours are heard; addressed mail only by its addressee");
+        assert_eq!(heard(&mut bus, 0, &[AgentId(2)]).len(), 2);
         bus.end_round();
-        inbox.clear();
-        bus.deliver(AgentId(1), &[AgentId(0), AgentId(2)], &mut inbox);
-        assert!(inbox.is_empty(), "a message is delivered once");
+        assert!(heard(&mut bus, 1, &both).is_empty(), "a message is delivered once");
     }
 }

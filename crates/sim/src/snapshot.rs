@@ -31,11 +31,6 @@ impl Snapshot {
         self.runtime.world()
     }
 
-    /// The runtime before the next tick: the world and every sensor.
-    pub fn runtime(&self) -> &InProcessRuntime {
-        &self.runtime
-    }
-
     /// The next tick to run.
     pub fn next_tick(&self) -> u64 {
         self.state.next_tick()

@@ -113,6 +113,11 @@ fn attempt_digest(peer: &Peer, session: SessionId, attempt: u16) -> Option<(Agen
     peer.digest.as_ref().filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
 }
 
+/// Whether `id` is among the attempt's `links` (sorted by id).
+fn linked(links: &[AgentId], id: AgentId) -> bool {
+    links.binary_search(&id).is_ok()
+}
+
 /// The generation and the hops from the anchor of each of `near` (for [`Key::measure`]).
 pub fn hops_of<'a>(near: &'a [(AgentId, &'a Digest)]) -> impl Iterator<Item = (u16, u16)> + Clone + 'a {
     near.iter().map(|(_, d)| (d.generation, d.anchor_hops))
@@ -167,15 +172,14 @@ impl<'p> View<'p> {
         buffer.clear();
         buffer.extend(peers.iter().filter_map(|p| attempt_digest(p, session, attempt)));
         let all = buffer.len();
-        let linked = |p: &&&Peer| links.binary_search(&p.id).is_ok();
-        buffer.extend(peers.iter().filter(linked).filter_map(|p| attempt_digest(p, session, attempt)));
+        buffer.extend(peers.iter().filter(|p| linked(links, p.id)).filter_map(|p| attempt_digest(p, session, attempt)));
         let (digests, near) = buffer.split_at(all);
         View { session, attempt, peers, links, digests, near }
     }
 
     /// Whether `peer` is a near neighbour in the attempt.
     fn is_near(&self, peer: &Peer) -> bool {
-        self.links.binary_search(&peer.id).is_ok()
+        linked(self.links, peer.id)
     }
 
     /// The digest of the attempt that `peer` tells, if any.
@@ -262,9 +266,8 @@ impl Election {
     /// every near one.
     fn links_now(&mut self, peers: &[&Peer]) -> Vec<AgentId> {
         let before = self.links.take();
-        let linked =
-            |p: &&&Peer| p.near && (p.touching || before.as_ref().is_none_or(|l| l.binary_search(&p.id).is_ok()));
-        let mut links: Vec<AgentId> = peers.iter().filter(linked).map(|p| p.id).collect();
+        let kept = |p: &&&Peer| p.near && (p.touching || before.as_ref().is_none_or(|l| linked(l, p.id)));
+        let mut links: Vec<AgentId> = peers.iter().filter(kept).map(|p| p.id).collect();
         links.sort_unstable();
         links
     }
