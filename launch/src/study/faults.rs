@@ -431,6 +431,21 @@ mod tests {
         assert!(lines[0].contains(",1:59 2:61,"), "{}", lines[0]);
     }
 
+    /// Schedule 5765 of the 10 000-schedule study (twelve crashed): sensor 29 joined the new
+    /// group touching it (8.81 for a range of 9), flocking drew it off to 9.01 by the
+    /// growth's last join and on to 9.9 while it lingered, among donor sensors
+    /// (`receiver-disconnected`). A receiver sensor its split left alone goes back to the
+    /// donor when it stops lingering, beside the donor's main part: 61/59, within the
+    /// crashed. In schedule 1657 the receiver sensor left alone (90) is beside a donor sensor
+    /// left alone too (91), which goes over: 90 stays, 59/61 (going back as well, the two
+    /// swapped groups, each alone again: 60/60).
+    #[test]
+    fn a_receiver_sensor_drawn_off_during_the_growth_goes_back_beside_the_donor() {
+        let lines = clean_rows(&[8_565_452_284_483_416, 2_629_308_812_910_284]);
+        assert!(lines[0].contains(",1:61 2:59,"), "{}", lines[0]);
+        assert!(lines[1].contains(",1:59 2:61,"), "{}", lines[1]);
+    }
+
     /// Schedule 442 of the 10 000-schedule study (five crashed): the growth left sensors 99
     /// and 101 of the donor linked to each other and to the receiver only. The pocket knows it
     /// is one and goes over when it stops lingering: 58/62, within the crashed. Schedule 4745

@@ -5,7 +5,7 @@
 //! sensor has handed over. A sensor the session left alone, with no neighbour of its group
 //! but some of the other group, goes over to that one when it stops lingering (it rejoins a
 //! group it can reach), and so does a small pocket of the donor cut off from the rest of it
-//! ([`Pocket`]).
+//! ([`Pocket`]); a receiver sensor goes back only beside the donor's main part.
 
 use crate::envelope::Destination;
 use crate::sggp::digest::SessionId;
@@ -16,7 +16,7 @@ use crate::sggp::plan::SessionPlan;
 use crate::sggp::pocket::{may_go_over, Pocket};
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
-use crate::AgentId;
+use crate::{AgentId, TargetId};
 
 impl Sggp {
     /// `attempt` of session `id` (planned as `plan`) is done: the sensor lingers, and a merge
@@ -39,6 +39,7 @@ impl Sggp {
             next: None,
             ends,
             alone_at_end: false,
+            beside_donor: false,
             keep: plan.keep,
             pocket: None,
             in_pocket: true,
@@ -102,6 +103,11 @@ impl Sggp {
         });
         finished.in_pocket &= pocket.is_some_and(|p| cut_off(&p, finished));
         finished.pocket = pocket;
+        if lingering && self.group == id.receiver && !id.is_merge() {
+            if let Some(beside) = beside_the_donor(finished, input) {
+                finished.beside_donor = beside;
+            }
+        }
         if !lingering {
             finished.admission = None;
             return;
@@ -116,41 +122,68 @@ impl Sggp {
         }
     }
 
-    /// Whether this donor sensor of a split is left alone, so that it goes over to the
-    /// receiver: it has no near neighbour of its own group and (`reaching`) some of the
-    /// receiver, and it is not the anchor (which stands for the donor). A donor that a merge
-    /// dissolves goes by the merge's rules. A sensor of the receiver never goes back: it joined touching the
-    /// receiver ([`Sggp::admit`]), so only motion since can have left it alone, and that is
-    /// the control law's (moving back, it swapped groups with a donor sensor going over to
-    /// it: schedule 8283 of the fault study).
+    /// Whether this sensor of a split is left alone, so that it goes to the session's other
+    /// group: it has no near neighbour of its own group and (`reaching`) some of the other,
+    /// and it is neither the seed nor the anchor it knew (each stands for the group it starts).
+    /// A donor that a merge dissolves goes by the merge's rules.
     fn stranded(&self, finished: &Finished, input: &SggpInput<'_>, reaching: bool) -> bool {
         let id = finished.id;
+        let other = match self.group {
+            g if g == id.donor => id.receiver,
+            g if g == id.receiver => id.donor,
+            _ => return false,
+        };
         let near = || input.peers.iter().filter(|p| p.near);
-        let alone = near().all(|p| p.group != self.group) && (!reaching || near().any(|p| p.group == id.receiver));
-        self.group == id.donor && !id.is_merge() && alone && !finished.ends.contains(&Some(self.me))
+        let alone = near().all(|p| p.group != self.group) && (!reaching || near().any(|p| p.group == other));
+        !id.is_merge() && alone && !finished.ends.contains(&Some(self.me))
     }
 
-    /// When it stops lingering, a donor sensor that its split left alone (at its end among
-    /// neighbours of the receiver, and still without one of its own now) goes over to the
-    /// receiver: its neighbours were admitted and it was not, and a sensor alone tracks its
-    /// target with nobody.
+    /// When it stops lingering, a sensor that its split left alone (at its end among
+    /// neighbours of the other group, and still without one of its own now) goes to that
+    /// group. A donor sensor goes over to the receiver: its neighbours were admitted and it
+    /// was not, and a sensor alone tracks its target with nobody. A receiver sensor goes back
+    /// to the donor: it joined touching the receiver, and motion during the growth drew it
+    /// off (schedule 5765 of the fault study: joined at 8.81 for a range of 9, 9.01 by the
+    /// growth's end); it goes back only beside a donor sensor in the donor's main part
+    /// ([`Finished::beside_donor`]), never beside one left alone, with which it would swap
+    /// groups (schedule 8283).
     /// Not earlier: every neighbour still in the session keeps the sensor lingering, so the
     /// session is over around it (elsewhere it may still run: the runtime's checker counts a
-    /// sensor that went over alone against no share). A sensor that motion left alone only
-    /// later does not move: that is the control law's. So does a sensor whose pocket
-    /// ([`cut_off`]) has been cut off from the donor in every round it lingered: the growth
-    /// left it so, and its members stop lingering a few rounds apart, those left behind being
-    /// a smaller pocket that touches the ones that went.
+    /// sensor that moved alone against no share). A sensor that motion left alone only
+    /// later does not move: that is the control law's. A donor sensor whose pocket
+    /// ([`cut_off`]) has been cut off from the donor in every round it lingered goes over too:
+    /// the growth left it so, and its members stop lingering a few rounds apart, those left
+    /// behind being a smaller pocket that touches the ones that went.
     pub(super) fn rejoin(&mut self, input: &SggpInput<'_>) {
         let Some(finished) = &self.finished else { return };
+        let id = finished.id;
         let alone = finished.alone_at_end && self.stranded(finished, input, false);
-        let pocketed = finished.in_pocket && finished.pocket.is_some();
         // Never to a group whose target is gone (its merge may be over already).
-        let tracked = input.targets.iter().any(|t| t.id == finished.id.receiver);
-        if (alone || pocketed) && tracked {
-            self.join(finished.id);
+        let tracked = |group: TargetId| input.targets.iter().any(|t| t.id == group);
+        if self.group == id.donor {
+            let pocketed = finished.in_pocket && finished.pocket.is_some();
+            if (alone || pocketed) && tracked(id.receiver) {
+                self.join(id);
+            }
+        } else if self.group == id.receiver && alone && finished.beside_donor && tracked(id.donor) {
+            self.group = id.donor;
         }
     }
+}
+
+/// Whether a receiver sensor of a split has a near donor neighbour in the donor's main part,
+/// by the pockets its near donor neighbours tell in their digests of the session: one whose
+/// pocket is not [`cut_off`] (`None`: none of them tells one this round).
+fn beside_the_donor(finished: &Finished, input: &SggpInput<'_>) -> Option<bool> {
+    let id = finished.id;
+    let mut told = input
+        .peers
+        .iter()
+        .filter(|p| p.near && p.group == id.donor)
+        .filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket))
+        .peekable();
+    told.peek()?;
+    Some(told.any(|p| !cut_off(&p, finished)))
 }
 
 /// Whether `pocket` is cut off from the donor as a pocket that goes over to the receiver

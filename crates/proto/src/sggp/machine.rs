@@ -95,6 +95,11 @@ pub(super) struct Finished {
     /// Whether the session left the sensor alone: no near neighbour of its group, some of the
     /// other ([`Sggp::rejoin`]).
     pub alone_at_end: bool,
+    /// A sensor of a split's receiver: whether, by the pockets its near donor neighbours last
+    /// told while it lingered, one of them is in the donor's main part (its pocket is not one
+    /// that goes over), so that going back it would not swap with a donor sensor left alone
+    /// ([`Sggp::rejoin`]).
+    pub beside_donor: bool,
     /// What the donor keeps ([`crate::sggp::plan::SessionPlan::keep`]): a pocket of less than
     /// half of it may go over ([`Sggp::rejoin`]).
     pub keep: usize,
