@@ -228,3 +228,67 @@ fn events_during_a_split_end_with_the_shares() {
         }
     }
 }
+
+/// Timelines the generated property found, rebuilt (they run in the suite; `Event` as above).
+/// - 23 sensors, targets at rounds 5, 10 and two at 22, the one of round 10 gone at 92: its
+///   group of four was a ring (two links that gathering made, each sensor's two neighbours
+///   out of range of each other), so no sensor was a candidate for its merge's parts, and
+///   all four went to the last group (5/5/5/8 against 6/6/6/5). After an attempt in which a
+///   sensor knew no candidate, the next one lets it be one even if it links its neighbours.
+/// - 19 sensors, five targets appearing in one round: the same ring in a split's donor.
+/// - 180 sensors, target 4 gone at 79 and target 3 at 138 while the splits still ran: the
+///   last of group 4's merge joined group 3 while group 3's own merge ran its second part,
+///   began that merge at its first part, alone, and the second part's election waited for
+///   them to the end (60/45/75 against 60 each). A later part next to a sensor ends its
+///   part: parts run one after the other.
+#[test]
+fn rebuilt_timelines_end_with_the_shares() {
+    let cases: [(&str, usize, u64, Vec<Event>); 3] = [
+        (
+            "a ring with no candidate in a merge",
+            23,
+            11_096_980_759_056_575_310,
+            vec![
+                (1, 22, None, 0.0),
+                (2, 5, None, 5.300242776292984),
+                (3, 10, Some(92), 1.3804421688893629),
+                (4, 22, None, 0.0),
+            ],
+        ),
+        (
+            "a ring with no candidate in a split",
+            19,
+            228_580_197_298_698_168,
+            vec![
+                (1, 10, None, 5.158530682456694),
+                (2, 10, None, 1.3881677620558701),
+                (3, 10, None, 0.0),
+                (4, 10, None, 0.0),
+                (5, 10, None, 0.0),
+            ],
+        ),
+        (
+            "sensors that come into a group while its merge runs",
+            180,
+            14_721_790_003_162_641_009,
+            vec![
+                (1, 1, None, 0.0),
+                (2, 1, None, 2.1939875939690543),
+                (3, 78, Some(138), 0.0),
+                (4, 21, Some(79), 4.088974758641051),
+            ],
+        ),
+    ];
+    for (name, n, seed, events) in cases {
+        let mut lives = vec![Life { id: TargetId(0), appears: 0, vanishes: None, angle: 0.0 }];
+        lives.extend(events.into_iter().map(|(id, appears, vanishes, angle)| Life {
+            id: TargetId(id),
+            appears,
+            vanishes,
+            angle,
+        }));
+        if let Err(why) = perfect_links(n, seed, &lives) {
+            panic!("{name}: {why}");
+        }
+    }
+}

@@ -36,7 +36,14 @@ impl Sggp {
         let left_behind = group == id.donor
             && !mates().any(|d| of_session(&d))
             && mates().any(|d| d.session.donor == group && d.session.is_newer_than(&id));
-        if input.peers.iter().any(over) || left_behind {
+        // A later part of this merge under way next to it: this part is over (a part begins
+        // only once the one before it is done), and the sensor missed its end (it came into
+        // the group while the merge ran, and began from the merge's first part).
+        let passed = id.is_merge()
+            && mates().any(|d| {
+                d.session.donor == group && d.session.change_key() == id.change_key() && d.session.part > id.part
+            });
+        if input.peers.iter().any(over) || left_behind || passed {
             session.end();
             return;
         }
@@ -75,6 +82,7 @@ impl Sggp {
         if matches!(session.stage, Stage::Electing) && (member || session.joined) {
             self.elect(session, input, &domain, member);
         }
+        session.candidate_known |= session.election.best().is_some();
         if matches!(session.stage, Stage::Growing(_)) {
             self.recount_late(session, input, &domain);
             self.grow(session, input, &domain);

@@ -405,6 +405,7 @@ impl Sggp {
             joined: false,
             won_before: false,
             attempt: 0,
+            candidate_known: false,
             election: Election::new(None, false),
             stage: Stage::Electing,
         };
@@ -414,13 +415,21 @@ impl Sggp {
     }
 
     /// Begins `attempt` of `session`: a fresh election, this sensor a candidate if it is a
-    /// border sensor of the donor that senses the receiver's target.
+    /// border sensor of the donor that senses the receiver's target and does not link its
+    /// neighbours (two of them within range of each other hang together without it). After
+    /// an attempt in which the sensor knew no candidate at all, the last condition goes: it
+    /// is local, so a donor whose every sensor seems to link its neighbours (a ring around a
+    /// hole, each sensor's two neighbours out of range of each other) would have no candidate
+    /// in any attempt, and taking one sensor from a ring does not cut it.
     pub(super) fn begin_attempt(&mut self, session: &mut Session, attempt: u16, input: &SggpInput<'_>) {
+        let may_link = attempt > 0 && !session.candidate_known;
         session.attempt = attempt;
+        session.candidate_known = false;
         session.stage = Stage::Electing;
         self.timers.disarm_all(&Timer::OF_ATTEMPT);
         let donor = self.group == session.id.donor && !session.joined;
-        let border = is_border(input.peers, self.group) && !links_its_neighbours(input.peers, self.group, input.range);
+        let border = is_border(input.peers, self.group)
+            && (may_link || !links_its_neighbours(input.peers, self.group, input.range));
         let candidate =
             (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
         session.election = Election::new(candidate, session.won_before);
