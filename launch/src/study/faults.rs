@@ -517,6 +517,23 @@ mod tests {
         assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
     }
 
+    /// The family the 30-minute search (`--search --minutes 30 --seed 1`) found after the
+    /// receiver and candidate rules, replayed from the scenario it wrote
+    /// (`launch/tests/data/search-1953.toml`: 29 % loss, delays of 5, two partitions, nine
+    /// crashed): the flock came apart, the seed won attempt 1 late, and 20 of the 60 moved
+    /// before the session's bound (`sizes-unsettled`, `1:100 2:20`). Commit 057046c ends the
+    /// same. Open (docs/protocol.md, "Known limits"): run with `--ignored`.
+    #[test]
+    #[ignore = "open: the split ends at its bound with 20 of 60 moved (docs/protocol.md, Known limits)"]
+    fn a_split_whose_flock_came_apart_gives_the_whole_share() {
+        let campaign = Campaign::new(&case1(), &[]).expect("case 1");
+        let path = flock_testkit::workspace().join("launch/tests/data/search-1953.toml");
+        let found = load(&path, &[]).expect("a scenario the search wrote");
+        let row = campaign.run(0, &campaign.scenario(found.faults)).expect("schedule");
+        let line = csv_line(&row);
+        assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
+    }
+
     /// Schedules 1518 and 1657 of the 10 000-schedule study: a border sensor (91; and 63 before
     /// it in 1657) was admitted through a count-tree edge that motion had stretched past the
     /// active range (9.02 and 10.66 from the nearest sensor of the new group when it joined),
