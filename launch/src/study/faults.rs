@@ -404,6 +404,16 @@ mod tests {
         clean_rows(&[6_491_021_795_765_290, 8_061_163_506_847_581, 8_908_007_984_297_691]);
     }
 
+    /// The row (and its CSV line) of the faults of `launch/tests/data/<name>.toml`, a scenario
+    /// the search wrote, forked from `campaign`.
+    fn search_row(campaign: &Campaign, name: &str) -> (Row, String) {
+        let path = flock_testkit::workspace().join(format!("launch/tests/data/{name}.toml"));
+        let found = load(&path, &[]).expect("a scenario the search wrote");
+        let row = campaign.run(0, &campaign.scenario(found.faults)).expect("schedule");
+        let line = csv_line(&row);
+        (row, line)
+    }
+
     /// The rows of the schedules of `fault_seeds` on Case 1, each asserted to complete with
     /// sizes within the crashed and no violation.
     fn clean_rows(fault_seeds: &[u64]) -> Vec<String> {
@@ -487,10 +497,7 @@ mod tests {
     fn the_worst_the_search_found_end_right() {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         for name in ["search-698", "search-284"] {
-            let path = flock_testkit::workspace().join(format!("launch/tests/data/{name}.toml"));
-            let found = load(&path, &[]).expect("a scenario the search wrote");
-            let row = campaign.run(0, &campaign.scenario(found.faults)).expect("schedule");
-            let line = csv_line(&row);
+            let (row, line) = search_row(&campaign, name);
             assert!(row.completed && row.within_crashed && row.violations() == 0, "{name}: {line}");
             assert!(line.contains(",1:60 2:60,"), "{name}: {line}");
         }
@@ -527,10 +534,7 @@ mod tests {
     #[ignore = "open: the split ends at its bound with 20 of 60 moved (docs/protocol.md, Known limits)"]
     fn a_split_whose_flock_came_apart_gives_the_whole_share() {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
-        let path = flock_testkit::workspace().join("launch/tests/data/search-1953.toml");
-        let found = load(&path, &[]).expect("a scenario the search wrote");
-        let row = campaign.run(0, &campaign.scenario(found.faults)).expect("schedule");
-        let line = csv_line(&row);
+        let (row, line) = search_row(&campaign, "search-1953");
         assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
     }
 
