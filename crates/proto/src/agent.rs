@@ -26,6 +26,9 @@ pub struct SensorAgent {
     sggp: Sggp,
     /// Scratch: this round's neighbours as the protocol sees them.
     peers: Vec<Peer>,
+    /// Scratch: this round's neighbours as the control law sees them ([`perceive`]).
+    #[serde(skip)]
+    perceived: Vec<Perceived>,
     /// The world tick of the last observation.
     round: u64,
     neighbours: NeighbourTable,
@@ -43,6 +46,7 @@ impl SensorAgent {
             id,
             sggp: Sggp::new(id, config.group, config.sggp),
             peers: Vec::new(),
+            perceived: Vec::new(),
             round: 0,
             neighbours: NeighbourTable::default(),
             listening: ListeningSet::default(),
@@ -155,6 +159,9 @@ impl SensorAgent {
         let shape = Shapes::new(&cfg.params);
         let (q, p) = (obs.q, obs.p);
         let beta = beta_term(&q, &p, obs.obstacles.iter(), &shape.beta, cfg.gains.beta);
+        self.perceived.clear();
+        self.perceived.extend(perceive(&self.neighbours, cfg, obs));
+        let perceived = &self.perceived;
 
         let alpha_shape = match cfg.controller {
             ControllerKind::Regular => shape.alpha,
@@ -162,10 +169,7 @@ impl SensorAgent {
                 let own = shrunk_spacing(beta.repulsion, &cfg.params, cfg.adaptive.c_a);
                 self.spacing = if cfg.adaptive.consensus {
                     let range2 = self.spacing.r * self.spacing.r;
-                    local_average(
-                        own,
-                        perceive(&self.neighbours, cfg, obs).filter(|n| n.dist2 <= range2).map(|n| n.spacing),
-                    )
+                    local_average(own, perceived.iter().filter(|n| n.dist2 <= range2).map(|n| n.spacing))
                 } else {
                     own
                 };
@@ -181,12 +185,11 @@ impl SensorAgent {
             }
         };
         let range2 = self.spacing.r * self.spacing.r;
-        let neighbours = &self.neighbours;
         let group = self.sggp.group();
         // (34): the α term over every neighbour, whatever its group (only the navigation term
         // follows the sensor's own group), unless neighbours of other groups only repel.
         let full = cfg.across_groups == AcrossGroups::Full;
-        let active = || perceive(neighbours, cfg, obs).filter(move |n| n.dist2 <= range2);
+        let active = || perceived.iter().filter(move |n| n.dist2 <= range2);
         let kin = move || active().filter(move |n| full || n.group == group);
         self.active_neighbours = kin().count();
         let weak = self.active_neighbours < cfg.gains.weak_neighbours;

@@ -122,6 +122,9 @@ pub struct RunState {
     stepping: Duration,
     wall: Duration,
     settled_at: Option<u64>,
+    /// The last tick run without measuring it, if it was ([`RunState::run_protocol_until`]).
+    #[serde(skip)]
+    unmeasured: Option<Unmeasured>,
 }
 
 impl RunState {
@@ -145,6 +148,7 @@ impl RunState {
             stepping: Duration::ZERO,
             wall: Duration::ZERO,
             settled_at: None,
+            unmeasured: None,
         }
     }
 
@@ -162,6 +166,27 @@ impl RunState {
         observer: &mut dyn RunObserver,
         progress: &mut dyn FnMut(u64),
     ) -> Result<(), RunError> {
+        self.run_ticks(runtime, until, Some(observer), progress)
+    }
+
+    /// [`RunState::run_until`] for the protocol alone, with no observer: the sessions, the
+    /// checker, the traffic and the deaths as there, but no metrics or events of motion. Only
+    /// the last tick run is measured, once the run stops ([`RunState::finish`]): the summary's
+    /// final figures (groups, connectivity, tracking) are then those of the measured run, but
+    /// its figures over time (formation, smallest distances, largest tracking error) leave
+    /// out the ticks run so. The fault study forks its schedules this way.
+    pub fn run_protocol_until(&mut self, runtime: &mut dyn Rounds, until: u64) -> Result<(), RunError> {
+        self.run_ticks(runtime, until, None, &mut |_| {})
+    }
+
+    /// The ticks up to `until`, measured and shown to `observer` if there is one.
+    fn run_ticks(
+        &mut self,
+        runtime: &mut dyn Rounds,
+        until: u64,
+        mut observer: Option<&mut dyn RunObserver>,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<(), RunError> {
         let started = Instant::now();
         let mut events = Vec::new();
         let mut happened: Vec<RuntimeEvent> = Vec::new();
@@ -172,9 +197,17 @@ impl RunState {
             let round = Instant::now();
             runtime.sense_and_decide().map_err(failed(tick))?;
             self.stepping += round.elapsed();
-            let world = runtime.world();
-            let controls = runtime.controls();
-            let metrics = tick_metrics(world, controls, &mut self.engine, &mut self.ranges, &mut self.groups);
+            let (world, controls) = (runtime.world(), runtime.controls());
+            let metrics = match observer {
+                Some(_) => {
+                    self.unmeasured = None;
+                    tick_metrics(world, controls, &mut self.engine, &mut self.ranges, &mut self.groups)
+                }
+                None => {
+                    self.unmeasured.get_or_insert_with(Unmeasured::default).keep(world);
+                    NetworkMetrics::default()
+                }
+            };
             let t = world.time();
             let targets = target_ids(world);
             events.clear();
@@ -194,7 +227,9 @@ impl RunState {
                 events.push(Event { tick, t, kind });
             }
             let (world, controls) = (runtime.world(), runtime.controls());
-            self.detector.observe(tick, t, &targets, &metrics, &mut events);
+            if observer.is_some() {
+                self.detector.observe(tick, t, &targets, &metrics, &mut events);
+            }
             let live = live_of(world, controls.len());
             if tick > 0 {
                 let (before, after) =
@@ -229,20 +264,15 @@ impl RunState {
                 t,
                 kind: EventKind::InvariantViolated { rule: v.rule.name().to_string(), detail: v.detail },
             }));
-            self.builder.observe(t, &metrics);
             for tally in runtime.round_traffic() {
                 self.traffic.add(tally);
             }
-            let view = TickView {
-                tick,
-                t,
-                world,
-                controls,
-                traffic: runtime.round_traffic(),
-                metrics: &metrics,
-                events: &events,
-            };
-            observer.on_tick(&view)?;
+            if let Some(observer) = observer.as_deref_mut() {
+                self.builder.observe(t, &metrics);
+                let traffic = runtime.round_traffic();
+                let view = TickView { tick, t, world, controls, traffic, metrics: &metrics, events: &events };
+                observer.on_tick(&view)?;
+            }
             if tick < self.steps {
                 let round = Instant::now();
                 runtime.integrate().map_err(failed(tick))?;
@@ -297,7 +327,14 @@ impl RunState {
     }
 
     /// The summary of the run on `runtime`, named `runtime_name`.
-    pub fn finish(self, scenario: &Scenario, runtime: &dyn Rounds, runtime_name: &str) -> RunSummary {
+    pub fn finish(mut self, scenario: &Scenario, runtime: &dyn Rounds, runtime_name: &str) -> RunSummary {
+        if let Some(last) = self.unmeasured.take() {
+            let motion = Motion { q: &last.q, p: &last.p, targets: &last.targets };
+            let obstacles = &runtime.world().config().obstacles;
+            let (engine, ranges, groups) = (&mut self.engine, &mut self.ranges, &mut self.groups);
+            let metrics = metrics_of(motion, obstacles, runtime.controls(), engine, ranges, groups);
+            self.builder.observe(last.t, &metrics);
+        }
         let identity = RunIdentity {
             scenario: scenario.name.clone(),
             sensors: self.sensors,
@@ -346,17 +383,62 @@ pub fn tick_metrics(
     ranges: &mut Vec<f64>,
     groups: &mut Vec<TargetId>,
 ) -> NetworkMetrics {
+    let targets: Vec<(TargetId, Vec2)> = world.active_targets().iter().map(|x| (x.id, x.q)).collect();
+    let motion = Motion { q: world.positions(), p: world.velocities(), targets: &targets };
+    metrics_of(motion, &world.config().obstacles, controls, engine, ranges, groups)
+}
+
+/// Where the sensors and targets are at a tick, and how the sensors move.
+#[derive(Debug, Clone, Copy)]
+struct Motion<'a> {
+    q: &'a [Vec2],
+    p: &'a [Vec2],
+    targets: &'a [(TargetId, Vec2)],
+}
+
+/// The metrics of a tick's `motion` among `obstacles`, with the active range and group each
+/// sensor reported in its control (by id).
+fn metrics_of(
+    motion: Motion<'_>,
+    obstacles: &[flock_core::obstacle::Obstacle<2>],
+    controls: &[Control],
+    engine: &mut MetricsEngine,
+    ranges: &mut Vec<f64>,
+    groups: &mut Vec<TargetId>,
+) -> NetworkMetrics {
     ranges.clear();
     ranges.extend(controls.iter().map(|c| c.active_range));
     groups.clear();
     groups.extend(controls.iter().map(|c| c.group));
-    let targets: Vec<(TargetId, Vec2)> = world.active_targets().iter().map(|x| (x.id, x.q)).collect();
     engine.compute(&MetricsInput {
-        q: world.positions(),
-        p: world.velocities(),
+        q: motion.q,
+        p: motion.p,
         range: ranges,
         group: groups,
-        obstacles: &world.config().obstacles,
-        targets: &targets,
+        obstacles,
+        targets: motion.targets,
     })
+}
+
+/// The motion of the last tick a run ran without measuring it ([`RunState::run_protocol_until`]),
+/// kept to measure once the run stops.
+#[derive(Debug, Clone, Default)]
+struct Unmeasured {
+    t: f64,
+    q: Vec<Vec2>,
+    p: Vec<Vec2>,
+    targets: Vec<(TargetId, Vec2)>,
+}
+
+impl Unmeasured {
+    /// Keeps the motion of `world` at time `t`, reusing the buffers.
+    fn keep(&mut self, world: &World) {
+        self.t = world.time();
+        self.q.clear();
+        self.q.extend_from_slice(world.positions());
+        self.p.clear();
+        self.p.extend_from_slice(world.velocities());
+        self.targets.clear();
+        self.targets.extend(world.active_targets().iter().map(|x| (x.id, x.q)));
+    }
 }

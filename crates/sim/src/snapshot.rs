@@ -55,13 +55,14 @@ impl Snapshot {
         self
     }
 
-    /// Runs to the end of `scenario`, or until its protocol has settled after the last target
+    /// Runs the protocol ([`RunState::run_protocol_until`]: motion is measured only at the
+    /// last tick) to the end of `scenario`, or until it has settled after the last target
     /// event `last_event` ([`RunState::skip_settled`]: the sessions, groups and violations are
     /// those of the whole run), and returns the summary.
     pub fn finish_when_settled(mut self, scenario: &Scenario, last_event: u64) -> Result<RunSummary, RunError> {
         while self.state.next_tick() <= scenario.steps() {
             let next = self.state.next_tick();
-            self.run_until(next + 1, &mut crate::run::Discard, &mut |_| {})?;
+            self.state.run_protocol_until(&mut self.runtime, next + 1)?;
             if next >= last_event && self.runtime.protocol_settled() {
                 self.state.skip_settled(&self.runtime);
             }
