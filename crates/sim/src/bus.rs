@@ -28,12 +28,19 @@ pub struct Delivering<'b> {
 
 impl<'b> Delivering<'b> {
     /// What `receiver` gets this round from the senders in `radio` (the ids within radio
-    /// range): their envelopes of the previous round meant for it, in the order of `radio`.
-    pub fn offered(self, receiver: AgentId, radio: &'b [AgentId]) -> impl Iterator<Item = &'b Envelope> + 'b {
+    /// range): their envelopes of the previous round meant for it, in the order of `radio`,
+    /// each with its place in [`Delivering::all`].
+    pub fn offered(self, receiver: AgentId, radio: &'b [AgentId]) -> impl Iterator<Item = (u32, &'b Envelope)> + 'b {
         radio.iter().flat_map(move |&sender| {
-            let range = self.from[sender.index()].range();
-            self.envelopes[range].iter().filter(move |e| e.is_for(receiver))
+            let span = self.from[sender.index()];
+            let envelopes = self.envelopes[span.range()].iter();
+            (span.start..).zip(envelopes).filter(move |(_, e)| e.is_for(receiver))
         })
+    }
+
+    /// Every envelope delivered this round, grouped by sender.
+    pub fn all(self) -> &'b [Envelope] {
+        self.envelopes
     }
 }
 
@@ -105,7 +112,7 @@ mod tests {
 
     /// The senders of what `receiver` gets from those in `radio` this round.
     fn heard(bus: &mut MessageBus, receiver: u32, radio: &[AgentId]) -> Vec<AgentId> {
-        bus.halves().0.offered(AgentId(receiver), radio).map(|e| e.from).collect()
+        bus.halves().0.offered(AgentId(receiver), radio).map(|(_, e)| e.from).collect()
     }
 
     #[test]

@@ -29,9 +29,49 @@ pub struct FaultCounts {
 pub struct FaultLayer {
     spec: FaultsSpec,
     seed: u64,
-    /// Delayed copies: slot `r % (max_delay_rounds + 1)` holds those due in round `r`.
+    /// Delayed copies: slot `r % (max_delay_rounds + 1)` holds those due in round `r`, as
+    /// places in the envelopes offered in the round they were held back ([`FaultLayer::offered`]).
     delayed: Vec<Due>,
+    /// What the bus offered in each of the last `max_delay_rounds + 1` rounds (slot
+    /// `r % (max_delay_rounds + 1)`, round `r`'s), kept while a delayed copy may point into it:
+    /// one copy of a round's envelopes, however many receivers hold them back.
+    offered: Vec<Offered>,
     counts: FaultCounts,
+}
+
+/// The envelopes the bus offered in one round, in its order.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Offered {
+    round: u64,
+    envelopes: Vec<Envelope>,
+}
+
+/// A delayed copy: the envelope at `index` of those offered in round `sent`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct Late {
+    sent: u64,
+    index: u32,
+}
+
+/// One round of the layer, taken out of it while the round runs ([`FaultLayer::take_round`]):
+/// the copies due now, and the envelopes offered in the rounds they come from. Inboxes point
+/// into it while the layer holds back the copies of this round.
+#[derive(Debug, Default)]
+pub struct Round {
+    due: Due,
+    offered: Vec<Offered>,
+}
+
+impl Round {
+    /// The copies due for `receiver` in `round`.
+    fn due_for(&self, round: u64, receiver: AgentId) -> impl Iterator<Item = &Envelope> {
+        let span = self.offered.len().max(1) as u64;
+        self.due.for_receiver(round, receiver).iter().map(move |late| {
+            let kept = &self.offered[(late.sent % span) as usize];
+            debug_assert_eq!(kept.round, late.sent, "a delay is below the ring's span");
+            &kept.envelopes[late.index as usize]
+        })
+    }
 }
 
 /// A uniform draw in [0, 1) from a hash of `key` (SplitMix64's finaliser).
@@ -44,18 +84,16 @@ fn uniform(key: u64) -> f64 {
 }
 
 /// The delayed copies due in one round, by receiver index (a slot of the ring is reused,
-/// its buffers kept, once its round is over). A round's slot is taken out of the ring while
-/// the round runs ([`FaultLayer::take_due`]), so that inboxes can point into it while the
-/// layer keeps the copies delayed to later rounds.
+/// its buffers kept, once its round is over).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Due {
+struct Due {
     round: u64,
-    by_receiver: Vec<Vec<Envelope>>,
+    by_receiver: Vec<Vec<Late>>,
 }
 
 impl Due {
     /// The copies due for `receiver` in `round`.
-    fn for_receiver(&self, round: u64, receiver: AgentId) -> &[Envelope] {
+    fn for_receiver(&self, round: u64, receiver: AgentId) -> &[Late] {
         match self.round == round {
             true => self.by_receiver.get(receiver.index()).map_or(&[], Vec::as_slice),
             false => &[],
@@ -63,7 +101,7 @@ impl Due {
     }
 
     /// Keeps `envelope` for `receiver` in `round` (forgetting what was due in an older round).
-    fn keep(&mut self, round: u64, receiver: AgentId, envelope: Envelope) {
+    fn keep(&mut self, round: u64, receiver: AgentId, envelope: Late) {
         if self.round != round {
             self.by_receiver.iter_mut().for_each(Vec::clear);
             self.round = round;
@@ -109,6 +147,7 @@ impl FaultLayer {
             spec: spec.clone(),
             seed: spec.seed.unwrap_or(scenario_seed),
             delayed: vec![Due::default(); spec.max_delay_rounds as usize + 1],
+            offered: vec![Offered::default(); spec.max_delay_rounds as usize + 1],
             counts: FaultCounts::default(),
         })
     }
@@ -126,42 +165,53 @@ impl FaultLayer {
             .any(|p| (p.start_round..p.end_round).contains(&round) && p.side.contains(&a) != p.side.contains(&b))
     }
 
-    /// The delayed copies due in `round`, taken out of the ring until
-    /// [`FaultLayer::end_round`] gives them back: [`FaultLayer::pass`] points into them.
-    pub fn take_due(&mut self, round: u64) -> Due {
+    /// Round `round` of the layer, in which the bus offers `offered` (all of it, in its
+    /// order: [`FaultLayer::pass`] is given places in it), taken out of the layer until
+    /// [`FaultLayer::end_round`] gives it back: the copies due now, and what the bus offered
+    /// in the rounds they come from. Inboxes point into it.
+    pub fn take_round(&mut self, round: u64, offered: &[Envelope]) -> Round {
         let span = self.spec.max_delay_rounds + 1;
-        std::mem::take(&mut self.delayed[(round % span) as usize])
+        let mut kept = std::mem::take(&mut self.offered);
+        if span > 1 && round >= self.spec.from_round {
+            let slot = &mut kept[(round % span) as usize];
+            slot.round = round;
+            slot.envelopes.clear();
+            slot.envelopes.extend_from_slice(offered);
+        }
+        Round { due: std::mem::take(&mut self.delayed[(round % span) as usize]), offered: kept }
     }
 
-    /// Gives back the slot [`FaultLayer::take_due`] took for `round`, emptied: its copies were
-    /// delivered, and those for a receiver that is down are dropped.
-    pub fn end_round(&mut self, round: u64, mut due: Due) {
-        due.by_receiver.iter_mut().for_each(Vec::clear);
+    /// Gives back what [`FaultLayer::take_round`] took for `round`, its copies due emptied:
+    /// they were delivered, and those for a receiver that is down are dropped.
+    pub fn end_round(&mut self, round: u64, mut taken: Round) {
+        taken.due.by_receiver.iter_mut().for_each(Vec::clear);
         let span = self.spec.max_delay_rounds + 1;
-        self.delayed[(round % span) as usize] = due;
+        self.delayed[(round % span) as usize] = taken.due;
+        self.offered = taken.offered;
     }
 
     /// Appends to `inbox` what `receiver` gets in `round` of `offered` (what the bus would
-    /// deliver), after loss, partitions, duplication and delay, plus the delayed copies due
-    /// now (`due`, from [`FaultLayer::take_due`]); then reorders the inbox if configured.
-    /// Nothing that arrives now is copied: only the copies delayed to a later round.
+    /// deliver, each with its place in all the bus offers this round), after loss, partitions,
+    /// duplication and delay, plus the delayed copies due now (`taken`, from
+    /// [`FaultLayer::take_round`]); then reorders the inbox if configured. Nothing is copied:
+    /// a copy delayed to a later round is a place in what the bus offered.
     pub fn pass<'e>(
         &mut self,
         round: u64,
         receiver: AgentId,
-        offered: impl IntoIterator<Item = &'e Envelope>,
-        due: &'e Due,
+        offered: impl IntoIterator<Item = (u32, &'e Envelope)>,
+        taken: &'e Round,
         inbox: &mut Vec<&'e Envelope>,
     ) {
         let start = inbox.len();
         if round < self.spec.from_round && self.spec.partitions.is_empty() {
-            inbox.extend(offered);
+            inbox.extend(offered.into_iter().map(|(_, e)| e));
             return;
         }
         let faulty = round >= self.spec.from_round;
         let span = self.spec.max_delay_rounds + 1;
-        inbox.extend(due.for_receiver(round, receiver));
-        for (nth, envelope) in offered.into_iter().enumerate() {
+        inbox.extend(taken.due_for(round, receiver));
+        for (nth, (index, envelope)) in offered.into_iter().enumerate() {
             let from = envelope.from;
             if self.partitioned(round, from, receiver) {
                 self.counts.partitioned += 1;
@@ -190,7 +240,8 @@ impl FaultLayer {
                 } else {
                     // Never into `due`'s slot: a delay is below the ring's span.
                     self.counts.delayed += 1;
-                    self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, envelope.clone());
+                    let late = Late { sent: round, index };
+                    self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, late);
                 }
             }
         }
@@ -210,12 +261,15 @@ impl FaultLayer {
         let spec = &self.spec;
         spec.crashes.iter().all(|c| c.round < round && c.restart_round.is_none_or(|r| r < round))
             && spec.partitions.iter().all(|p| p.end_round < round)
-            && self.delayed.iter().filter(|d| d.round >= round).flat_map(|d| d.by_receiver.iter().flatten()).all(|e| {
-                match &e.body {
-                    Body::Beacon(b) => b.sggp.is_none(),
-                    Body::Protocol(_) => false,
-                }
-            })
+            && self.delayed.iter().filter(|d| d.round >= round).flat_map(|d| d.by_receiver.iter().flatten()).all(
+                |late| {
+                    let span = self.offered.len() as u64;
+                    match &self.offered[(late.sent % span) as usize].envelopes[late.index as usize].body {
+                        Body::Beacon(b) => b.sggp.is_none(),
+                        Body::Protocol(_) => false,
+                    }
+                },
+            )
     }
 
     /// The partitions of the schedule.
@@ -265,21 +319,21 @@ mod tests {
     }
 
     /// What each of `receivers` gets in `round` of `offered`, as the runtime passes it: the
-    /// round's due copies taken out, and given back after.
+    /// round taken out, and given back after.
     fn pass_round(
         faults: &mut FaultLayer,
         round: u64,
         receivers: &[AgentId],
         offered: &[Envelope],
     ) -> Vec<Vec<Envelope>> {
-        let due = faults.take_due(round);
+        let taken = faults.take_round(round, offered);
         let mut got = Vec::new();
         for &receiver in receivers {
             let mut inbox = Vec::new();
-            faults.pass(round, receiver, offered, &due, &mut inbox);
+            faults.pass(round, receiver, offered.iter().enumerate().map(|(i, e)| (i as u32, e)), &taken, &mut inbox);
             got.push(inbox.into_iter().cloned().collect());
         }
-        faults.end_round(round, due);
+        faults.end_round(round, taken);
         got
     }
 

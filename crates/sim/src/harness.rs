@@ -17,7 +17,7 @@
 //! assert_eq!(outcome.members(TargetId(1)).len(), 20);
 //! ```
 
-use crate::faults::{Due, FaultLayer};
+use crate::faults::{FaultLayer, Round};
 use flock_core::Vec2;
 use flock_model::scenario::{CrashSpec, FaultsSpec, PartitionSpec};
 use flock_proto::sggp::{Peer, Sggp, SggpInput};
@@ -351,13 +351,13 @@ impl Harness {
         self.crash_and_restart(round);
         let targets = self.targets_at(round);
         let offered = std::mem::take(&mut self.sent);
-        let due = self.layer.as_mut().map(|layer| layer.take_due(round)).unwrap_or_default();
+        let taken = self.layer.as_mut().map(|layer| layer.take_round(round, &offered)).unwrap_or_default();
         let mut sent = Vec::new();
         for i in 0..self.sensors.len() {
             if !self.alive[i] {
                 continue;
             }
-            let inbox = self.deliver(round, i, &offered, &due);
+            let inbox = self.deliver(round, i, &offered, &taken);
             let (before, outside) = (sent.len(), self.sensors[i].status().session.is_none());
             self.step_sensor(round, i, &targets, &inbox, &mut sent);
             self.outcome.messages += sent.len() - before - 1;
@@ -366,7 +366,7 @@ impl Harness {
             }
         }
         if let Some(layer) = &mut self.layer {
-            layer.end_round(round, due);
+            layer.end_round(round, taken);
         }
         for i in 0..self.sensors.len() {
             let group = self.sensors[i].group();
@@ -398,17 +398,17 @@ impl Harness {
 
     /// What sensor `i` receives in `round` of `offered`: its radio neighbours' envelopes meant
     /// for it, through the fault layer.
-    fn deliver(&mut self, round: u64, i: usize, offered: &[Envelope], due: &Due) -> Vec<Envelope> {
+    fn deliver(&mut self, round: u64, i: usize, offered: &[Envelope], taken: &Round) -> Vec<Envelope> {
         let me = AgentId::of_index(i);
         let edges = &self.graph.edges[i];
-        let meant = offered.iter().filter(|e| edges.binary_search(&e.from.index()).is_ok() && e.is_for(me));
+        let meant = (0..).zip(offered).filter(|(_, e)| edges.binary_search(&e.from.index()).is_ok() && e.is_for(me));
         match &mut self.layer {
             Some(layer) => {
                 let mut inbox = Vec::new();
-                layer.pass(round, me, meant, due, &mut inbox);
+                layer.pass(round, me, meant, taken, &mut inbox);
                 inbox.into_iter().cloned().collect()
             }
-            None => meant.cloned().collect(),
+            None => meant.map(|(_, e)| e.clone()).collect(),
         }
     }
 

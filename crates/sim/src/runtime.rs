@@ -98,10 +98,10 @@ impl InProcessRuntime {
         let tick = self.world.tick();
         self.apply_schedule(tick);
         let Self { world, agents, bus, controls, by_id, traffic, outbox, faults, .. } = self;
-        // The inboxes point into the bus and the fault layer's copies due now: nothing that
-        // arrives is copied.
-        let due = faults.as_mut().map(|f| f.take_due(tick)).unwrap_or_default();
+        // The inboxes point into the bus and the fault layer's round: nothing that arrives is
+        // copied.
         let (delivering, mut publishing) = bus.halves();
+        let taken = faults.as_mut().map(|f| f.take_round(tick, delivering.all())).unwrap_or_default();
         let mut inbox: Vec<&Envelope> = Vec::new();
         for obs in world.observations() {
             let agent = agents.get_mut(obs.id);
@@ -109,8 +109,8 @@ impl InProcessRuntime {
             inbox.clear();
             let offered = delivering.offered(id, &obs.radio);
             match faults {
-                None => inbox.extend(offered),
-                Some(faults) => faults.pass(tick, id, offered, &due, &mut inbox),
+                None => inbox.extend(offered.map(|(_, e)| e)),
+                Some(faults) => faults.pass(tick, id, offered, &taken, &mut inbox),
             }
             outbox.clear();
             let control = agent.step(obs, inbox.iter().copied(), outbox);
@@ -127,7 +127,7 @@ impl InProcessRuntime {
         }
         drop(inbox);
         if let Some(faults) = faults {
-            faults.end_round(tick, due);
+            faults.end_round(tick, taken);
         }
         bus.end_round();
     }

@@ -67,7 +67,7 @@ pub struct Sggp {
     /// of its nearest neighbour once it hears one (the donor instead, if that group is
     /// receiving in a session).
     adopt_group: bool,
-    pub(super) session: Option<Session>,
+    pub(super) session: Option<Box<Session>>,
     /// The newest session this sensor saw done.
     pub(super) finished: Option<Finished>,
     /// The session and attempt this sensor won as seed in the current round, if any.
@@ -411,7 +411,7 @@ impl Sggp {
         };
         self.timers.arm(Timer::Attempt, input.round);
         self.begin_attempt(&mut session, 0, input);
-        self.session = Some(session);
+        self.session = Some(Box::new(session));
     }
 
     /// Begins `attempt` of `session`: a fresh election, this sensor a candidate if it is a
