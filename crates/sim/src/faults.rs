@@ -30,7 +30,7 @@ pub struct FaultLayer {
     spec: FaultsSpec,
     seed: u64,
     /// Delayed copies: slot `r % (max_delay_rounds + 1)` holds those due in round `r`, as
-    /// places in the envelopes offered in the round they were held back ([`FaultLayer::offered`]).
+    /// places in the envelopes offered in the round they were held back (`offered`).
     delayed: Vec<Due>,
     /// What the bus offered in each of the last `max_delay_rounds + 1` rounds (slot
     /// `r % (max_delay_rounds + 1)`, round `r`'s), kept while a delayed copy may point into it:
@@ -100,8 +100,9 @@ impl Due {
         }
     }
 
-    /// Keeps `envelope` for `receiver` in `round` (forgetting what was due in an older round).
-    fn keep(&mut self, round: u64, receiver: AgentId, envelope: Late) {
+    /// Keeps the copy `late` for `receiver` in `round` (forgetting what was due in an older
+    /// round).
+    fn keep(&mut self, round: u64, receiver: AgentId, late: Late) {
         if self.round != round {
             self.by_receiver.iter_mut().for_each(Vec::clear);
             self.round = round;
@@ -110,7 +111,7 @@ impl Due {
         if self.by_receiver.len() <= i {
             self.by_receiver.resize_with(i + 1, Vec::new);
         }
-        self.by_receiver[i].push(envelope);
+        self.by_receiver[i].push(late);
     }
 }
 
@@ -363,15 +364,26 @@ mod tests {
 
     #[test]
     fn delayed_copies_arrive_later_and_once() {
-        let offered: Vec<Envelope> = (0..200).map(|i| beacon(AgentId(i), 3)).collect();
         let mut faults = layer(FaultsSpec { max_delay_rounds: 3, ..FaultsSpec::default() });
-        let mut total = 0;
-        for round in 4..10 {
-            let inbox = pass(&mut faults, round, AgentId(7), if round == 4 { &offered[..] } else { &[] });
-            assert!(round < 8 || inbox.is_empty(), "nothing is late by more than 3 rounds");
-            total += inbox.len();
+        let (mut sent, mut got) = (Vec::new(), Vec::new());
+        for round in 4..12 {
+            // Rounds 4–7 each offer envelopes of their own, so copies held back in several
+            // rounds are due together and point into different rounds' envelopes.
+            let offered: Vec<Envelope> = match round {
+                4..=7 => (0..50).map(|i| beacon(AgentId(i), round - 1)).collect(),
+                _ => Vec::new(),
+            };
+            let inbox = pass(&mut faults, round, AgentId(77), &offered);
+            for e in &inbox {
+                let late = round - (e.sent_round() + 1);
+                assert!(late <= 3, "round {round}: a copy offered in round {} is {late} rounds late", round - late);
+            }
+            sent.extend(offered.iter().map(|e| (e.from, e.sent_round())));
+            got.extend(inbox.iter().map(|e| (e.from, e.sent_round())));
         }
-        assert_eq!(total, 200, "every copy arrives exactly once");
+        sent.sort_unstable();
+        got.sort_unstable();
+        assert_eq!(got, sent, "every copy arrives exactly once, as it was offered");
         assert!(faults.counts().delayed > 100, "about three quarters are late: {:?}", faults.counts());
     }
 
