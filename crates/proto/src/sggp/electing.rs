@@ -82,7 +82,6 @@ impl Sggp {
         if matches!(session.stage, Stage::Electing) && (member || session.joined) {
             self.elect(session, input, &domain, member);
         }
-        session.candidate_known |= session.election.best().is_some();
         if matches!(session.stage, Stage::Growing(_)) {
             self.recount_late(session, input, &domain);
             self.grow(session, input, &domain);

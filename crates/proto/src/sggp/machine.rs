@@ -405,7 +405,6 @@ impl Sggp {
             joined: false,
             won_before: false,
             attempt: 0,
-            candidate_known: false,
             election: Election::new(None, false),
             stage: Stage::Electing,
         };
@@ -422,9 +421,9 @@ impl Sggp {
     /// hole, each sensor's two neighbours out of range of each other) would have no candidate
     /// in any attempt, and taking one sensor from a ring does not cut it.
     pub(super) fn begin_attempt(&mut self, session: &mut Session, attempt: u16, input: &SggpInput<'_>) {
-        let may_link = attempt > 0 && !session.candidate_known;
+        // The attempt's best candidate never goes back to none: with none now, it knew none.
+        let may_link = attempt > 0 && session.election.best().is_none();
         session.attempt = attempt;
-        session.candidate_known = false;
         session.stage = Stage::Electing;
         self.timers.disarm_all(&Timer::OF_ATTEMPT);
         let donor = self.group == session.id.donor && !session.joined;

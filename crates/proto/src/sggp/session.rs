@@ -23,10 +23,6 @@ pub(super) struct Session {
     pub won_before: bool,
     /// The attempt (0 first).
     pub attempt: u16,
-    /// Whether this sensor has known a best candidate in the attempt: after an attempt with
-    /// none, the next one lets a border sensor be a candidate even if it links its
-    /// neighbours ([`Sggp::begin_attempt`](crate::sggp::Sggp)).
-    pub candidate_known: bool,
     /// The attempt's election (the count tree stays in use while growing).
     pub election: Election,
     /// Where the attempt is.
