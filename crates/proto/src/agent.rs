@@ -200,10 +200,14 @@ impl SensorAgent {
         let alpha = alpha_term(&q, &p, kin().map(|n| (n.q, n.p)), &alpha_shape, alpha_gains);
         let others = active().filter(|n| !full && n.group != group).map(|n| n.q);
         let alpha = alpha + alpha_repulsion(&q, others, &alpha_shape, alpha_gains.c1);
+        // The target it heads for: its group's, or the receiver's while it waits, admitted,
+        // to touch it (`Sggp::heading`); its group's if that one is not sensed.
+        let heading = self.sggp.heading();
         let navigation = obs
             .targets
             .iter()
-            .find(|t| t.id == group)
+            .find(|t| t.id == heading)
+            .or_else(|| obs.targets.iter().find(|t| t.id == group))
             .map(|t| navigation_term(&q, &p, &t.q, &t.p, target_gains, cfg.navigation))
             .unwrap_or_else(Vec2::zeros);
         alpha + beta.force + navigation

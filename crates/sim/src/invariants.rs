@@ -237,8 +237,12 @@ impl SessionWatch {
     /// Follows `session` after it ended, while its sensors linger: a member the growth left
     /// alone that goes over to the other group ([`flock_proto::sggp::Sggp`]'s rejoin) has the
     /// groups judged again on the graph as the growth left it, with every sensor in its group
-    /// of now, so that motion since neither mends nor cuts them.
-    fn follow_ended(&mut self, controls: &[Control], session: SessionId) {
+    /// of now, so that motion since neither mends nor cuts them. An admitted member that
+    /// joins the receiver late (it heard its admission late, or touched the receiver only
+    /// after the growth's end) joins where it touches the receiver: the given sensors are
+    /// apart only if they are so on that graph and on the graph of `q` and `live` of now,
+    /// or were already before it came.
+    fn follow_ended(&mut self, (q, live): (&[Vec2], &[bool]), controls: &[Control], session: SessionId) {
         let given = self.given_in(controls, session);
         if given == self.given {
             return;
@@ -247,7 +251,10 @@ impl SessionWatch {
         let Some(graph) = &self.graph else { return };
         let now: Vec<Control> =
             graph.controls.iter().zip(controls).map(|(then, now)| Control { group: now.group, ..*then }).collect();
-        self.at_growth_end = Some(self.judged(&graph.q, &now, &graph.live, session));
+        let was_apart = self.at_growth_end.is_some_and(|(_, apart)| apart);
+        let (cut, apart_then) = self.judged(&graph.q, &now, &graph.live, session);
+        let apart = was_apart || (apart_then && self.gave_apart(q, controls, live, session));
+        self.at_growth_end = Some((cut, apart));
     }
 
     /// How many of the members are in the receiver of `session`.
@@ -458,7 +465,7 @@ impl InvariantChecker {
                 // Its last round may add the last member; a sensor left alone moves later.
                 match tick == ended_at {
                     true => watch.follow(positions, controls, live, session),
-                    false => watch.follow_ended(controls, session),
+                    false => watch.follow_ended((positions, live), controls, session),
                 }
             }
             if !targets.contains(&session.receiver) {
@@ -743,6 +750,35 @@ mod tests {
         q[after.0] = after.1;
         round(&q, &controls, &[SPLIT], 12);
         checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    /// On the line, 3 and 4 are given and the session ends; while its sensors linger, sensor 0
+    /// moves to `to` and joins the receiver late (it heard its admission late), then the
+    /// lingering ends.
+    fn late_join(to: Vec2) -> Vec<Rule> {
+        let mut q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let mut controls = vec![line_member(); 5];
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
+        let live = vec![true; 5];
+        split_round(&mut checker, &q, &controls, &live, &[], 10);
+        controls[3].group = TargetId(2);
+        controls[4].group = TargetId(2);
+        split_round(&mut checker, &q, &controls, &live, &[SPLIT], 11);
+        q[0] = to;
+        controls[0].group = TargetId(2);
+        let linger = SggpConfig::for_network(5).linger_rounds;
+        for tick in 12..=12 + linger {
+            split_round(&mut checker, &q, &controls, &live, &[], tick);
+        }
+        checker.into_violations().into_iter().map(|v| v.rule).collect()
+    }
+
+    #[test]
+    fn a_late_join_is_judged_where_the_sensor_joins() {
+        // 0 joins beside 4: the receiver stays in one piece.
+        assert!(late_join(Vec2::new(25.0, 0.0)).is_empty());
+        // 0 joins where it was, linked to 3 and 4 only through the donor.
+        assert_eq!(late_join(Vec2::new(0.0, 0.0)), vec![Rule::ReceiverDisconnected]);
     }
 
     #[test]

@@ -241,9 +241,23 @@ fn events_during_a_split_end_with_the_shares() {
 ///   began that merge at its first part, alone, and the second part's election waited for
 ///   them to the end (60/45/75 against 60 each). A later part next to a sensor ends its
 ///   part: parts run one after the other.
+/// - 77 sensors, five targets coming and going, target 4 gone at 192: its merge's one grown
+///   part found 13 sensors for a share of 13 and gave 12, keeping one that then left for the
+///   merge's last group (38/39 against 39/38). A merge's donor dissolves: it may give all.
+/// - 77 sensors again, another timeline: sensors that came into group 4 from earlier sessions
+///   brought a new anchor, and a counted sensor counted again after the seed won, without the
+///   former son through which it had counted ten admitted sensors. The growth never reached
+///   them and the session ended with 3 of 13 moved (29/48 against 39/38). An admitted sensor
+///   takes the sender of the `Grow` it hears for its father, and no sensor reports its growth
+///   done while an admitted neighbour is still in the donor.
+/// - 268 sensors, target 2 present for one round: sensors admitted into group 2 dissolved
+///   back into the donor, group 1, where the lingering neighbours' admission took them into
+///   group 2 again, round after round; the last went when the lingering ended and stayed
+///   (11 sensors tracking nothing). A sensor that left a session's receiver is no longer
+///   admitted by it, and a sensor with a change still to deal with is not settled.
 #[test]
 fn rebuilt_timelines_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>); 3] = [
+    let cases: [(&str, usize, u64, Vec<Event>); 6] = [
         (
             "a ring with no candidate in a merge",
             23,
@@ -278,9 +292,43 @@ fn rebuilt_timelines_end_with_the_shares() {
                 (4, 21, Some(79), 4.088974758641051),
             ],
         ),
+        (
+            "a merge part that keeps one sensor back",
+            77,
+            4_711_739_967_114_176_263,
+            vec![
+                (1, 1, Some(116), 1.817655547533137),
+                (2, 1, Some(116), 3.189036463886737),
+                (3, 85, None, 0.0),
+                (4, 57, Some(192), 0.0),
+                (5, 1, Some(86), 0.0),
+            ],
+        ),
+        (
+            "a growth through a sensor that counted again after the win",
+            77,
+            6_298_731_922_096_584_252,
+            vec![
+                (1, 1, Some(116), 1.817655547533137),
+                (2, 85, Some(116), 3.189036463886737),
+                (3, 85, None, 0.0),
+                (4, 57, Some(192), 4.34443154462091),
+                (5, 1, Some(116), 1.55266272397934),
+            ],
+        ),
+        (
+            "sensors that go back and forth between a vanished receiver and the donor",
+            268,
+            7_021_643_832_992_129_494,
+            vec![(0, 0, Some(1), 0.0), (1, 1, None, 0.0), (2, 10, Some(11), 1.393984132282659)],
+        ),
     ];
     for (name, n, seed, events) in cases {
-        let mut lives = vec![Life { id: TargetId(0), appears: 0, vanishes: None, angle: 0.0 }];
+        // Target 0 is present from the start; an event of it says when it vanishes.
+        let mut lives = Vec::new();
+        if events.iter().all(|e| e.0 != 0) {
+            lives.push(Life { id: TargetId(0), appears: 0, vanishes: None, angle: 0.0 });
+        }
         lives.extend(events.into_iter().map(|(id, appears, vanishes, angle)| Life {
             id: TargetId(id),
             appears,

@@ -527,11 +527,12 @@ mod tests {
     /// The family the 30-minute search (`--search --minutes 30 --seed 1`) found after the
     /// receiver and candidate rules, replayed from the scenario it wrote
     /// (`launch/tests/data/search-1953.toml`: 29 % loss, delays of 5, two partitions, nine
-    /// crashed): the flock came apart, the seed won attempt 1 late, and 20 of the 60 moved
-    /// before the session's bound (`sizes-unsettled`, `1:100 2:20`). Commit 057046c ends the
-    /// same. Open (docs/protocol.md, "Known limits"): run with `--ignored`.
+    /// crashed): the flock came apart, the seed won attempt 1 late, the first 20 admitted
+    /// joined and the new group headed for its target, and the other 40 waited, still tracking
+    /// the donor's target, to touch a receiver that had flown off: 20 of the 60 moved before the
+    /// session's bound (`sizes-unsettled`, `1:100 2:20`). An admitted sensor now heads for the
+    /// receiver's target until it joins (`Sggp::heading`).
     #[test]
-    #[ignore = "open: the split ends at its bound with 20 of 60 moved (docs/protocol.md, Known limits)"]
     fn a_split_whose_flock_came_apart_gives_the_whole_share() {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         let (row, line) = search_row(&campaign, "search-1953");

@@ -650,9 +650,12 @@ impl Election {
         self.counts.keys().copied()
     }
 
-    /// Its sons when it counted, with the count each sent.
-    pub fn sons(&self) -> impl Iterator<Item = (AgentId, &Tally)> {
-        self.sons.iter().filter_map(|c| self.counts.get(c).map(|t| (*c, t)))
+    /// Every sender whose count it holds in this attempt, with that count: its sons when it
+    /// counted and its former sons (one that chose another father since). Its own count is
+    /// the union of them all, so the seed may admit sensors of a former son's subtree, and
+    /// the growth has to pass through that son to reach them.
+    pub fn counts(&self) -> impl Iterator<Item = (AgentId, &Tally)> {
+        self.counts.iter().map(|(c, t)| (*c, t))
     }
 }
 #[cfg(test)]

@@ -37,16 +37,25 @@ impl Sggp {
     /// passes it on to its own sons and reports back. An admitted donor sensor joins in the
     /// round's growth step ([`Sggp::grow`]).
     fn hear_grow(&mut self, session: &mut Session, round: u64, from: AgentId, grow: &Grow) {
-        let named = grow.sons.contains(&self.me).then_some(from);
+        // A donor sensor the `Grow` admits takes its sender as father in the growth even when
+        // not named (its count went another way: a former son, or its father counted again
+        // after the win): the sender then waits for its report, so the seed ends the session
+        // only once every admitted sensor it reaches has joined.
+        let adopted = self.group == session.id.donor && grow.admitted.binary_search(&self.me).is_ok();
+        let named = (adopted || grow.sons.contains(&self.me)).then_some(from);
         let place = named.map_or(Place::Overheard, |father| Place::Son { father });
+        let fresh = self.timers.since(Timer::Growth, round) == Some(0);
         match &mut session.stage {
             Stage::Electing => self.start_growth(session, place, grow.clone(), round),
             Stage::Growing(g)
                 if g.message.admitted.is_empty()
-                    || (matches!(g.place, Place::Overheard | Place::Told) && named.is_some()) =>
+                    || (matches!(g.place, Place::Overheard | Place::Told) && named.is_some())
+                    || (fresh && named.is_some_and(|f| g.father().is_some_and(|mine| f < mine))) =>
             {
                 // Told of the win by a digest only, or named after it overheard: the admission
-                // and the father come with this message.
+                // and the father come with this message. Of the fathers heard in the round the
+                // growth reached it, the smallest id: the inbox's order differs between the
+                // runtimes (a neighbour a round ahead is heard first over shared memory).
                 g.place = place;
                 g.message = grow.clone();
                 self.timers.disarm(Timer::Grow);
@@ -133,7 +142,7 @@ impl Sggp {
         let Stage::Growing(growth) = &session.stage else { return };
         let passes_on = growth.passes_on();
         let mut sons =
-            if passes_on { sons_to_grow(&growth.message.admitted, session.election.sons()) } else { Vec::new() };
+            if passes_on { sons_to_grow(&growth.message.admitted, session.election.counts()) } else { Vec::new() };
         sons.truncate(MAX_SONS);
         if let Some(message) = self.grow_message(session, sons, input.round, domain) {
             self.send(Destination::Broadcast, ProtocolMessage::Grow(message));
@@ -210,9 +219,23 @@ impl Sggp {
 
     /// Whether every son named in `growth` has reported `Grown`, or is not waited for: it
     /// vanished (crashed, or out of radio range), or grows under another father that named
-    /// it too.
+    /// it too; whether every neighbour growing under this sensor unnamed (admitted, it took
+    /// this sensor's `Grow` for its father's) has reported too; and whether no admitted
+    /// neighbour is still in the donor, telling of the attempt (it has yet to hear the
+    /// admission, which this sensor sends again: [`Sggp::grow_message`]).
     fn sons_grown(&self, id: SessionId, attempt: u16, growth: &Growth, input: &SggpInput<'_>) -> bool {
         let me = self.me;
+        let of_attempt = |d: &Digest| d.session == id && d.attempt == attempt;
+        let adopters_grown = input.peers.iter().all(|p| {
+            growth.grown.contains(&p.id)
+                || !p.digest.is_some_and(|d| of_attempt(&d) && d.phase == Phase::Growing && d.father == Some(me))
+        });
+        let admitted_waiting = input.peers.iter().any(|p| {
+            admitted_in_donor(p, &growth.message) && p.digest.is_some_and(|d| d.session == id && d.attempt <= attempt)
+        });
+        if !adopters_grown || admitted_waiting {
+            return false;
+        }
         let elsewhere = |s: &AgentId| match input.peers.iter().find(|p| p.id == *s) {
             None => true,
             Some(p) => p.digest.is_some_and(|d| {

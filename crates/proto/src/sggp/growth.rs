@@ -8,9 +8,12 @@ use crate::AgentId;
 use std::collections::BTreeSet;
 
 /// How many donor sensors a seed that won with `tally` gives in a session of `plan`. The
-/// first win of a session gives the whole share (`base − keep`; all but the seed's count if it
-/// counted fewer), whatever the count missed: late counts, or a part cut off by crashes, stay
-/// in the donor. After an earlier win ([`Tally::earlier_win`]) sensors may have moved already,
+/// first win of a session gives the whole share (`base − keep`), whatever the count missed:
+/// late counts, or a part cut off by crashes, stay in the donor, and so does the shortfall of
+/// a donor that holds less than its base (the sensors still to come to it will make it up).
+/// A split's donor keeps at least one sensor it counted, so that its target stays tracked; a
+/// merge's donor dissolves and may give every one (kept back, the last would leave for the
+/// merge's last group and the part's receiver would stay one short). After an earlier win ([`Tally::earlier_win`]) sensors may have moved already,
 /// so it gives only what it counted above the keep: the donor holds at most `base` less those
 /// moved, so the receiver never exceeds its share however many moved before; and never more
 /// than the share less the relays it counted.
@@ -22,8 +25,8 @@ pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
         let left = (plan.base - plan.keep).saturating_sub(tally.relays.len());
         tally.total().saturating_sub(plan.keep).min(left)
     } else {
-        // A donor that keeps someone keeps at least one it counted.
-        (plan.base - plan.keep).min(tally.total().saturating_sub(usize::from(plan.keep > 0)))
+        let stays = usize::from(plan.keep > 0 && !plan.dissolves());
+        (plan.base - plan.keep).min(tally.total().saturating_sub(stays))
     }
 }
 
@@ -171,6 +174,10 @@ mod tests {
         // A donor of 3 that keeps 1 and counted only 2: one goes, never the whole count.
         let small = SessionPlan { base: 3, keep: 1, next: None, remainder: None };
         assert_eq!(gift(&small, &counted(2, false)), 1);
+        // A merge's part of 3 that keeps 1 for the next part: its donor dissolves, so both of
+        // the 2 counted go (the next part's receiver is the one left short).
+        let part = SessionPlan { remainder: Some(crate::TargetId(2)), ..small };
+        assert_eq!(gift(&part, &counted(2, false)), 2);
         // After an earlier win: what it counted above the keep, so that the receiver never
         // exceeds its share (30 moved before, 80 left and counted: 20 more, 50 in all).
         assert_eq!(gift(&plan, &counted(80, true)), 20);

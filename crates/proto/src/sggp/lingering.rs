@@ -43,6 +43,7 @@ impl Sggp {
             keep: plan.keep,
             pocket: None,
             in_pocket: true,
+            left: false,
         };
         finished.alone_at_end = self.stranded(&finished, input, true);
         self.finished = Some(finished);
@@ -62,11 +63,13 @@ impl Sggp {
     }
 
     /// A message heard outside a session: a donor sensor still in the donor keeps a `Grow` of
-    /// the finished session's won attempt that admits it, and joins by it ([`Sggp::join_late`]).
+    /// the finished session's won attempt that admits it, and joins by it ([`Sggp::join_late`]);
+    /// not one that joined and has left the receiver since ([`Finished::left`]): it would go
+    /// back and forth between the two groups while its neighbours linger.
     pub(super) fn hear_late(&mut self, message: &ProtocolMessage) {
         let Some(finished) = &mut self.finished else { return };
         let ProtocolMessage::Grow(grow) = message else { return };
-        let ours = grow.session == finished.id && grow.attempt == finished.attempt;
+        let ours = grow.session == finished.id && grow.attempt == finished.attempt && !finished.left;
         if ours && self.group == finished.id.donor && grow.admitted.binary_search(&self.me).is_ok() {
             finished.admission = Some(grow.clone());
             self.timers.disarm(Timer::Admission);

@@ -110,6 +110,10 @@ pub(super) struct Finished {
     /// (a pocket the growth left, not one that motion made since): it then goes over to the
     /// receiver when it stops lingering ([`Sggp::rejoin`]).
     pub in_pocket: bool,
+    /// Whether it left the session's receiver at a later change (its target vanished and the
+    /// group dissolved into another, perhaps back into the donor): the session's admission no
+    /// longer concerns it ([`Sggp::hear_late`]).
+    pub left: bool,
 }
 
 impl Sggp {
@@ -135,6 +139,24 @@ impl Sggp {
     /// The group (target) this sensor belongs to.
     pub fn group(&self) -> TargetId {
         self.group
+    }
+
+    /// The target this sensor heads for (the control law's navigation term): its group's,
+    /// except that a donor sensor admitted into a receiver it does not touch yet heads for
+    /// the receiver's target. Admitted sensors join only once they touch the receiver, and
+    /// the receiver heads for its own target as soon as its first sensors join: tracking
+    /// the donor's target, the others would wait for a receiver that has flown off.
+    pub fn heading(&self) -> TargetId {
+        let admits_me = |grow: &Grow| grow.admitted.binary_search(&self.me).is_ok();
+        let admitted_in = match (&self.session, &self.finished) {
+            (Some(s), _) => s.growth().filter(|g| !s.joined && admits_me(&g.message)).map(|_| s.id),
+            (None, Some(f)) => f.admission.as_ref().filter(|g| !f.left && admits_me(g)).map(|_| f.id),
+            (None, None) => None,
+        };
+        match admitted_in {
+            Some(id) if self.group == id.donor => id.receiver,
+            _ => self.group,
+        }
     }
 
     /// Moves the sensor to `group` (the partition baseline's assignment, from outside).
@@ -287,7 +309,19 @@ impl Sggp {
     /// telling nothing ([`Sggp::poll_timeout`] is `None`), and, after a restart, in the group
     /// it adopted.
     pub fn settled(&self) -> bool {
-        self.poll_timeout().is_none() && !self.adopt_group
+        self.poll_timeout().is_none() && !self.adopt_group && !self.change_pending()
+    }
+
+    /// Whether a change it observed and has not dealt with yet asks something of its group
+    /// (it deals with it in its next round: [`Sggp::start_next`]).
+    fn change_pending(&self) -> bool {
+        let n = self.config.network_size;
+        self.history[self.first_unhandled()..].iter().any(|c| start(c, n, self.group) != Start::Stay)
+    }
+
+    /// Where the changes it has not dealt with begin in its history.
+    fn first_unhandled(&self) -> usize {
+        self.handled.map_or(0, |key| self.history.partition_point(|c| c.key() <= key))
     }
 
     /// The round at which the next timer that changes the sensor's stage runs out: its
@@ -358,8 +392,7 @@ impl Sggp {
     /// session begins from the sizes the changes before it left).
     fn start_next(&mut self, input: &SggpInput<'_>) {
         let n = self.config.network_size;
-        let from = self.handled.map_or(0, |key| self.history.partition_point(|c| c.key() <= key));
-        for i in from..self.history.len() {
+        for i in self.first_unhandled()..self.history.len() {
             let change = self.history[i];
             self.handled = Some(change.key());
             match start(&change, n, self.group) {
@@ -368,6 +401,7 @@ impl Sggp {
                     // It leaves the group it grew: no admitted neighbour is to join that now.
                     if let Some(finished) = &mut self.finished {
                         finished.admission = None;
+                        finished.left = true;
                     }
                     self.group = group;
                 }

@@ -26,6 +26,14 @@ pub struct SessionPlan {
     pub remainder: Option<TargetId>,
 }
 
+impl SessionPlan {
+    /// Whether the donor dissolves (a merge's part): its target is gone, every one of its
+    /// sensors leaves it in this part, a later one or for the remainder, so none need stay.
+    pub fn dissolves(&self) -> bool {
+        self.next.is_some() || self.remainder.is_some()
+    }
+}
+
 /// The plan of `session` in a network of `n` sensors; `None` if the id names no session of
 /// its change (a forged or corrupt id).
 pub fn plan(session: &SessionId, n: usize) -> Option<SessionPlan> {
