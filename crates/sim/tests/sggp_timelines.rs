@@ -5,11 +5,12 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! The generated properties still find failures (docs/protocol.md, "Known limits"), so they
-//! are not in the suite yet: `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim
-//! --test sggp_timelines -- --ignored` runs them; the failures they found are kept in
-//! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures of the
-//! protocol's known cases run in the suite.
+//! The generated properties are not in the suite yet: on perfect links 1 000 fresh timelines
+//! pass, but one kept failure does not, and under faults they fail within a few dozen
+//! timelines (docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
+//! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
+//! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
+//! failures that are mended run in the suite.
 
 use flock_proto::sggp::quota::shares;
 use flock_proto::{AgentId, TargetId};
@@ -196,6 +197,22 @@ fn the_seed_starts_the_new_group_and_never_cuts_the_donor() {
 /// A target's id, the rounds it appears and vanishes at, and its direction from the network.
 type Event = (u32, u64, Option<u64>, f64);
 
+/// The lives of `events`: target 0 is present from the start, and an event of it says when
+/// it vanishes.
+fn lives_of(events: Vec<Event>) -> Vec<Life> {
+    let mut lives = Vec::new();
+    if events.iter().all(|e| e.0 != 0) {
+        lives.push(Life { id: TargetId(0), appears: 0, vanishes: None, angle: 0.0 });
+    }
+    lives.extend(events.into_iter().map(|(id, appears, vanishes, angle)| Life {
+        id: TargetId(id),
+        appears,
+        vanishes,
+        angle,
+    }));
+    lives
+}
+
 /// Targets that come while a split runs, or go before it ends, on a lattice of 120 sensors:
 /// the sessions of each group run one after the other, so every group ends at its share.
 #[test]
@@ -324,18 +341,62 @@ fn rebuilt_timelines_end_with_the_shares() {
         ),
     ];
     for (name, n, seed, events) in cases {
-        // Target 0 is present from the start; an event of it says when it vanishes.
-        let mut lives = Vec::new();
-        if events.iter().all(|e| e.0 != 0) {
-            lives.push(Life { id: TargetId(0), appears: 0, vanishes: None, angle: 0.0 });
-        }
-        lives.extend(events.into_iter().map(|(id, appears, vanishes, angle)| Life {
-            id: TargetId(id),
-            appears,
-            vanishes,
-            angle,
-        }));
+        let lives = lives_of(events);
         if let Err(why) = perfect_links(n, seed, &lives) {
+            panic!("{name}: {why}");
+        }
+    }
+}
+
+/// Timelines under faults the generated property found, rebuilt (in the suite).
+/// - 41 sensors, target 0 gone in round 76, the round a crashed sensor came back: its
+///   neighbours' beacons of the round before still named group 0, it took that group and,
+///   knowing no change from before its restart, stayed in it for ever. A restarted sensor takes
+///   only a group whose target it senses.
+/// - 109 sensors, targets 1 and 3 in round 3, target 2 in round 113, a sensor crashed in round 12
+///   and back in 42, 22 % loss: the restarted sensor knew nothing of target 3's split and went
+///   on with target 2's as soon as it came; its group's neighbours, beginning target 3's split,
+///   took it for left behind and ended theirs at once (46/27/18/18 against 28/27/27/27). A
+///   neighbour in a later session makes a sensor left behind only when none is still in an
+///   earlier one, and a sensor follows a neighbour into a later session only if no change it
+///   has still to deal with comes first.
+#[test]
+fn rebuilt_timelines_under_faults_end_with_the_shares() {
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 2] = [
+        (
+            "a sensor that comes back as its group's target vanishes",
+            41,
+            3_829_009_855_516_150_670,
+            vec![(0, 0, Some(76), 0.0), (1, 1, None, 0.0), (2, 1, Some(2), 0.0)],
+            Faults {
+                loss: 0.0,
+                duplicate: 0.0,
+                max_delay: 1,
+                reorder: false,
+                crashes: 3,
+                crash_round: 28,
+                restart: true,
+            },
+        ),
+        (
+            "a restarted sensor that missed a split",
+            109,
+            3_117_374_769_981_380_876,
+            vec![(1, 3, None, 3.7703576107352355), (2, 113, None, 0.0), (3, 3, None, 0.0)],
+            Faults {
+                loss: 0.22041617699458435,
+                duplicate: 0.0,
+                max_delay: 1,
+                reorder: true,
+                crashes: 1,
+                crash_round: 12,
+                restart: true,
+            },
+        ),
+    ];
+    for (name, n, seed, events, f) in cases {
+        let lives = lives_of(events);
+        if let Err(why) = under_faults(n, seed, &lives, &f) {
             panic!("{name}: {why}");
         }
     }

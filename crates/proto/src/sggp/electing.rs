@@ -29,13 +29,16 @@ impl Sggp {
                         || (p.group == group && d.session.donor == group && d.session.is_newer_than(&id)))
             })
         };
-        // Left behind: none of its group's neighbours is in this session, and some are in a
-        // later one of the group (it came into the group after the group was done with this
-        // one, and no neighbour told it so).
+        // Left behind: none of its group's neighbours is in this session or an earlier one
+        // of the group, and some are in a later one (it came into the group after the group
+        // was done with this one, and no neighbour told it so). Not while a neighbour is
+        // still in an earlier session: the one in a later session may have skipped this one
+        // (it restarted after this session's change and never knew of it).
         let mates = || input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest);
+        let of_group = |d: &Digest| d.session.donor == group;
         let left_behind = group == id.donor
-            && !mates().any(|d| of_session(&d))
-            && mates().any(|d| d.session.donor == group && d.session.is_newer_than(&id));
+            && !mates().any(|d| of_session(&d) || (of_group(&d) && id.is_newer_than(&d.session)))
+            && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id));
         // A later part of this merge under way next to it: this part is over (a part begins
         // only once the one before it is done), and the sensor missed its end (it came into
         // the group while the merge ran, and began from the merge's first part).

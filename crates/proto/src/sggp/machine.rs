@@ -411,20 +411,34 @@ impl Sggp {
                 }
             }
         }
+        // Nothing left to deal with, yet in the group of a target that is gone while others
+        // are tracked: it missed that target's vanishing (it restarted after it, and then
+        // joined the group in a session that was still running). It takes a group as after a
+        // restart.
+        let orphan = !input.targets.is_empty() && input.targets.iter().all(|t| t.id != self.group);
+        if orphan && self.finished.as_ref().is_none_or(|f| f.next.is_none()) {
+            self.adopt_group = true;
+            self.adopt(input);
+        }
     }
 
     /// After a restart: the group of the nearest neighbour heard, never one that is receiving
     /// in a session (only the seed admits into it): then the session's donor, where it takes
-    /// part like any other.
+    /// part like any other. Only a group whose target it senses (unless it senses none): a
+    /// restarted sensor knows no change from before its restart, so it would stay for ever in
+    /// a group whose target vanished as it came back (its neighbours' beacons of the round
+    /// before still named it); it waits a round for them to move on.
     fn adopt(&mut self, input: &SggpInput<'_>) {
-        let nearest = input.peers.iter().min_by(|a, b| {
+        let tracked = |group: TargetId| input.targets.is_empty() || input.targets.iter().any(|t| t.id == group);
+        let group_of = |p: &Peer| match p.digest {
+            Some(d) if d.session.receiver == p.group => d.session.donor,
+            _ => p.group,
+        };
+        let nearest = input.peers.iter().filter(|p| tracked(group_of(p))).min_by(|a, b| {
             (a.q - input.q).norm_squared().total_cmp(&(b.q - input.q).norm_squared()).then(a.id.cmp(&b.id))
         });
         if let Some(nearest) = nearest {
-            self.group = match nearest.digest {
-                Some(d) if d.session.receiver == nearest.group => d.session.donor,
-                _ => nearest.group,
-            };
+            self.group = group_of(nearest);
             self.adopt_group = false;
         }
     }
@@ -483,15 +497,24 @@ impl Sggp {
     }
 
     /// In no session: joins a newer session of its group a neighbour is in (also after a
-    /// restart: it knows no changes from before).
+    /// restart: it knows no changes from before), unless a change it knows of and has not
+    /// dealt with comes before that session's and asks something of its group: the
+    /// neighbour missed that change (it restarted after it), and following it the group
+    /// would skip it.
     fn follow_digests(&mut self, input: &SggpInput<'_>) {
         let current = self.finished.as_ref().map(|f| f.id);
+        let n = self.config.network_size;
+        let unhandled = &self.history[self.first_unhandled()..];
+        let skips = |s: &SessionId| {
+            unhandled.iter().any(|c| c.key() < s.change_key() && start(c, n, self.group) != Start::Stay)
+        };
         let newest = input
             .peers
             .iter()
             .filter_map(|p| p.digest)
             .filter(|d| d.session.donor == self.group && current.is_none_or(|c| d.session.is_newer_than(&c)))
             .map(|d| d.session)
+            .filter(|s| !skips(s))
             .max();
         if let Some(id) = newest {
             self.start(id, input);
