@@ -184,9 +184,7 @@ impl Sggp {
     ) -> Option<Grow> {
         let (id, attempt, retry, me) = (session.id, session.attempt, self.config.retry_rounds, self.me);
         let Stage::Growing(growth) = &mut session.stage else { return None };
-        let waiting_admitted = domain.iter().any(|p| {
-            admitted_in_donor(p, &growth.message) && p.digest.is_some_and(|d| d.session == id && d.attempt <= attempt)
-        });
+        let waiting_admitted = domain.iter().any(|p| admitted_waiting(p, &growth.message, attempt));
         let since_sent = self.timers.since(Timer::Grow, round).unwrap_or(round);
         let mut broadcast = if !self.timers.is_armed(Timer::Grow) {
             growth.message = Grow { round, sons, ..growth.message.clone() };
@@ -230,10 +228,7 @@ impl Sggp {
             growth.grown.contains(&p.id)
                 || !p.digest.is_some_and(|d| of_attempt(&d) && d.phase == Phase::Growing && d.father == Some(me))
         });
-        let admitted_waiting = input.peers.iter().any(|p| {
-            admitted_in_donor(p, &growth.message) && p.digest.is_some_and(|d| d.session == id && d.attempt <= attempt)
-        });
-        if !adopters_grown || admitted_waiting {
+        if !adopters_grown || input.peers.iter().any(|p| admitted_waiting(p, &growth.message, attempt)) {
             return false;
         }
         let elsewhere = |s: &AgentId| match input.peers.iter().find(|p| p.id == *s) {
@@ -270,4 +265,10 @@ pub(super) fn touches(input: &SggpInput<'_>, group: TargetId) -> bool {
 /// Whether `peer` is on `grow`'s admission list and still in the donor (not told yet).
 pub(super) fn admitted_in_donor(peer: &Peer, grow: &Grow) -> bool {
     peer.group == grow.session.donor && grow.admitted.binary_search(&peer.id).is_ok()
+}
+
+/// Whether `peer` is admitted by `grow` and still in the donor, telling of the session in
+/// `attempt` or an earlier one: it has yet to hear its admission, or to touch the receiver.
+fn admitted_waiting(peer: &Peer, grow: &Grow, attempt: u16) -> bool {
+    admitted_in_donor(peer, grow) && peer.digest.is_some_and(|d| d.session == grow.session && d.attempt <= attempt)
 }
