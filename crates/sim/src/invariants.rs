@@ -673,12 +673,23 @@ mod tests {
         }
     }
 
-    /// One round of the split of five sensors at `q` for `checker`.
+    /// One round of the split of five sensors at `q` for `checker`, the split still open.
     fn split_round(
         checker: &mut InvariantChecker,
         q: &[Vec2],
         controls: &[Control],
         live: &[bool],
+        ended: &[SessionId],
+        tick: u64,
+    ) {
+        round_of(checker, (q, controls, live), &[SPLIT], ended, tick);
+    }
+
+    /// One round of five sensors at `q` for `checker`, with the sessions `open` and `ended`.
+    fn round_of(
+        checker: &mut InvariantChecker,
+        (q, controls, live): (&[Vec2], &[Control], &[bool]),
+        open: &[SessionId],
         ended: &[SessionId],
         tick: u64,
     ) {
@@ -689,7 +700,7 @@ mod tests {
             controls,
             live,
             positions: q,
-            open: &[SPLIT],
+            open,
             ended,
         };
         checker.check(tick, &facts);
@@ -767,8 +778,9 @@ mod tests {
         q[0] = to;
         controls[0].group = TargetId(2);
         let linger = SggpConfig::for_network(5).linger_rounds;
+        // The session is over: no sensor is in it any more.
         for tick in 12..=12 + linger {
-            split_round(&mut checker, &q, &controls, &live, &[], tick);
+            round_of(&mut checker, (&q, &controls, &live), &[], &[], tick);
         }
         checker.into_violations().into_iter().map(|v| v.rule).collect()
     }

@@ -315,8 +315,14 @@ impl Sggp {
     /// Whether a change it observed and has not dealt with yet asks something of its group
     /// (it deals with it in its next round: [`Sggp::start_next`]).
     fn change_pending(&self) -> bool {
+        self.changes_asking().next().is_some()
+    }
+
+    /// The changes it observed and has not dealt with yet that ask something of its group
+    /// (not [`Start::Stay`]), in order.
+    fn changes_asking(&self) -> impl Iterator<Item = &Change> {
         let n = self.config.network_size;
-        self.history[self.first_unhandled()..].iter().any(|c| start(c, n, self.group) != Start::Stay)
+        self.history[self.first_unhandled()..].iter().filter(move |c| start(c, n, self.group) != Start::Stay)
     }
 
     /// Where the changes it has not dealt with begin in its history.
@@ -415,8 +421,9 @@ impl Sggp {
         // are tracked: it missed that target's vanishing (it restarted after it, and then
         // joined the group in a session that was still running). It takes a group as after a
         // restart.
+        // (A merge's next part, if any, was begun instead of this: `handle_observation`.)
         let orphan = !input.targets.is_empty() && input.targets.iter().all(|t| t.id != self.group);
-        if orphan && self.finished.as_ref().is_none_or(|f| f.next.is_none()) {
+        if orphan {
             self.adopt_group = true;
             self.adopt(input);
         }
@@ -503,11 +510,7 @@ impl Sggp {
     /// would skip it.
     fn follow_digests(&mut self, input: &SggpInput<'_>) {
         let current = self.finished.as_ref().map(|f| f.id);
-        let n = self.config.network_size;
-        let unhandled = &self.history[self.first_unhandled()..];
-        let skips = |s: &SessionId| {
-            unhandled.iter().any(|c| c.key() < s.change_key() && start(c, n, self.group) != Start::Stay)
-        };
+        let skips = |s: &SessionId| self.changes_asking().any(|c| c.key() < s.change_key());
         let newest = input
             .peers
             .iter()
