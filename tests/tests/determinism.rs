@@ -69,3 +69,30 @@ fn trajectory_floats_read_back_as_the_same_doubles() {
     }
     assert_eq!(seen, scenario.sensors.count);
 }
+
+/// The protocol does not depend on the order in which a round's envelopes arrive: over shared
+/// memory a neighbour already a round ahead is read first, so the two runtimes hand a sensor
+/// the same envelopes in different orders. Shuffling every inbox (the fault layer's `reorder`,
+/// nothing else) leaves the paper's cases and three targets byte-identical. It found a
+/// sensor that, told of a win by a digest and then named by two fathers in one round, took
+/// the first heard.
+#[test]
+fn the_order_of_an_inbox_changes_nothing() {
+    let cases = [
+        ("case1-split.toml", "duration=1.45"),
+        ("case2-merge.toml", "duration=8.9"),
+        ("three-targets.toml", "duration=7.6"),
+    ];
+    for (name, duration) in cases {
+        let plain = TempDir::new("order-plain");
+        record(&shipped(name, &[duration]), &plain.0);
+        for seed in ["faults.seed=1", "faults.seed=2", "faults.seed=3"] {
+            let shuffled = TempDir::new("order-shuffled");
+            record(&shipped(name, &[duration, "faults.reorder=true", seed]), &shuffled.0);
+            for file in ["trajectory.csv", "events.jsonl", "traffic.csv"] {
+                let read = |d: &TempDir| std::fs::read(d.0.join(file)).expect(file);
+                assert!(read(&plain) == read(&shuffled), "{name} with {seed}: {file} differs from the unshuffled run");
+            }
+        }
+    }
+}

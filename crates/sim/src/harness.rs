@@ -20,7 +20,7 @@
 use crate::faults::{FaultLayer, Round};
 use flock_core::Vec2;
 use flock_model::scenario::{CrashSpec, FaultsSpec, PartitionSpec};
-use flock_proto::sggp::{Peer, Sggp, SggpInput};
+use flock_proto::sggp::{Peer, Phase, Sggp, SggpInput};
 use flock_proto::{AgentId, Beacon, Body, Destination, Envelope, SensedTarget, SggpConfig, TargetId};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
@@ -164,6 +164,9 @@ pub struct Outcome {
     pub seeds: BTreeSet<(u16, AgentId)>,
     /// The round a seed first won.
     pub won: Option<u64>,
+    /// The first round after that win in which no live sensor was growing: the first growth
+    /// was over.
+    pub first_growth_over: Option<u64>,
     /// The last round a sensor changed group.
     pub last_join: u64,
     /// The sensors that changed group while in no session: a donor sensor its split left
@@ -233,6 +236,7 @@ impl Harness {
                 alive: vec![true; n],
                 seeds: BTreeSet::new(),
                 won: None,
+                first_growth_over: None,
                 last_join: 0,
                 moved_outside_sessions: BTreeSet::new(),
                 settled: false,
@@ -374,6 +378,13 @@ impl Harness {
                 self.outcome.last_join = round;
             }
             self.outcome.groups[i] = group;
+        }
+        if self.outcome.won.is_some_and(|w| w < round) && self.outcome.first_growth_over.is_none() {
+            let growing =
+                (0..self.sensors.len()).any(|i| self.alive[i] && self.sensors[i].status().phase == Phase::Growing);
+            if !growing {
+                self.outcome.first_growth_over = Some(round);
+            }
         }
         self.sent = sent;
         if self.gather_every.is_some_and(|every| round % every == every - 1) {

@@ -177,6 +177,32 @@ proptest! {
     }
 }
 
+/// A timeline on perfect links ends exactly alike whatever order each inbox arrives in
+/// (the runtimes hand a sensor a round's envelopes in different orders): the same groups,
+/// seeds, rounds and messages.
+fn order_free(n: usize, seed: u64, lives: &[Life]) -> Result<(), TestCaseError> {
+    let graph = Graph::lattice(n, seed);
+    let ordered = harness(&graph, lives, seed).run_until_settled(6000);
+    let shuffled = harness(&graph, lives, seed).links(0.0, 0.0, 0, true).run_until_settled(6000);
+    prop_assert_eq!(&ordered.groups, &shuffled.groups);
+    prop_assert_eq!(&ordered.seeds, &shuffled.seeds);
+    prop_assert_eq!(
+        (ordered.won, ordered.last_join, ordered.rounds),
+        (shuffled.won, shuffled.last_join, shuffled.rounds)
+    );
+    prop_assert_eq!(ordered.messages, shuffled.messages);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(24), ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_order_of_an_inbox_changes_no_timeline(n in 5usize..200, seed in any::<u64>(), lives in timeline()) {
+        order_free(n, seed, &lives)?;
+    }
+}
+
 /// The path 0–1–2 at (0, 0), (5, 0), (10, 0) with the new target at (4, 10): sensor 1 is
 /// nearest but links its two neighbours, so it is no candidate; the seed (0) starts the new
 /// group and both groups stay connected.
@@ -400,4 +426,30 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
             panic!("{name}: {why}");
         }
     }
+}
+
+/// A generated timeline (109 sensors, targets 2 and 4 in round 10, 4 gone in 21, 0 in 45, 1
+/// appearing in 89, 3 from 115 to 282; the sensor that became the seed crashed in round 75 and
+/// back in 105; 22 % loss, duplicates, reordering): sensor 39's only `Grown` to its father 71
+/// was lost, and 71's acknowledgement bit of 39 was set by son 103 (ids 64 apart), so 39 never
+/// reported again and the first growth ended only at its deadline (`attempt_rounds`, 600), 584
+/// rounds after the win. A son's report goes again every `STALE_RETRIES` retries while its
+/// father's digest says it still grows, acknowledged or not. (Where the timeline ends is
+/// another matter: docs/protocol.md, "Known limits".)
+#[test]
+fn a_report_whose_acknowledgement_another_son_set_goes_again() {
+    let lives = lives_of(vec![
+        (0, 0, Some(45), 0.0),
+        (1, 89, None, 1.0852237886321137),
+        (2, 10, None, 3.7703576107352355),
+        (3, 115, Some(282), 4.175329152976927),
+        (4, 10, Some(21), 5.068182445709194),
+    ]);
+    let (n, seed) = (109, 14_255_118_209_276_339_200);
+    let graph = Graph::lattice(n, seed);
+    let mut h = harness(&graph, &lives, seed);
+    h.links(0.22041617699458435, 0.1182971920434107, 1, true).crash(AgentId::of_index(97), 75, Some(105));
+    let out = h.run_until_settled(12000);
+    let (won, over) = (out.won.expect("a win"), out.first_growth_over.expect("the growth ends"));
+    assert!(over - won < 200, "the first growth took {} rounds (won in {won})", over - won);
 }

@@ -44,25 +44,34 @@ impl Sggp {
         let adopted = self.group == session.id.donor && grow.admitted.binary_search(&self.me).is_ok();
         let named = (adopted || grow.sons.contains(&self.me)).then_some(from);
         let place = named.map_or(Place::Overheard, |father| Place::Son { father });
-        let fresh = self.timers.since(Timer::Growth, round) == Some(0);
+        // Its place was taken in this round and not acted on yet (its growth step arms the
+        // `Grow` timer): the growth reached it now, or it was named now after it overheard.
+        let unacted = !self.timers.is_armed(Timer::Grow);
         match &mut session.stage {
             Stage::Electing => self.start_growth(session, place, grow.clone(), round),
             Stage::Growing(g)
                 if g.message.admitted.is_empty()
                     || (matches!(g.place, Place::Overheard | Place::Told) && named.is_some())
-                    || (fresh && named.is_some_and(|f| g.father().is_some_and(|mine| f < mine))) =>
+                    || (unacted && named.is_some_and(|f| g.father().is_some_and(|mine| f < mine))) =>
             {
                 // Told of the win by a digest only, or named after it overheard: the admission
-                // and the father come with this message. Of the fathers heard in the round the
-                // growth reached it, the smallest id: the inbox's order differs between the
+                // and the father come with this message. Of the fathers heard in the round it
+                // takes its place, the smallest id: the inbox's order differs between the
                 // runtimes (a neighbour a round ahead is heard first over shared memory).
                 g.place = place;
                 g.message = grow.clone();
                 self.timers.disarm(Timer::Grow);
             }
-            Stage::Growing(g) if g.father().is_some_and(|f| Some(f) == named) && self.timers.is_armed(Timer::Grown) => {
-                // The father asks again: it has not seen this sensor grow; report anew.
-                self.timers.arm(Timer::Grown, 0);
+            Stage::Growing(g)
+                if g.father() == Some(from)
+                    && (named.is_some() || grow.admitted.binary_search(&self.me).is_ok())
+                    && self.timers.is_armed(Timer::Grown) =>
+            {
+                // The father asks again: it has not seen this sensor grow; report anew unless
+                // its digest acknowledges the report ([`Sggp::report`]). An admitted sensor that
+                // took the sender for its father unnamed is asked so too (it waits for its
+                // report as for a named son's).
+                self.timers.backdate(Timer::Grown, round, self.config.retry_rounds);
             }
             _ => {}
         }
@@ -223,12 +232,9 @@ impl Sggp {
     /// admission, which this sensor sends again: [`Sggp::grow_message`]).
     fn sons_grown(&self, id: SessionId, attempt: u16, growth: &Growth, input: &SggpInput<'_>) -> bool {
         let me = self.me;
-        let of_attempt = |d: &Digest| d.session == id && d.attempt == attempt;
-        let adopters_grown = input.peers.iter().all(|p| {
-            growth.grown.contains(&p.id)
-                || !p.digest.is_some_and(|d| of_attempt(&d) && d.phase == Phase::Growing && d.father == Some(me))
-        });
-        if !adopters_grown || input.peers.iter().any(|p| admitted_waiting(p, &growth.message, attempt)) {
+        let waiting =
+            |p: &Peer| unreported_adopter(p, growth, attempt, me) || admitted_waiting(p, &growth.message, attempt);
+        if input.peers.iter().any(waiting) {
             return false;
         }
         let elsewhere = |s: &AgentId| match input.peers.iter().find(|p| p.id == *s) {
@@ -247,10 +253,15 @@ impl Sggp {
     fn report(&mut self, session: &Session, father: AgentId, round: u64, domain: &[&Peer]) {
         let (id, attempt) = (session.id, session.attempt);
         let father_digest = domain.iter().find(|p| p.id == father).and_then(|p| p.digest);
-        let acknowledged =
-            father_digest.is_some_and(|d| d.session == id && d.attempt == attempt && d.heard & heard_bit(self.me) != 0);
+        let of_attempt = |d: &Digest| d.session == id && d.attempt == attempt;
+        let acknowledged = father_digest.is_some_and(|d| of_attempt(&d) && d.heard & heard_bit(self.me) != 0);
+        // The acknowledgement is a bit per id modulo 64, which another son's report may have
+        // set: while the father still grows, the report goes again every `STALE_RETRIES`
+        // retries anyway.
+        let father_growing = father_digest.is_some_and(|d| of_attempt(&d) && d.phase == Phase::Growing);
         let first = !self.timers.is_armed(Timer::Grown);
-        if first || self.timers.resend_due(Timer::Grown, round, self.config.retry_rounds, !acknowledged, false) {
+        if first || self.timers.resend_due(Timer::Grown, round, self.config.retry_rounds, !acknowledged, father_growing)
+        {
             self.timers.arm(Timer::Grown, round);
             self.send(Destination::To(father), ProtocolMessage::Grown(Grown { session: id, attempt, round }));
         }
@@ -265,6 +276,18 @@ pub(super) fn touches(input: &SggpInput<'_>, group: TargetId) -> bool {
 /// Whether `peer` is on `grow`'s admission list and still in the donor (not told yet).
 pub(super) fn admitted_in_donor(peer: &Peer, grow: &Grow) -> bool {
     peer.group == grow.session.donor && grow.admitted.binary_search(&peer.id).is_ok()
+}
+
+/// Whether `peer` grows under `me` in `growth`'s attempt (it names `me` for its father) and has
+/// not reported to it.
+fn unreported_adopter(peer: &Peer, growth: &Growth, attempt: u16, me: AgentId) -> bool {
+    !growth.grown.contains(&peer.id)
+        && peer.digest.is_some_and(|d| {
+            d.session == growth.message.session
+                && d.attempt == attempt
+                && d.phase == Phase::Growing
+                && d.father == Some(me)
+        })
 }
 
 /// Whether `peer` is admitted by `grow` and still in the donor, telling of the session in

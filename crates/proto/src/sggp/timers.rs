@@ -7,7 +7,7 @@
 //! | [`Timer::Growth`] | the sensor learns of the attempt's win | `attempt_rounds` | the session ends for it, whatever the growth moved stays moved |
 //! | [`Timer::Count`] | it sends its count to its father | `retry_rounds` unacknowledged, [`STALE_RETRIES`] `· retry_rounds` anyway | the count goes again |
 //! | [`Timer::Grow`] | it sends its `Grow` | likewise (a son still waiting; a son not grown) | the `Grow` goes again |
-//! | [`Timer::Grown`] | it reports `Grown` to its father | likewise | the report goes again |
+//! | [`Timer::Grown`] | it reports `Grown` to its father | likewise (while the father's digest says it still grows) | the report goes again |
 //! | [`Timer::Linger`] | its session ends (again while a neighbour is behind) | `linger_rounds` | it stops telling that the session is done |
 //! | [`Timer::Admission`] | it tells the admission of a finished session | `retry_rounds` | it tells admitted neighbours still in the donor again |
 //!
@@ -67,6 +67,15 @@ impl Timers {
         self.armed[timer as usize] = Some(round);
     }
 
+    /// Makes armed `timer` at least `rounds` old in round `now` (never younger than it is):
+    /// a retransmission asked for goes at once if its other conditions hold
+    /// ([`Timers::resend_due`]).
+    pub fn backdate(&mut self, timer: Timer, now: u64, rounds: u64) {
+        if let Some(at) = &mut self.armed[timer as usize] {
+            *at = (*at).min(now.saturating_sub(rounds));
+        }
+    }
+
     /// Disarms `timer`.
     pub fn disarm(&mut self, timer: Timer) {
         self.armed[timer as usize] = None;
@@ -118,6 +127,20 @@ mod tests {
         assert!(!t.resend_due(Timer::Count, 163, 4, false, true));
         assert!(t.resend_due(Timer::Count, 164, 4, false, true));
         assert!(!t.resend_due(Timer::Count, 1000, 4, false, false), "acknowledged and finished: never");
+    }
+
+    #[test]
+    fn a_backdated_timer_is_due_at_once_but_never_made_younger() {
+        let mut t = Timers::default();
+        t.backdate(Timer::Grown, 100, 4);
+        assert!(!t.is_armed(Timer::Grown), "not armed: stays so");
+        t.arm(Timer::Grown, 99);
+        t.backdate(Timer::Grown, 100, 4);
+        assert!(t.resend_due(Timer::Grown, 100, 4, true, false), "asked for: goes now if unacknowledged");
+        assert!(!t.resend_due(Timer::Grown, 100, 4, false, true), "acknowledged: only after the stale bound");
+        t.arm(Timer::Grown, 10);
+        t.backdate(Timer::Grown, 100, 4);
+        assert_eq!(t.since(Timer::Grown, 100), Some(90), "an older timer keeps its age");
         t.disarm(Timer::Count);
         assert_eq!(t.since(Timer::Count, 1000), None);
         t.arm(Timer::Linger, 7);
