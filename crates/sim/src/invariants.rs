@@ -15,12 +15,13 @@
 //!   are together with those it gave (the split cut the donor, not a crash: counted over the
 //!   donor's sensors when the split began, connected then, and up all along; a merge
 //!   dissolves its donor on purpose). Judged again whenever one of those sensors changes
-//!   group until `linger_rounds` after the session ended (a sensor or a small pocket the
-//!   growth left apart goes over to the receiver it reaches when it stops lingering), and
-//!   reported then unless the donor is whole on the graph of that round: a cut that flocking
-//!   mended before the session's sensors stopped lingering is none (no protocol that knows
-//!   positions from beacons a few rounds old can tell a link at 9.1 from one at 8.99 for a
-//!   range of 9: docs/protocol.md, "Known limits"). An edge wherever
+//!   group until [`InvariantChecker::judged_after`] rounds after the session ended (a sensor or
+//!   a small pocket the growth left apart goes over to the receiver it reaches when it stops
+//!   lingering), and reported then unless the donor was whole on the graph of some round
+//!   since the session ended: a cut that flocking mended before the session's sensors stopped
+//!   lingering is none (no protocol that knows positions from beacons a few rounds old can
+//!   tell a link at 9.1 from one at 8.99 for a range of 9: docs/protocol.md, "Known
+//!   limits"). An edge wherever
 //!   either of two sensors is within the other's active range, as in the metrics.
 //! - `receiver-disconnected`: when a session's growth ends (judged and reported as the donor
 //!   is), the sensors it gave (of the donor's when it began, up all along) lie in more components of the receiver's live
@@ -204,6 +205,9 @@ struct SessionWatch {
     at_growth_end: Option<(bool, bool)>,
     /// The graph of that round.
     graph: Option<Graph>,
+    /// Whether the donor was whole on the graph of some round since the session ended: a cut
+    /// that flocking mended while the session's sensors lingered.
+    mended: bool,
 }
 
 /// Every sensor's position, control and liveness in one round.
@@ -218,7 +222,15 @@ impl SessionWatch {
     fn new(q: &[Vec2], controls: &[Control], live: &[bool], donor: TargetId) -> Self {
         let members: Vec<usize> = (0..controls.len()).filter(|&i| live[i] && controls[i].group == donor).collect();
         let connected_at_start = linked(q, controls, &members, |_| true).0 <= 1;
-        Self { connected_at_start, members, went_down: BTreeSet::new(), given: 0, at_growth_end: None, graph: None }
+        Self {
+            connected_at_start,
+            members,
+            went_down: BTreeSet::new(),
+            given: 0,
+            at_growth_end: None,
+            graph: None,
+            mended: false,
+        }
     }
 
     /// Follows the growth of `session` in one round while it runs: when a member joins the
@@ -334,8 +346,9 @@ pub struct InvariantChecker {
     config: SggpConfig,
     seeds: BTreeMap<(SessionId, u16), BTreeSet<AgentId>>,
     watches: BTreeMap<SessionId, SessionWatch>,
-    /// Sessions that ended, with the tick they ended in: judged `linger_rounds` later, when
-    /// the sensors their growth left alone have gone over to a group they reach.
+    /// Sessions that ended, with the tick they ended in: judged [`InvariantChecker::judged_after`]
+    /// rounds later, when the sensors their growth left alone have gone over to a group they
+    /// reach.
     ending: BTreeMap<SessionId, u64>,
     reported: BTreeSet<(SessionId, Rule)>,
     overfull_reported: BTreeSet<(u64, TargetId)>,
@@ -458,7 +471,7 @@ impl InvariantChecker {
         for &session in ended.iter().filter(|s| targets.contains(&s.receiver)) {
             self.ending.entry(session).or_insert(tick);
         }
-        let linger = self.config.linger_rounds;
+        let linger = self.judged_after();
         let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
         for (session, ended_at) in ending {
             if let Some(watch) = self.watches.get_mut(&session) {
@@ -467,6 +480,8 @@ impl InvariantChecker {
                     true => watch.follow(positions, controls, live, session),
                     false => watch.follow_ended((positions, live), controls, session),
                 }
+                let cut = watch.at_growth_end.is_some_and(|(cut, _)| cut);
+                watch.mended |= cut && !watch.cut(positions, controls, live, session);
             }
             if !targets.contains(&session.receiver) {
                 self.ending.remove(&session);
@@ -477,16 +492,25 @@ impl InvariantChecker {
         new
     }
 
+    /// Rounds after a session ended (no live sensor in it any more) by which every one of its
+    /// sensors has stopped lingering: `linger_rounds` after it ended the session, again after
+    /// a neighbour that seemed behind, and a neighbour's digest may be up to `presence_rounds`
+    /// old (its newer beacons lost): under loss a sensor left alone went over up to five
+    /// rounds after `linger_rounds` (schedules 1323 and 6631 of the fault study).
+    pub fn judged_after(&self) -> u64 {
+        self.config.linger_rounds + self.config.presence_rounds
+    }
+
     /// Reports how `session`'s growth left its groups ([`SessionWatch::at_growth_end`]) and
     /// stops following it. A donor the growth left cut is judged again on the graph of `now`
-    /// (its sensors have stopped lingering): a cut that flocking has mended by then is not
-    /// reported, for no protocol that knows positions from beacons a few rounds old can tell
+    /// (its sensors have stopped lingering) and of every round since the session ended: a cut
+    /// that flocking mended meanwhile is not reported, for no protocol that knows positions from beacons a few rounds old can tell
     /// it from a link just within the range (docs/protocol.md, "Known limits").
     fn judge(&mut self, tick: u64, session: SessionId, now: Option<(&[Vec2], &[Control], &[bool])>) -> Vec<Violation> {
         self.ending.remove(&session);
         let Some(watch) = self.watches.get(&session) else { return Vec::new() };
         let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
-        let mended = now.is_some_and(|(q, controls, live)| !watch.cut(q, controls, live, session));
+        let mended = watch.mended || now.is_some_and(|(q, controls, live)| !watch.cut(q, controls, live, session));
         let mut new = Vec::new();
         if cut && !mended {
             new.push(self.violation(
@@ -777,9 +801,9 @@ mod tests {
         split_round(&mut checker, &q, &controls, &live, &[SPLIT], 11);
         q[0] = to;
         controls[0].group = TargetId(2);
-        let linger = SggpConfig::for_network(5).linger_rounds;
+        let judged = InvariantChecker::new(SggpConfig::for_network(5)).judged_after();
         // The session is over: no sensor is in it any more.
-        for tick in 12..=12 + linger {
+        for tick in 12..=12 + judged {
             round_of(&mut checker, (&q, &controls, &live), &[], &[], tick);
         }
         checker.into_violations().into_iter().map(|v| v.rule).collect()
@@ -805,6 +829,11 @@ mod tests {
     /// `rejoin`: in that tick (if any) sensor 4 goes over to the receiver, by then at
     /// `moved_to`. The rules reported by tick 100.
     fn left_alone(rejoin: Option<u64>, moved_to: Vec2) -> Vec<(u64, Rule)> {
+        left_alone_on(rejoin, &|_| moved_to)
+    }
+
+    /// [`left_alone`] with sensor 4 at `path(tick)` after tick 12.
+    fn left_alone_on(rejoin: Option<u64>, path: &dyn Fn(u64) -> Vec2) -> Vec<(u64, Rule)> {
         let mut q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
         let mut controls = vec![line_member(); 5];
         let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
@@ -815,7 +844,7 @@ mod tests {
                 controls[3].group = TargetId(2);
             }
             if tick > 12 {
-                q[4] = moved_to;
+                q[4] = path(tick);
             }
             if Some(tick) == rejoin {
                 controls[4].group = TargetId(2);
@@ -838,13 +867,15 @@ mod tests {
     #[test]
     fn a_sensor_left_alone_that_rejoins_while_its_session_lingers_mends_the_cut() {
         let there = Vec2::new(20.0, 0.0);
-        // Reported `linger_rounds` (50) after the session ended.
-        assert_eq!(left_alone(None, there), vec![(62, Rule::DonorDisconnected)]);
+        // Reported `linger_rounds` (50) and `presence_rounds` (12) after the session ended.
+        assert_eq!(left_alone(None, there), vec![(74, Rule::DonorDisconnected)]);
         assert!(left_alone(Some(40), there).is_empty());
+        // A few rounds after `linger_rounds`: a neighbour's stale digest kept it lingering.
+        assert!(left_alone(Some(66), there).is_empty());
         // Judged on the graph the growth left: 4 flew off meanwhile, yet its move mends the cut.
         assert!(left_alone(Some(40), Vec2::new(90.0, 0.0)).is_empty());
         // Too late: the cut was reported.
-        assert_eq!(left_alone(Some(70), there), vec![(62, Rule::DonorDisconnected)]);
+        assert_eq!(left_alone(Some(80), there), vec![(74, Rule::DonorDisconnected)]);
     }
 
     #[test]
@@ -852,7 +883,11 @@ mod tests {
         // 4 drifts back within the range of 1 (at x = 5) while the session lingers.
         assert!(left_alone(None, Vec2::new(8.0, 3.0)).is_empty());
         // Within the range of the given 3 only: still cut off from the donor.
-        assert_eq!(left_alone(None, Vec2::new(15.0, 4.0)), vec![(62, Rule::DonorDisconnected)]);
+        assert_eq!(left_alone(None, Vec2::new(15.0, 4.0)), vec![(74, Rule::DonorDisconnected)]);
+        // Back within the range of 1 from tick 50 to 65, then off again: mended while the
+        // session lingered, whatever the round it is judged in.
+        let (back, off) = (Vec2::new(8.0, 3.0), Vec2::new(15.0, 4.0));
+        assert!(left_alone_on(None, &|t| if (50..65).contains(&t) { back } else { off }).is_empty());
     }
 
     /// The line's split admits 3 and 4 (the share of group 2 of five sensors: two), then

@@ -7,10 +7,11 @@
 //!
 //! The generated properties are not in the suite yet: on perfect links 1 000 fresh timelines
 //! pass, but one kept failure does not, and under faults they fail within a few dozen
-//! timelines (docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
+//! timelines (42 passed before the last fresh failure: docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
-//! failures that are mended run in the suite.
+//! failures that are mended run in the suite, and so does the order property (every inbox
+//! shuffled, the same outcome; 24 fresh timelines, `FLOCK_TIMELINE_CASES` more).
 
 use flock_proto::sggp::quota::shares;
 use flock_proto::{AgentId, TargetId};

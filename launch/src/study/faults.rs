@@ -513,6 +513,16 @@ mod tests {
         clean_rows(&[3_619_608_465_313_730]);
     }
 
+    /// Schedules 1323 and 6631 of the 10 000-schedule study (six and five crashed, 15 % and 2 %
+    /// loss): the growth left sensor 91 alone in the donor beside the receiver; it went over
+    /// when it stopped lingering, up to five rounds after the checker had judged the cut at
+    /// `linger_rounds` after the session's end (a neighbour's stale digest kept it lingering).
+    /// Judged `linger_rounds + presence_rounds` after: no violation.
+    #[test]
+    fn a_sensor_left_alone_that_lingers_a_little_longer_is_no_violation() {
+        clean_rows(&[5_599_855_993_397_499, 477_775_762_565_181]);
+    }
+
     /// Schedule 1684 of the 10 000-schedule study: ten crashed, sensor 43 among them restarted
     /// at round 773. Its father held a count of its earlier life, numbered above those of its
     /// new one, and waited for ever; the session ended after `election_rounds` with nothing
