@@ -549,6 +549,20 @@ mod tests {
         assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
     }
 
+    /// The family the 30-minute search found on this version (`--search --minutes 30 --seed
+    /// 1`, replayed from `launch/tests/data/search-9670.toml`: 30 % loss, delays of 5, a
+    /// partition of 62 sensors for 57 rounds, eight crashed, two for good): three attempts,
+    /// 27 735 messages, settled after 1 866 rounds with too few moved (`sizes-unsettled`,
+    /// `1:69 2:51`). It fails on the version before this session's order
+    /// and report rules too; not diagnosed.
+    #[test]
+    #[ignore = "open: docs/protocol.md, Known limits (the search's family on this version)"]
+    fn a_split_under_thirty_percent_loss_and_a_long_partition_gives_its_share() {
+        let campaign = Campaign::new(&case1(), &[]).expect("case 1");
+        let (row, line) = search_row(&campaign, "search-9670");
+        assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
+    }
+
     /// Schedules 1518 and 1657 of the 10 000-schedule study: a border sensor (91; and 63 before
     /// it in 1657) was admitted through a count-tree edge that motion had stretched past the
     /// active range (9.02 and 10.66 from the nearest sensor of the new group when it joined),
