@@ -41,7 +41,8 @@ impl Sggp {
         // not named (its count went another way: a former son, or its father counted again
         // after the win): the sender then waits for its report, so the seed ends the session
         // only once every admitted sensor it reaches has joined.
-        let adopted = self.group == session.id.donor && grow.admitted.binary_search(&self.me).is_ok();
+        let admitted = grow.admitted.binary_search(&self.me).is_ok();
+        let adopted = self.group == session.id.donor && admitted;
         let named = (adopted || grow.sons.contains(&self.me)).then_some(from);
         let place = named.map_or(Place::Overheard, |father| Place::Son { father });
         // Its place was taken in this round and not acted on yet (its growth step arms the
@@ -63,9 +64,7 @@ impl Sggp {
                 self.timers.disarm(Timer::Grow);
             }
             Stage::Growing(g)
-                if g.father() == Some(from)
-                    && (named.is_some() || grow.admitted.binary_search(&self.me).is_ok())
-                    && self.timers.is_armed(Timer::Grown) =>
+                if g.father() == Some(from) && (named.is_some() || admitted) && self.timers.is_armed(Timer::Grown) =>
             {
                 // The father asks again: it has not seen this sensor grow; report anew unless
                 // its digest acknowledges the report ([`Sggp::report`]). An admitted sensor that
