@@ -471,7 +471,7 @@ impl InvariantChecker {
         for &session in ended.iter().filter(|s| targets.contains(&s.receiver)) {
             self.ending.entry(session).or_insert(tick);
         }
-        let linger = self.judged_after();
+        let judged_after = self.judged_after();
         let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
         for (session, ended_at) in ending {
             if let Some(watch) = self.watches.get_mut(&session) {
@@ -480,13 +480,14 @@ impl InvariantChecker {
                     true => watch.follow(positions, controls, live, session),
                     false => watch.follow_ended((positions, live), controls, session),
                 }
+                // Judged on the graph of every round from the end on, this one included.
                 let cut = watch.at_growth_end.is_some_and(|(cut, _)| cut);
                 watch.mended |= cut && !watch.cut(positions, controls, live, session);
             }
             if !targets.contains(&session.receiver) {
                 self.ending.remove(&session);
-            } else if tick >= ended_at + linger {
-                new.extend(self.judge(tick, session, Some((positions, controls, live))));
+            } else if tick >= ended_at + judged_after {
+                new.extend(self.judge(tick, session));
             }
         }
         new
@@ -502,17 +503,16 @@ impl InvariantChecker {
     }
 
     /// Reports how `session`'s growth left its groups ([`SessionWatch::at_growth_end`]) and
-    /// stops following it. A donor the growth left cut is judged again on the graph of `now`
-    /// (its sensors have stopped lingering) and of every round since the session ended: a cut
-    /// that flocking mended meanwhile is not reported, for no protocol that knows positions from beacons a few rounds old can tell
-    /// it from a link just within the range (docs/protocol.md, "Known limits").
-    fn judge(&mut self, tick: u64, session: SessionId, now: Option<(&[Vec2], &[Control], &[bool])>) -> Vec<Violation> {
+    /// stops following it. A donor the growth left cut is not reported if it was whole on the
+    /// graph of some round since the session ended ([`SessionWatch::mended`]): no protocol
+    /// that knows positions from beacons a few rounds old can tell a cut that flocking mended
+    /// from a link just within the range (docs/protocol.md, "Known limits").
+    fn judge(&mut self, tick: u64, session: SessionId) -> Vec<Violation> {
         self.ending.remove(&session);
         let Some(watch) = self.watches.get(&session) else { return Vec::new() };
         let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
-        let mended = watch.mended || now.is_some_and(|(q, controls, live)| !watch.cut(q, controls, live, session));
         let mut new = Vec::new();
-        if cut && !mended {
+        if cut && !watch.mended {
             new.push(self.violation(
                 tick,
                 Rule::DonorDisconnected,
@@ -533,7 +533,7 @@ impl InvariantChecker {
     /// `tick` (`None`: at the tick each ended).
     fn judge_ending(&mut self, tick: Option<u64>) -> Vec<Violation> {
         let ending: Vec<(SessionId, u64)> = self.ending.iter().map(|(&s, &t)| (s, t)).collect();
-        ending.into_iter().flat_map(|(s, ended_at)| self.judge(tick.unwrap_or(ended_at), s, None)).collect()
+        ending.into_iter().flat_map(|(s, ended_at)| self.judge(tick.unwrap_or(ended_at), s)).collect()
     }
 
     /// Notes the sensors that changed group since the last round: one that went over from a
