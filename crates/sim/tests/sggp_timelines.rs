@@ -6,8 +6,8 @@
 //! that crashed.
 //!
 //! The generated properties are not in the suite yet: on perfect links 1 000 fresh timelines
-//! pass, but one kept failure does not, and under faults they fail within a few dozen
-//! timelines (42 passed before the last fresh failure: docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
+//! pass, but one kept failure does not, and under faults they fail within a few hundred
+//! timelines (227 passed before the last fresh failure: docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
 //! failures that are mended run in the suite, and so does the order property (every inbox
@@ -387,9 +387,23 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   neighbour in a later session makes a sensor left behind only when none is still in an
 ///   earlier one, and a sensor follows a neighbour into a later session only if no change it
 ///   has still to deal with comes first.
+/// - 168 sensors, targets 2 and 3 in round 1, 1 in round 3, 2 gone in round 86 before its
+///   split won; a sensor crashed in round 48 and back in 78 (it knew target 2's vanishing but
+///   none of the splits before): admitted into group 2, it went on with target 2's merge while
+///   the others lingered on the split that made the group. Group 2's sensors that began target
+///   3's split saw a neighbour in a later session and only lingering ones besides, took
+///   themselves for left behind and ended it with nothing moved (56/42/70 against 56 each). A
+///   neighbour that came into the group by an earlier session, and says so while it lingers,
+///   has this one still to come.
+/// - 183 sensors, target 4 in round 10 (gone at 138), 3 at 29, 1 at 62, 5 from 75 to 77, 2 at
+///   91; duplicates, delays of up to 5 rounds, reordering: target 2's split took 10 of group 3's
+///   37 sensors while target 5's merge, part after part, had still to send group 3 its 9, and
+///   group 3 kept them (46/46/47/44 against 46/46/46/45). A group gives only once the earlier
+///   changes' sessions that bring it sensors are over (docs/protocol.md, "Waiting for what is
+///   owed").
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 2] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 4] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -418,6 +432,42 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 crashes: 1,
                 crash_round: 12,
                 restart: true,
+            },
+        ),
+        (
+            "a sensor that lingers on the session it came into the group by",
+            168,
+            3_355_103_502_078_342_257,
+            vec![(1, 3, None, 0.0), (2, 1, Some(86), 0.0), (3, 1, None, 0.0)],
+            Faults {
+                loss: 0.09269300842731958,
+                duplicate: 0.146550642229354,
+                max_delay: 2,
+                reorder: false,
+                crashes: 2,
+                crash_round: 48,
+                restart: true,
+            },
+        ),
+        (
+            "a split while a merge still owes the donor its part",
+            183,
+            5_101_007_867_703_849_682,
+            vec![
+                (1, 62, None, 0.7413150852867106),
+                (2, 91, None, 1.0335056713983561),
+                (3, 29, None, 4.290057925478668),
+                (4, 10, Some(138), 5.080664342673177),
+                (5, 75, Some(77), 1.0934551920575588),
+            ],
+            Faults {
+                loss: 0.006916936094601076,
+                duplicate: 0.13428727700183307,
+                max_delay: 5,
+                reorder: true,
+                crashes: 0,
+                crash_round: 72,
+                restart: false,
             },
         ),
     ];

@@ -2,6 +2,7 @@
 //! beacon (the digest).
 
 use crate::sggp::change::TargetSet;
+use crate::sggp::owed::NOT_OWED;
 use crate::sggp::pocket::Pocket;
 use crate::{AgentId, TargetId};
 use serde::{Deserialize, Serialize};
@@ -133,6 +134,10 @@ pub struct Digest {
     pub heard: u64,
     /// Lingering as a donor sensor of a split: the donor sensors it reaches ([`Pocket`]).
     pub pocket: Option<Pocket>,
+    /// Electing as a donor sensor: its hops to the nearest donor sensor that sees a session of
+    /// an earlier change still bringing sensors to the donor group, [`NOT_OWED`] if none
+    /// ([`crate::sggp::owed`]): the seed waits for them.
+    pub owed: u8,
 }
 
 impl Digest {
@@ -151,6 +156,7 @@ impl Digest {
             anchor_hops: 0,
             heard: 0,
             pocket,
+            owed: NOT_OWED,
         }
     }
 }

@@ -5,6 +5,7 @@ use crate::envelope::Destination;
 use crate::sggp::election::{ElectionStep, Thresholds};
 use crate::sggp::machine::{growing_in, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
+use crate::sggp::owed::{brings, owed_hops, NOT_OWED};
 use crate::sggp::session::{Growth, Place, Session, Stage};
 use crate::sggp::tally::Tally;
 use crate::sggp::timers::Timer;
@@ -33,11 +34,14 @@ impl Sggp {
         // of the group, and some are in a later one (it came into the group after the group
         // was done with this one, and no neighbour told it so). Not while a neighbour is
         // still in an earlier session: the one in a later session may have skipped this one
-        // (it restarted after this session's change and never knew of it).
+        // (it restarted after this session's change and never knew of it). An earlier session
+        // that the neighbour came into the group by (it says that one is done, and lingers)
+        // counts too: this one is still to come for it.
         let mates = || input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest);
         let of_group = |d: &Digest| d.session.donor == group;
+        let into_group = |d: &Digest| d.session.receiver == group;
         let left_behind = group == id.donor
-            && !mates().any(|d| of_session(&d) || (of_group(&d) && id.is_newer_than(&d.session)))
+            && !mates().any(|d| of_session(&d) || ((of_group(&d) || into_group(&d)) && id.is_newer_than(&d.session)))
             && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id));
         // A later part of this merge under way next to it: this part is over (a part begins
         // only once the one before it is done), and the sensor missed its end (it came into
@@ -82,6 +86,12 @@ impl Sggp {
             self.begin_attempt(session, session.attempt + 1, input);
         }
         let member = self.group == id.donor;
+        if matches!(session.stage, Stage::Electing) && member {
+            let n = self.config.network_size;
+            let sees = input.peers.iter().any(|p| brings(&id, group, p, &self.history, input.targets, n));
+            let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest.as_ref());
+            session.owed = owed_hops(sees, &id, mates);
+        }
         if matches!(session.stage, Stage::Electing) && (member || session.joined) {
             self.elect(session, input, &domain, member);
         }
@@ -151,9 +161,16 @@ impl Sggp {
         let (id, round) = (session.id, input.round);
         // A donor that holds no more than it keeps may still be receiving in an earlier
         // change's session: it ends with nothing to give only after an attempt's rounds.
-        let waited = self.timers.since(Timer::Attempt, round).is_some_and(|r| r >= self.config.attempt_rounds);
+        let began = self.timers.since(Timer::Attempt, round);
+        let waited = began.is_some_and(|r| r >= self.config.attempt_rounds);
         let to_end = if waited { session.plan.base / 2 + 1 } else { usize::MAX };
+        // Nor does it act while earlier changes still bring sensors to the donor (a merge's
+        // parts run one after the other, and may take longer than an attempt); not in the
+        // election's last attempt: what never comes is not waited for.
+        let last_attempt = self.config.election_rounds() - self.config.attempt_rounds;
+        let owed = session.owed != NOT_OWED && began.is_some_and(|r| r < last_attempt);
         let thresholds = Thresholds {
+            owed,
             keep: session.plan.keep,
             to_end,
             base: session.plan.base,

@@ -73,6 +73,9 @@ pub struct Election {
 /// What a candidate needs to end the election (see [`Election::step`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Thresholds {
+    /// Earlier changes still bring sensors to the donor: the candidate neither wins nor ends
+    /// the session ([`crate::sggp::owed`]).
+    pub owed: bool,
     /// What the donor keeps: the candidate wins with more live donor sensors counted.
     pub keep: usize,
     /// The live donor sensors counted that let it end the session with nothing to give (a
@@ -456,14 +459,15 @@ impl Election {
         key: Option<Key>,
         (sons, since_change): (Vec<AgentId>, u64),
         present: &dyn Fn(&AgentId) -> bool,
-        Thresholds { keep, to_end, base, round, settle_rounds }: Thresholds,
+        Thresholds { owed, keep, to_end, base, round, settle_rounds }: Thresholds,
     ) -> ElectionStep {
         let seq = self.next_seq(since_change);
         let tally = self.tally_of(me, key.map(|k| (k, seq)), present);
         let nothing_to_give = tally.total() <= keep;
         if best.id == me
             && ((!nothing_to_give && (tally.live() <= keep || !self.settled(&tally, base, round, settle_rounds)))
-                || (nothing_to_give && !may_end(&tally, keep, to_end)))
+                || (nothing_to_give && !may_end(&tally, keep, to_end))
+                || owed)
         {
             return ElectionStep::Wait;
         }
@@ -662,6 +666,7 @@ impl Election {
 mod tests {
     use super::*;
     use crate::sggp::digest::Phase;
+    use crate::sggp::owed::NOT_OWED;
     use crate::TargetId;
     use flock_core::Vec2;
 
@@ -689,6 +694,7 @@ mod tests {
             anchor_hops: 8,
             heard: 0,
             pocket: None,
+            owed: NOT_OWED,
         };
         Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near, touching: near }
     }
@@ -706,7 +712,7 @@ mod tests {
     /// to the seed, which would win without 16's subtree).
     #[test]
     fn a_count_waits_for_the_sensors_that_just_named_a_son_their_father() {
-        let thresholds = Thresholds { keep: 60, to_end: 61, base: 120, round: 0, settle_rounds: 0 };
+        let thresholds = Thresholds { owed: false, keep: 60, to_end: 61, base: 120, round: 0, settle_rounds: 0 };
         let mut e = Election::new(None, false);
         let father = peer(AgentId(6), AgentId(5), 1, 0, true);
         let step = |e: &mut Election, peers: &[Peer]| {
@@ -739,7 +745,7 @@ mod tests {
     /// sensor 43 restarted at round 773, and the seed was never ready again).
     #[test]
     fn a_restarted_sensor_counts_anew_and_its_father_takes_it() {
-        let thresholds = |round| Thresholds { keep: 60, to_end: 61, base: 120, round, settle_rounds: 0 };
+        let thresholds = |round| Thresholds { owed: false, keep: 60, to_end: 61, base: 120, round, settle_rounds: 0 };
         // A count of 8, in a life that began at `round`, through 7 at `generation`.
         let life = |round: u64, generation: u16| {
             let mut son = Election::new(None, false);
@@ -779,7 +785,7 @@ mod tests {
     /// sensor that comes into its count starts the wait again.
     #[test]
     fn a_count_that_misses_some_of_the_donor_wins_only_once_it_has_settled() {
-        let thresholds = |round| Thresholds { keep: 2, to_end: 3, base: 5, round, settle_rounds: 10 };
+        let thresholds = |round| Thresholds { owed: false, keep: 2, to_end: 3, base: 5, round, settle_rounds: 10 };
         // The seed 5 and its son 6, whose digest holds to its count `seq`.
         let step = |e: &mut Election, round: u64, seq: u16| {
             let son = [peer(AgentId(6), AgentId(5), 1, seq, true)];

@@ -10,6 +10,7 @@ use crate::sggp::change::{changes, Change, TargetSet};
 use crate::sggp::digest::{heard_bit, Digest, Phase, SessionId};
 use crate::sggp::election::Election;
 use crate::sggp::messages::{Grow, ProtocolMessage};
+use crate::sggp::owed::NOT_OWED;
 use crate::sggp::plan::{plan, start, Start};
 use crate::sggp::pocket::Pocket;
 use crate::sggp::session::{Session, Stage};
@@ -59,7 +60,7 @@ pub struct Sggp {
     /// vanished meanwhile still elects by the distance to it).
     seen: Vec<SensedTarget>,
     /// The elementary target changes it observed, in order.
-    history: Vec<Change>,
+    pub(super) history: Vec<Change>,
     /// The newest change (tick, step) it has dealt with in its group: the changes after it
     /// are still to come, one session at a time.
     handled: Option<(u64, u16)>,
@@ -204,6 +205,10 @@ impl Sggp {
                 Stage::Done { .. } => 0,
             },
             pocket: None,
+            owed: match s.stage {
+                Stage::Electing => s.owed,
+                _ => NOT_OWED,
+            },
         })
     }
 
@@ -462,6 +467,7 @@ impl Sggp {
             attempt: 0,
             election: Election::new(None, false),
             stage: Stage::Electing,
+            owed: NOT_OWED,
         };
         self.timers.arm(Timer::Attempt, input.round);
         self.begin_attempt(&mut session, 0, input);

@@ -35,7 +35,8 @@
 //! - [`border`]: who may be a seed. [`election`]: the election with extinction and the count
 //!   tree. [`tally`]: the counts as sets of `(id, growth key)`. [`growth`]: whom the seed
 //!   admits and whom a father passes the growth on to. [`plan`] and [`quota`]: what each split
-//!   and merge moves. [`pocket`]: what a lingering donor sensor reaches. [`digest`] and
+//!   and merge moves; [`owed`]: what earlier changes still owe a group, which its seed waits
+//!   for. [`pocket`]: what a lingering donor sensor reaches. [`digest`] and
 //!   [`messages`]: what travels.
 
 pub mod border;
@@ -48,6 +49,7 @@ pub mod growth;
 mod lingering;
 pub mod machine;
 pub mod messages;
+pub mod owed;
 pub mod plan;
 pub mod pocket;
 pub mod quota;

@@ -27,6 +27,9 @@ pub(super) struct Session {
     pub election: Election,
     /// Where the attempt is.
     pub stage: Stage,
+    /// Electing as a donor sensor: what its digest tells of what earlier changes still owe
+    /// the donor ([`crate::sggp::owed::owed_hops`]).
+    pub owed: u8,
 }
 
 /// Where a sensor is in an attempt.

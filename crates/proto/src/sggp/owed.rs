@@ -1,0 +1,160 @@
+//! What earlier changes still owe a group: a group gives at a change only once the sessions of
+//! the changes before it that bring sensors to the group are over, so that it gives from the
+//! size those changes leave it, as the plans assume ([`crate::sggp::plan`]).
+//!
+//! A group receives in any number of sessions while it gives in one, and receiving asks nothing
+//! of its sensors: without this wait a group that is still to receive (its own split still
+//! running, or a merge's part for it not begun) gave its nominal surplus from fewer sensors,
+//! and the part that came later stayed with it (183 sensors: 46/46/47/44 against 46/46/46/45).
+//! The sensors that see such a session are those next to its donor; the donor's seed learns of
+//! it by a hop count in the digests of the session ([`owed_hops`]).
+
+use crate::sggp::change::Change;
+use crate::sggp::quota::merge_parts;
+use crate::sggp::{Digest, Peer, Phase, SessionId};
+use crate::{SensedTarget, TargetId};
+
+/// A [`Digest::owed`] of a sensor that knows of no session owing its group anything within
+/// [`MAX_OWED_HOPS`].
+pub const NOT_OWED: u8 = u8::MAX;
+
+/// How far the news that a group is owed travels: a sensor farther than this from every
+/// sensor that sees an owing session takes the group as owed nothing. It bounds how long the
+/// news outlives its source (a hop count only rises by one a round once its source is gone),
+/// and is above the hop diameter of the groups this protocol is run on.
+pub const MAX_OWED_HOPS: u8 = 48;
+
+/// Whether neighbour `peer` shows a session of a change before `id`'s that still brings
+/// sensors to group `group` (`id`'s donor), by the changes `history` this sensor observed, in
+/// a network of `n` sensors tracking `present`:
+/// - a split towards `group` whose donor sensor `peer` is and has not finished (the split
+///   that made the group, still giving);
+/// - the merge of a vanished target whose group `peer` is in, if one of its parts or its
+///   remainder goes to `group` and `peer` has not gone past that part.
+pub fn brings(
+    id: &SessionId,
+    group: TargetId,
+    peer: &Peer,
+    history: &[Change],
+    present: &[SensedTarget],
+    n: usize,
+) -> bool {
+    if peer.group == group {
+        return false;
+    }
+    let earlier = |s: &SessionId| s.change_key() < id.change_key();
+    if let Some(d) = peer.digest {
+        let s = d.session;
+        if !s.is_merge() && s.receiver == group && s.donor == peer.group && earlier(&s) && d.phase != Phase::Done {
+            return true;
+        }
+    }
+    if present.is_empty() || present.iter().any(|t| t.id == peer.group) {
+        return false;
+    }
+    let vanishing = history.iter().rev().find(|c| c.target == peer.group && !c.appears() && c.key() < id.change_key());
+    let Some(change) = vanishing else { return false };
+    let parts = merge_parts(n, &change.before.ids(), change.target);
+    let Some(k) = parts.iter().position(|&(receiver, _)| receiver == group) else { return false };
+    let of_merge = |d: &Digest| d.session.donor == change.target && d.session.change_key() == change.key();
+    match peer.digest.filter(of_merge) {
+        // Parts run in order; the last entry of `parts` is the remainder, which every sensor
+        // still in the vanished group joins after the last grown part.
+        Some(d) => {
+            let j = d.session.part as usize;
+            k > j || (k == j && d.phase != Phase::Done)
+        }
+        // It has not begun the merge yet.
+        None => true,
+    }
+}
+
+/// The hops from this sensor to the nearest one of its donor, electing in `id`, that sees an
+/// owing session: 0 if `sees` (it sees one itself), else one more than the least that its
+/// neighbours of the session tell (`mates`), [`NOT_OWED`] beyond [`MAX_OWED_HOPS`].
+pub fn owed_hops<'d>(sees: bool, id: &SessionId, mates: impl Iterator<Item = &'d Digest>) -> u8 {
+    if sees {
+        return 0;
+    }
+    let nearest = mates.filter(|d| d.session == *id && d.phase == Phase::Electing).map(|d| d.owed).min();
+    match nearest {
+        Some(h) if h < MAX_OWED_HOPS => h + 1,
+        _ => NOT_OWED,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sggp::change::{changes, TargetSet};
+    use crate::AgentId;
+    use flock_core::Vec2;
+
+    fn set(ids: &[u32]) -> TargetSet {
+        TargetSet::of(ids.iter().copied().map(TargetId))
+    }
+
+    fn session(epoch: u64, part: u16, donor: u32, receiver: u32, before: &[u32]) -> SessionId {
+        SessionId { epoch, step: 0, part, donor: TargetId(donor), receiver: TargetId(receiver), before: set(before) }
+    }
+
+    fn peer(group: u32, digest: Option<Digest>) -> Peer {
+        Peer { id: AgentId(5), q: Vec2::zeros(), group: TargetId(group), digest, near: true, touching: true }
+    }
+
+    fn target(id: u32) -> SensedTarget {
+        SensedTarget { id: TargetId(id), q: Vec2::zeros(), p: Vec2::zeros() }
+    }
+
+    fn home() -> [SensedTarget; 1] {
+        [target(0)]
+    }
+
+    fn electing(session: SessionId, owed: u8) -> Digest {
+        Digest { owed, phase: Phase::Electing, ..Digest::done(session, 0, None) }
+    }
+
+    #[test]
+    fn a_split_towards_the_group_that_still_runs_is_owing() {
+        // Group 2 appeared at 10 (donors 0 and 1), group 3 at 20: group 2 gives at 20.
+        let id = session(20, 0, 2, 3, &[0, 1, 2]);
+        let split = session(10, 0, 1, 2, &[0, 1]);
+        let g = TargetId(2);
+        assert!(brings(&id, g, &peer(1, Some(electing(split, NOT_OWED))), &[], &home(), 90));
+        assert!(!brings(&id, g, &peer(1, Some(Digest::done(split, 0, None))), &[], &home(), 90));
+        let later = session(30, 0, 1, 2, &[0, 1]);
+        assert!(!brings(&id, g, &peer(1, Some(electing(later, NOT_OWED))), &[], &home(), 90), "a later change");
+        assert!(!brings(&id, g, &peer(2, Some(electing(split, NOT_OWED))), &[], &home(), 90), "its own group");
+    }
+
+    #[test]
+    fn a_merge_owes_a_group_until_its_part_is_done() {
+        // 90 sensors, targets 0, 1, 2, 3 (23, 23, 22, 22); 3 vanishes at 10: parts to 0 (7),
+        // 1 (7), the rest (8) to 2. Group 1 gives at 20.
+        let history = changes(10, set(&[0, 1, 2, 3]), set(&[0, 1, 2]));
+        let present = [target(0), target(1), target(2)];
+        let id = session(20, 0, 1, 4, &[0, 1, 2]);
+        let g = TargetId(1);
+        let part = |j: u16, receiver: u32| session(10, j, 3, receiver, &[0, 1, 2, 3]);
+        let owes = |d: Option<Digest>| brings(&id, g, &peer(3, d), &history, &present, 90);
+        assert!(owes(None), "not begun");
+        assert!(owes(Some(electing(part(0, 0), NOT_OWED))), "an earlier part");
+        assert!(owes(Some(electing(part(1, 1), NOT_OWED))), "its part");
+        assert!(!owes(Some(Digest::done(part(1, 1), 0, None))), "its part done");
+        assert!(brings(&id, TargetId(2), &peer(3, Some(Digest::done(part(1, 1), 0, None))), &history, &present, 90));
+        let past = brings(&id, TargetId(0), &peer(3, Some(electing(part(1, 1), NOT_OWED))), &history, &present, 90);
+        assert!(!past, "group 0's part is over");
+    }
+
+    #[test]
+    fn the_news_travels_by_hops_and_dies_out() {
+        let id = session(20, 0, 2, 3, &[0, 1, 2]);
+        assert_eq!(owed_hops(true, &id, std::iter::empty()), 0);
+        let mates = [electing(id, 4), electing(id, 2), Digest::done(id, 0, None)];
+        assert_eq!(owed_hops(false, &id, mates.iter()), 3);
+        let far = [electing(id, MAX_OWED_HOPS)];
+        assert_eq!(owed_hops(false, &id, far.iter()), NOT_OWED);
+        let other = [electing(session(30, 0, 2, 4, &[0, 1, 2, 3]), 0)];
+        assert_eq!(owed_hops(false, &id, other.iter()), NOT_OWED, "another session's news");
+    }
+}
