@@ -18,8 +18,11 @@
 //! ```
 
 use crate::faults::{FaultLayer, Round};
+use crate::invariants::pocket_size;
 use flock_core::Vec2;
 use flock_model::scenario::{CrashSpec, FaultsSpec, PartitionSpec};
+use flock_proto::sggp::pocket::may_go_over;
+use flock_proto::sggp::quota::share_of;
 use flock_proto::sggp::{Peer, Phase, Sggp, SggpInput};
 use flock_proto::{AgentId, Beacon, Body, Destination, Envelope, SensedTarget, SggpConfig, TargetId};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
@@ -174,6 +177,11 @@ pub struct Outcome {
     /// step 6 of a round), one admitted that joined late, or one that restarted taking its
     /// nearest neighbour's group.
     pub moved_outside_sessions: BTreeSet<AgentId>,
+    /// Of those, the ones that went over from a pocket of the group they left (alone: a pocket
+    /// of one), as the invariant checker tells them: their component among the live sensors
+    /// of that group, themselves included, could go over ([`may_go_over`], the group's share
+    /// of the targets present as the keep). Each puts one sensor across the shares.
+    pub went_over: BTreeSet<AgentId>,
     /// Whether the network settled (every sensor up and linked to the bulk of the network is
     /// in no session and tells nothing) before the rounds ran out.
     pub settled: bool,
@@ -239,6 +247,7 @@ impl Harness {
                 first_growth_over: None,
                 last_join: 0,
                 moved_outside_sessions: BTreeSet::new(),
+                went_over: BTreeSet::new(),
                 settled: false,
                 messages: 0,
                 rounds: 0,
@@ -357,6 +366,7 @@ impl Harness {
         let offered = std::mem::take(&mut self.sent);
         let taken = self.layer.as_mut().map(|layer| layer.take_round(round, &offered)).unwrap_or_default();
         let mut sent = Vec::new();
+        let mut outside_moves = Vec::new();
         for i in 0..self.sensors.len() {
             if !self.alive[i] {
                 continue;
@@ -367,10 +377,19 @@ impl Harness {
             self.outcome.messages += sent.len() - before - 1;
             if outside && self.sensors[i].group() != self.outcome.groups[i] {
                 self.outcome.moved_outside_sessions.insert(AgentId::of_index(i));
+                outside_moves.push(i);
             }
         }
         if let Some(layer) = &mut self.layer {
             layer.end_round(round, taken);
+        }
+        let present: Vec<TargetId> = targets.iter().map(|t| t.id).collect();
+        for i in outside_moves {
+            let left = self.outcome.groups[i];
+            let keep = share_of(self.sensors.len(), &present, left);
+            if may_go_over(self.pocket_of(i, left), keep) {
+                self.outcome.went_over.insert(AgentId::of_index(i));
+            }
         }
         for i in 0..self.sensors.len() {
             let group = self.sensors[i].group();
@@ -391,6 +410,13 @@ impl Harness {
             self.gather_groups();
         }
         self.round += 1;
+    }
+
+    /// The size of sensor `i`'s component among the live sensors now in group `left` on the
+    /// graph, `i` included ([`pocket_size`]).
+    fn pocket_of(&self, i: usize, left: TargetId) -> usize {
+        let of_left = |j: usize| j != i && self.alive[j] && self.sensors[j].group() == left;
+        pocket_size(i, |k| self.graph.edges[k].iter().copied().filter(move |&j| of_left(j)))
     }
 
     fn crash_and_restart(&mut self, round: u64) {

@@ -35,9 +35,11 @@
 //! - `vanished-group`: a live sensor is still in the group of a target that vanished, after
 //!   the change's deadline (below).
 //! - `sizes-unsettled`: after the last change's deadline, a group of a present target holds a
-//!   number of live sensors off its share by more than the sensors that ever went down
-//!   (judged only when the groups began at their shares: nothing rebalances a network that
-//!   starts off them).
+//!   number of live sensors off its share by more than the sensors that ever went down and
+//!   those that ever went over from a pocket, as above (each puts one sensor across the
+//!   shares to keep both groups connected, which no protocol can do without on every graph:
+//!   docs/protocol.md, "Faults"); judged only when the groups began at their shares: nothing
+//!   rebalances a network that starts off them.
 //!
 //! **Deadlines.** The checker takes each round's change of targets apart into elementary
 //! changes as the sensors do. The changes are served one after another: change `c` is over
@@ -166,18 +168,26 @@ fn went_over_from_a_pocket(
     keep: usize,
 ) -> bool {
     let of_left = |j: usize| j != i && live.get(j).copied().unwrap_or(false) && controls[j].group == left;
+    let neighbours = |k: usize| (0..controls.len()).filter(move |&j| of_left(j) && adjacent(q, controls, k, j));
+    may_go_over(pocket_size(i, neighbours), keep)
+}
+
+/// The size of sensor `i`'s component on a graph, itself included, where `neighbours(k)` are
+/// `k`'s neighbours in it; the search stops past [`POCKET_LIMIT`] sensors (such a component
+/// is no pocket).
+pub(crate) fn pocket_size<I: IntoIterator<Item = usize>>(i: usize, neighbours: impl Fn(usize) -> I) -> usize {
     let mut pocket = vec![i];
     let mut next = 0;
     while next < pocket.len() && pocket.len() <= POCKET_LIMIT {
         let k = pocket[next];
         next += 1;
-        for j in (0..controls.len()).filter(|&j| of_left(j) && adjacent(q, controls, k, j)) {
+        for j in neighbours(k) {
             if !pocket.contains(&j) {
                 pocket.push(j);
             }
         }
     }
-    may_go_over(pocket.len(), keep)
+    pocket.len()
 }
 
 /// How many live sensors each group holds.
@@ -358,6 +368,8 @@ pub struct InvariantChecker {
     /// pocket of the group they left ([`went_over_from_a_pocket`]). Not admitted, so not
     /// counted against a receiver's share.
     alone: BTreeSet<usize>,
+    /// Every sensor that ever went over so: each put one sensor across the shares.
+    went_over: BTreeSet<usize>,
     deadlines: Deadlines,
     /// Whether the groups were at their shares in the first round (else sizes are not judged).
     began_at_shares: Option<bool>,
@@ -382,6 +394,7 @@ impl InvariantChecker {
             overfull_reported: BTreeSet::new(),
             groups: Vec::new(),
             alone: BTreeSet::new(),
+            went_over: BTreeSet::new(),
             deadlines: Deadlines::default(),
             began_at_shares: None,
             ever_down: BTreeSet::new(),
@@ -551,7 +564,10 @@ impl InvariantChecker {
             match controls[i].sggp.session.is_none()
                 && went_over_from_a_pocket(q, controls, live, (i, before), share_of(n, targets, before))
             {
-                true => self.alone.insert(i),
+                true => {
+                    self.went_over.insert(i);
+                    self.alone.insert(i)
+                }
                 false => self.alone.remove(&i),
             };
         }
@@ -611,7 +627,8 @@ impl InvariantChecker {
         };
         let began = *self.began_at_shares.get_or_insert_with(|| at_shares(0));
         let last = self.deadlines.last;
-        let unsettled = began && tick > last && !targets.is_empty() && !at_shares(self.ever_down.len());
+        let off = self.ever_down.len() + self.went_over.len();
+        let unsettled = began && tick > last && !targets.is_empty() && !at_shares(off);
         if unsettled && self.late_reported.insert((Rule::SizesUnsettled, last, TargetId(0))) {
             let sizes: Vec<(TargetId, usize, usize)> =
                 shares(n, targets).into_iter().map(|(t, s)| (t, size.get(&t).copied().unwrap_or(0), s)).collect();
@@ -619,8 +636,9 @@ impl InvariantChecker {
                 tick,
                 Rule::SizesUnsettled,
                 format!(
-                    "(group, size, share) {sizes:?}, {} sensors ever down, deadline tick {last}",
-                    self.ever_down.len()
+                    "(group, size, share) {sizes:?}, {} sensors ever down, {} went over, deadline tick {last}",
+                    self.ever_down.len(),
+                    self.went_over.len()
                 ),
             ));
         }
@@ -1123,5 +1141,25 @@ mod tests {
         assert!(bounds(120, crashed).is_empty());
         // Groups that start off the shares are not judged: nothing rebalances them.
         assert!(bounds(120, |_| frame(&[1, 2], [1, 1, 1, 1, 2])).is_empty());
+    }
+
+    /// A sensor that goes over outside a session from a pocket of its group (here alone: its
+    /// neighbours on the line are of the other group) puts one sensor across the shares, which
+    /// the rule allows; one that leaves its group's main part does not.
+    #[test]
+    fn a_sensor_that_went_over_alone_counts_like_one_down() {
+        // Shares 3 and 2; at the shares from tick 30, then sensor `mover` changes group at 70.
+        let moved = |groups: [u32; 5]| {
+            move |tick: u64| match tick {
+                0..10 => frame(&[1], [1; 5]),
+                10..30 => frame(&[1, 2], [1; 5]),
+                30..70 => frame(&[1, 2], [1, 2, 1, 1, 2]),
+                _ => frame(&[1, 2], groups),
+            }
+        };
+        // Sensor 0 of group 1, between the line's end and sensor 1 of group 2: alone.
+        assert!(bounds(120, moved([2, 2, 1, 1, 2])).is_empty());
+        // Sensor 3 of group 1 beside sensor 2 of group 1: the main part, not a pocket.
+        assert_eq!(bounds(120, moved([1, 2, 1, 2, 2])), vec![(70, Rule::SizesUnsettled)]);
     }
 }

@@ -150,7 +150,7 @@ fn under_faults(n: usize, seed: u64, lives: &[Life], f: &Faults) -> Result<(), T
     }
     let out = h.run_until_settled(12000);
     prop_assert!(out.settled, "the network did not settle in {} rounds", out.rounds);
-    if let Err(why) = check_final(&out, n, &present_at_end(lives), crashes) {
+    if let Err(why) = check_final(&out, n, &present_at_end(lives), crashes + out.went_over.len()) {
         prop_assert!(false, "{}", why);
     }
     Ok(())
