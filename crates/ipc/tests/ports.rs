@@ -54,8 +54,13 @@ fn count(id: u32) -> Envelope {
         receiver: TargetId(2),
         before: flock_proto::sggp::TargetSet(1 << 1),
     };
-    let tally =
-        Tally { members, relays: vec![AgentId(7), AgentId(8)], held: vec![AgentId(6), AgentId(7)], earlier_win: true };
+    let tally = Tally {
+        members,
+        relays: vec![AgentId(7), AgentId(8)],
+        passers: vec![AgentId(9)],
+        held: vec![AgentId(6), AgentId(7)],
+        earlier_win: true,
+    };
     let count = Count { session, attempt: 0, round: 700, seed: AgentId(17), anchor: AgentId(99), seq: 2, tally };
     Envelope {
         from: AgentId(id),

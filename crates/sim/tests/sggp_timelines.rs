@@ -6,8 +6,9 @@
 //! that crashed.
 //!
 //! The generated properties are not in the suite yet: on perfect links 1 000 fresh timelines
-//! pass, but one kept failure does not, and under faults they fail within a few hundred
-//! timelines (227 passed before the last fresh failure: docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
+//! pass with every kept failure, but under faults one kept failure does not, and fresh
+//! timelines fail within a few hundred (224 passed before the last fresh failure:
+//! docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
 //! failures that are mended run in the suite, and so does the order property (every inbox
@@ -166,13 +167,13 @@ proptest! {
     #![proptest_config(long_run())]
 
     #[test]
-    #[ignore = "open: some timelines still end off the shares (docs/protocol.md, Known limits); run with --ignored"]
+    #[ignore = "long: 1 000 timelines (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_on_perfect_links_end_with_the_shares(n in 5usize..300, seed in any::<u64>(), lives in timeline()) {
         perfect_links(n, seed, &lives)?;
     }
 
     #[test]
-    #[ignore = "open: as above, and no repair yet of a group that crashes cut in two; run with --ignored"]
+    #[ignore = "open: some timelines under faults still end off the shares (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
     }
@@ -299,9 +300,15 @@ fn events_during_a_split_end_with_the_shares() {
 ///   group 2 again, round after round; the last went when the lingering ended and stayed
 ///   (11 sensors tracking nothing). A sensor that left a session's receiver is no longer
 ///   admitted by it, and a sensor with a change still to deal with is not settled.
+/// - 8 sensors, target 0 gone in round 11, 1, 2 and 4 appearing in round 10, 3 in round 11,
+///   4 gone in 12: group 2's split towards target 3 was run by its three sensors of the
+///   change, and the fourth, which came into the group later (the remainder of target 4's
+///   merge), took no part in it though it was their one link; the two sides never agreed and
+///   the session ended with nothing moved (3/4/1 against 3/3/2). A newcomer passes such a
+///   session on.
 #[test]
 fn rebuilt_timelines_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>); 6] = [
+    let cases: [(&str, usize, u64, Vec<Event>); 7] = [
         (
             "a ring with no candidate in a merge",
             23,
@@ -366,6 +373,18 @@ fn rebuilt_timelines_end_with_the_shares() {
             7_021_643_832_992_129_494,
             vec![(0, 0, Some(1), 0.0), (1, 1, None, 0.0), (2, 10, Some(11), 1.393984132282659)],
         ),
+        (
+            "a newcomer that is the only link of a split's sensors",
+            8,
+            1_330_297_746_269_627_859,
+            vec![
+                (0, 0, Some(11), 0.0),
+                (1, 10, None, 0.0),
+                (2, 10, None, 6.196132369916847),
+                (3, 11, None, 0.0),
+                (4, 10, Some(12), 0.0),
+            ],
+        ),
     ];
     for (name, n, seed, events) in cases {
         let lives = lives_of(events);
@@ -401,9 +420,15 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   group 3 kept them (46/46/47/44 against 46/46/46/45). A group gives only once the earlier
 ///   changes' sessions that bring it sensors are over (docs/protocol.md, "Waiting for what is
 ///   owed").
+/// - 132 sensors, targets 2 and 3 in round 71, 0 and 1 gone in 119, one sensor down from round
+///   22: group 2's split towards target 3 waited for the splits that made the group, and by
+///   then the merges' remainders had come into it; its 26 sensors of the change lay in pieces
+///   of 7, 13 and 6 that only the 11 newcomers linked, none counted more than the 22 it
+///   keeps, and the session ran out with nothing moved (37/29/32/33 against 33 each). The
+///   newcomers pass the session on.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 4] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 5] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -467,6 +492,28 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 reorder: true,
                 crashes: 0,
                 crash_round: 72,
+                restart: false,
+            },
+        ),
+        (
+            "newcomers that link a split's sensors",
+            132,
+            9_564_058_564_580_082_486,
+            vec![
+                (0, 0, Some(119), 0.0),
+                (1, 13, Some(119), 1.181712742008039),
+                (2, 71, None, 0.0),
+                (3, 71, None, 0.0),
+                (4, 1, None, 3.42891945025166),
+                (5, 13, None, 0.0),
+            ],
+            Faults {
+                loss: 0.0,
+                duplicate: 0.0,
+                max_delay: 0,
+                reorder: false,
+                crashes: 1,
+                crash_round: 22,
                 restart: false,
             },
         ),

@@ -68,6 +68,9 @@ pub struct Election {
     /// ([`Peer::touching`]), so that a link hovering about the active range does not change
     /// the hops, and the keys, every time it crosses it ([`Election::links_now`]).
     links: Option<Vec<AgentId>>,
+    /// Whether this sensor only passes the waves and counts on: it came into the donor after
+    /// the session's change ([`Tally::passers`]).
+    passing: bool,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
@@ -232,7 +235,14 @@ impl Election {
             earlier_win,
             counted_since: (Vec::new(), 0),
             links: None,
+            passing: false,
         }
+    }
+
+    /// The same election for a sensor that only passes waves and counts on: its tallies name
+    /// it a passer.
+    pub fn passing(self) -> Self {
+        Self { passing: true, ..self }
     }
 
     /// One round of the election for sensor `me` among the domain `peers` (their digests; the
@@ -504,7 +514,11 @@ impl Election {
     /// [`Tally::held`]).
     fn tally_of(&self, me: AgentId, key: Option<(Key, u16)>, present: &dyn Fn(&AgentId) -> bool) -> Tally {
         let own = key.map(|(key, seq)| Member { id: me, key, seq, father: self.father });
-        let mut tally = Tally::of(me, own, self.counts.iter().map(|(id, count)| (count, present(id))));
+        let counts = self.counts.iter().map(|(id, count)| (count, present(id)));
+        let mut tally = match (own, self.passing) {
+            (None, true) => Tally::passing(me, counts),
+            (own, _) => Tally::of(me, own, counts),
+        };
         tally.earlier_win |= self.earlier_win;
         tally
     }
@@ -822,7 +836,13 @@ mod tests {
             let members = (0..live)
                 .map(|id| Member { id: AgentId(id), key: Key::new(0, Side::Both, 1), seq: 1, father: None })
                 .collect();
-            Tally { members, relays: (500..500 + relays).map(AgentId).collect(), held: Vec::new(), earlier_win }
+            Tally {
+                members,
+                relays: (500..500 + relays).map(AgentId).collect(),
+                passers: Vec::new(),
+                held: Vec::new(),
+                earlier_win,
+            }
         };
         assert!(may_end(&count(61, 0, false), 60, 61));
         assert!(!may_end(&count(60, 0, false), 60, 61), "no majority of the donor");

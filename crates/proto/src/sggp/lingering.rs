@@ -8,29 +8,29 @@
 //! ([`Pocket`]); a receiver sensor goes back only beside the donor's main part.
 
 use crate::envelope::Destination;
-use crate::sggp::digest::SessionId;
 use crate::sggp::growing::{admitted_in_donor, touches};
 use crate::sggp::machine::{Finished, SggpInput};
 use crate::sggp::messages::{Grow, ProtocolMessage};
-use crate::sggp::plan::SessionPlan;
 use crate::sggp::pocket::{may_go_over, Pocket};
+use crate::sggp::session::Session;
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
 use crate::{AgentId, TargetId};
 
 impl Sggp {
-    /// `attempt` of session `id` (planned as `plan`) is done: the sensor lingers, and a merge
-    /// goes on with its next part or the remainder's switch. `admission`: the `Grow` it passed
-    /// on, if it grew; `ends`: the seed and the anchor it knew.
+    /// The attempt of `session` is done: the sensor lingers, and a merge goes on with its next
+    /// part or the remainder's switch. `admission`: the `Grow` it passed on, if it grew;
+    /// `ends`: the seed and the anchor it knew. A sensor that only passed the session on
+    /// lingers too (a neighbour of the session may hear of its end only from it) and does
+    /// nothing else: it had no part in it.
     pub(super) fn finish(
         &mut self,
-        id: SessionId,
-        attempt: u16,
-        plan: SessionPlan,
+        session: &Session,
         admission: Option<Grow>,
         ends: [Option<AgentId>; 2],
         input: &SggpInput<'_>,
     ) {
+        let (id, attempt, plan) = (session.id, session.attempt, session.plan);
         let admission = admission.filter(|g| !g.admitted.is_empty());
         let mut finished = Finished {
             id,
@@ -45,12 +45,13 @@ impl Sggp {
             in_pocket: true,
             left: false,
         };
-        finished.alone_at_end = self.stranded(&finished, input, true);
+        finished.alone_at_end = !session.passing && self.stranded(&finished, input, true);
+        finished.in_pocket = !session.passing;
         self.finished = Some(finished);
         self.timers.disarm_all(&Timer::OF_SESSION);
         self.timers.disarm(Timer::Admission);
         self.timers.arm(Timer::Linger, input.round);
-        if self.group != id.donor {
+        if self.group != id.donor || session.passing {
             return;
         }
         if let Some(next) = plan.next {
@@ -59,6 +60,7 @@ impl Sggp {
             }
         } else if let Some(remainder) = plan.remainder {
             self.group = remainder;
+            self.came_in = Some(id.change_key());
         }
     }
 
@@ -170,6 +172,7 @@ impl Sggp {
             }
         } else if self.group == id.receiver && alone && finished.beside_donor && tracked(id.donor) {
             self.group = id.donor;
+            self.came_in = Some(id.change_key());
         }
     }
 }

@@ -64,6 +64,11 @@ pub struct Sggp {
     /// The newest change (tick, step) it has dealt with in its group: the changes after it
     /// are still to come, one session at a time.
     handled: Option<(u64, u16)>,
+    /// The change at which the sensor came into its group (admitted in a session, the
+    /// remainder of a merge, or the switch of a group that dissolved into one other); `None`:
+    /// in it from the start, or since a restart. It passes the waves and counts of its group's
+    /// sessions of earlier changes on ([`Sggp::pass_on`]).
+    pub(super) came_in: Option<(u64, u16)>,
     /// Whether the sensor began after the run's first round (a restart): it takes the group
     /// of its nearest neighbour once it hears one (the donor instead, if that group is
     /// receiving in a session).
@@ -128,6 +133,7 @@ impl Sggp {
             seen: Vec::new(),
             history: Vec::new(),
             handled: None,
+            came_in: None,
             adopt_group: false,
             session: None,
             finished: None,
@@ -163,6 +169,7 @@ impl Sggp {
     /// Moves the sensor to `group` (the partition baseline's assignment, from outside).
     pub fn assign(&mut self, group: TargetId) {
         self.group = group;
+        self.came_in = None;
         self.drop_session();
     }
 
@@ -263,6 +270,9 @@ impl Sggp {
                 None => self.start_next(input),
             }
         }
+        if self.session.is_none() {
+            self.pass_on(input);
+        }
         self.keep_telling(input);
     }
 
@@ -297,9 +307,10 @@ impl Sggp {
             return;
         };
         self.session_round(&mut session, input);
-        if let Stage::Done { admission } = session.stage {
+        if let Stage::Done { admission } = &mut session.stage {
+            let admission = admission.take();
             let ends = [session.election.best(), session.election.anchor()].map(|c| c.map(|c| c.id));
-            self.finish(session.id, session.attempt, session.plan, admission, ends, input);
+            self.finish(&session, admission, ends, input);
         } else {
             self.session = Some(session);
         }
@@ -415,6 +426,7 @@ impl Sggp {
                         finished.left = true;
                     }
                     self.group = group;
+                    self.came_in = Some(change.key());
                 }
                 Start::Grow(id) => {
                     self.start(id, input);
@@ -451,18 +463,27 @@ impl Sggp {
         });
         if let Some(nearest) = nearest {
             self.group = group_of(nearest);
+            self.came_in = None;
             self.adopt_group = false;
         }
     }
 
     /// Begins session `id` if its id names a session of its change (a corrupt one has no plan).
     pub(super) fn start(&mut self, id: SessionId, input: &SggpInput<'_>) {
-        let Some(plan) = plan(&id, self.config.network_size) else { return };
-        self.handled = self.handled.max(Some(id.change_key()));
+        if self.enter(id, false, input) {
+            self.handled = self.handled.max(Some(id.change_key()));
+        }
+    }
+
+    /// Enters session `id` at its first attempt (`passing`: only to pass it on, [`Sggp::pass_on`]);
+    /// whether it did (a corrupt id has no plan).
+    fn enter(&mut self, id: SessionId, passing: bool, input: &SggpInput<'_>) -> bool {
+        let Some(plan) = plan(&id, self.config.network_size) else { return false };
         let mut session = Session {
             id,
             plan,
             joined: false,
+            passing,
             won_before: false,
             attempt: 0,
             election: Election::new(None, false),
@@ -472,6 +493,7 @@ impl Sggp {
         self.timers.arm(Timer::Attempt, input.round);
         self.begin_attempt(&mut session, 0, input);
         self.session = Some(Box::new(session));
+        true
     }
 
     /// Begins `attempt` of `session`: a fresh election, this sensor a candidate if it is a
@@ -487,12 +509,35 @@ impl Sggp {
         session.attempt = attempt;
         session.stage = Stage::Electing;
         self.timers.disarm_all(&Timer::OF_ATTEMPT);
-        let donor = self.group == session.id.donor && !session.joined;
+        let donor = self.group == session.id.donor && !session.joined && !session.passing;
         let border = is_border(input.peers, self.group)
             && (may_link || !links_its_neighbours(input.peers, self.group, input.range));
         let candidate =
             (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
-        session.election = Election::new(candidate, session.won_before);
+        let election = Election::new(candidate, session.won_before);
+        session.election = if session.passing { election.passing() } else { election };
+    }
+
+    /// In no session, with nothing of its own to deal with: passes on the election of a
+    /// session of its group that a neighbour of the group is in, of a change from before the
+    /// sensor came into the group. The session's sensors count without it ("Who takes part"),
+    /// but it may be what links them: a group built by several sessions lies in pieces that
+    /// only the sensors that came later join (132 sensors: the 26 of a split's change in pieces
+    /// of 7, 13 and 6 that 11 newcomers linked; none counted more than the 22 it keeps).
+    fn pass_on(&mut self, input: &SggpInput<'_>) {
+        let Some(came_in) = self.came_in.filter(|_| !self.timers.is_armed(Timer::Linger)) else { return };
+        let group = self.group;
+        let passable = input
+            .peers
+            .iter()
+            .filter(|p| p.group == group)
+            .filter_map(|p| p.digest)
+            .filter(|d| d.session.donor == group && d.phase == Phase::Electing && d.session.change_key() < came_in)
+            .map(|d| d.session)
+            .max();
+        if let Some(id) = passable {
+            self.enter(id, true, input);
+        }
     }
 
     /// Joins the receiver of `session`, admitted: the changes after the session's are still to
@@ -500,6 +545,7 @@ impl Sggp {
     /// one: a target that vanished while its split ran dissolves the group it grew).
     pub(super) fn join(&mut self, session: SessionId) {
         self.group = session.receiver;
+        self.came_in = Some(session.change_key());
         self.handled = Some(session.change_key());
     }
 
@@ -523,6 +569,8 @@ impl Sggp {
             .filter_map(|p| p.digest)
             .filter(|d| d.session.donor == self.group && current.is_none_or(|c| d.session.is_newer_than(&c)))
             .map(|d| d.session)
+            // One of a change from before it came into the group it only passes on.
+            .filter(|s| self.came_in.is_none_or(|c| s.change_key() >= c))
             .filter(|s| !skips(s))
             .max();
         if let Some(id) = newest {

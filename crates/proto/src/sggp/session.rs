@@ -19,6 +19,9 @@ pub(super) struct Session {
     pub plan: SessionPlan,
     /// Whether this sensor joined the receiver in this session (it then relays later attempts).
     pub joined: bool,
+    /// Whether it has no part in the session and only passes its waves and counts on: it came
+    /// into the donor after the session's change ([`crate::sggp::tally::Tally::passers`]).
+    pub passing: bool,
     /// Whether this sensor learnt that an attempt of this session was won.
     pub won_before: bool,
     /// The attempt (0 first).

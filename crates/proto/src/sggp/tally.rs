@@ -131,6 +131,10 @@ pub struct Tally {
     /// Relays, by id: sensors that joined the receiver in an earlier attempt of the session
     /// and pass counts on. They are not given again.
     pub relays: Vec<AgentId>,
+    /// Passers, by id: sensors of the donor that came into it after the session's change, so
+    /// have no part in it, and pass its waves and counts on (the donor's sensors of the change
+    /// may be linked only through them). Neither counted nor given.
+    pub passers: Vec<AgentId>,
     /// The ids of `members` and `relays` known only from counts of senders that vanished
     /// (crashed, or out of radio range), by id. They still count for the sizes (the rest of
     /// such a subtree is most likely still there, counting again through other fathers,
@@ -143,20 +147,44 @@ pub struct Tally {
     pub earlier_win: bool,
 }
 
+/// What a sensor's own entry in its tally is.
+#[derive(Debug, Clone, Copy)]
+enum Own {
+    Member(Member),
+    Relay,
+    Passer,
+}
+
 impl Tally {
     /// The tally of sensor `me` with its own entry `own` (`None`: a relay) over the counts it
     /// holds: `(count, whether its sender is still present)`.
     pub fn of<'a>(me: AgentId, own: Option<Member>, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
+        match own {
+            Some(own) => Self::with(me, Own::Member(own), counts),
+            None => Self::with(me, Own::Relay, counts),
+        }
+    }
+
+    /// The tally of passer `me` ([`Tally::passers`]) over the counts it holds.
+    pub fn passing<'a>(me: AgentId, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
+        Self::with(me, Own::Passer, counts)
+    }
+
+    fn with<'a>(me: AgentId, own: Own, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
         let mut members: BTreeMap<AgentId, Member> = BTreeMap::new();
         let mut relays: BTreeSet<AgentId> = BTreeSet::new();
+        let mut passers: BTreeSet<AgentId> = BTreeSet::new();
         // An id is held if every count that names it is held (its sender vanished).
         let mut vouched: BTreeSet<AgentId> = BTreeSet::from([me]);
         match own {
-            Some(own) => {
+            Own::Member(own) => {
                 members.insert(me, Member { id: me, ..own });
             }
-            None => {
+            Own::Relay => {
                 relays.insert(me);
+            }
+            Own::Passer => {
+                passers.insert(me);
             }
         }
         // The newest measurement of each sensor; among equal ones, that of a present sender. A
@@ -172,16 +200,24 @@ impl Tally {
                 }
             }
             relays.extend(count.relays.iter().copied());
+            passers.extend(count.passers.iter().copied());
             if present {
                 let ids = count.members.iter().map(|m| m.id).chain(count.relays.iter().copied());
                 vouched.extend(ids.filter(|id| count.held.binary_search(id).is_err()));
             }
         }
         relays.retain(|id| !members.contains_key(id));
+        passers.retain(|id| !members.contains_key(id) && !relays.contains(id));
         let held = members.keys().chain(relays.iter()).copied().filter(|id| !vouched.contains(id)).collect();
         let mut held: Vec<AgentId> = held;
         held.sort_unstable();
-        Tally { members: members.into_values().collect(), relays: relays.into_iter().collect(), held, earlier_win }
+        Tally {
+            members: members.into_values().collect(),
+            relays: relays.into_iter().collect(),
+            passers: passers.into_iter().collect(),
+            held,
+            earlier_win,
+        }
     }
 
     /// Donor sensors not held: those a seed may count on being there.
@@ -194,9 +230,11 @@ impl Tally {
         self.members.len()
     }
 
-    /// Whether `id` is counted in it (a donor sensor or a relay).
+    /// Whether `id` is in it (a donor sensor, a relay or a passer).
     pub fn contains(&self, id: AgentId) -> bool {
-        self.members.binary_search_by_key(&id, |m| m.id).is_ok() || self.relays.binary_search(&id).is_ok()
+        self.members.binary_search_by_key(&id, |m| m.id).is_ok()
+            || self.relays.binary_search(&id).is_ok()
+            || self.passers.binary_search(&id).is_ok()
     }
 
     /// Whether one of its donor sensors is among `admitted` (sorted).
@@ -215,9 +253,12 @@ mod tests {
         let a = Tally::of(AgentId(4), own(key(-3, Side::Both), 1), std::iter::empty());
         let b = Tally::of(AgentId(5), own(key(-3, Side::Both), 1), std::iter::empty());
         let relay = Tally::of(AgentId(6), None, std::iter::empty());
-        let counts = [(&a, true), (&b, true), (&relay, true), (&a, true)];
+        let passer = Tally::passing(AgentId(9), [(&b, true)].into_iter());
+        let counts = [(&a, true), (&b, true), (&relay, true), (&a, true), (&passer, true)];
         let father = Tally::of(AgentId(1), own(key(-5, Side::Higher), 1), counts.into_iter());
-        assert_eq!(father.total(), 3);
+        assert_eq!(father.total(), 3, "a passer is not counted");
+        assert_eq!((father.relays.clone(), father.passers.clone()), (vec![AgentId(6)], vec![AgentId(9)]));
+        assert!(father.contains(AgentId(9)) && father.contains(AgentId(6)));
         assert_eq!(father.live(), 3);
         assert!(father.held.is_empty());
         assert_eq!(father.members.iter().map(|m| m.id).collect::<Vec<_>>(), vec![AgentId(1), AgentId(4), AgentId(5)]);
