@@ -23,6 +23,8 @@
 //! | admission | the donor sensors the seed admits, by id | [`Grow::admitted`] |
 //! | direct brothers (DB) | the sons named in one `Grow`: each son's direct brothers are the others | [`Grow::sons`] |
 //! | relay | a sensor that joined the receiver in an earlier attempt and passes counts on | [`tally::Tally::relays`] |
+//! | passer | a donor sensor that came into the group after the session's change: in the session, not counted, it passes waves and counts on | [`tally::Tally::passers`] |
+//! | owed | an earlier change's session still bringing sensors to the donor: its seed waits | [`owed`], [`Digest::owed`] |
 //! | digest | what a sensor tells of its session in every beacon | [`Digest`] |
 //! | lingering | telling for a while after a session that it is done | [`timers::Timer::Linger`] |
 //! | pocket | a few donor sensors a split's growth cut off from the rest of the donor | [`pocket::Pocket`] |
