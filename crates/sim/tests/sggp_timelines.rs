@@ -5,10 +5,10 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! The generated properties are not in the suite yet: on perfect links 1 000 fresh timelines
-//! pass with every kept failure, but under faults one kept failure does not, and fresh
-//! timelines fail within a few hundred (224 passed before the last fresh failure:
-//! docs/protocol.md, "Known limits"). `FLOCK_TIMELINE_CASES=1000 cargo test
+//! On perfect links 1 000 fresh timelines pass with every kept failure, and 32 (always the
+//! same) run in the suite; under faults one kept failure does not pass, and fresh timelines
+//! fail within a few hundred (224 passed before the last fresh failure: docs/protocol.md,
+//! "Known limits"), so that property is not in the suite. `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
 //! failures that are mended run in the suite, and so does the order property (every inbox
@@ -18,7 +18,7 @@ use flock_proto::sggp::quota::shares;
 use flock_proto::{AgentId, TargetId};
 use flock_sim::harness::{Graph, Harness, Lcg, Outcome};
 use proptest::prelude::*;
-use proptest::test_runner::TestCaseError;
+use proptest::test_runner::{RngSeed, TestCaseError};
 
 /// Every this many rounds a group in pieces gathers a little, as flocking makes it do
 /// ([`Harness::gather`]).
@@ -176,6 +176,17 @@ proptest! {
     #[ignore = "open: some timelines under faults still end off the shares (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
+    }
+}
+
+proptest! {
+    // The suite's short run: always the same 32 timelines (a fixed seed, so the suite
+    // does not depend on the draw); the long run above draws fresh ones.
+    #![proptest_config(ProptestConfig { cases: 32, rng_seed: RngSeed::Fixed(15), ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_fixed_draw_of_timelines_on_perfect_links_ends_with_the_shares(n in 5usize..300, seed in any::<u64>(), lives in timeline()) {
+        perfect_links(n, seed, &lives)?;
     }
 }
 
