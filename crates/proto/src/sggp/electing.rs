@@ -85,14 +85,14 @@ impl Sggp {
         if matches!(session.stage, Stage::Electing) && self.source_is_gone(session, input) {
             self.begin_attempt(session, session.attempt + 1, input);
         }
-        let member = self.group == id.donor && !session.passing;
-        if matches!(session.stage, Stage::Electing) && (member || session.passing) {
+        let member = self.group == id.donor && !session.passing();
+        if matches!(session.stage, Stage::Electing) && (member || session.passing()) {
             let n = self.config.network_size;
             let sees = input.peers.iter().any(|p| brings(&id, group, p, &self.history, input.targets, n));
             let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest.as_ref());
             session.owed = owed_hops(sees, &id, mates);
         }
-        if matches!(session.stage, Stage::Electing) && (member || session.joined || session.passing) {
+        if matches!(session.stage, Stage::Electing) && (member || session.joined || session.passing()) {
             self.elect(session, input, &domain, member);
         }
         if matches!(session.stage, Stage::Growing(_)) {

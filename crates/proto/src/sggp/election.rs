@@ -245,6 +245,11 @@ impl Election {
         Self { passing: true, ..self }
     }
 
+    /// Whether this sensor only passes waves and counts on ([`Election::passing`]).
+    pub fn is_passing(&self) -> bool {
+        self.passing
+    }
+
     /// One round of the election for sensor `me` among the domain `peers` (their digests; the
     /// near ones are its neighbours, the others only keep tree edges and carry counts) of
     /// the attempt `(session, attempt)`. `counting_me`: whether `me` is a donor sensor (counted) or a

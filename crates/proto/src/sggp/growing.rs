@@ -131,7 +131,7 @@ impl Sggp {
             .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(names_me)))
             .collect();
         // A relay joined in an earlier attempt: it is not on this attempt's list.
-        let relay = session.passing
+        let relay = session.passing()
             || (session.joined && session.growth().is_none_or(|g| g.message.admitted.binary_search(&me).is_err()));
         let near = near_digests(domain, session.id, session.attempt);
         let present = |id: &AgentId| input.peers.iter().any(|p| p.id == *id);

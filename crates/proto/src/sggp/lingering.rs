@@ -42,16 +42,15 @@ impl Sggp {
             beside_donor: false,
             keep: plan.keep,
             pocket: None,
-            in_pocket: true,
+            in_pocket: !session.passing(),
             left: false,
         };
-        finished.alone_at_end = !session.passing && self.stranded(&finished, input, true);
-        finished.in_pocket = !session.passing;
+        finished.alone_at_end = !session.passing() && self.stranded(&finished, input, true);
         self.finished = Some(finished);
         self.timers.disarm_all(&Timer::OF_SESSION);
         self.timers.disarm(Timer::Admission);
         self.timers.arm(Timer::Linger, input.round);
-        if self.group != id.donor || session.passing {
+        if self.group != id.donor || session.passing() {
             return;
         }
         if let Some(next) = plan.next {

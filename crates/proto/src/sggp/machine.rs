@@ -479,14 +479,14 @@ impl Sggp {
     /// whether it did (a corrupt id has no plan).
     fn enter(&mut self, id: SessionId, passing: bool, input: &SggpInput<'_>) -> bool {
         let Some(plan) = plan(&id, self.config.network_size) else { return false };
+        let election = Election::new(None, false);
         let mut session = Session {
             id,
             plan,
             joined: false,
-            passing,
             won_before: false,
             attempt: 0,
-            election: Election::new(None, false),
+            election: if passing { election.passing() } else { election },
             stage: Stage::Electing,
             owed: NOT_OWED,
         };
@@ -509,13 +509,13 @@ impl Sggp {
         session.attempt = attempt;
         session.stage = Stage::Electing;
         self.timers.disarm_all(&Timer::OF_ATTEMPT);
-        let donor = self.group == session.id.donor && !session.joined && !session.passing;
+        let donor = self.group == session.id.donor && !session.joined && !session.passing();
         let border = is_border(input.peers, self.group)
             && (may_link || !links_its_neighbours(input.peers, self.group, input.range));
         let candidate =
             (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
         let election = Election::new(candidate, session.won_before);
-        session.election = if session.passing { election.passing() } else { election };
+        session.election = if session.passing() { election.passing() } else { election };
     }
 
     /// In no session, with nothing of its own to deal with: passes on the election of a

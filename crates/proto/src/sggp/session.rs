@@ -19,9 +19,6 @@ pub(super) struct Session {
     pub plan: SessionPlan,
     /// Whether this sensor joined the receiver in this session (it then relays later attempts).
     pub joined: bool,
-    /// Whether it has no part in the session and only passes its waves and counts on: it came
-    /// into the donor after the session's change ([`crate::sggp::tally::Tally::passers`]).
-    pub passing: bool,
     /// Whether this sensor learnt that an attempt of this session was won.
     pub won_before: bool,
     /// The attempt (0 first).
@@ -121,6 +118,12 @@ impl Session {
             Stage::Electing => None,
         };
         self.stage = Stage::Done { admission };
+    }
+
+    /// Whether it has no part in the session and only passes its waves and counts on: it came
+    /// into the donor after the session's change ([`crate::sggp::tally::Tally::passers`]).
+    pub fn passing(&self) -> bool {
+        self.election.is_passing()
     }
 
     /// Whether this sensor is the seed of the attempt.
