@@ -7,7 +7,7 @@
 //!
 //! On perfect links 1 000 fresh timelines pass with every kept failure, and 32 (always the
 //! same) run in the suite; under faults one kept failure does not pass, and fresh timelines
-//! fail within a few hundred (224 passed before the last fresh failure: docs/protocol.md,
+//! fail within a few hundred (371 passed before the last fresh failure: docs/protocol.md,
 //! "Known limits"), so that property is not in the suite. `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
@@ -437,9 +437,15 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   of 7, 13 and 6 that only the 11 newcomers linked, none counted more than the 22 it
 ///   keeps, and the session ran out with nothing moved (37/29/32/33 against 33 each). The
 ///   newcomers pass the session on.
+/// - 45 sensors, target 0 gone at 66, 1 from 1 to 32, 3 and 4 at 10, 2 at 29; 18 % loss, two
+///   sensors down for good from rounds 1 and 10: three sensors that came into group 0 by
+///   target 1's merge went on with the group's own merge while the others still had target
+///   2's split to do, and a sensor of the split whose only neighbours of the group they were
+///   took itself for left behind and ended it; the split gave nothing (12/15/16 against 15
+///   each). A newcomer's own changes wait for the group's sessions of earlier changes.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 5] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 6] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -525,6 +531,27 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 reorder: false,
                 crashes: 1,
                 crash_round: 22,
+                restart: false,
+            },
+        ),
+        (
+            "newcomers that go on with their group's later change",
+            45,
+            4_559_499_488_444_534_579,
+            vec![
+                (0, 0, Some(66), 0.0),
+                (1, 1, Some(32), 2.281892116586682),
+                (2, 29, None, 2.053692114461053),
+                (3, 10, None, 0.9347472874103159),
+                (4, 10, None, 1.876017197810094),
+            ],
+            Faults {
+                loss: 0.1769284155606087,
+                duplicate: 0.0,
+                max_delay: 1,
+                reorder: false,
+                crashes: 2,
+                crash_round: 1,
                 restart: false,
             },
         ),

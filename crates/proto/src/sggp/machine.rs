@@ -267,11 +267,15 @@ impl Sggp {
         if self.session.is_none() {
             match self.finished.as_mut().and_then(|f| f.next.take()) {
                 Some(next) => self.start(next, input),
-                None => self.start_next(input),
+                // A session of its group of a change from before it came in goes first: the
+                // group deals with its changes in order, the newcomers too.
+                None => {
+                    self.pass_on(input);
+                    if self.session.is_none() && !self.group_behind(input) {
+                        self.start_next(input);
+                    }
+                }
             }
-        }
-        if self.session.is_none() {
-            self.pass_on(input);
         }
         self.keep_telling(input);
     }
@@ -518,9 +522,11 @@ impl Sggp {
         session.election = if session.passing() { election.passing() } else { election };
     }
 
-    /// In no session, with nothing of its own to deal with: passes on the election of a
-    /// session of its group that a neighbour of the group is in, of a change from before the
-    /// sensor came into the group. The session's sensors count without it ("Who takes part"),
+    /// In no session: passes on the election of a session of its group that a neighbour of
+    /// the group is in, of a change from before the sensor came into the group, before it
+    /// deals with its own next change (the group's sessions run in the order of their
+    /// changes: a newcomer that went on with a later one alone made a sensor of the earlier
+    /// one that it was the only neighbour of take itself for left behind, 45 sensors). The session's sensors count without it ("Who takes part"),
     /// but it may be what links them: a group built by several sessions lies in pieces that
     /// only the sensors that came later join (132 sensors: the 26 of a split's change in pieces
     /// of 7, 13 and 6 that 11 newcomers linked; none counted more than the 22 it keeps).
@@ -538,6 +544,19 @@ impl Sggp {
         if let Some(id) = passable {
             self.enter(id, true, input);
         }
+    }
+
+    /// Whether a neighbour of its group is still in (or lingering on) a session of the group
+    /// of a change from before this sensor came into it: the newcomer's own changes wait.
+    fn group_behind(&self, input: &SggpInput<'_>) -> bool {
+        let Some(came_in) = self.came_in else { return false };
+        let group = self.group;
+        input
+            .peers
+            .iter()
+            .filter(|p| p.group == group)
+            .filter_map(|p| p.digest)
+            .any(|d| d.session.donor == group && d.session.change_key() < came_in)
     }
 
     /// Joins the receiver of `session`, admitted: the changes after the session's are still to
