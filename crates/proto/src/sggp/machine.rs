@@ -531,16 +531,11 @@ impl Sggp {
     /// only the sensors that came later join (132 sensors: the 26 of a split's change in pieces
     /// of 7, 13 and 6 that 11 newcomers linked; none counted more than the 22 it keeps).
     fn pass_on(&mut self, input: &SggpInput<'_>) {
-        let Some(came_in) = self.came_in.filter(|_| !self.timers.is_armed(Timer::Linger)) else { return };
-        let group = self.group;
-        let passable = input
-            .peers
-            .iter()
-            .filter(|p| p.group == group)
-            .filter_map(|p| p.digest)
-            .filter(|d| d.session.donor == group && d.phase == Phase::Electing && d.session.change_key() < came_in)
-            .map(|d| d.session)
-            .max();
+        if self.timers.is_armed(Timer::Linger) {
+            return;
+        }
+        let passable =
+            self.sessions_before_it_came_in(input).filter(|d| d.phase == Phase::Electing).map(|d| d.session).max();
         if let Some(id) = passable {
             self.enter(id, true, input);
         }
@@ -549,14 +544,20 @@ impl Sggp {
     /// Whether a neighbour of its group is still in (or lingering on) a session of the group
     /// of a change from before this sensor came into it: the newcomer's own changes wait.
     fn group_behind(&self, input: &SggpInput<'_>) -> bool {
-        let Some(came_in) = self.came_in else { return false };
-        let group = self.group;
+        self.sessions_before_it_came_in(input).next().is_some()
+    }
+
+    /// The digests its neighbours of its group tell of the group's sessions of changes from
+    /// before this sensor came into it (none if it was in the group from the start or since a
+    /// restart).
+    fn sessions_before_it_came_in<'i>(&self, input: &'i SggpInput<'_>) -> impl Iterator<Item = Digest> + 'i {
+        let (group, came_in) = (self.group, self.came_in);
         input
             .peers
             .iter()
-            .filter(|p| p.group == group)
+            .filter(move |p| p.group == group)
             .filter_map(|p| p.digest)
-            .any(|d| d.session.donor == group && d.session.change_key() < came_in)
+            .filter(move |d| d.session.donor == group && came_in.is_some_and(|c| d.session.change_key() < c))
     }
 
     /// Joins the receiver of `session`, admitted: the changes after the session's are still to
