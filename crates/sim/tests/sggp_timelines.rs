@@ -6,9 +6,9 @@
 //! that crashed.
 //!
 //! On perfect links 1 000 fresh timelines pass with every kept failure, and 32 (always the
-//! same) run in the suite; under faults one kept failure does not pass, and fresh timelines
-//! fail within a few hundred (371 passed before the last fresh failure: docs/protocol.md,
-//! "Known limits"), so that property is not in the suite. `FLOCK_TIMELINE_CASES=1000 cargo test
+//! same) run in the suite; under faults fresh timelines still fail within the first thousand
+//! (957 passed before the last fresh failure, which is kept: docs/protocol.md, "Known
+//! limits"), so that property is not in the suite. `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
 //! failures that are mended run in the suite, and so does the order property (every inbox
@@ -443,9 +443,49 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   2's split to do, and a sensor of the split whose only neighbours of the group they were
 ///   took itself for left behind and ended it; the split gave nothing (12/15/16 against 15
 ///   each). A newcomer's own changes wait for the group's sessions of earlier changes.
+/// - 85 sensors, target 4 from 1 to 128, 3 at 3, 1 from 10 to 11, 2 at 33; two sensors down
+///   from rounds 67 and 76, back 30 rounds later: one of them, back in group 4, knew only
+///   target 4's vanishing and began 4's merge while the group still had target 2's split to
+///   do; the sensors that came into group 4 by the remainder of target 1's merge took
+///   themselves for left behind beside it and ended the split with nothing moved, and the
+///   merge sent the surplus to group 3 (29/21/35 against 29/28/28). A restarted sensor's own
+///   changes wait for its group's sessions of changes from before its restart, and a merge's
+///   last part brings its remainder into the group as a receiver's session does.
+/// - 152 sensors, target 0 gone at 28, 1 at 7, 2 from 10 to 127, 3 at 29; 4 % loss, one
+///   sensor down from 66 to 96: back in group 0, whose target had gone, it found no group to
+///   adopt (none of its neighbours' targets was sensed), took part in group 0's sessions and
+///   came into group 2 by its merge, and 330 rounds after its restart adopted a neighbour's
+///   group 1 in the middle of target 2's merge, which it had begun alone: no seed won in three
+///   attempts and the remainder took all of group 2 (52/100 against 76/76). A restarted
+///   sensor that takes part in a session of its group has a group.
+/// - 33 sensors, targets 1 to 4 in round 1, 4 gone in round 2, 3 in round 39; 22 % loss, three
+///   sensors down for good from rounds 3, 12 and 21, all of group 0: target 4's merge began
+///   before the splits that owed it sensors had given them (they waited for the group's earlier
+///   sessions), and its first part, back to group 0, counted no more than the later parts
+///   keep, and ended with nothing (6/11/13 against 11 each). A merge's part wins with a
+///   majority of its nominal donor.
+/// - 171 sensors, target 1 at 15, 2 from 17 to 168, 3 at 17, 4 at 33; 17 % loss, duplicates;
+///   one sensor down from 113 to 143: back in the group that target 2's split grew, it
+///   lingered with its mates on that split and then began target 2's merge, the only change
+///   it knew, while the group still had target 3's split to do; that split, counted without
+///   it, never won in three attempts (34/44/37/56 against 43/43/43/42). A sensor's own
+///   changes wait while a neighbour of its group lingers on a session of a change it cannot
+///   know of.
+/// - 184 sensors, target 4 at 10, 1 from 13 to 130, 2 from 25 to 94, 5 at 25, 3 at 82; 23 %
+///   loss, duplicates; two sensors down for good from rounds 39 and 48: a sensor of group 2
+///   admitted late in the second part of target 2's merge joined group 1 after the part had
+///   ended, then began the merge's third part as its donor would, ended it at once beside
+///   group 1's neighbours in a later session, and its `Done` ended the part for group 2:
+///   nothing went to group 3 and the remainder took it (45/40/45/52 against 46 each). Only
+///   the donor's sensors go on with a merge's next part.
+/// - 104 sensors, targets 1 from 10 to 11, 2 from 10 to 119, 4 at 13, 3 at 53, 5 at 57; 20 %
+///   loss; two sensors down for good from rounds 1 and 10: three sensors of group 3's split
+///   towards target 5 lingered as a pocket of three touching group 5, linked to the rest of
+///   group 3 only through sensors that target 2's merge had just brought in, and went over
+///   (23/29 against 26/26). A pocket with a donor neighbour outside the session is open.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 6] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 12] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -549,6 +589,123 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 loss: 0.1769284155606087,
                 duplicate: 0.0,
                 max_delay: 1,
+                reorder: false,
+                crashes: 2,
+                crash_round: 1,
+                restart: false,
+            },
+        ),
+        (
+            "a restarted sensor that began its group's merge before the group's split",
+            85,
+            11_133_747_928_933_522_971,
+            vec![
+                (1, 10, Some(11), 0.41604021422749654),
+                (2, 33, None, 0.0),
+                (3, 3, None, 0.0),
+                (4, 1, Some(128), 5.632107881905988),
+            ],
+            Faults {
+                loss: 0.0,
+                duplicate: 0.0,
+                max_delay: 0,
+                reorder: false,
+                crashes: 2,
+                crash_round: 67,
+                restart: true,
+            },
+        ),
+        (
+            "a restarted sensor that adopted another group in the middle of a session",
+            152,
+            17_578_418_302_314_757_680,
+            vec![(0, 0, Some(28), 0.0), (1, 7, None, 5.885123209155518), (2, 10, Some(127), 0.0), (3, 29, None, 0.0)],
+            Faults {
+                loss: 0.038623219035159494,
+                duplicate: 0.0,
+                max_delay: 3,
+                reorder: false,
+                crashes: 1,
+                crash_round: 66,
+                restart: true,
+            },
+        ),
+        (
+            "a merge whose donor holds less than its nominal size",
+            33,
+            10_897_240_364_434_299_196,
+            vec![
+                (1, 1, None, 4.213649349111076),
+                (2, 1, None, 0.6773214446292067),
+                (3, 1, Some(39), 2.62153517007935),
+                (4, 1, Some(2), 3.823361760610945),
+            ],
+            Faults {
+                loss: 0.216813263204758,
+                duplicate: 0.0,
+                max_delay: 1,
+                reorder: false,
+                crashes: 3,
+                crash_round: 3,
+                restart: false,
+            },
+        ),
+        (
+            "a restarted sensor that went on while its mates lingered",
+            171,
+            5_029_477_526_165_940_770,
+            vec![
+                (1, 15, None, 5.245293340052225),
+                (2, 17, Some(168), 2.465479814424534),
+                (3, 17, None, 3.9944287545309716),
+                (4, 33, None, 0.0),
+            ],
+            Faults {
+                loss: 0.17306984727474825,
+                duplicate: 0.09171169179148037,
+                max_delay: 0,
+                reorder: false,
+                crashes: 1,
+                crash_round: 113,
+                restart: true,
+            },
+        ),
+        (
+            "a sensor admitted late that went on with the merge's next part",
+            184,
+            383_864_366_952_223_745,
+            vec![
+                (1, 13, Some(130), 1.0197112398242216),
+                (2, 25, Some(94), 4.294969065556764),
+                (3, 82, None, 5.613279264963254),
+                (4, 10, None, 5.192009728388953),
+                (5, 25, None, 2.346921093421806),
+            ],
+            Faults {
+                loss: 0.2328471360613038,
+                duplicate: 0.18193853774789,
+                max_delay: 1,
+                reorder: false,
+                crashes: 2,
+                crash_round: 39,
+                restart: false,
+            },
+        ),
+        (
+            "a pocket linked to its donor by newcomers",
+            104,
+            14_273_379_634_697_802_346,
+            vec![
+                (1, 10, Some(11), 1.2242181349875898),
+                (2, 10, Some(119), 3.847186676141823),
+                (3, 53, None, 3.2028388996064896),
+                (4, 13, None, 2.5950946377379887),
+                (5, 57, None, 5.135373664620573),
+            ],
+            Faults {
+                loss: 0.19701545222595632,
+                duplicate: 0.03267125550269117,
+                max_delay: 2,
                 reorder: false,
                 crashes: 2,
                 crash_round: 1,

@@ -6,6 +6,7 @@ use crate::sggp::election::{ElectionStep, Thresholds};
 use crate::sggp::machine::{growing_in, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
 use crate::sggp::owed::{brings, owed_hops, NOT_OWED};
+use crate::sggp::plan::plan;
 use crate::sggp::session::{Growth, Place, Session, Stage};
 use crate::sggp::tally::Tally;
 use crate::sggp::timers::Timer;
@@ -36,10 +37,15 @@ impl Sggp {
         // still in an earlier session: the one in a later session may have skipped this one
         // (it restarted after this session's change and never knew of it). An earlier session
         // that the neighbour came into the group by (it says that one is done, and lingers)
-        // counts too: this one is still to come for it.
+        // counts too: this one is still to come for it. A merge's last grown part brings the
+        // donor's remaining sensors into the group of its remainder, not its receiver.
         let mates = || input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest);
         let of_group = |d: &Digest| d.session.donor == group;
-        let into_group = |d: &Digest| d.session.receiver == group;
+        let n = self.config.network_size;
+        let into_group = |d: &Digest| {
+            d.session.receiver == group
+                || (d.session.is_merge() && plan(&d.session, n).is_some_and(|p| p.remainder == Some(group)))
+        };
         let left_behind = group == id.donor
             && !mates().any(|d| of_session(&d) || ((of_group(&d) || into_group(&d)) && id.is_newer_than(&d.session)))
             && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id));
@@ -172,6 +178,7 @@ impl Sggp {
         let thresholds = Thresholds {
             owed,
             keep: session.plan.keep,
+            dissolves: session.plan.dissolves(),
             to_end,
             base: session.plan.base,
             round,

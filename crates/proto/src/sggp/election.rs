@@ -81,6 +81,9 @@ pub struct Thresholds {
     pub owed: bool,
     /// What the donor keeps: the candidate wins with more live donor sensors counted.
     pub keep: usize,
+    /// Whether the donor dissolves (a merge's part): the candidate wins with a majority of
+    /// `base` counted too, however little that leaves for the later parts.
+    pub dissolves: bool,
     /// The live donor sensors counted that let it end the session with nothing to give (a
     /// majority of the donor's nominal size); after an earlier win, `keep` of them and relays
     /// (`may_end`).
@@ -255,7 +258,13 @@ impl Election {
     /// the attempt `(session, attempt)`. `counting_me`: whether `me` is a donor sensor (counted) or a
     /// relay; `thresholds.keep`: what the donor keeps. The candidate wins when more than `keep`
     /// live donor sensors are counted: the plans keep at least half of the donor less one
-    /// (`2·(keep + 1) > base`), so two disjoint parts of it can never both win. If the donor
+    /// (`2·(keep + 1) > base`), so two disjoint parts of it can never both win. A merge's part
+    /// wins with a majority of `base` too (`thresholds.dissolves`): a donor that holds less
+    /// than its nominal size (crashed sensors, an earlier gift that fell short) then gives its
+    /// earlier parts their due and the shortfall falls to the later ones, instead of every part
+    /// but the last ending with nothing (33 sensors, five targets at once and three crashed:
+    /// the first part's receiver, which the crashes had already cut short, ended 6 against
+    /// 11). Two disjoint majorities cannot both win either. If the donor
     /// holds no more than it keeps, there is nothing to give and the session ends without a
     /// seed, once at least `thresholds.to_end` live donor sensors are counted (a majority of
     /// the donor's nominal size, so that a pocket cut off from the rest does not end the
@@ -474,13 +483,14 @@ impl Election {
         key: Option<Key>,
         (sons, since_change): (Vec<AgentId>, u64),
         present: &dyn Fn(&AgentId) -> bool,
-        Thresholds { owed, keep, to_end, base, round, settle_rounds }: Thresholds,
+        Thresholds { owed, keep, dissolves, to_end, base, round, settle_rounds }: Thresholds,
     ) -> ElectionStep {
         let seq = self.next_seq(since_change);
         let tally = self.tally_of(me, key.map(|k| (k, seq)), present);
-        let nothing_to_give = tally.total() <= keep;
+        let gives = |counted: usize| counted > keep || (dissolves && counted > base / 2);
+        let nothing_to_give = !gives(tally.total());
         if best.id == me
-            && ((!nothing_to_give && (tally.live() <= keep || !self.settled(&tally, base, round, settle_rounds)))
+            && ((!nothing_to_give && (!gives(tally.live()) || !self.settled(&tally, base, round, settle_rounds)))
                 || (nothing_to_give && !may_end(&tally, keep, to_end))
                 || owed)
         {
@@ -731,7 +741,8 @@ mod tests {
     /// to the seed, which would win without 16's subtree).
     #[test]
     fn a_count_waits_for_the_sensors_that_just_named_a_son_their_father() {
-        let thresholds = Thresholds { owed: false, keep: 60, to_end: 61, base: 120, round: 0, settle_rounds: 0 };
+        let thresholds =
+            Thresholds { owed: false, keep: 60, dissolves: false, to_end: 61, base: 120, round: 0, settle_rounds: 0 };
         let mut e = Election::new(None, false);
         let father = peer(AgentId(6), AgentId(5), 1, 0, true);
         let step = |e: &mut Election, peers: &[Peer]| {
@@ -764,7 +775,15 @@ mod tests {
     /// sensor 43 restarted at round 773, and the seed was never ready again).
     #[test]
     fn a_restarted_sensor_counts_anew_and_its_father_takes_it() {
-        let thresholds = |round| Thresholds { owed: false, keep: 60, to_end: 61, base: 120, round, settle_rounds: 0 };
+        let thresholds = |round| Thresholds {
+            owed: false,
+            keep: 60,
+            dissolves: false,
+            to_end: 61,
+            base: 120,
+            round,
+            settle_rounds: 0,
+        };
         // A count of 8, in a life that began at `round`, through 7 at `generation`.
         let life = |round: u64, generation: u16| {
             let mut son = Election::new(None, false);
@@ -804,7 +823,8 @@ mod tests {
     /// sensor that comes into its count starts the wait again.
     #[test]
     fn a_count_that_misses_some_of_the_donor_wins_only_once_it_has_settled() {
-        let thresholds = |round| Thresholds { owed: false, keep: 2, to_end: 3, base: 5, round, settle_rounds: 10 };
+        let thresholds =
+            |round| Thresholds { owed: false, keep: 2, dissolves: false, to_end: 3, base: 5, round, settle_rounds: 10 };
         // The seed 5 and its son 6, whose digest holds to its count `seq`.
         let step = |e: &mut Election, round: u64, seq: u16| {
             let son = [peer(AgentId(6), AgentId(5), 1, seq, true)];

@@ -100,10 +100,14 @@ impl Sggp {
         let pocket = (lingering && self.group == id.donor && !id.is_merge()).then(|| {
             let near = || input.peers.iter().filter(|p| p.near);
             let touching = near().any(|p| p.group == id.receiver);
-            let heard = near()
-                .filter(|p| p.group == id.donor)
-                .filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket));
-            Pocket::around(self.me, touching, heard)
+            let of_donor = || near().filter(|p| p.group == id.donor);
+            // A donor neighbour in no session, or in another: one that came into the donor
+            // later, or the donor's main part gone on to its next change. It links the pocket
+            // to more of the donor than the session's sensors tell (104 sensors: three went
+            // over from a pocket that newcomers linked to the rest, 23/29 against 26/26).
+            let open = of_donor().any(|p| p.digest.is_none_or(|d| d.session != id));
+            let heard = of_donor().filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket));
+            Pocket::around(self.me, touching, open, heard)
         });
         finished.in_pocket &= pocket.is_some_and(|p| cut_off(&p, finished));
         finished.pocket = pocket;

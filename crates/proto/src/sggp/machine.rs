@@ -69,6 +69,10 @@ pub struct Sggp {
     /// in it from the start, or since a restart. It passes the waves and counts of its group's
     /// sessions of earlier changes on ([`Sggp::pass_on`]).
     pub(super) came_in: Option<(u64, u16)>,
+    /// After a restart, the first change it can know of (the round after the one it began
+    /// in): its group's changes before it are unknown to it, and its own wait for them
+    /// ([`Sggp::group_behind`]).
+    knows_from: Option<(u64, u16)>,
     /// Whether the sensor began after the run's first round (a restart): it takes the group
     /// of its nearest neighbour once it hears one (the donor instead, if that group is
     /// receiving in a session).
@@ -134,6 +138,7 @@ impl Sggp {
             history: Vec::new(),
             handled: None,
             came_in: None,
+            knows_from: None,
             adopt_group: false,
             session: None,
             finished: None,
@@ -249,7 +254,11 @@ impl Sggp {
             }
         }
         match self.targets.replace(ids.clone()) {
-            None => self.adopt_group = input.round > 0,
+            None if input.round > 0 => {
+                self.adopt_group = true;
+                self.knows_from = Some((input.round + 1, 0));
+            }
+            None => {}
             Some(before) if before != ids => {
                 let (before, after) = (TargetSet::of(before), TargetSet::of(ids));
                 self.history.extend(changes(input.round, before, after));
@@ -265,11 +274,14 @@ impl Sggp {
         }
         self.follow_digests(input);
         if self.session.is_none() {
+            // A merge's next part is its donor's: not for a sensor that joined the part's
+            // receiver after the part ended (admitted late), which would end the next part for
+            // the donor's sensors with its `Done` (184 sensors: the part gave nothing).
             match self.finished.as_mut().and_then(|f| f.next.take()) {
-                Some(next) => self.start(next, input),
+                Some(next) if next.donor == self.group => self.start(next, input),
                 // A session of its group of a change from before it came in goes first: the
                 // group deals with its changes in order, the newcomers too.
-                None => {
+                _ => {
                     self.pass_on(input);
                     if self.session.is_none() && !self.group_behind(input) {
                         self.start_next(input);
@@ -431,6 +443,7 @@ impl Sggp {
                     }
                     self.group = group;
                     self.came_in = Some(change.key());
+                    self.adopt_group = false;
                 }
                 Start::Grow(id) => {
                     self.start(id, input);
@@ -483,6 +496,11 @@ impl Sggp {
     /// whether it did (a corrupt id has no plan).
     fn enter(&mut self, id: SessionId, passing: bool, input: &SggpInput<'_>) -> bool {
         let Some(plan) = plan(&id, self.config.network_size) else { return false };
+        // A restarted sensor that takes part in a session of its group has a group: it adopts
+        // no other later (one that waited for a group whose target it senses, its neighbours'
+        // still to merge, took part in their sessions, then took a neighbour's other group
+        // in the middle of its own session: 152 sensors).
+        self.adopt_group &= passing;
         let election = Election::new(None, false);
         let mut session = Session {
             id,
@@ -541,10 +559,18 @@ impl Sggp {
         }
     }
 
-    /// Whether a neighbour of its group is still in (or lingering on) a session of the group
-    /// of a change from before this sensor came into it: the newcomer's own changes wait.
+    /// Whether a neighbour of its group is still in (or lingering on) a session of a change
+    /// from before this sensor came into the group, or, after a restart, of one it cannot know
+    /// of: its own changes wait, as the group may have earlier ones still to deal with (one
+    /// that lingers on the session it came in by has the group's later changes still to come).
+    /// A restarted sensor that went on with its first known change while its group still had
+    /// an earlier one began a later merge alone, and its mates that came in after that earlier
+    /// change took themselves for left behind beside it and ended the group's split (85
+    /// sensors: 29/21/35 against 29/28/28).
     fn group_behind(&self, input: &SggpInput<'_>) -> bool {
-        self.sessions_before_it_came_in(input).next().is_some()
+        let Some(from) = self.came_in.max(self.knows_from) else { return false };
+        let group = self.group;
+        input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest).any(|d| d.session.change_key() < from)
     }
 
     /// The digests its neighbours of its group tell of the group's sessions of changes from

@@ -39,15 +39,21 @@ pub struct Pocket {
     /// Bit `k`: sensor `ids[k]` has a near neighbour in the receiver.
     touching: u8,
     len: u8,
+    /// Whether it reaches a donor sensor outside the session's lingering (one that came into
+    /// the donor later, or one already in a later session): it is then linked to more of the
+    /// donor than it tells, whatever its size, and never cut off.
+    open: bool,
 }
 
 impl Pocket {
-    /// The pocket of `me` (touching the receiver or not) from the pockets its near donor
-    /// neighbours tell.
-    pub fn around(me: AgentId, touching: bool, neighbours: impl IntoIterator<Item = Pocket>) -> Pocket {
-        let mut pocket = Pocket { ids: [AgentId(0); ROOM], hops: [0; ROOM], touching: u8::from(touching), len: 1 };
+    /// The pocket of `me` (touching the receiver or not; `open`: with a near donor neighbour
+    /// outside the session's lingering) from the pockets its near donor neighbours tell.
+    pub fn around(me: AgentId, touching: bool, open: bool, neighbours: impl IntoIterator<Item = Pocket>) -> Pocket {
+        let mut pocket =
+            Pocket { ids: [AgentId(0); ROOM], hops: [0; ROOM], touching: u8::from(touching), len: 1, open };
         pocket.ids[0] = me;
         for heard in neighbours {
+            pocket.open |= heard.open;
             for k in 0..heard.len() {
                 let hops = heard.hops[k].saturating_add(1);
                 if usize::from(hops) <= POCKET_LIMIT {
@@ -104,9 +110,10 @@ impl Pocket {
         usize::from(self.len)
     }
 
-    /// Whether it is its sensor's whole component of the donor: at most [`POCKET_LIMIT`].
+    /// Whether it is its sensor's whole component of the donor: at most [`POCKET_LIMIT`], and
+    /// not [`Pocket::open`].
     pub fn is_closed(&self) -> bool {
-        self.len() <= POCKET_LIMIT
+        self.len() <= POCKET_LIMIT && !self.open
     }
 
     /// Its sensors.
@@ -142,7 +149,7 @@ mod tests {
         }
         for _ in 0..count {
             pockets = (0..n)
-                .map(|i| Pocket::around(AgentId(i as u32), touching[i], adjacent[i].iter().map(|&j| pockets[j])))
+                .map(|i| Pocket::around(AgentId(i as u32), touching[i], false, adjacent[i].iter().map(|&j| pockets[j])))
                 .collect();
         }
         pockets
@@ -187,8 +194,8 @@ mod tests {
         ) {
             let touching = &touch[..n];
             // Every sensor starts with a pocket of sensors that are no longer there.
-            let gone = stale.iter().map(|&id| Pocket::around(AgentId(id), true, []));
-            let start = Pocket::around(AgentId(99), false, [Pocket::around(AgentId(98), true, gone)]);
+            let gone = stale.iter().map(|&id| Pocket::around(AgentId(id), true, false, []));
+            let start = Pocket::around(AgentId(99), false, false, [Pocket::around(AgentId(98), true, false, gone)]);
             let pockets = rounds(n, &edges, touching, vec![start; n], POCKET_LIMIT + 2);
             for (i, pocket) in pockets.iter().enumerate() {
                 let want = nearest(&edges, i);
@@ -211,13 +218,14 @@ mod tests {
     #[test]
     fn a_small_component_is_closed_and_a_large_one_is_not() {
         let touching = [false, true, false, false, false, false, false, false];
-        let pockets = rounds(3, &[(0, 1), (1, 2)], &touching[..3], vec![Pocket::around(AgentId(0), false, []); 3], 3);
+        let pockets =
+            rounds(3, &[(0, 1), (1, 2)], &touching[..3], vec![Pocket::around(AgentId(0), false, false, []); 3], 3);
         for p in &pockets {
             assert!(p.is_closed() && p.touches());
             assert_eq!(p.ids().len(), 3);
         }
         let row: Vec<(usize, usize)> = (0..7).map(|i| (i, i + 1)).collect();
-        let pockets = rounds(8, &row, &touching, vec![Pocket::around(AgentId(0), false, []); 8], 9);
+        let pockets = rounds(8, &row, &touching, vec![Pocket::around(AgentId(0), false, false, []); 8], 9);
         assert!(pockets.iter().all(|p| !p.is_closed()), "{pockets:?}");
     }
 }
