@@ -7,7 +7,7 @@
 //!
 //! On perfect links 1 000 fresh timelines pass with every kept failure, and 32 (always the
 //! same) run in the suite; under faults fresh timelines still fail within the first thousand
-//! (957 passed before the last fresh failure, which is kept: docs/protocol.md, "Known
+//! (646 passed before the last fresh failure, which is kept: docs/protocol.md, "Known
 //! limits"), so that property is not in the suite. `FLOCK_TIMELINE_CASES=1000 cargo test
 //! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
 //! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
@@ -483,9 +483,36 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   towards target 5 lingered as a pocket of three touching group 5, linked to the rest of
 ///   group 3 only through sensors that target 2's merge had just brought in, and went over
 ///   (23/29 against 26/26). A pocket with a donor neighbour outside the session is open.
+/// - 28 sensors, target 3 at 1, 1 from 89 to 275, 2 from 89 to 90, 4 at 97; two sensors down
+///   for good from rounds 11 and 20, no link faults: target 3's split admitted the two crashed
+///   sensors (held in the seed's count), so group 3 began two short, and its later gifts, and
+///   group 1's, fell short: group 4 ended with 5 (10/11/5 against 10/9/9). A seed admits held
+///   sensors only after every other.
+/// - 32 sensors, target 2 at 10, 1 at 13, 0 and 2 gone at 114; 23 % loss; two sensors down
+///   from rounds 130 and 139, back 30 rounds later: back in group 0 (they knew neither
+///   vanishing), they took part in 0's merge and came into group 2 by its remainder, which had
+///   already joined group 1; they counted as settled there the round before they would have
+///   taken a group (sensors 18 and 28 tracked no target). A sensor in the group of a target
+///   that is gone while others are tracked is not settled.
+/// - 181 sensors, targets 3 and 4 at 1, 2 at 13, 1 at 21; 15 % loss, duplicates, delays of up
+///   to 4; two sensors down from 93 and 102, back 30 rounds later: the seed of group 4's split
+///   towards target 2 named a son whose `Grow` was lost; the son, admitted, took for father a
+///   neighbour that had only overheard the growth and reported to no one, and the seed, which
+///   took the son for handled by that father, ended the growth with six of fifteen joined
+///   (37/27/36/36/45 against 37/36/36/36/36). A sensor that only overheard the growth becomes a
+///   son of the sensor it overheard once it passes the admission on, and a father counts a son
+///   as handled elsewhere only by a father that reports. The same in 61 sensors (targets 2 and
+///   3 at 10, 0 gone at 11 as 1 appears, 3 gone at 12; 17 % loss): the first part of target
+///   3's merge moved two of ten (23/38 against 31/30).
+/// - 131 sensors, target 4 at 1, 2 and 3 at 7, 1 from 21 to 22, 3 gone at 22, 0 at 67, 5 at
+///   69; 13 % loss, duplicates, delays of up to 4: group 4's split towards target 5 waited two
+///   attempts for target 0's merge to send it its remainder, and in the last attempt, holding
+///   no more than it keeps, ended with nothing as the remainder came (44/65/22 against
+///   44/44/43). A seed does not end a session with nothing to give while it hears of what is
+///   owed, in any attempt.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 12] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 17] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -708,6 +735,98 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 max_delay: 2,
                 reorder: false,
                 crashes: 2,
+                crash_round: 1,
+                restart: false,
+            },
+        ),
+        (
+            "a split that admitted crashed sensors",
+            28,
+            7_684_157_893_129_666_421,
+            vec![(1, 89, Some(275), 0.0), (2, 89, Some(90), 0.0), (3, 1, None, 1.3718212503383915), (4, 97, None, 0.0)],
+            Faults {
+                loss: 0.0,
+                duplicate: 0.0,
+                max_delay: 0,
+                reorder: false,
+                crashes: 2,
+                crash_round: 11,
+                restart: false,
+            },
+        ),
+        (
+            "sensors back in a group whose target was gone",
+            32,
+            12_938_633_605_242_358_771,
+            vec![(0, 0, Some(114), 0.0), (1, 13, None, 3.140379195454193), (2, 10, Some(114), 0.0)],
+            Faults {
+                loss: 0.2308094310926817,
+                duplicate: 0.0,
+                max_delay: 1,
+                reorder: false,
+                crashes: 2,
+                crash_round: 130,
+                restart: true,
+            },
+        ),
+        (
+            "a son that took for father a sensor that reports to no one",
+            181,
+            248_055_721_065_091_859,
+            vec![
+                (1, 21, None, 0.0),
+                (2, 13, None, 0.5984203060168517),
+                (3, 1, None, 2.1935232482269997),
+                (4, 1, None, 4.24924172666136),
+            ],
+            Faults {
+                loss: 0.14941748911558453,
+                duplicate: 0.18021046790617787,
+                max_delay: 4,
+                reorder: false,
+                crashes: 2,
+                crash_round: 93,
+                restart: true,
+            },
+        ),
+        (
+            "a split that ended with nothing as its remainder came",
+            131,
+            6_408_000_308_431_038_444,
+            vec![
+                (0, 0, Some(67), 0.0),
+                (1, 21, Some(22), 2.514589044577721),
+                (2, 7, None, 0.0),
+                (3, 7, Some(22), 1.890312756523177),
+                (4, 1, None, 0.0),
+                (5, 69, None, 0.0),
+            ],
+            Faults {
+                loss: 0.13396108733913228,
+                duplicate: 0.06110572250044204,
+                max_delay: 4,
+                reorder: false,
+                crashes: 0,
+                crash_round: 1,
+                restart: false,
+            },
+        ),
+        (
+            "a merge's part whose growth a lost admission cut short",
+            61,
+            7_456_307_908_788_204_929,
+            vec![
+                (0, 0, Some(11), 0.0),
+                (1, 11, None, 1.9198824530656753),
+                (2, 10, None, 0.3616421427982682),
+                (3, 10, Some(12), 3.655521484972489),
+            ],
+            Faults {
+                loss: 0.1682455262306298,
+                duplicate: 0.0,
+                max_delay: 0,
+                reorder: false,
+                crashes: 0,
                 crash_round: 1,
                 restart: false,
             },

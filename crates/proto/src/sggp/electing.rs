@@ -166,10 +166,13 @@ impl Sggp {
     fn elect(&mut self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], member: bool) {
         let (id, round) = (session.id, input.round);
         // A donor that holds no more than it keeps may still be receiving in an earlier
-        // change's session: it ends with nothing to give only after an attempt's rounds.
+        // change's session: it ends with nothing to give only after an attempt's rounds, and
+        // never while it hears of what is still owed to it, in any attempt (131 sensors: a
+        // group ended its split with nothing in the election's last attempt as a merge's
+        // remainder was on its way, and kept the 22 it should have given).
         let began = self.timers.since(Timer::Attempt, round);
         let waited = began.is_some_and(|r| r >= self.config.attempt_rounds);
-        let to_end = if waited { session.plan.base / 2 + 1 } else { usize::MAX };
+        let to_end = if waited && session.owed == NOT_OWED { session.plan.base / 2 + 1 } else { usize::MAX };
         // Nor does it act while earlier changes still bring sensors to the donor (a merge's
         // parts run one after the other, and may take longer than an attempt); not in the
         // election's last attempt: what never comes is not waited for.

@@ -44,7 +44,7 @@ impl Sggp {
         let admitted = grow.admitted.binary_search(&self.me).is_ok();
         let adopted = self.group == session.id.donor && admitted;
         let named = (adopted || grow.sons.contains(&self.me)).then_some(from);
-        let place = named.map_or(Place::Overheard, |father| Place::Son { father });
+        let place = named.map_or(Place::Overheard { from }, |father| Place::Son { father });
         // Its place was taken in this round and not acted on yet (its growth step arms the
         // `Grow` timer): the growth reached it now, or it was named now after it overheard.
         let unacted = !self.timers.is_armed(Timer::Grow);
@@ -52,7 +52,7 @@ impl Sggp {
             Stage::Electing => self.start_growth(session, place, grow.clone(), round),
             Stage::Growing(g)
                 if g.message.admitted.is_empty()
-                    || (matches!(g.place, Place::Overheard | Place::Told) && named.is_some())
+                    || (matches!(g.place, Place::Overheard { .. } | Place::Told) && named.is_some())
                     || (unacted && named.is_some_and(|f| g.father().is_some_and(|mine| f < mine))) =>
             {
                 // Told of the win by a digest only, or named after it overheard: the admission
@@ -155,6 +155,17 @@ impl Sggp {
         sons.truncate(MAX_SONS);
         if let Some(message) = self.grow_message(session, sons, input.round, domain) {
             self.send(Destination::Broadcast, ProtocolMessage::Grow(message));
+            // A sensor that only overheard the growth and passes the admission on to a waiting
+            // admitted neighbour may be taken for father by it: it becomes a son of the sensor
+            // it overheard, so that the neighbour's report climbs on to the seed. Otherwise
+            // the report stopped with it, and the neighbour's former father, which took the
+            // neighbour for handled elsewhere, ended the growth early (181 sensors: six of
+            // fifteen joined; 61 sensors: two of ten).
+            if let Stage::Growing(growth) = &mut session.stage {
+                if let Place::Overheard { from } = growth.place {
+                    growth.place = Place::Son { father: from };
+                }
+            }
         }
         let Stage::Growing(growth) = &session.stage else { return };
         let admitted = growth.message.admitted.binary_search(&self.me).is_ok();
@@ -175,7 +186,7 @@ impl Sggp {
                 }
             }
             Place::Son { father } => self.report(session, father, input.round, domain),
-            Place::Overheard | Place::Told => {}
+            Place::Overheard { .. } | Place::Told => {}
         }
     }
 
@@ -237,13 +248,20 @@ impl Sggp {
         if input.peers.iter().any(waiting) {
             return false;
         }
+        // Another father reports the son's subtree on if it is the seed or a son itself (one
+        // heard growing with no father only overheard the growth: until it becomes a son, its
+        // adopted sons' reports go nowhere).
+        let of_attempt = |d: &Digest| d.session == id && d.attempt == attempt;
+        let reports = |f: AgentId| match input.peers.iter().find(|p| p.id == f) {
+            None => true,
+            Some(p) => p.digest.is_some_and(|d| {
+                of_attempt(&d) && d.phase == Phase::Growing && (d.father.is_some() || d.best.is_some_and(|b| b.id == f))
+            }),
+        };
         let elsewhere = |s: &AgentId| match input.peers.iter().find(|p| p.id == *s) {
             None => true,
             Some(p) => p.digest.is_some_and(|d| {
-                d.session == id
-                    && d.attempt == attempt
-                    && d.phase != Phase::Electing
-                    && d.father.is_some_and(|f| f != me)
+                of_attempt(&d) && d.phase != Phase::Electing && d.father.is_some_and(|f| f != me && reports(f))
             }),
         };
         growth.message.sons.iter().all(|s| growth.grown.contains(s) || elsewhere(s))

@@ -37,12 +37,13 @@ pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
 /// hangs together on the graph as counted: within the last level the key order alone would
 /// admit a dead end of the level without the neighbours that link it to the seed. A sensor
 /// that nothing links (its fathers reach a held sensor, perhaps crashed, or one never
-/// counted) is taken in key order only when no other can be. `None` if `k` is 0 or more than
-/// all.
+/// counted) is taken in key order only when no other can be, and a held sensor itself only
+/// after every other. `None` if `k` is 0 or more than all.
 pub fn admitted(tally: &Tally, seed: AgentId, k: usize) -> Option<Vec<AgentId>> {
     if k == 0 || k > tally.total() {
         return None;
     }
+    let held = |m: &&Member| tally.held.binary_search(&m.id).is_ok();
     let mut order: Vec<&Member> = tally.members.iter().collect();
     order.sort_unstable_by_key(|m| (m.id != seed, m.key, m.id));
     let mut chosen: BTreeSet<AgentId> = BTreeSet::new();
@@ -52,12 +53,16 @@ pub fn admitted(tally: &Tally, seed: AgentId, k: usize) -> Option<Vec<AgentId>> 
     while chosen.len() < k {
         let next = order
             .iter()
-            .filter(|m| !chosen.contains(&m.id))
+            .filter(|m| !chosen.contains(&m.id) && !held(m))
             .find_map(|m| links_of(tally, m, &chosen).filter(|links| chosen.len() + links.len() <= k));
         let Some(links) = next else { break };
         chosen.extend(links);
     }
-    for m in &order {
+    // Held sensors (perhaps crashed) last: one admitted and gone leaves the receiver short,
+    // while the donor keeps its count (28 sensors: two crashed before the first split were
+    // admitted, and the receiver's shortfall cut its later gifts short).
+    let (live, gone): (Vec<&Member>, Vec<&Member>) = order.iter().partition(|m| !held(m));
+    for m in live.into_iter().chain(gone) {
         if chosen.len() == k {
             break;
         }
@@ -152,11 +157,11 @@ mod tests {
         cut.members[2].father = Some(AgentId(99));
         assert_eq!(admitted(&cut, seed, 2), Some(ids(&[1, 2])));
         assert_eq!(admitted(&cut, seed, 3), Some(ids(&[1, 2, 5])), "filled in key order");
-        // 3 held (perhaps crashed): it is no one's link.
+        // 3 held (perhaps crashed): it is no one's link, and comes after every live sensor.
         let mut held = t.clone();
         held.held = ids(&[3]);
-        assert_eq!(admitted(&held, seed, 3), Some(ids(&[1, 2, 3])));
-        assert_eq!(admitted(&held, seed, 4), Some(ids(&[1, 2, 3, 5])), "5 in key order, not through 3");
+        assert_eq!(admitted(&held, seed, 3), Some(ids(&[1, 2, 5])), "5 in key order, not through 3");
+        assert_eq!(admitted(&held, seed, 4), Some(ids(&[1, 2, 4, 5])), "the live ones before the held one");
         assert_eq!(admitted(&held, seed, 5), Some(ids(&[1, 2, 3, 4, 5])));
     }
 

@@ -338,10 +338,18 @@ impl Sggp {
     }
 
     /// Whether the sensor has nothing left to do until the targets change: in no session,
-    /// telling nothing ([`Sggp::poll_timeout`] is `None`), and, after a restart, in the group
-    /// it adopted.
+    /// telling nothing ([`Sggp::poll_timeout`] is `None`), after a restart in the group it
+    /// adopted, and in the group of a tracked target if any is (32 sensors: two sensors back
+    /// after their group's target vanished came into a group whose own vanishing they never
+    /// knew, and counted as settled there the round before they would have taken a group).
     pub fn settled(&self) -> bool {
-        self.poll_timeout().is_none() && !self.adopt_group && !self.change_pending()
+        self.poll_timeout().is_none() && !self.adopt_group && !self.change_pending() && !self.orphan()
+    }
+
+    /// Whether it is in the group of a target that is gone while others are tracked (it takes a
+    /// group again in its next round: [`Sggp::start_next`]).
+    fn orphan(&self) -> bool {
+        self.targets.as_ref().is_some_and(|ids| !ids.is_empty() && !ids.contains(&self.group))
     }
 
     /// Whether a change it observed and has not dealt with yet asks something of its group
@@ -456,8 +464,7 @@ impl Sggp {
         // joined the group in a session that was still running). It takes a group as after a
         // restart.
         // (A merge's next part, if any, was begun instead of this: `handle_observation`.)
-        let orphan = !input.targets.is_empty() && input.targets.iter().all(|t| t.id != self.group);
-        if orphan {
+        if self.orphan() {
             self.adopt_group = true;
             self.adopt(input);
         }

@@ -71,8 +71,12 @@ pub(super) enum Place {
         /// The sensor that named it.
         father: AgentId,
     },
-    /// It overheard a `Grow` that did not name it: it only passes the admission on.
-    Overheard,
+    /// It overheard a `Grow` from `from` that did not name it: it only passes the admission
+    /// on, and becomes a son of `from` once an admitted sensor takes it for father.
+    Overheard {
+        /// The sender of the `Grow` it overheard.
+        from: AgentId,
+    },
     /// A neighbour's digest told it of the win; the admission is still to come.
     Told,
 }
