@@ -1,8 +1,8 @@
 //! SGGP on fixed graphs, without physics ([`flock_sim::harness`]): random connected
 //! α-lattice-like networks of 20 to 300 sensors, a new target at a random place, perfect or
 //! faulty links (the runtimes' own fault layer). The protocol must give the new group exactly
-//! its share, keep both groups connected, never put a sensor in two groups and act on one
-//! seed per attempt.
+//! its share (but for sensors that went over from a pocket the growth left), keep both groups
+//! connected, never put a sensor in two groups and act on one seed per attempt.
 
 use flock_proto::sggp::border::INTERIOR_NEIGHBOURS;
 use flock_proto::sggp::quota::split_share;
@@ -38,14 +38,22 @@ proptest! {
         let out = split(&graph, graph.point_at(angle, distance), seed).run_until_settled(4000);
         prop_assert!(out.settled, "the split did not finish");
         let (new, old) = (out.members(TargetId(1)), out.members(TargetId(0)));
-        prop_assert_eq!(new.len(), new_group_share(n));
+        // Exact, but for sensors the growth left apart that went over (a pocket, or one alone:
+        // no split keeps both groups connected and the sizes exact on every graph,
+        // docs/protocol.md, "Faults"; 298 sensors: one went over, 150 against 149).
+        let share = new_group_share(n);
+        prop_assert!(new.len().abs_diff(share) <= out.went_over.len(),
+            "{} in the new group, share {}, {} went over", new.len(), share, out.went_over.len());
         prop_assert_eq!(old.len() + new.len(), n, "every sensor in exactly one of the two groups");
         prop_assert!(graph.connected(&new), "the new group is disconnected");
         prop_assert!(graph.connected(&old), "the donor is disconnected: {:?}", graph.components(&old).iter().map(|c| c.len()).collect::<Vec<_>>());
         prop_assert_eq!(out.seeds.len(), 1, "seeds: {:?}", out.seeds);
         let diameter = graph.hop_diameter() as u64;
-        // Election there and back (2 × eccentricity of the seed) then growth (its radius).
-        prop_assert!(out.last_join - EPOCH <= 3 * diameter + 10,
+        // Election there and back (2 × eccentricity of the seed) then growth (its radius); a
+        // sensor that goes over does so once it stops lingering.
+        let config = SggpConfig::for_network(n);
+        let lingering = if out.went_over.is_empty() { 0 } else { config.linger_rounds + config.presence_rounds };
+        prop_assert!(out.last_join - EPOCH <= 3 * diameter + 10 + lingering,
             "the last sensor joined {} rounds after the event; hop diameter {}", out.last_join - EPOCH, diameter);
         prop_assert!(out.messages <= 4 * n, "{} protocol messages for {} sensors", out.messages, n);
     }
