@@ -553,12 +553,12 @@ mod tests {
         assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
     }
 
-    /// The family the 30-minute search found on this version (`--search --minutes 30 --seed
+    /// The family an earlier run of the 30-minute search found (`--search --minutes 30 --seed
     /// 1`, replayed from `launch/tests/data/search-9670.toml`: 30 % loss, delays of 5, a
     /// partition of 62 sensors for 57 rounds, eight crashed, two for good): three attempts,
     /// 27 735 messages, settled after 1 866 rounds with too few moved (`sizes-unsettled`,
-    /// `1:69 2:51`). It fails on the version before this session's order
-    /// and report rules too; not diagnosed.
+    /// `1:69 2:51`): the flock came apart before any seed won (docs/protocol.md, "Known
+    /// limits").
     #[test]
     #[ignore = "open: docs/protocol.md, Known limits (the search's family on this version)"]
     fn a_split_under_thirty_percent_loss_and_a_long_partition_gives_its_share() {
