@@ -3,7 +3,7 @@
 
 use crate::envelope::Destination;
 use crate::sggp::election::{ElectionStep, Thresholds};
-use crate::sggp::machine::{growing_in, SggpInput};
+use crate::sggp::machine::{growing_in, mates_digests, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
 use crate::sggp::owed::{brings, owed_hops, NOT_OWED};
 use crate::sggp::plan::plan;
@@ -39,7 +39,7 @@ impl Sggp {
         // that the neighbour came into the group by (it says that one is done, and lingers)
         // counts too: this one is still to come for it. A merge's last grown part brings the
         // donor's remaining sensors into the group of its remainder, not its receiver.
-        let mates = || input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest);
+        let mates = || mates_digests(input.peers, group);
         let of_group = |d: &Digest| d.session.donor == group;
         let n = self.config.network_size;
         let into_group = |d: &Digest| {

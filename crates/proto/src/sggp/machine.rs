@@ -576,8 +576,7 @@ impl Sggp {
     /// sensors: 29/21/35 against 29/28/28).
     fn group_behind(&self, input: &SggpInput<'_>) -> bool {
         let Some(from) = self.came_in.max(self.knows_from) else { return false };
-        let group = self.group;
-        input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest).any(|d| d.session.change_key() < from)
+        mates_digests(input.peers, self.group).any(|d| d.session.change_key() < from)
     }
 
     /// The digests its neighbours of its group tell of the group's sessions of changes from
@@ -585,11 +584,7 @@ impl Sggp {
     /// restart).
     fn sessions_before_it_came_in<'i>(&self, input: &'i SggpInput<'_>) -> impl Iterator<Item = Digest> + 'i {
         let (group, came_in) = (self.group, self.came_in);
-        input
-            .peers
-            .iter()
-            .filter(move |p| p.group == group)
-            .filter_map(|p| p.digest)
+        mates_digests(input.peers, group)
             .filter(move |d| d.session.donor == group && came_in.is_some_and(|c| d.session.change_key() < c))
     }
 
@@ -657,4 +652,9 @@ impl Sggp {
 /// Whether one of `peers` is growing in `attempt` of `session`: the seed of that attempt won.
 pub(super) fn growing_in<'p>(session: SessionId, attempt: u16, mut peers: impl Iterator<Item = &'p Peer>) -> bool {
     peers.any(|p| p.digest.is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
+}
+
+/// The digests that the neighbours in `group` among `peers` tell (a sensor's *mates*).
+pub(super) fn mates_digests(peers: &[Peer], group: TargetId) -> impl Iterator<Item = Digest> + '_ {
+    peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest)
 }
