@@ -47,7 +47,7 @@ impl Sggp {
                 || (d.session.is_merge() && plan(&d.session, n).is_some_and(|p| p.remainder == Some(group)))
         };
         let left_behind = group == id.donor
-            && !mates().any(|d| of_session(&d) || ((of_group(&d) || into_group(&d)) && id.is_newer_than(&d.session)))
+            && !mates().any(|d| of_session(&d) || (id.is_newer_than(&d.session) && (of_group(&d) || into_group(&d))))
             && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id));
         // A later part of this merge under way next to it: this part is over (a part begins
         // only once the one before it is done), and the sensor missed its end (it came into

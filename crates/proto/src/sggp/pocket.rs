@@ -213,6 +213,17 @@ mod tests {
         }
     }
 
+    /// A sensor with a donor neighbour outside the session's lingering tells an open pocket,
+    /// and so does every sensor that hears one: however small, it is never closed.
+    #[test]
+    fn an_open_pocket_is_never_closed_and_opens_its_neighbours() {
+        let open = Pocket::around(AgentId(1), true, true, []);
+        assert!(!open.is_closed(), "one sensor beside an outside donor neighbour");
+        let beside = Pocket::around(AgentId(2), false, false, [open]);
+        assert!(!beside.is_closed() && beside.ids() == [AgentId(2), AgentId(1)]);
+        assert!(Pocket::around(AgentId(2), false, false, [Pocket::around(AgentId(1), true, false, [])]).is_closed());
+    }
+
     /// Three sensors in a row, the middle one touching: each knows all three, closed; one more
     /// row of five beside them makes a component of eight that no sensor takes for closed.
     #[test]
