@@ -1081,9 +1081,9 @@ mod tests {
                 ..frame(&[1], [1; 5])
             }
         };
-        // Bound 40: in the session for rounds 5..=45 is 40 rounds after the first.
-        assert!(bounds(60, electing(5, 46)).is_empty());
-        assert_eq!(bounds(60, electing(5, 47)), vec![(46, Rule::SessionOverdue)]);
+        // Bound 45: in the session for rounds 5..=50 is 45 rounds after the first.
+        assert!(bounds(60, electing(5, 51)).is_empty());
+        assert_eq!(bounds(60, electing(5, 52)), vec![(51, Rule::SessionOverdue)]);
         // Out of the session in between: the count starts again.
         let twice = |tick: u64| Frame {
             electing: if (5..30).contains(&tick) || (31..60).contains(&tick) { vec![2] } else { Vec::new() },
@@ -1100,7 +1100,7 @@ mod tests {
 
     #[test]
     fn sensors_left_in_a_vanished_group_after_the_deadline_break_the_rule() {
-        // Target 2 vanishes at tick 10: the merge is over by 10 + 45 = 55.
+        // Target 2 vanishes at tick 10: the merge is over by 10 + 50 = 60.
         let merge = |moved_at: u64| {
             move |tick: u64| match tick {
                 0..10 => frame(&[1, 2], [1, 1, 1, 2, 2]),
@@ -1108,8 +1108,8 @@ mod tests {
                 _ => frame(&[1], [1; 5]),
             }
         };
-        assert!(bounds(80, merge(56)).is_empty());
-        assert_eq!(bounds(80, merge(57)), vec![(56, Rule::VanishedGroup), (56, Rule::SizesUnsettled)]);
+        assert!(bounds(80, merge(61)).is_empty());
+        assert_eq!(bounds(80, merge(62)), vec![(61, Rule::VanishedGroup), (61, Rule::SizesUnsettled)]);
         // A dead sensor of the vanished group is not left in it.
         let dead = |tick: u64| Frame {
             live: if tick >= 20 { [true, true, true, false, false] } else { [true; 5] },
@@ -1121,7 +1121,7 @@ mod tests {
     #[test]
     fn sizes_off_the_shares_after_the_last_deadline_are_unsettled() {
         // Target 2 appears at tick 10 (share 2 of 5), target 3 at 11 (shares 2, 2, 1):
-        // over by 11 + 45 = 56 at the latest, one change after the other: 10 + 45 + 45 = 100.
+        // over by 11 + 50 = 61 at the latest, one change after the other: 10 + 50 + 50 = 110.
         let splits = |groups: [u32; 5], at: u64| {
             move |tick: u64| match tick {
                 0..10 => frame(&[1], [1; 5]),
@@ -1130,9 +1130,9 @@ mod tests {
                 _ => frame(&[1, 2, 3], groups),
             }
         };
-        assert!(bounds(120, splits([1, 1, 2, 2, 3], 101)).is_empty());
-        assert_eq!(bounds(120, splits([1, 1, 2, 2, 3], 102)), vec![(101, Rule::SizesUnsettled)]);
-        assert_eq!(bounds(120, splits([1, 1, 1, 2, 3], 50)), vec![(101, Rule::SizesUnsettled)]);
+        assert!(bounds(120, splits([1, 1, 2, 2, 3], 111)).is_empty());
+        assert_eq!(bounds(120, splits([1, 1, 2, 2, 3], 112)), vec![(111, Rule::SizesUnsettled)]);
+        assert_eq!(bounds(120, splits([1, 1, 1, 2, 3], 50)), vec![(111, Rule::SizesUnsettled)]);
         // Off by one with one sensor down at some point: within the crashed.
         let crashed = |tick: u64| Frame {
             live: if tick == 60 { [true, true, true, true, false] } else { [true; 5] },

@@ -5,14 +5,13 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! On perfect links 1 000 fresh timelines pass with every kept failure, and 32 (always the
-//! same) run in the suite; under faults fresh timelines still fail within the first thousand
-//! (646 passed before the last fresh failure, which is kept: docs/protocol.md, "Known
-//! limits"), so that property is not in the suite. `FLOCK_TIMELINE_CASES=1000 cargo test
-//! --release -p flock-sim --test sggp_timelines -- --ignored` runs them; the failures they
-//! found are kept in `sggp_timelines.proptest-regressions` and replayed first. The rebuilt
-//! failures that are mended run in the suite, and so does the order property (every inbox
-//! shuffled, the same outcome; 24 fresh timelines, `FLOCK_TIMELINE_CASES` more).
+//! On perfect links and under faults 1 000 fresh timelines pass with every kept failure, and
+//! a fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
+//! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
+//! --ignored` runs the long ones; the failures they found are kept in
+//! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures run in the
+//! suite, and so does the order property (every inbox shuffled, the same outcome; 24 fresh
+//! timelines, `FLOCK_TIMELINE_CASES` more).
 
 use flock_proto::sggp::quota::shares;
 use flock_proto::{AgentId, TargetId};
@@ -173,7 +172,7 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "open: some timelines under faults still end off the shares (docs/protocol.md, Known limits); run with --ignored"]
+    #[ignore = "long: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
     }
@@ -187,6 +186,22 @@ proptest! {
     #[test]
     fn a_fixed_draw_of_timelines_on_perfect_links_ends_with_the_shares(n in 5usize..300, seed in any::<u64>(), lives in timeline()) {
         perfect_links(n, seed, &lives)?;
+    }
+}
+
+proptest! {
+    // The same under faults: always the same 12 timelines and schedules (not the long run's
+    // kept failures, which it replays first).
+    #![proptest_config(ProptestConfig {
+        cases: 12,
+        rng_seed: RngSeed::Fixed(15),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn a_fixed_draw_of_timelines_under_faults_ends_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
+        under_faults(n, seed, &lives, &f)?;
     }
 }
 
@@ -510,9 +525,19 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   no more than it keeps, ended with nothing as the remainder came (44/65/22 against
 ///   44/44/43). A seed does not end a session with nothing to give while it hears of what is
 ///   owed, in any attempt.
+/// - 127 sensors, targets 2 and 5 at 10, 4 from 43 to 163, 3 from 79 to 117, 1 from 82 to
+///   186; 25 % loss, delays of up to 5; three sensors down for good from rounds 50, 59 and 68:
+///   the sessions ran 1 800 rounds behind the events; target 3's merge sent its part to
+///   group 4 after group 4's own merge had run (group 4 never neighboured group 3, so it
+///   never heard that it was owed the part), and the four sensors it brought ran group 4's
+///   merge alone, which they could not win; group 1, owed a part of it, waited two attempts
+///   of its own merge, whose best candidate had come into the group late, and its sensors
+///   ended the last attempt 300 rounds into it with nothing moved (29/42/53 against
+///   43/42/42). Every sensor but the best candidate ends the election half an attempt later,
+///   as it ends each attempt.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 17] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 18] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -828,6 +853,27 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 reorder: false,
                 crashes: 0,
                 crash_round: 1,
+                restart: false,
+            },
+        ),
+        (
+            "a merge's last attempt cut short",
+            127,
+            3_431_729_765_946_447_056,
+            vec![
+                (1, 82, Some(186), 5.404614007477259),
+                (2, 10, None, 2.545373697395444),
+                (3, 79, Some(117), 4.534796904019476),
+                (4, 43, Some(163), 1.486742577025293),
+                (5, 10, None, 2.128980860380011),
+            ],
+            Faults {
+                loss: 0.25013508062526146,
+                duplicate: 0.029012751452983696,
+                max_delay: 5,
+                reorder: false,
+                crashes: 3,
+                crash_round: 50,
                 restart: false,
             },
         ),

@@ -109,7 +109,7 @@ impl Row {
     }
 }
 
-/// What every schedule of a study shares: the scenario (6.5 s by default), its split, and the
+/// What every schedule of a study shares: the scenario (7 s by default), its split, and the
 /// fault-free run up to the split, which runs once; each schedule forks from there (its faults
 /// begin at the split) and stops once its protocol has settled.
 pub(super) struct Campaign {
@@ -124,10 +124,10 @@ pub(super) struct Campaign {
 impl Campaign {
     /// The campaign on `scenario` with `overrides`.
     pub(super) fn new(scenario: &std::path::Path, overrides: &[String]) -> anyhow::Result<Self> {
-        // 6.5 s by default: the split is at 1.26 s, and a session may last its bound of
-        // 4 · attempt_rounds (4.8 s) and then linger (0.1 s), so a schedule still running at
+        // 7 s by default: the split is at 1.26 s, and a session may last its bound of
+        // 4.5 · attempt_rounds (5.4 s) and then linger (0.1 s), so a schedule still running at
         // the end has overrun it (`session-overdue`).
-        let mut all = vec!["duration=6.5".to_string()];
+        let mut all = vec!["duration=7".to_string()];
         all.extend(overrides.iter().cloned());
         let base = load(scenario, &all)?;
         let Some(&(split, _)) = base.target_events().first() else {

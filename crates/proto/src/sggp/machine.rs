@@ -408,7 +408,7 @@ impl Sggp {
             Stage::Electing => {
                 let won_heard = growing_in(session.id, session.attempt, input.peers.iter());
                 let began = self.timers.since(Timer::Attempt, round);
-                if began.is_some_and(|rounds| rounds >= self.config.election_rounds()) && !won_heard {
+                if began.is_some_and(|rounds| rounds >= self.election_rounds(session)) && !won_heard {
                     // No attempt won in time: the session ends with what it moved.
                     session.end();
                 } else if self.deadline(session).is_some_and(|deadline| round >= deadline) && !won_heard {
@@ -419,16 +419,37 @@ impl Sggp {
         }
     }
 
-    /// The round at which this sensor gives up its attempt for the next one. The sensor that
-    /// holds itself the best candidate gives up at the attempt's end: it is the one that would
-    /// win, so an attempt does not end in one part of the donor just after its seed won in
-    /// another. Every other gives up half an attempt later, for when the best is out of its
-    /// reach (a partition).
+    /// The round at which this sensor gives up its attempt for the next one: the best
+    /// candidate at the attempt's end, every other sensor half an attempt later
+    /// ([`Sggp::grace`]).
     fn deadline(&self, session: &Session) -> Option<u64> {
-        let rounds = self.config.attempt_rounds;
-        let best = session.election.best().is_some_and(|b| b.id == self.me);
         let started = self.timers.armed(Timer::Attempt)?;
-        Some(started + (session.attempt as u64 + 1) * rounds + if best { 0 } else { rounds / 2 })
+        Some(started + (session.attempt as u64 + 1) * self.config.attempt_rounds + self.grace(session))
+    }
+
+    /// The rounds after it began `session` at which a sensor that has learnt of no win ends
+    /// the session: the election's, and for every sensor but the best candidate the half
+    /// attempt more that its attempts end later ([`Sggp::deadline`]). Without it the last
+    /// attempt of the sensors that follow a best candidate who began the session later (it
+    /// came into the group while the session ran) was cut to half an attempt: they go on to
+    /// it half an attempt late and ended the session at the election's rounds (127 sensors,
+    /// 25 % loss: a merge's part whose seed could win only in the last attempt ran out
+    /// 300 rounds into it, and gave nothing).
+    fn election_rounds(&self, session: &Session) -> u64 {
+        self.config.election_rounds() + self.grace(session)
+    }
+
+    /// The half attempt that a sensor other than the best candidate it knows waits more
+    /// before it gives an attempt up: the best is the one that would win, so an attempt does
+    /// not end in one part of the donor just after its seed won in another, and the others
+    /// still give up when the best is out of their reach (a partition).
+    fn grace(&self, session: &Session) -> u64 {
+        let best = session.election.best().is_some_and(|b| b.id == self.me);
+        if best {
+            0
+        } else {
+            self.config.attempt_rounds / 2
+        }
     }
 
     /// In no session: the next change of its group's that asks something of it, in order.

@@ -132,16 +132,18 @@ impl SggpConfig {
         }
     }
 
-    /// A sensor that has not learnt of a win this many rounds after it began a session ends
-    /// it (three attempts' worth): whatever moved stays moved.
+    /// A best candidate that has not won this many rounds after it began a session ends it
+    /// (three attempts' worth), and every other sensor that has not learnt of a win half an
+    /// attempt later: whatever moved stays moved.
     pub fn election_rounds(&self) -> u64 {
         ELECTION_ATTEMPTS * self.attempt_rounds
     }
 
-    /// A sensor is in one session for at most this many rounds: the election, then a growth
-    /// of at most `attempt_rounds`.
+    /// A sensor is in one session for at most this many rounds: the election (with the half
+    /// attempt more of a sensor that is not the best candidate), then a growth of at most
+    /// `attempt_rounds`.
     pub fn session_rounds(&self) -> u64 {
-        self.election_rounds() + self.attempt_rounds
+        self.election_rounds() + self.attempt_rounds / 2 + self.attempt_rounds
     }
 
     /// The rounds a network may take over one elementary change whose sessions are `parts`
