@@ -60,6 +60,7 @@ fn count(id: u32) -> Envelope {
         passers: vec![AgentId(9)],
         held: vec![AgentId(6), AgentId(7)],
         earlier_win: true,
+        came_by: Vec::new(),
     };
     let count = Count { session, attempt: 0, round: 700, seed: AgentId(17), anchor: AgentId(99), seq: 2, tally };
     Envelope {

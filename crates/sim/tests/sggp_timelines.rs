@@ -5,8 +5,10 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! On perfect links and under faults 1 000 fresh timelines pass with every kept failure, and
-//! a fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
+//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults one run
+//! of 1 000 fresh timelines passed and the next stopped after 549, on small networks whose
+//! groups all run short (docs/protocol.md, "Known limits"). A fixed draw of each runs in the
+//! suite (32 on perfect links, 12 under faults).
 //! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
 //! --ignored` runs the long ones; the failures they found are kept in
 //! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures run in the
@@ -172,7 +174,7 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "long: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
+    #[ignore = "long, and not yet whole: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
     }
@@ -535,9 +537,17 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   ended the last attempt 300 rounds into it with nothing moved (29/42/53 against
 ///   43/42/42). Every sensor but the best candidate ends the election half an attempt later,
 ///   as it ends each attempt.
+/// - 116 sensors, target 3 from 1 to 38, 2 and 5 at 2, 1 from 37 to 38, 4 at 45; duplicates,
+///   delays of up to 5; two sensors down from rounds 1 and 10, back 30 rounds later: group 0
+///   began its split towards target 4 holding no more than it keeps, as target 3's merge had
+///   still to send it its part, and ended it with nothing after an attempt; no sensor of group
+///   0 neighboured group 3, so none heard that the group was owed; the part came 40 rounds
+///   later and stayed (39/29/19/29 against 29 each). A seed knows from the changes it
+///   observed which earlier merges owe its group a part, and its count tells it which have
+///   come.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 18] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 19] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -877,12 +887,56 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 restart: false,
             },
         ),
+        (
+            "a merge that owes a part to a group it never neighbours",
+            116,
+            3_852_005_949_863_483_074,
+            vec![
+                (1, 37, Some(38), 0.0),
+                (2, 2, None, 4.968870014573483),
+                (3, 1, Some(38), 3.3138867312245206),
+                (4, 45, None, 5.244481151124288),
+                (5, 2, None, 0.22828395874288737),
+            ],
+            Faults {
+                loss: 0.0,
+                duplicate: 0.08992978672066161,
+                max_delay: 5,
+                reorder: false,
+                crashes: 2,
+                crash_round: 1,
+                restart: true,
+            },
+        ),
     ];
     for (name, n, seed, events, f) in cases {
         let lives = lives_of(events);
         if let Err(why) = under_faults(n, seed, &lives, &f) {
             panic!("{name}: {why}");
         }
+    }
+}
+
+/// The open case (docs/protocol.md, "Known limits"): 44 sensors, targets 1 and 4 from 1 to
+/// 71, 5 at 1, 3 from 13 to 48, 2 from 47 to 48; three sensors down for good from rounds 1,
+/// 10 and 19, no link faults. The groups are of 7 to 11 sensors, each short of its nominal
+/// size by the crashed ones and by the sessions still to bring it sensors; a merge's part wins
+/// only with a majority of its nominal donor, so the parts towards group 0 ran out one after
+/// another and their sensors went to the last group, 5 (15/26 against 22/22).
+#[test]
+#[ignore = "open: docs/protocol.md, Known limits"]
+fn a_small_network_whose_groups_all_run_short_ends_with_the_shares() {
+    let lives = lives_of(vec![
+        (1, 1, Some(71), 0.0),
+        (2, 47, Some(48), 0.0),
+        (3, 13, Some(48), 0.0),
+        (4, 1, Some(71), 0.0),
+        (5, 1, None, 0.0),
+    ]);
+    let f =
+        Faults { loss: 0.0, duplicate: 0.0, max_delay: 0, reorder: false, crashes: 3, crash_round: 1, restart: false };
+    if let Err(why) = under_faults(44, 6_524_305_567_247_042_079, &lives, &f) {
+        panic!("{why}");
     }
 }
 

@@ -5,7 +5,7 @@ use crate::envelope::Destination;
 use crate::sggp::election::{ElectionStep, Thresholds};
 use crate::sggp::machine::{growing_in, mates_digests, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
-use crate::sggp::owed::{brings, owed_hops, NOT_OWED};
+use crate::sggp::owed::{awaited, brings, owed_hops, NOT_OWED};
 use crate::sggp::plan::plan;
 use crate::sggp::session::{Growth, Place, Session, Stage};
 use crate::sggp::tally::Tally;
@@ -177,9 +177,19 @@ impl Sggp {
         // parts run one after the other, and may take longer than an attempt); not in the
         // election's last attempt: what never comes is not waited for.
         let last_attempt = self.config.election_rounds() - self.config.attempt_rounds;
-        let owed = session.owed != NOT_OWED && began.is_some_and(|r| r < last_attempt);
+        let early = began.is_some_and(|r| r < last_attempt);
+        let owed = session.owed != NOT_OWED && early;
+        // What the candidate knows by itself that earlier merges owe the donor.
+        let best = session.election.best().is_some_and(|b| b.id == self.me);
+        let group = self.group;
+        let gave = self.finished.as_ref().filter(|f| f.id.donor == group).map(|f| f.id.change_key());
+        let since = self.came_in.max(gave);
+        let n = self.config.network_size;
+        let awaited = if best { awaited(group, &id, &self.history, since, n) } else { Vec::new() };
         let thresholds = Thresholds {
             owed,
+            awaited: &awaited,
+            early,
             keep: session.plan.keep,
             dissolves: session.plan.dissolves(),
             to_end,

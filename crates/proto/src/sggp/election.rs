@@ -10,7 +10,7 @@
 //! never agree with it.
 
 use crate::sggp::digest::{heard_bit, Candidate, Digest, Phase, SessionId};
-use crate::sggp::tally::{Key, Member, Tally};
+use crate::sggp::tally::{Arrival, Key, Member, Tally};
 use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::Peer;
 use crate::AgentId;
@@ -71,14 +71,25 @@ pub struct Election {
     /// Whether this sensor only passes the waves and counts on: it came into the donor after
     /// the session's change ([`Tally::passers`]).
     passing: bool,
+    /// The change at which it came into the donor by a session, if it did: its counts tell
+    /// so ([`Tally::came_by`]).
+    came_in: Option<Arrival>,
 }
 
 /// What a candidate needs to end the election (see [`Election::step`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Thresholds {
+pub struct Thresholds<'a> {
     /// Earlier changes still bring sensors to the donor: the candidate neither wins nor ends
     /// the session ([`crate::sggp::owed`]).
     pub owed: bool,
+    /// The earlier merges that owe the donor a part by the candidate's history
+    /// ([`crate::sggp::owed::awaited`]): while its count shows no sensor that came by one of
+    /// them, the candidate does not end the session with nothing to give, nor win while
+    /// `early`.
+    pub awaited: &'a [Arrival],
+    /// Whether the election may still wait for what is owed to win: not in its last attempt
+    /// (what never comes is not waited for).
+    pub early: bool,
     /// What the donor keeps: the candidate wins with more live donor sensors counted.
     pub keep: usize,
     /// Whether the donor dissolves (a merge's part): the candidate wins with a majority of
@@ -239,7 +250,14 @@ impl Election {
             counted_since: (Vec::new(), 0),
             links: None,
             passing: false,
+            came_in: None,
         }
+    }
+
+    /// The same election for a sensor that came into the donor at change `came_in` (by a
+    /// session, or `None`).
+    pub fn came_in(self, came_in: Option<Arrival>) -> Self {
+        Self { came_in, ..self }
     }
 
     /// The same election for a sensor that only passes waves and counts on: its tallies name
@@ -277,7 +295,7 @@ impl Election {
         (session, attempt): (SessionId, u16),
         peers: &[&Peer],
         counting_me: bool,
-        thresholds: Thresholds,
+        thresholds: Thresholds<'_>,
         timers: &mut Timers,
     ) -> ElectionStep {
         let links = self.links_now(peers);
@@ -305,7 +323,7 @@ impl Election {
         me: AgentId,
         view: &View<'_>,
         counting_me: bool,
-        thresholds: Thresholds,
+        thresholds: Thresholds<'_>,
         timers: &mut Timers,
     ) -> ElectionStep {
         if self.follow_waves(view) {
@@ -483,15 +501,17 @@ impl Election {
         key: Option<Key>,
         (sons, since_change): (Vec<AgentId>, u64),
         present: &dyn Fn(&AgentId) -> bool,
-        Thresholds { owed, keep, dissolves, to_end, base, round, settle_rounds }: Thresholds,
+        Thresholds { owed, awaited, early, keep, dissolves, to_end, base, round, settle_rounds }: Thresholds<'_>,
     ) -> ElectionStep {
         let seq = self.next_seq(since_change);
         let tally = self.tally_of(me, key.map(|k| (k, seq)), present);
         let gives = |counted: usize| counted > keep || (dissolves && counted > base / 2);
         let nothing_to_give = !gives(tally.total());
+        let awaiting = awaited.iter().any(|c| tally.came_by.binary_search(c).is_err());
         if best.id == me
             && ((!nothing_to_give && (!gives(tally.live()) || !self.settled(&tally, base, round, settle_rounds)))
-                || (nothing_to_give && !may_end(&tally, keep, to_end))
+                || (nothing_to_give && (!may_end(&tally, keep, to_end) || awaiting))
+                || (awaiting && early)
                 || owed)
         {
             return ElectionStep::Wait;
@@ -533,7 +553,8 @@ impl Election {
         let mut tally = match (own, self.passing) {
             (None, true) => Tally::passing(me, counts),
             (own, _) => Tally::of(me, own, counts),
-        };
+        }
+        .came_in(self.came_in);
         tally.earlier_win |= self.earlier_win;
         tally
     }
@@ -728,6 +749,21 @@ mod tests {
         Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near, touching: near }
     }
 
+    /// The thresholds of a split of 120 sensors keeping 60, in `round`, nothing owed.
+    fn split_of_120(round: u64) -> Thresholds<'static> {
+        Thresholds {
+            owed: false,
+            awaited: &[],
+            early: true,
+            keep: 60,
+            dissolves: false,
+            to_end: 61,
+            base: 120,
+            round,
+            settle_rounds: 0,
+        }
+    }
+
     fn count_of(ids: &[AgentId], seq: u16) -> Tally {
         let key =
             |seq| Some(Member { id: ids[0], key: Key::new(0, crate::sggp::tally::Side::Both, 3), seq, father: None });
@@ -741,8 +777,7 @@ mod tests {
     /// to the seed, which would win without 16's subtree).
     #[test]
     fn a_count_waits_for_the_sensors_that_just_named_a_son_their_father() {
-        let thresholds =
-            Thresholds { owed: false, keep: 60, dissolves: false, to_end: 61, base: 120, round: 0, settle_rounds: 0 };
+        let thresholds = split_of_120(0);
         let mut e = Election::new(None, false);
         let father = peer(AgentId(6), AgentId(5), 1, 0, true);
         let step = |e: &mut Election, peers: &[Peer]| {
@@ -775,15 +810,7 @@ mod tests {
     /// sensor 43 restarted at round 773, and the seed was never ready again).
     #[test]
     fn a_restarted_sensor_counts_anew_and_its_father_takes_it() {
-        let thresholds = |round| Thresholds {
-            owed: false,
-            keep: 60,
-            dissolves: false,
-            to_end: 61,
-            base: 120,
-            round,
-            settle_rounds: 0,
-        };
+        let thresholds = split_of_120;
         // A count of 8, in a life that began at `round`, through 7 at `generation`.
         let life = |round: u64, generation: u16| {
             let mut son = Election::new(None, false);
@@ -823,8 +850,17 @@ mod tests {
     /// sensor that comes into its count starts the wait again.
     #[test]
     fn a_count_that_misses_some_of_the_donor_wins_only_once_it_has_settled() {
-        let thresholds =
-            |round| Thresholds { owed: false, keep: 2, dissolves: false, to_end: 3, base: 5, round, settle_rounds: 10 };
+        let thresholds = |round| Thresholds {
+            owed: false,
+            awaited: &[],
+            early: true,
+            keep: 2,
+            dissolves: false,
+            to_end: 3,
+            base: 5,
+            round,
+            settle_rounds: 10,
+        };
         // The seed 5 and its son 6, whose digest holds to its count `seq`.
         let step = |e: &mut Election, round: u64, seq: u16| {
             let son = [peer(AgentId(6), AgentId(5), 1, seq, true)];
@@ -851,6 +887,41 @@ mod tests {
         assert!(matches!(step(&mut missing, 119, 2), ElectionStep::Won(t) if t.total() == 4), "settled since 109");
     }
 
+    /// A candidate that knows of an earlier merge owing the donor a part waits while its count
+    /// shows no sensor that came by that merge: early in the election it neither wins nor
+    /// ends; later it may win but still not end with nothing to give.
+    #[test]
+    fn a_candidate_waits_for_a_part_an_earlier_merge_owes_the_donor() {
+        let part = ((10u64, 0u16), crate::TargetId(3));
+        let merge = [part];
+        let thresholds = |early: bool, keep: usize| Thresholds {
+            owed: false,
+            awaited: &merge,
+            early,
+            keep,
+            dissolves: false,
+            to_end: 3,
+            base: 5,
+            round: 100,
+            settle_rounds: 0,
+        };
+        let run = |early: bool, keep: usize, came_by: &[Arrival]| {
+            let mut e = Election::new(Some(SEED), false);
+            let son = [peer(AgentId(6), AgentId(5), 1, 1, true)];
+            let refs: Vec<&Peer> = son.iter().collect();
+            e.step(AgentId(5), (SESSION, 0), &refs, true, thresholds(early, keep), &mut Timers::default());
+            let mut count = count_of(&[AgentId(6), AgentId(7), AgentId(8), AgentId(9)], 1);
+            count.came_by = came_by.to_vec();
+            e.hear_count(AgentId(6), AgentId(5), AgentId(104), 1, &count);
+            e.step(AgentId(5), (SESSION, 0), &refs, true, thresholds(early, keep), &mut Timers::default())
+        };
+        assert_eq!(run(true, 2, &[]), ElectionStep::Wait, "early, the part not come");
+        assert!(matches!(run(true, 2, &[part]), ElectionStep::Won(_)), "the part came");
+        assert!(matches!(run(false, 2, &[]), ElectionStep::Won(_)), "late: it wins with what it has");
+        assert_eq!(run(false, 5, &[]), ElectionStep::Wait, "nothing to give: it does not end");
+        assert_eq!(run(false, 5, &[part]), ElectionStep::Nothing);
+    }
+
     /// A seed with nothing to give ends the session only with a majority of the donor counted,
     /// or, after an earlier win, the keep itself in live donor sensors and relays: not with a
     /// count that missed most of the donor (18 of the 111 left after a first growth moved 5).
@@ -867,6 +938,7 @@ mod tests {
                 passers: Vec::new(),
                 held: Vec::new(),
                 earlier_win,
+                came_by: Vec::new(),
             }
         };
         assert!(may_end(&count(61, 0, false), 60, 61));

@@ -117,7 +117,14 @@ mod tests {
         let mut members: Vec<Member> =
             members.iter().map(|&(id, p)| Member { id: AgentId(id), key: key(p), seq: 1, father: None }).collect();
         members.sort_by_key(|m| m.id);
-        Tally { members, relays: Vec::new(), passers: Vec::new(), held: Vec::new(), earlier_win: false }
+        Tally {
+            members,
+            relays: Vec::new(),
+            passers: Vec::new(),
+            held: Vec::new(),
+            earlier_win: false,
+            came_by: Vec::new(),
+        }
     }
 
     #[test]

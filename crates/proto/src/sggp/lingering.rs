@@ -58,8 +58,7 @@ impl Sggp {
                 finished.next = Some(next);
             }
         } else if let Some(remainder) = plan.remainder {
-            self.group = remainder;
-            self.came_in = Some(id.change_key());
+            self.came_into(remainder, id.change_key());
         }
     }
 
@@ -174,8 +173,7 @@ impl Sggp {
                 self.join(id);
             }
         } else if self.group == id.receiver && alone && finished.beside_donor && tracked(id.donor) {
-            self.group = id.donor;
-            self.came_in = Some(id.change_key());
+            self.came_into(id.donor, id.change_key());
         }
     }
 }

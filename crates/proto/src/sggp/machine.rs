@@ -11,9 +11,10 @@ use crate::sggp::digest::{heard_bit, Digest, Phase, SessionId};
 use crate::sggp::election::Election;
 use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::owed::NOT_OWED;
-use crate::sggp::plan::{plan, start, Start};
+use crate::sggp::plan::{plan, remainder, start, Start};
 use crate::sggp::pocket::Pocket;
 use crate::sggp::session::{Session, Stage};
+use crate::sggp::tally::Arrival;
 use crate::sggp::timers::{Timer, Timers};
 use crate::sggp::{Peer, SggpConfig, SggpStatus};
 use crate::{AgentId, SensedTarget, TargetId};
@@ -69,10 +70,17 @@ pub struct Sggp {
     /// in it from the start, or since a restart. It passes the waves and counts of its group's
     /// sessions of earlier changes on ([`Sggp::pass_on`]).
     pub(super) came_in: Option<(u64, u16)>,
+    /// The group it came from at [`Sggp::came_in`]: its counts tell by which session it came
+    /// ([`crate::sggp::tally::Tally::came_by`]).
+    came_from: Option<TargetId>,
     /// After a restart, the first change it can know of (the round after the one it began
     /// in): its group's changes before it are unknown to it, and its own wait for them
     /// ([`Sggp::group_behind`]).
     knows_from: Option<(u64, u16)>,
+    /// Its group as of the end of a round and the round it came into it: a sensor that came
+    /// into the group of a vanished target after the vanishing may find that merge already
+    /// run ([`Sggp::came_late`]).
+    joined: (TargetId, u64),
     /// Whether the sensor began after the run's first round (a restart): it takes the group
     /// of its nearest neighbour once it hears one (the donor instead, if that group is
     /// receiving in a session).
@@ -138,7 +146,9 @@ impl Sggp {
             history: Vec::new(),
             handled: None,
             came_in: None,
+            came_from: None,
             knows_from: None,
+            joined: (group, 0),
             adopt_group: false,
             session: None,
             finished: None,
@@ -174,8 +184,22 @@ impl Sggp {
     /// Moves the sensor to `group` (the partition baseline's assignment, from outside).
     pub fn assign(&mut self, group: TargetId) {
         self.group = group;
-        self.came_in = None;
+        (self.came_in, self.came_from) = (None, None);
         self.drop_session();
+    }
+
+    /// Comes into `group` from its own at the change `change`: admitted by a session, as a
+    /// merge's remainder, or as its group dissolves into one other.
+    pub(super) fn came_into(&mut self, group: TargetId, change: (u64, u16)) {
+        self.came_from = Some(self.group);
+        self.group = group;
+        self.came_in = Some(change);
+    }
+
+    /// By which session it came into its group, if it did: the change and the group it came
+    /// from.
+    pub(super) fn arrival(&self) -> Option<Arrival> {
+        self.came_in.zip(self.came_from)
     }
 
     /// What the runtime's checker reads of this sensor.
@@ -316,19 +340,22 @@ impl Sggp {
     /// The rest of the round: the session acts on the neighbours' digests and on its timers;
     /// a session that ends is finished (a merge goes on with its next part).
     pub fn handle_round(&mut self, input: &SggpInput<'_>) {
-        let Some(mut session) = self.session.take() else {
+        if let Some(mut session) = self.session.take() {
+            self.session_round(&mut session, input);
+            if let Stage::Done { admission } = &mut session.stage {
+                let admission = admission.take();
+                let ends = [session.election.best(), session.election.anchor()].map(|c| c.map(|c| c.id));
+                self.finish(&session, admission, ends, input);
+            } else {
+                self.session = Some(session);
+            }
+        } else {
             self.handle_timeout(None, input);
             self.join_late(input);
             self.linger(input);
-            return;
-        };
-        self.session_round(&mut session, input);
-        if let Stage::Done { admission } = &mut session.stage {
-            let admission = admission.take();
-            let ends = [session.election.best(), session.election.anchor()].map(|c| c.map(|c| c.id));
-            self.finish(&session, admission, ends, input);
-        } else {
-            self.session = Some(session);
+        }
+        if self.joined.0 != self.group {
+            self.joined = (self.group, input.round);
         }
     }
 
@@ -462,7 +489,15 @@ impl Sggp {
         for i in self.first_unhandled()..self.history.len() {
             let change = self.history[i];
             self.handled = Some(change.key());
-            match start(&change, n, self.group) {
+            let step = match start(&change, n, self.group) {
+                // Its group's merge, which it came too late for: it goes where the merge's
+                // last sensors go.
+                Start::Grow(first) if first.is_merge() && self.came_late(&change, input) => {
+                    remainder(&change, n).map_or(Start::Stay, Start::Join)
+                }
+                step => step,
+            };
+            match step {
                 Start::Stay => {}
                 Start::Join(group) => {
                     // It leaves the group it grew: no admitted neighbour is to join that now.
@@ -470,8 +505,7 @@ impl Sggp {
                         finished.admission = None;
                         finished.left = true;
                     }
-                    self.group = group;
-                    self.came_in = Some(change.key());
+                    self.came_into(group, change.key());
                     self.adopt_group = false;
                 }
                 Start::Grow(id) => {
@@ -491,6 +525,31 @@ impl Sggp {
         }
     }
 
+    /// Whether it came into its group by a merge (a part, or the remainder, of another
+    /// group's dissolving) after the group's own target vanished (`change`, whose merge it is
+    /// to deal with), and no neighbour of the group is in, or lingers on, a session the group
+    /// gives in. The group's own sensors have then most likely run that merge already: the
+    /// part came after it (a group may wait for a part only so long, and learns that it is
+    /// owed one only from what it observed and its neighbours). Such late sensors hold far less
+    /// than the merge's plan, so none of its parts could be won (a seed needs a majority of
+    /// the nominal donor): each part ran out its election, then they joined the merge's last
+    /// group, and meanwhile the groups they owed parts waited for them (44 sensors: two
+    /// sensors that a part brought into the group of a target gone 2 900 rounds before, and
+    /// four into another, ran those merges alone for 3 600 rounds; 15/26 against 22/22). So
+    /// it does not take part and joins the merge's last group at once, where it would have
+    /// ended: the grown parts come first and the last group takes whatever is left, so the
+    /// sizes come out as if it had taken part whenever the group's own sensors held those
+    /// parts. Beside a neighbour at the group's sessions it takes part as any other; and a
+    /// sensor that came by a split (a target gone before its split ran) is where the merge's
+    /// plan expects it.
+    fn came_late(&self, change: &Change, input: &SggpInput<'_>) -> bool {
+        let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
+        let by_merge = self.came_in.is_some_and(|key| self.history.iter().any(|c| c.key() == key && !c.appears()));
+        by_merge
+            && since > change.epoch
+            && !mates_digests(input.peers, self.group).any(|d| d.session.donor == self.group)
+    }
+
     /// After a restart: the group of the nearest neighbour heard, never one that is receiving
     /// in a session (only the seed admits into it): then the session's donor, where it takes
     /// part like any other. Only a group whose target it senses (unless it senses none): a
@@ -508,7 +567,7 @@ impl Sggp {
         });
         if let Some(nearest) = nearest {
             self.group = group_of(nearest);
-            self.came_in = None;
+            (self.came_in, self.came_from) = (None, None);
             self.adopt_group = false;
         }
     }
@@ -564,7 +623,7 @@ impl Sggp {
             && (may_link || !links_its_neighbours(input.peers, self.group, input.range));
         let candidate =
             (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
-        let election = Election::new(candidate, session.won_before);
+        let election = Election::new(candidate, session.won_before).came_in(self.arrival());
         session.election = if session.passing() { election.passing() } else { election };
     }
 
@@ -613,8 +672,7 @@ impl Sggp {
     /// come for the new group (one it dealt with in its old group may ask something of this
     /// one: a target that vanished while its split ran dissolves the group it grew).
     pub(super) fn join(&mut self, session: SessionId) {
-        self.group = session.receiver;
-        self.came_in = Some(session.change_key());
+        self.came_into(session.receiver, session.change_key());
         self.handled = Some(session.change_key());
     }
 

@@ -10,7 +10,8 @@
 //! it by a hop count in the digests of the session ([`owed_hops`]).
 
 use crate::sggp::change::Change;
-use crate::sggp::quota::merge_parts;
+use crate::sggp::quota::{merge_parts, split_share};
+use crate::sggp::tally::Arrival;
 use crate::sggp::{Digest, Peer, Phase, SessionId};
 use crate::{SensedTarget, TargetId};
 
@@ -67,6 +68,40 @@ pub fn brings(
         // It has not begun the merge yet.
         None => true,
     }
+}
+
+/// The sessions of earlier changes that bring sensors to group `group` by the changes
+/// `history` a sensor observed, as [`Arrival`]s (the change, the group the sensors come from):
+/// since `since` (the change its group last gave at, or the one the sensor came into the group
+/// at, as far as it knows) and before `id`'s change, the splits towards `group` when its
+/// target appeared (one per donor that gives) and the merges of other groups with a part, or
+/// their remainder, for it. A seed hears that its group is owed only from a neighbour that
+/// sees an owing session ([`brings`]), and the owing group need not neighbour its own (116
+/// sensors: a split began holding no more than it keeps while a merge's part was still to
+/// come, ended with nothing, and the part stayed: 39/29/19/29 against 29 each). These the
+/// seed knows by itself, and its count tells it which have come
+/// ([`crate::sggp::tally::Tally::came_by`]).
+pub fn awaited(
+    group: TargetId,
+    id: &SessionId,
+    history: &[Change],
+    since: Option<(u64, u16)>,
+    n: usize,
+) -> Vec<Arrival> {
+    let mut owed = Vec::new();
+    for c in history.iter().filter(|c| c.key() < id.change_key() && since.is_none_or(|s| c.key() >= s)) {
+        let before = c.before.ids();
+        if c.appears() && c.target == group {
+            let donors = before.iter().filter(|&&d| split_share(n, &before, group, d).is_some());
+            owed.extend(donors.map(|&d| (c.key(), d)));
+        } else if !c.appears() && c.target != group && since.is_none_or(|s| c.key() > s) {
+            let parts = merge_parts(n, &before, c.target);
+            if parts.iter().any(|&(r, size)| r == group && size > 0) {
+                owed.push((c.key(), c.target));
+            }
+        }
+    }
+    owed
 }
 
 /// The hops from this sensor to the nearest one of its donor, electing in `id`, that sees an
@@ -144,6 +179,31 @@ mod tests {
         assert!(brings(&id, TargetId(2), &peer(3, Some(Digest::done(part(1, 1), 0, None))), &history, &present, 90));
         let past = brings(&id, TargetId(0), &peer(3, Some(electing(part(1, 1), NOT_OWED))), &history, &present, 90);
         assert!(!past, "group 0's part is over");
+    }
+
+    #[test]
+    fn a_seed_knows_by_itself_what_earlier_changes_owe_its_group() {
+        // 90 sensors, targets 0, 1, 2, 3; 3 vanishes at 10 (parts to 0 and 1, the rest to
+        // 2), then target 4 appears at 20 (every group gives) and group 1 gives at 30.
+        let mut history = changes(10, set(&[0, 1, 2, 3]), set(&[0, 1, 2]));
+        history.extend(changes(20, set(&[0, 1, 2]), set(&[0, 1, 2, 4])));
+        history.extend(changes(30, set(&[0, 1, 2, 4]), set(&[0, 1, 2, 4, 5])));
+        let merge = ((10, 0), TargetId(3));
+        let id = session(20, 0, 1, 4, &[0, 1, 2]);
+        assert_eq!(awaited(TargetId(1), &id, &history, None, 90), vec![merge]);
+        assert_eq!(awaited(TargetId(2), &session(20, 0, 2, 4, &[0, 1, 2]), &history, None, 90), vec![merge]);
+        // Not a merge at the change it gave at or came into the group at, nor one after the
+        // session's.
+        assert!(awaited(TargetId(1), &id, &history, Some((10, 0)), 90).is_empty());
+        assert!(awaited(TargetId(1), &session(5, 0, 1, 4, &[0, 1, 2]), &history, None, 90).is_empty());
+        // Nor its own group's merge, nor a merge with no part for the group.
+        assert!(awaited(TargetId(3), &session(20, 0, 3, 4, &[0, 1, 2, 3]), &history, None, 90).is_empty());
+        let none_left = changes(10, set(&[1, 3]), set(&[1]));
+        assert!(awaited(TargetId(2), &session(20, 0, 2, 4, &[1, 2]), &none_left, None, 90).is_empty());
+        // Group 4, which came in at 20, gives at 30: every donor's split towards it.
+        let splits = (0..3).map(|d| ((20, 0), TargetId(d))).collect::<Vec<_>>();
+        let at_30 = session(30, 0, 4, 5, &[0, 1, 2, 4]);
+        assert_eq!(awaited(TargetId(4), &at_30, &history, Some((20, 0)), 90), splits);
     }
 
     #[test]

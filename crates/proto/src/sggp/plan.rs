@@ -106,6 +106,16 @@ pub fn start(change: &Change, n: usize, group: TargetId) -> Start {
     }
 }
 
+/// The group that the sensors still in the vanished target's group at the end of its merge
+/// (`change`) join: the last remaining group that grows; `None` if no group remains or
+/// `change` is an appearance.
+pub fn remainder(change: &Change, n: usize) -> Option<TargetId> {
+    if change.appears() {
+        return None;
+    }
+    merge_parts(n, &change.before.ids(), change.target).last().map(|&(group, _)| group)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,7 +14,7 @@
 //! but no lower one; within a side, those farthest from the seed first (see
 //! [`Key::remoteness`]).
 
-use crate::AgentId;
+use crate::{AgentId, TargetId};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -145,6 +145,28 @@ pub struct Tally {
     /// session was won (then sensors may have moved already, and the seed gives only what it
     /// counted above the donor's keep).
     pub earlier_win: bool,
+    /// The sessions by which sensors of the subtree came into the donor, sorted: the seed
+    /// learns from them that what an earlier change owed the donor has come
+    /// ([`crate::sggp::owed::awaited`]). On the wire one byte while empty.
+    #[serde(with = "empty_as_none")]
+    pub came_by: Vec<Arrival>,
+}
+
+/// How a sensor came into its group: the change (tick, step) and the group it came from.
+pub type Arrival = ((u64, u16), TargetId);
+
+/// A list that is most often empty, on the wire as an option: one byte while empty (the codec
+/// writes a list's length in eight).
+mod empty_as_none {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer, T: Serialize>(list: &[T], serializer: S) -> Result<S::Ok, S::Error> {
+        (!list.is_empty()).then_some(list).serialize(serializer)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>>(deserializer: D) -> Result<Vec<T>, D::Error> {
+        Ok(Option::<Vec<T>>::deserialize(deserializer)?.unwrap_or_default())
+    }
 }
 
 /// What a sensor's own entry in its tally is.
@@ -170,6 +192,17 @@ impl Tally {
         Self::with(me, Own::Passer, counts)
     }
 
+    /// The same tally, its own sensor having come into the donor by `came_in` (if it came in
+    /// by a session: [`Tally::came_by`]).
+    pub fn came_in(mut self, came_in: Option<Arrival>) -> Self {
+        if let Some(key) = came_in {
+            if let Err(at) = self.came_by.binary_search(&key) {
+                self.came_by.insert(at, key);
+            }
+        }
+        self
+    }
+
     fn with<'a>(me: AgentId, own: Own, counts: impl Iterator<Item = (&'a Tally, bool)>) -> Self {
         let mut members: BTreeMap<AgentId, Member> = BTreeMap::new();
         let mut relays: BTreeSet<AgentId> = BTreeSet::new();
@@ -192,6 +225,7 @@ impl Tally {
         let mut counts: Vec<(&Tally, bool)> = counts.collect();
         counts.sort_by_key(|&(_, present)| !present);
         let earlier_win = counts.iter().any(|(count, _)| count.earlier_win);
+        let came_by: BTreeSet<Arrival> = counts.iter().flat_map(|(count, _)| count.came_by.iter().copied()).collect();
         for (count, present) in counts {
             for member in &count.members {
                 let held = members.entry(member.id).or_insert(*member);
@@ -217,6 +251,7 @@ impl Tally {
             passers: passers.into_iter().collect(),
             held,
             earlier_win,
+            came_by: came_by.into_iter().collect(),
         }
     }
 
@@ -296,6 +331,17 @@ mod tests {
         // Held stays held one level up, even through a present sender.
         let grandfather = Tally::of(AgentId(0), own(key.0, key.1), [(&father, true)].into_iter());
         assert_eq!((grandfather.total(), grandfather.live(), grandfather.held), (4, 2, vec![AgentId(4), AgentId(8)]));
+    }
+
+    #[test]
+    fn the_changes_a_subtree_came_into_the_donor_by_go_up_the_tree() {
+        let key = (Key::new(0, Side::Both, 3), 1);
+        let (early, late) = (((7, 0), TargetId(3)), ((10, 1), TargetId(2)));
+        let newcomer = count(4, key, &[]).came_in(Some(late));
+        let other = count(5, key, &[]).came_in(Some(early));
+        let father = count(1, key, &[(&newcomer, false), (&other, true)]).came_in(Some(late));
+        assert_eq!(father.came_by, vec![early, late], "sorted, once each, held counts too");
+        assert!(count(1, key, &[]).came_in(None).came_by.is_empty());
     }
 
     #[test]
