@@ -179,13 +179,15 @@ impl Sggp {
         let last_attempt = self.config.election_rounds() - self.config.attempt_rounds;
         let early = began.is_some_and(|r| r < last_attempt);
         let owed = session.owed != NOT_OWED && early;
-        // What the candidate knows by itself that earlier merges owe the donor.
-        let best = session.election.best().is_some_and(|b| b.id == self.me);
-        let group = self.group;
-        let gave = self.finished.as_ref().filter(|f| f.id.donor == group).map(|f| f.id.change_key());
-        let since = self.came_in.max(gave);
-        let n = self.config.network_size;
-        let awaited = if best { awaited(group, &id, &self.history, since, n) } else { Vec::new() };
+        // What the candidate knows by itself that earlier changes owe the donor (only the
+        // best candidate acts on it).
+        let awaited = if session.election.best().is_some_and(|b| b.id == self.me) {
+            let group = self.group;
+            let gave = self.finished.as_ref().filter(|f| f.id.donor == group).map(|f| f.id.change_key());
+            awaited(group, &id, &self.history, self.came_in_at().max(gave), self.config.network_size)
+        } else {
+            Vec::new()
+        };
         let thresholds = Thresholds {
             owed,
             awaited: &awaited,

@@ -69,10 +69,9 @@ pub struct Sggp {
     /// remainder of a merge, or the switch of a group that dissolved into one other); `None`:
     /// in it from the start, or since a restart. It passes the waves and counts of its group's
     /// sessions of earlier changes on ([`Sggp::pass_on`]).
-    pub(super) came_in: Option<(u64, u16)>,
-    /// The group it came from at [`Sggp::came_in`]: its counts tell by which session it came
+    /// With the group it came from: its counts tell by which session it came
     /// ([`crate::sggp::tally::Tally::came_by`]).
-    came_from: Option<TargetId>,
+    pub(super) came_in: Option<Arrival>,
     /// After a restart, the first change it can know of (the round after the one it began
     /// in): its group's changes before it are unknown to it, and its own wait for them
     /// ([`Sggp::group_behind`]).
@@ -146,7 +145,6 @@ impl Sggp {
             history: Vec::new(),
             handled: None,
             came_in: None,
-            came_from: None,
             knows_from: None,
             joined: (group, 0),
             adopt_group: false,
@@ -184,22 +182,20 @@ impl Sggp {
     /// Moves the sensor to `group` (the partition baseline's assignment, from outside).
     pub fn assign(&mut self, group: TargetId) {
         self.group = group;
-        (self.came_in, self.came_from) = (None, None);
+        self.came_in = None;
         self.drop_session();
     }
 
     /// Comes into `group` from its own at the change `change`: admitted by a session, as a
     /// merge's remainder, or as its group dissolves into one other.
     pub(super) fn came_into(&mut self, group: TargetId, change: (u64, u16)) {
-        self.came_from = Some(self.group);
+        self.came_in = Some((change, self.group));
         self.group = group;
-        self.came_in = Some(change);
     }
 
-    /// By which session it came into its group, if it did: the change and the group it came
-    /// from.
-    pub(super) fn arrival(&self) -> Option<Arrival> {
-        self.came_in.zip(self.came_from)
+    /// The change at which it came into its group ([`Sggp::came_in`]), if it did.
+    pub(super) fn came_in_at(&self) -> Option<(u64, u16)> {
+        self.came_in.map(|(change, _)| change)
     }
 
     /// What the runtime's checker reads of this sensor.
@@ -533,9 +529,9 @@ impl Sggp {
     /// owed one only from what it observed and its neighbours). Such late sensors hold far less
     /// than the merge's plan, so none of its parts could be won (a seed needs a majority of
     /// the nominal donor): each part ran out its election, then they joined the merge's last
-    /// group, and meanwhile the groups they owed parts waited for them (44 sensors: two
-    /// sensors that a part brought into the group of a target gone 2 900 rounds before, and
-    /// four into another, ran those merges alone for 3 600 rounds; 15/26 against 22/22). So
+    /// group, and meanwhile the groups they owed parts waited for them (127 sensors: four
+    /// sensors that a part brought into the group of a target gone 1 800 rounds before ran
+    /// its merge alone for 5 400 rounds, and the group they owed a part waited on them). So
     /// it does not take part and joins the merge's last group at once, where it would have
     /// ended: the grown parts come first and the last group takes whatever is left, so the
     /// sizes come out as if it had taken part whenever the group's own sensors held those
@@ -544,7 +540,7 @@ impl Sggp {
     /// plan expects it.
     fn came_late(&self, change: &Change, input: &SggpInput<'_>) -> bool {
         let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
-        let by_merge = self.came_in.is_some_and(|key| self.history.iter().any(|c| c.key() == key && !c.appears()));
+        let by_merge = self.came_in_at().is_some_and(|key| self.history.iter().any(|c| c.key() == key && !c.appears()));
         by_merge
             && since > change.epoch
             && !mates_digests(input.peers, self.group).any(|d| d.session.donor == self.group)
@@ -567,7 +563,7 @@ impl Sggp {
         });
         if let Some(nearest) = nearest {
             self.group = group_of(nearest);
-            (self.came_in, self.came_from) = (None, None);
+            self.came_in = None;
             self.adopt_group = false;
         }
     }
@@ -623,7 +619,7 @@ impl Sggp {
             && (may_link || !links_its_neighbours(input.peers, self.group, input.range));
         let candidate =
             (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
-        let election = Election::new(candidate, session.won_before).came_in(self.arrival());
+        let election = Election::new(candidate, session.won_before).came_in(self.came_in);
         session.election = if session.passing() { election.passing() } else { election };
     }
 
@@ -655,7 +651,7 @@ impl Sggp {
     /// change took themselves for left behind beside it and ended the group's split (85
     /// sensors: 29/21/35 against 29/28/28).
     fn group_behind(&self, input: &SggpInput<'_>) -> bool {
-        let Some(from) = self.came_in.max(self.knows_from) else { return false };
+        let Some(from) = self.came_in_at().max(self.knows_from) else { return false };
         mates_digests(input.peers, self.group).any(|d| d.session.change_key() < from)
     }
 
@@ -663,7 +659,7 @@ impl Sggp {
     /// before this sensor came into it (none if it was in the group from the start or since a
     /// restart).
     fn sessions_before_it_came_in<'i>(&self, input: &'i SggpInput<'_>) -> impl Iterator<Item = Digest> + 'i {
-        let (group, came_in) = (self.group, self.came_in);
+        let (group, came_in) = (self.group, self.came_in_at());
         mates_digests(input.peers, group)
             .filter(move |d| d.session.donor == group && came_in.is_some_and(|c| d.session.change_key() < c))
     }
@@ -697,7 +693,7 @@ impl Sggp {
             .filter(|d| d.session.donor == self.group && current.is_none_or(|c| d.session.is_newer_than(&c)))
             .map(|d| d.session)
             // One of a change from before it came into the group it only passes on.
-            .filter(|s| self.came_in.is_none_or(|c| s.change_key() >= c))
+            .filter(|s| self.came_in_at().is_none_or(|c| s.change_key() >= c))
             .filter(|s| !skips(s))
             .max();
         if let Some(id) = newest {
