@@ -24,11 +24,12 @@
 //!   limits"). An edge wherever
 //!   either of two sensors is within the other's active range, as in the metrics.
 //! - `receiver-disconnected`: when a session's growth ends (judged and reported as the donor
-//!   is), the sensors it gave (of the donor's when it began, up all along) lie in more components of the receiver's live
-//!   sensors than of the donor's and the receiver's together: the new part of the receiver
-//!   starts in pieces that only the donor links (a crash that cuts the network is no fault of
-//!   the session). How the groups move apart after the growth is the control law's, reported
-//!   as `connectivity-lost`.
+//!   is, and not if flocking made them whole again before its sensors stopped lingering), the
+//!   sensors it gave (of the donor's when it began, up all along) lie in more components of
+//!   the receiver's live sensors than of the donor's and the receiver's together: the new part
+//!   of the receiver starts in pieces that only the donor links (a crash that cuts the network
+//!   is no fault of the session). How the groups move apart after the growth is the control
+//!   law's, reported as `connectivity-lost`.
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
 //! - `session-overdue`: a live sensor has been in one session (electing or growing) for more
 //!   than [`SggpConfig::session_rounds`].
@@ -215,9 +216,18 @@ struct SessionWatch {
     at_growth_end: Option<(bool, bool)>,
     /// The graph of that round.
     graph: Option<Graph>,
-    /// Whether the donor was whole on the graph of some round since the session ended: a cut
-    /// that flocking mended while the session's sensors lingered.
-    mended: bool,
+    /// Whether the donor, and the sensors given in the receiver, were whole on the graph of
+    /// some round since the session ended: a cut that flocking mended while the session's
+    /// sensors lingered.
+    mended: Mended,
+}
+
+/// Which of a session's groups flocking made whole again since the session ended
+/// ([`SessionWatch::mended`]).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+struct Mended {
+    donor: bool,
+    receiver: bool,
 }
 
 /// Every sensor's position, control and liveness in one round.
@@ -239,7 +249,7 @@ impl SessionWatch {
             given: 0,
             at_growth_end: None,
             graph: None,
-            mended: false,
+            mended: Mended::default(),
         }
     }
 
@@ -494,8 +504,9 @@ impl InvariantChecker {
                     false => watch.follow_ended((positions, live), controls, session),
                 }
                 // Judged on the graph of every round from the end on, this one included.
-                let cut = watch.at_growth_end.is_some_and(|(cut, _)| cut);
-                watch.mended |= cut && !watch.cut(positions, controls, live, session);
+                let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
+                watch.mended.donor |= cut && !watch.cut(positions, controls, live, session);
+                watch.mended.receiver |= apart && !watch.gave_apart(positions, controls, live, session);
             }
             if !targets.contains(&session.receiver) {
                 self.ending.remove(&session);
@@ -516,23 +527,25 @@ impl InvariantChecker {
     }
 
     /// Reports how `session`'s growth left its groups ([`SessionWatch::at_growth_end`]) and
-    /// stops following it. A donor the growth left cut is not reported if it was whole on the
-    /// graph of some round since the session ended ([`SessionWatch::mended`]): no protocol
-    /// that knows positions from beacons a few rounds old can tell a cut that flocking mended
-    /// from a link just within the range (docs/protocol.md, "Known limits").
+    /// stops following it. A donor the growth left cut, or given sensors it left apart, are not
+    /// reported if they were whole on the graph of some round since the session ended
+    /// ([`SessionWatch::mended`]): no protocol that knows positions from beacons a few rounds
+    /// old can tell a cut that flocking mended from a link just within the range
+    /// (docs/protocol.md, "Known limits").
     fn judge(&mut self, tick: u64, session: SessionId) -> Vec<Violation> {
         self.ending.remove(&session);
         let Some(watch) = self.watches.get(&session) else { return Vec::new() };
         let (cut, apart) = watch.at_growth_end.unwrap_or((false, false));
+        let mended = watch.mended;
         let mut new = Vec::new();
-        if cut && !watch.mended {
+        if cut && !mended.donor {
             new.push(self.violation(
                 tick,
                 Rule::DonorDisconnected,
                 format!("{session:?}: group {} fell apart", session.donor),
             ));
         }
-        if apart {
+        if apart && !mended.receiver {
             new.push(self.violation(
                 tick,
                 Rule::ReceiverDisconnected,
@@ -839,8 +852,8 @@ mod tests {
     fn connectivity_is_judged_when_the_growth_ends_not_after_the_groups_moved() {
         // 4 lags behind 3 after the growth: the control law's doing, not the split's.
         assert!(judged_at_growth_end(&[3, 4], (4, Vec2::new(40.0, 0.0))).is_empty());
-        // 0 and 4 given apart; 0 flying over to 4 afterwards does not mend the growth.
-        assert_eq!(judged_at_growth_end(&[0, 4], (0, Vec2::new(25.0, 0.0))), vec![Rule::ReceiverDisconnected]);
+        // 0 and 4 given apart; 0 moving beside the donor's 1 afterwards does not change that.
+        assert_eq!(judged_at_growth_end(&[0, 4], (0, Vec2::new(0.0, 3.0))), vec![Rule::ReceiverDisconnected]);
     }
 
     /// The line's split gives 2 and 3 and ends in tick 12, leaving 4 alone in the donor; then
@@ -906,6 +919,37 @@ mod tests {
         // session lingered, whatever the round it is judged in.
         let (back, off) = (Vec2::new(8.0, 3.0), Vec2::new(15.0, 4.0));
         assert!(left_alone_on(None, &|t| if (50..65).contains(&t) { back } else { off }).is_empty());
+    }
+
+    /// On the line, 0 and 4 are given apart (linked only through the donor) and the session
+    /// ends in tick 12; sensor 0 is at `path(tick)` from then on. The rules reported by tick 100.
+    fn given_apart_on(path: &dyn Fn(u64) -> Vec2) -> Vec<(u64, Rule)> {
+        let mut q: Vec<Vec2> = (0..5).map(|i| Vec2::new(5.0 * i as f64, 0.0)).collect();
+        let mut controls = vec![line_member(); 5];
+        let mut checker = InvariantChecker::new(SggpConfig::for_network(5));
+        let live = vec![true; 5];
+        split_round(&mut checker, &q, &controls, &live, &[], 10);
+        controls[0].group = TargetId(2);
+        controls[4].group = TargetId(2);
+        split_round(&mut checker, &q, &controls, &live, &[], 11);
+        for tick in 12..100 {
+            q[0] = path(tick);
+            let ended: &[SessionId] = if tick == 12 { &[SPLIT] } else { &[] };
+            round_of(&mut checker, (&q, &controls, &live), &[], ended, tick);
+        }
+        checker.into_violations().into_iter().map(|v| (v.tick, v.rule)).collect()
+    }
+
+    #[test]
+    fn given_sensors_that_flocking_brings_together_while_the_session_lingers_are_not_apart() {
+        // Off: beside the donor's 1 only.
+        let (beside, off) = (Vec2::new(25.0, 0.0), Vec2::new(0.0, 3.0));
+        // 0 stays off: reported `linger_rounds` (50) and `presence_rounds` (12) after the end.
+        assert_eq!(given_apart_on(&|_| off), vec![(74, Rule::ReceiverDisconnected)]);
+        // 0 drifts beside 4 for a few rounds while the session lingers, then off again.
+        assert!(given_apart_on(&|t| if (40..45).contains(&t) { beside } else { off }).is_empty());
+        // Beside 4 only after the judgement: too late.
+        assert_eq!(given_apart_on(&|t| if t >= 80 { beside } else { off }), vec![(74, Rule::ReceiverDisconnected)]);
     }
 
     /// The line's split admits 3 and 4 (the share of group 2 of five sensors: two), then

@@ -567,6 +567,44 @@ mod tests {
         assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
     }
 
+    /// Schedules of the 100 000-schedule study (`--schedules 100000 --seed 1`) that cut the
+    /// donor: the growth left a pocket of four donor sensors among admitted ones (7 377 841 098
+    /// 408 994, eight crashed), and the one that ended the session first saw a pocket of
+    /// itself alone that touched nothing, its donor neighbours still growing; judged on that
+    /// round it stayed behind when the three others went over. A pocket is judged only in
+    /// rounds in which its donor neighbours tell theirs. 2 544 118 186 113 627 (ten crashed)
+    /// was another. 273 340 264 141 963 (eight crashed, four for good) left a pocket of seven,
+    /// one more than a pocket could tell (six): it tells twelve.
+    #[test]
+    fn a_pocket_goes_over_whole_and_up_to_twelve_sensors() {
+        let lines = clean_rows(&[7_377_841_098_408_994, 2_544_118_186_113_627, 273_340_264_141_963]);
+        assert!(lines[0].contains(",1:56 2:64,"), "{}", lines[0]);
+        assert!(lines[2].contains(",1:53 2:67,"), "{}", lines[2]);
+    }
+
+    /// Schedule 5 513 800 222 337 019 of the 100 000-schedule study (eight crashed): sensor 19
+    /// joined the receiver touching it, flocking drew it off by the growth's end (linked to
+    /// the receiver only through the donor) and brought it back 27 rounds after the session
+    /// ended, while its sensors lingered (`receiver-disconnected` before, as a donor's cut
+    /// that flocking mends is not): 60/60.
+    #[test]
+    fn given_sensors_that_flocking_brings_back_while_the_session_lingers_are_no_violation() {
+        let lines = clean_rows(&[5_513_800_222_337_019]);
+        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+    }
+
+    /// Schedule 1 474 658 280 239 633 of the 100 000-schedule study (nine crashed, the seed
+    /// and the next three best candidates among them, one after another): the best candidate
+    /// of attempt 2 crashed after the sensors one hop from it, so none saw it go; its wave's
+    /// hops counted up past 500 on the cycles of the graph, and the session ran out its
+    /// election with nothing moved (82 105 messages, `sizes-unsettled`, `1:120`). Hops of the
+    /// network's size mean the source is gone: attempt 3 wins, 60/60.
+    #[test]
+    fn a_best_candidate_gone_with_its_neighbours_gives_way_to_the_next() {
+        let lines = clean_rows(&[1_474_658_280_239_633]);
+        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+    }
+
     /// Schedules 1518 and 1657 of the 10 000-schedule study: a border sensor (91; and 63 before
     /// it in 1657) was admitted through a count-tree edge that motion had stretched past the
     /// active range (9.02 and 10.66 from the nearest sensor of the new group when it joined),

@@ -2,7 +2,7 @@
 //! the attempt's seed; a won attempt's growth is in `growing.rs`.
 
 use crate::envelope::Destination;
-use crate::sggp::election::{ElectionStep, Thresholds};
+use crate::sggp::election::{ElectionStep, Thresholds, UNKNOWN_GENERATION};
 use crate::sggp::machine::{growing_in, mates_digests, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
 use crate::sggp::owed::{awaited, brings, owed_hops, NOT_OWED};
@@ -146,15 +146,21 @@ impl Sggp {
     /// best candidate, whose wave builds the tree, or the anchor, whose wave gives the hops
     /// from it): a neighbour of it (one hop from it) no longer hears it (crashed, or out of
     /// radio range), or it is this sensor's former self (it restarted since: the candidacy the
-    /// others hold is its former one).
+    /// others hold is its former one), or its hops have counted up to the network's size (no
+    /// path among `n` sensors is that long: the wave only loops, its source gone with every
+    /// sensor one hop from it; 120 sensors, fault schedule 1474658280239633: the best and its
+    /// three neighbours crashed one after another, the hops climbed past 500 and the session
+    /// ran out its election with nothing moved).
     fn source_is_gone(&self, session: &Session, input: &SggpInput<'_>) -> bool {
         let election = &session.election;
+        let n = self.config.network_size;
         let gone = |source: Option<Candidate>, hops: u16| {
             source.is_some_and(|c| {
                 if c.id == self.me {
                     election.candidate() != Some(c)
                 } else {
-                    hops == 1 && !input.peers.iter().any(|p| p.id == c.id)
+                    let looping = hops != UNKNOWN_GENERATION && usize::from(hops) >= n;
+                    looping || (hops == 1 && !input.peers.iter().any(|p| p.id == c.id))
                 }
             })
         };

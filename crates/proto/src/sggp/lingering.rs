@@ -42,7 +42,7 @@ impl Sggp {
             beside_donor: false,
             keep: plan.keep,
             pocket: None,
-            in_pocket: !session.passing(),
+            in_pocket: if session.passing() { Some(false) } else { None },
             left: false,
         };
         finished.alone_at_end = !session.passing() && self.stranded(&finished, input, true);
@@ -106,10 +106,17 @@ impl Sggp {
             // over from a pocket that newcomers linked to the rest, 23/29 against 26/26).
             let open = of_donor().any(|p| p.digest.is_none_or(|d| d.session != id));
             let heard = of_donor().filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket));
-            Pocket::around(self.me, touching, open, heard)
+            // A donor neighbour still in the session tells no pocket yet: this one is not
+            // whole, and the round is not judged.
+            let whole = of_donor().all(|p| p.digest.is_none_or(|d| d.session != id || d.pocket.is_some()));
+            (Pocket::around(self.me, touching, open, heard), whole)
         });
-        finished.in_pocket &= pocket.is_some_and(|p| cut_off(&p, finished));
-        finished.pocket = pocket;
+        finished.in_pocket = match pocket {
+            Some((p, true)) => Some(finished.in_pocket.unwrap_or(true) && cut_off(&p, finished)),
+            Some((_, false)) => finished.in_pocket,
+            None => Some(false),
+        };
+        finished.pocket = pocket.map(|(p, _)| p);
         if lingering && self.group == id.receiver && !id.is_merge() {
             if let Some(beside) = beside_the_donor(finished, input) {
                 finished.beside_donor = beside;
@@ -168,7 +175,7 @@ impl Sggp {
         // Never to a group whose target is gone (its merge may be over already).
         let tracked = |group: TargetId| input.targets.iter().any(|t| t.id == group);
         if self.group == id.donor {
-            let pocketed = finished.in_pocket && finished.pocket.is_some();
+            let pocketed = finished.in_pocket == Some(true) && finished.pocket.is_some();
             if (alone || pocketed) && tracked(id.receiver) {
                 self.join(id);
             }

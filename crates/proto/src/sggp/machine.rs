@@ -124,9 +124,14 @@ pub(super) struct Finished {
     /// its last round.
     pub pocket: Option<Pocket>,
     /// Whether its pocket has been cut off from the donor in every round it lingered so far
+    /// in which the pocket was whole (every near donor neighbour of the session told its own:
+    /// the growth's sensors end it a few rounds apart), `None` before the first such round
     /// (a pocket the growth left, not one that motion made since): it then goes over to the
-    /// receiver when it stops lingering ([`Sggp::rejoin`]).
-    pub in_pocket: bool,
+    /// receiver when it stops lingering ([`Sggp::rejoin`]). Judging the rounds before would
+    /// keep a sensor that ended first behind its pocket: 120 sensors under 8 % loss (fault
+    /// schedule 7377841098408994) saw itself alone, touching nothing, and stayed when the
+    /// three others of its pocket went over.
+    pub in_pocket: Option<bool>,
     /// Whether it left the session's receiver at a later change (its target vanished and the
     /// group dissolved into another, perhaps back into the donor): the session's admission no
     /// longer concerns it ([`Sggp::hear_late`]).

@@ -19,7 +19,7 @@ use crate::AgentId;
 use serde::{Deserialize, Serialize};
 
 /// The largest pocket that knows it is one.
-pub const POCKET_LIMIT: usize = 6;
+pub const POCKET_LIMIT: usize = 12;
 
 /// How many sensors a pocket tells: one more than [`POCKET_LIMIT`], to say there are more.
 pub const ROOM: usize = POCKET_LIMIT + 1;
@@ -37,7 +37,7 @@ pub struct Pocket {
     ids: [AgentId; ROOM],
     hops: [u8; ROOM],
     /// Bit `k`: sensor `ids[k]` has a near neighbour in the receiver.
-    touching: u8,
+    touching: u16,
     len: u8,
     /// Whether it reaches a donor sensor outside the session's lingering (one that came into
     /// the donor later, or one already in a later session): it is then linked to more of the
@@ -50,7 +50,7 @@ impl Pocket {
     /// outside the session's lingering) from the pockets its near donor neighbours tell.
     pub fn around(me: AgentId, touching: bool, open: bool, neighbours: impl IntoIterator<Item = Pocket>) -> Pocket {
         let mut pocket =
-            Pocket { ids: [AgentId(0); ROOM], hops: [0; ROOM], touching: u8::from(touching), len: 1, open };
+            Pocket { ids: [AgentId(0); ROOM], hops: [0; ROOM], touching: u16::from(touching), len: 1, open };
         pocket.ids[0] = me;
         for heard in neighbours {
             pocket.open |= heard.open;
@@ -69,7 +69,7 @@ impl Pocket {
         let len = self.len();
         if let Some(k) = self.ids[..len].iter().position(|&x| x == id) {
             if self.hops[k] <= hops {
-                self.touching |= u8::from(touching) << k;
+                self.touching |= u16::from(touching) << k;
                 return;
             }
             self.remove(k);
@@ -86,7 +86,7 @@ impl Pocket {
         }
         let below = self.touching & ((1 << at) - 1);
         let above = (self.touching >> at) << (at + 1);
-        self.touching = (below | above | (u8::from(touching) << at)) & ((1 << ROOM) - 1) as u8;
+        self.touching = (below | above | (u16::from(touching) << at)) & ((1u32 << ROOM) - 1) as u16;
         self.ids[at] = id;
         self.hops[at] = hops;
         self.len = (end + 1) as u8;
@@ -176,8 +176,8 @@ mod tests {
     }
 
     fn graph() -> impl Strategy<Value = (usize, Vec<(usize, usize)>)> {
-        (2usize..16).prop_flat_map(|n| {
-            (Just(n), proptest::collection::vec((0..n, 0..n), 0..30))
+        (2usize..28).prop_flat_map(|n| {
+            (Just(n), proptest::collection::vec((0..n, 0..n), 0..50))
                 .prop_map(|(n, e)| (n, e.into_iter().filter(|(a, b)| a != b).collect()))
         })
     }
@@ -189,7 +189,7 @@ mod tests {
         #[test]
         fn pockets_settle_to_the_nearest_sensors(
             (n, edges) in graph(),
-            touch in proptest::collection::vec(any::<bool>(), 16),
+            touch in proptest::collection::vec(any::<bool>(), 28),
             stale in proptest::collection::vec(100u32..140, 0..ROOM),
         ) {
             let touching = &touch[..n];
@@ -224,19 +224,22 @@ mod tests {
         assert!(Pocket::around(AgentId(2), false, false, [Pocket::around(AgentId(1), true, false, [])]).is_closed());
     }
 
-    /// Three sensors in a row, the middle one touching: each knows all three, closed; one more
-    /// row of five beside them makes a component of eight that no sensor takes for closed.
+    /// Three sensors in a row, the middle one touching: each knows all three, closed; a row of
+    /// `POCKET_LIMIT` is closed too, and one of `ROOM` is a component no sensor takes for closed.
     #[test]
     fn a_small_component_is_closed_and_a_large_one_is_not() {
-        let touching = [false, true, false, false, false, false, false, false];
+        let touching: Vec<bool> = (0..ROOM).map(|i| i == 1).collect();
         let pockets =
             rounds(3, &[(0, 1), (1, 2)], &touching[..3], vec![Pocket::around(AgentId(0), false, false, []); 3], 3);
         for p in &pockets {
             assert!(p.is_closed() && p.touches());
             assert_eq!(p.ids().len(), 3);
         }
-        let row: Vec<(usize, usize)> = (0..7).map(|i| (i, i + 1)).collect();
-        let pockets = rounds(8, &row, &touching, vec![Pocket::around(AgentId(0), false, false, []); 8], 9);
+        let row: Vec<(usize, usize)> = (0..ROOM - 1).map(|i| (i, i + 1)).collect();
+        let start = vec![Pocket::around(AgentId(0), false, false, []); ROOM];
+        let pockets = rounds(POCKET_LIMIT, &row[..POCKET_LIMIT - 1], &touching[..POCKET_LIMIT], start.clone(), ROOM);
+        assert!(pockets.iter().all(|p| p.is_closed() && p.ids().len() == POCKET_LIMIT), "{pockets:?}");
+        let pockets = rounds(ROOM, &row, &touching, start, ROOM + 1);
         assert!(pockets.iter().all(|p| !p.is_closed()), "{pockets:?}");
     }
 }
