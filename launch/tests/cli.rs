@@ -208,7 +208,14 @@ fn a_fault_schedule_replays_from_its_seed_alone() {
     let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows.len(), 3, "{csv}");
     assert!(rows[0].starts_with("schedule,fault_seed,") && rows[0].contains(",violated_rules,"), "{}", rows[0]);
-    assert!(std::fs::read_to_string(tmp.path("study/faults.md")).expect("faults.md").contains("splits completed"));
+    let md = std::fs::read_to_string(tmp.path("study/faults.md")).expect("faults.md");
+    assert!(md.contains("splits completed"), "{md}");
+    // The worst case by protocol messages names the fault seed of that row (the first of
+    // equals), to replay it.
+    let most =
+        rows[1..].iter().rev().map(|r| r.split(',').collect::<Vec<_>>()).max_by_key(|f| f[18].parse::<u64>().ok());
+    let most = most.expect("two rows");
+    assert!(md.contains(&format!("| protocol messages | {} | {} | {} |", most[0], most[1], most[18])), "{md}");
     // The second schedule again, from its fault seed alone: the same row (but its index).
     let second: Vec<&str> = rows[2].split(',').collect();
     let o = flock(&[&["study", "faults", "--only", second[1], "--out", &one][..], &short[..]].concat());

@@ -96,6 +96,9 @@ pub(super) struct Row {
     /// its nearest neighbour).
     pub(super) within_crashed: bool,
     pub(super) within_crashed_for_good: bool,
+    /// How many sensors the final sizes are off the shares (half the sum over the groups of
+    /// each size's distance from its share).
+    pub(super) off: usize,
     pub(super) protocol_messages: u64,
     /// Rounds from the split until the protocol settled (no session, nothing told, nothing
     /// more in the schedule), if it did before the end.
@@ -261,6 +264,7 @@ pub(super) fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_se
         crashed_for_good: for_good.len(),
         within_crashed: off <= crashed.len(),
         within_crashed_for_good: off <= for_good.len(),
+        off,
         protocol_messages: split.map_or(0, |s| s.protocol_messages),
         settled: summary.settled_at.zip(split).map(|(at, s)| at - s.epoch),
     }
@@ -352,6 +356,52 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
         rounds.last().copied().unwrap_or(0)
     );
     let _ = writeln!(t, "| attempts > 1 | {} |", count(&|r| r.attempts > 1));
+    t + &worst_cases(rows)
+}
+
+/// One figure of a schedule's row, if it has it.
+type Figure = dyn Fn(&Row) -> Option<u64>;
+
+/// The worst schedules of a study, each with its fault seed to replay it (`--only`): the most
+/// rounds to complete, to settle and protocol messages, the furthest off the shares, then every
+/// schedule with a violation or an unfinished split (the first ten).
+fn worst_cases(rows: &[Row]) -> String {
+    let worst = |value: &Figure| {
+        rows.iter().filter_map(|r| value(r).map(|v| (v, r))).max_by_key(|&(v, r)| (v, std::cmp::Reverse(r.index)))
+    };
+    let mut t = String::from(
+        "\nWorst cases (replay one with `flock study faults --only FAULT_SEED`):\n\n| worst by | schedule | fault seed | value | crashed (for good) | loss | delay | group sizes | violations |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    let line = |what: &str, value: String, r: &Row| {
+        let sizes: Vec<String> = r.sizes.iter().map(|(g, k)| format!("{g}:{k}")).collect();
+        let rules: Vec<String> = r.rules.iter().map(|(rule, k)| format!("{rule} {k}")).collect();
+        format!(
+            "| {what} | {} | {} | {value} | {} ({}) | {:.4} | {} | {} | {} |\n",
+            r.index,
+            r.faults.seed.unwrap_or(0),
+            r.crashed,
+            r.crashed_for_good,
+            r.faults.loss,
+            r.faults.max_delay_rounds,
+            sizes.join(" "),
+            if rules.is_empty() { "0".to_string() } else { rules.join(", ") }
+        )
+    };
+    let by: [(&str, &Figure); 4] = [
+        ("rounds to complete", &|r| r.rounds),
+        ("rounds until settled", &|r| r.settled),
+        ("protocol messages", &|r| Some(r.protocol_messages)),
+        ("sensors off the shares", &|r| Some(r.off as u64)),
+    ];
+    for (what, value) in by {
+        if let Some((v, r)) = worst(value) {
+            t += &line(what, v.to_string(), r);
+        }
+    }
+    for r in rows.iter().filter(|r| r.violations() > 0 || !r.completed).take(10) {
+        let what = if r.completed { "a violation" } else { "not completed" };
+        t += &line(what, r.rounds.map_or("-".to_string(), |x| x.to_string()), r);
+    }
     t
 }
 
@@ -362,6 +412,51 @@ mod tests {
     /// The shipped Case 1 scenario.
     fn case1() -> std::path::PathBuf {
         flock_testkit::workspace().join("scenarios/case1-split.toml")
+    }
+
+    /// A row of schedule `index` whose split took `rounds` and `messages`, `off` the shares,
+    /// with `violations` of `donor-disconnected`.
+    fn made_row(index: u64, rounds: Option<u64>, messages: u64, off: usize, violations: usize) -> Row {
+        Row {
+            index,
+            faults: FaultsSpec { seed: Some(1000 + index), ..FaultsSpec::default() },
+            seed_crashed: false,
+            completed: rounds.is_some(),
+            rounds,
+            attempts: 1,
+            rules: (violations > 0).then_some((flock_sim::Rule::DonorDisconnected, violations)).into_iter().collect(),
+            sizes: vec![(TargetId(1), 60 + off), (TargetId(2), 60 - off)],
+            crashed: 3,
+            crashed_for_good: 1,
+            within_crashed: off <= 3,
+            within_crashed_for_good: off <= 1,
+            off,
+            protocol_messages: messages,
+            settled: rounds.map(|r| r + 100),
+        }
+    }
+
+    /// Each worst case names the schedule with the largest value (the first of equals), with
+    /// its fault seed; the schedules with a violation or an unfinished split follow.
+    #[test]
+    fn the_worst_cases_name_the_schedules_to_replay() {
+        let rows = [
+            made_row(0, Some(300), 900, 0, 0),
+            made_row(1, Some(700), 800, 2, 0),
+            made_row(2, Some(500), 5000, 2, 1),
+            made_row(3, None, 100, 4, 0),
+        ];
+        let table = worst_cases(&rows);
+        let line = |what: &str| table.lines().find(|l| l.starts_with(&format!("| {what} |"))).unwrap_or("").to_string();
+        assert!(line("rounds to complete").starts_with("| rounds to complete | 1 | 1001 | 700 |"), "{table}");
+        assert!(line("rounds until settled").starts_with("| rounds until settled | 1 | 1001 | 800 |"), "{table}");
+        assert!(line("protocol messages").starts_with("| protocol messages | 2 | 1002 | 5000 |"), "{table}");
+        assert!(line("sensors off the shares").starts_with("| sensors off the shares | 3 | 1003 | 4 |"), "{table}");
+        assert!(
+            line("a violation").contains("| 1002 |") && line("a violation").contains("donor-disconnected 1"),
+            "{table}"
+        );
+        assert!(line("not completed").starts_with("| not completed | 3 | 1003 | - |"), "{table}");
     }
 
     /// A schedule forked from the fault-free run at the split and stopped once its protocol
