@@ -123,14 +123,14 @@ pub(super) struct Finished {
     /// While it lingers as a donor sensor of the split, the donor sensors it reaches, as of
     /// its last round.
     pub pocket: Option<Pocket>,
-    /// Whether its pocket has been cut off from the donor in every round it lingered so far
-    /// in which the pocket was whole (every near donor neighbour of the session told its own:
-    /// the growth's sensors end it a few rounds apart), `None` before the first such round
-    /// (a pocket the growth left, not one that motion made since): it then goes over to the
-    /// receiver when it stops lingering ([`Sggp::rejoin`]). Judging the rounds before would
-    /// keep a sensor that ended first behind its pocket: 120 sensors under 8 % loss (fault
-    /// schedule 7377841098408994) saw itself alone, touching nothing, and stayed when the
-    /// three others of its pocket went over.
+    /// Whether its pocket has been cut off from the donor in every round it lingered so far in
+    /// which the pocket was whole (a pocket the growth left, not one that motion made since):
+    /// it then goes over to the receiver when it stops lingering ([`Sggp::rejoin`]); `None`
+    /// before the first such round. A pocket is whole once every near donor neighbour of the
+    /// session tells its own: the growth's sensors end the session a few rounds apart, and
+    /// judged before, a sensor that ended first saw itself alone, touching nothing, and stayed
+    /// when the three others of its pocket went over (120 sensors under 8 % loss, fault
+    /// schedule 7377841098408994).
     pub in_pocket: Option<bool>,
     /// Whether it left the session's receiver at a later change (its target vanished and the
     /// group dissolved into another, perhaps back into the donor): the session's admission no
