@@ -284,7 +284,6 @@ pub(super) fn csv_line(r: &Row) -> String {
             None => format!("{}@{}", c.sensor, c.round),
         })
         .collect();
-    let sizes: Vec<String> = r.sizes.iter().map(|(t, s)| format!("{t}:{s}")).collect();
     format!(
         "{},{},{:.4},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.index,
@@ -302,12 +301,17 @@ pub(super) fn csv_line(r: &Row) -> String {
         r.attempts,
         r.violations(),
         r.rules.iter().map(|(rule, k)| format!("{rule}:{k}")).collect::<Vec<_>>().join(" "),
-        sizes.join(" "),
+        group_sizes(r),
         r.within_crashed,
         r.within_crashed_for_good,
         r.protocol_messages,
         r.settled.map_or(String::new(), |x| x.to_string())
     )
+}
+
+/// A row's final group sizes as `faults.csv` and the worst cases write them: `1:60 2:60`.
+fn group_sizes(r: &Row) -> String {
+    r.sizes.iter().map(|(g, k)| format!("{g}:{k}")).collect::<Vec<_>>().join(" ")
 }
 
 fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
@@ -373,7 +377,6 @@ fn worst_cases(rows: &[Row]) -> String {
         "\nWorst cases (replay one with `flock study faults --only FAULT_SEED`):\n\n| worst by | schedule | fault seed | value | crashed (for good) | loss | delay | group sizes | violations |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     let line = |what: &str, value: String, r: &Row| {
-        let sizes: Vec<String> = r.sizes.iter().map(|(g, k)| format!("{g}:{k}")).collect();
         let rules: Vec<String> = r.rules.iter().map(|(rule, k)| format!("{rule} {k}")).collect();
         format!(
             "| {what} | {} | {} | {value} | {} ({}) | {:.4} | {} | {} | {} |\n",
@@ -383,7 +386,7 @@ fn worst_cases(rows: &[Row]) -> String {
             r.crashed_for_good,
             r.faults.loss,
             r.faults.max_delay_rounds,
-            sizes.join(" "),
+            group_sizes(r),
             if rules.is_empty() { "0".to_string() } else { rules.join(", ") }
         )
     };
