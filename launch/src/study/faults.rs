@@ -91,11 +91,6 @@ pub(super) struct Row {
     /// Sensors that crashed (restarted or not), and those that stayed down.
     pub(super) crashed: usize,
     pub(super) crashed_for_good: usize,
-    /// Whether the final sizes are off the shares by no more than `crashed`, and than
-    /// `crashed_for_good` (a restarted sensor comes back with nothing and takes the group of
-    /// its nearest neighbour).
-    pub(super) within_crashed: bool,
-    pub(super) within_crashed_for_good: bool,
     /// How many sensors the final sizes are off the shares (half the sum over the groups of
     /// each size's distance from its share).
     pub(super) off: usize,
@@ -109,6 +104,17 @@ impl Row {
     /// The invariant violations of the run.
     pub(super) fn violations(&self) -> usize {
         self.rules.values().sum()
+    }
+
+    /// Whether the final sizes are off the shares by no more than the sensors that crashed.
+    pub(super) fn within_crashed(&self) -> bool {
+        self.off <= self.crashed
+    }
+
+    /// … by no more than those that stayed down (a restarted sensor comes back with nothing
+    /// and takes the group of its nearest neighbour).
+    pub(super) fn within_crashed_for_good(&self) -> bool {
+        self.off <= self.crashed_for_good
     }
 }
 
@@ -262,8 +268,6 @@ pub(super) fn row(index: u64, scenario: &Scenario, summary: &RunSummary, seed_se
         sizes,
         crashed: crashed.len(),
         crashed_for_good: for_good.len(),
-        within_crashed: off <= crashed.len(),
-        within_crashed_for_good: off <= for_good.len(),
         off,
         protocol_messages: split.map_or(0, |s| s.protocol_messages),
         settled: summary.settled_at.zip(split).map(|(at, s)| at - s.epoch),
@@ -302,8 +306,8 @@ pub(super) fn csv_line(r: &Row) -> String {
         r.violations(),
         r.rules.iter().map(|(rule, k)| format!("{rule}:{k}")).collect::<Vec<_>>().join(" "),
         group_sizes(r),
-        r.within_crashed,
-        r.within_crashed_for_good,
+        r.within_crashed(),
+        r.within_crashed_for_good(),
         r.protocol_messages,
         r.settled.map_or(String::new(), |x| x.to_string())
     )
@@ -319,8 +323,8 @@ fn markdown(rows: &[Row], base: &Scenario, seed: u64, seconds: f64) -> String {
     let count = |f: &dyn Fn(&Row) -> bool| rows.iter().filter(|r| f(r)).count();
     let percent = |k: usize| 100.0 * k as f64 / n as f64;
     let completed = count(&|r| r.completed);
-    let within = count(&|r| r.within_crashed);
-    let within_for_good = count(&|r| r.within_crashed_for_good);
+    let within = count(&|r| r.within_crashed());
+    let within_for_good = count(&|r| r.within_crashed_for_good());
     let violations: usize = rows.iter().map(Row::violations).sum();
     let with_violation = count(&|r| r.violations() > 0);
     let seed_crashed = count(&|r| r.seed_crashed);
@@ -431,8 +435,6 @@ mod tests {
             sizes: vec![(TargetId(1), 60 + off), (TargetId(2), 60 - off)],
             crashed: 3,
             crashed_for_good: 1,
-            within_crashed: off <= 3,
-            within_crashed_for_good: off <= 1,
             off,
             protocol_messages: messages,
             settled: rounds.map(|r| r + 100),
@@ -522,11 +524,18 @@ mod tests {
             let scenario = campaign.scenario(schedule(fault_seed, n, split, seed));
             let row = campaign.run(0, &scenario).expect("schedule");
             let line = csv_line(&row);
-            assert!(row.completed && row.within_crashed, "{line}");
+            assert!(row.completed && row.within_crashed(), "{line}");
             assert_eq!(row.violations(), 0, "{line}");
             lines.push(line);
         }
         lines
+    }
+
+    /// The schedule of `fault_seed` on Case 1 ends clean ([`clean_rows`]) with the group sizes
+    /// `sizes` (`1:60 2:60`).
+    fn ends_clean_at(fault_seed: u64, sizes: &str) {
+        let line = &clean_rows(&[fault_seed])[0];
+        assert!(line.contains(&format!(",{sizes},")), "{line}");
     }
 
     /// Schedule 681 of the 10 000-schedule study (eleven crashed): the growth left sensor 101
@@ -535,8 +544,7 @@ mod tests {
     /// that one sensor more than its share.
     #[test]
     fn a_sensor_the_growth_left_alone_goes_over_to_the_group_it_reaches() {
-        let lines = clean_rows(&[3_466_244_633_570_719]);
-        assert!(lines[0].contains(",1:59 2:61,"), "{}", lines[0]);
+        ends_clean_at(3_466_244_633_570_719, "1:59 2:61");
     }
 
     /// Schedule 5765 of the 10 000-schedule study (twelve crashed): sensor 29 joined the new
@@ -579,8 +587,7 @@ mod tests {
     /// once the neighbour touches the sensor again.
     #[test]
     fn a_link_hovering_about_the_range_does_not_stall_the_count() {
-        let lines = clean_rows(&[7_363_046_245_163_471]);
-        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+        ends_clean_at(7_363_046_245_163_471, "1:60 2:60");
     }
 
     /// Two of the worst the search (`--search --minutes 5 --seed 1`) found, replayed from
@@ -596,7 +603,7 @@ mod tests {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         for name in ["search-698", "search-284"] {
             let (row, line) = search_row(&campaign, name);
-            assert!(row.completed && row.within_crashed && row.violations() == 0, "{name}: {line}");
+            assert!(row.completed && row.within_crashed() && row.violations() == 0, "{name}: {line}");
             assert!(line.contains(",1:60 2:60,"), "{name}: {line}");
         }
     }
@@ -648,7 +655,7 @@ mod tests {
     fn a_split_whose_flock_came_apart_gives_the_whole_share() {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         let (row, line) = search_row(&campaign, "search-1953");
-        assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
+        assert!(row.completed && row.within_crashed() && row.violations() == 0, "{line}");
     }
 
     /// The family an earlier run of the 30-minute search found (`--search --minutes 30 --seed
@@ -662,7 +669,7 @@ mod tests {
     fn a_split_under_thirty_percent_loss_and_a_long_partition_gives_its_share() {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         let (row, line) = search_row(&campaign, "search-9670");
-        assert!(row.completed && row.within_crashed && row.violations() == 0, "{line}");
+        assert!(row.completed && row.within_crashed() && row.violations() == 0, "{line}");
     }
 
     /// Schedules of the 100 000-schedule study (`--schedules 100000 --seed 1`) that cut the
@@ -687,8 +694,7 @@ mod tests {
     /// that flocking mends is not): 60/60.
     #[test]
     fn given_sensors_that_flocking_brings_back_while_the_session_lingers_are_no_violation() {
-        let lines = clean_rows(&[5_513_800_222_337_019]);
-        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+        ends_clean_at(5_513_800_222_337_019, "1:60 2:60");
     }
 
     /// Schedule 1 474 658 280 239 633 of the 100 000-schedule study (nine crashed, the seed
@@ -699,8 +705,7 @@ mod tests {
     /// network's size mean the source is gone: attempt 3 wins, 60/60.
     #[test]
     fn a_best_candidate_gone_with_its_neighbours_gives_way_to_the_next() {
-        let lines = clean_rows(&[1_474_658_280_239_633]);
-        assert!(lines[0].contains(",1:60 2:60,"), "{}", lines[0]);
+        ends_clean_at(1_474_658_280_239_633, "1:60 2:60");
     }
 
     /// Schedules 1518 and 1657 of the 10 000-schedule study: a border sensor (91; and 63 before

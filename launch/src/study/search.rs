@@ -31,13 +31,13 @@ fn score(r: &Row, never_settled: u64) -> f64 {
     let flag = |b: bool| if b { 1.0 } else { 0.0 };
     1e6 * r.violations() as f64
         + 1e5 * flag(!r.completed)
-        + 1e4 * flag(!r.within_crashed)
+        + 1e4 * flag(!r.within_crashed())
         + r.settled.unwrap_or(never_settled) as f64
 }
 
 /// Whether the outcome broke something the protocol promises.
 fn broke(r: &Row) -> bool {
-    r.violations() > 0 || !r.completed || !r.within_crashed
+    r.violations() > 0 || !r.completed || !r.within_crashed()
 }
 
 /// The worst `size` schedules found, by score, keeping the first of those with the same
@@ -194,7 +194,7 @@ fn markdown(all: &[Found], campaign: &Campaign, args: &FaultsArgs, generations: 
     let count = |f: &dyn Fn(&Row) -> bool| all.iter().filter(|x| f(&x.row)).count();
     let _ = writeln!(t, "| with an invariant violation | {} |", count(&|r| r.violations() > 0));
     let _ = writeln!(t, "| split never completed | {} |", count(&|r| !r.completed));
-    let _ = writeln!(t, "| sizes off the shares by more than the crashed | {} |", count(&|r| !r.within_crashed));
+    let _ = writeln!(t, "| sizes off the shares by more than the crashed | {} |", count(&|r| !r.within_crashed()));
     let most = all.iter().filter_map(|f| f.row.settled).max().unwrap_or(0);
     let _ = writeln!(t, "| most rounds to settle | {most} |");
     let ranked = by_score(all);
