@@ -51,6 +51,7 @@ fn beacon_envelope(id: u32, q: Vec2, p: Vec2, d_alpha: f64) -> Envelope {
         r: 8.0,
         group: TargetId(0),
         sggp: None,
+        progress: None,
     };
     Envelope { from: AgentId(id), to: Destination::Broadcast, body: Body::Beacon(b) }
 }

@@ -34,6 +34,7 @@ fn beacon(id: u32, x: f64) -> Envelope {
         r: 8.4,
         group: TargetId(0),
         sggp: None,
+        progress: None,
     };
     Envelope { from: AgentId(id), to: Destination::Broadcast, body: Body::Beacon(b) }
 }

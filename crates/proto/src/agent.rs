@@ -225,6 +225,7 @@ impl SensorAgent {
             r: self.spacing.r,
             group: self.sggp.group(),
             sggp: self.sggp.digest(),
+            progress: self.sggp.progress(),
         };
         let envelope = Envelope { from: self.id, to: Destination::Broadcast, body: Body::Beacon(beacon) };
         self.traffic.record(envelope.kind());
@@ -269,7 +270,7 @@ fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs:
         let dist2 = (q - obs.q).norm_squared();
         let near = dist2 <= range * range;
         let touching = dist2 <= (range * (1.0 - JOIN_MARGIN)).powi(2);
-        peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp, near, touching });
+        peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp, progress: b.progress, near, touching });
     }
 }
 

@@ -1,5 +1,6 @@
 //! The beacon: the state a sensor broadcasts to its radio neighbours every round.
 
+use crate::sggp::progress::Progress;
 use crate::sggp::Digest;
 use crate::{AgentId, TargetId};
 use serde::{Deserialize, Serialize};
@@ -28,6 +29,9 @@ pub struct Beacon {
     pub group: TargetId,
     /// The sender's state in an SGGP session, while it is in one.
     pub sggp: Option<Digest>,
+    /// How far the sender knows the groups have come through their SGGP sessions, once it
+    /// knows anything ([`crate::sggp::progress`]).
+    pub progress: Option<Progress>,
 }
 
 impl Beacon {
@@ -45,6 +49,7 @@ impl Beacon {
             r: 1.0,
             group: TargetId(0),
             sggp: None,
+            progress: None,
         }
     }
 }

@@ -17,7 +17,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// Version of the wire format; bumped on any change of a message's shape or meaning.
-pub const WIRE_VERSION: u8 = 11;
+pub const WIRE_VERSION: u8 = 12;
 
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
 /// id, group, u, desired distance, active range, the SGGP status, the round's traffic); the
@@ -92,7 +92,7 @@ pub fn decode<T: WireMessage>(bytes: &[u8]) -> Result<T, DecodeError> {
 const SNAPSHOT_MAGIC: &[u8; 8] = b"FLOCKRUN";
 
 /// Version of the snapshot format; bumped on any change of the shape of a run's state.
-pub const SNAPSHOT_VERSION: u8 = 19;
+pub const SNAPSHOT_VERSION: u8 = 20;
 
 /// Why a snapshot could not be read.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -156,6 +156,7 @@ mod tests {
                     r: -x[5],
                     group: TargetId(group),
                     sggp: None,
+                    progress: None,
                 }),
             },
         )
@@ -303,6 +304,7 @@ mod tests {
             r: x,
             group: TargetId(id),
             sggp: None,
+            progress: None,
         };
         Envelope { from: AgentId(id), to: Destination::Broadcast, body: Body::Beacon(b) }
     }

@@ -479,6 +479,7 @@ impl Harness {
                 q: Vec2::new(b.q[0], b.q[1]),
                 group: b.group,
                 digest: b.sggp,
+                progress: b.progress,
                 near: true,
                 touching: true,
             })
@@ -496,8 +497,13 @@ impl Harness {
             self.outcome.won = self.outcome.won.or(Some(round));
         }
         let q = self.graph.q[i];
-        let beacon =
-            Beacon { q: [q.x, q.y], group: sensor.group(), sggp: sensor.digest(), ..Beacon::resting(me, round) };
+        let beacon = Beacon {
+            q: [q.x, q.y],
+            group: sensor.group(),
+            sggp: sensor.digest(),
+            progress: sensor.progress(),
+            ..Beacon::resting(me, round)
+        };
         sent.push(Envelope { from: me, to: Destination::Broadcast, body: Body::Beacon(beacon) });
     }
 

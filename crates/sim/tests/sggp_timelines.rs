@@ -5,10 +5,9 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults one run
-//! of 1 000 fresh timelines passed and the next stopped after 549, on small networks whose
-//! groups all run short (docs/protocol.md, "Known limits"). A fixed draw of each runs in the
-//! suite (32 on perfect links, 12 under faults).
+//! On perfect links and under faults 1 000 fresh timelines each pass with every kept failure
+//! (docs/protocol.md, "Known limits"). A fixed draw of each runs in the suite (32 on perfect
+//! links, 12 under faults).
 //! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
 //! --ignored` runs the long ones; the failures they found are kept in
 //! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures run in the
@@ -125,6 +124,13 @@ struct Faults {
     restart: bool,
 }
 
+impl Faults {
+    /// Perfect links; `crashes` sensors down for good, from round 1 and every 9 rounds after.
+    fn down_for_good_from_round_one(crashes: usize) -> Self {
+        Faults { loss: 0.0, duplicate: 0.0, max_delay: 0, reorder: false, crashes, crash_round: 1, restart: false }
+    }
+}
+
 fn faults() -> impl Strategy<Value = Faults> {
     (0.0f64..0.3, 0.0f64..0.2, 0u64..=5, any::<bool>(), 0usize..4, 1u64..150, any::<bool>()).prop_map(
         |(loss, duplicate, max_delay, reorder, crashes, crash_round, restart)| Faults {
@@ -174,7 +180,7 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "long, and not yet whole: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
+    #[ignore = "long: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
     }
@@ -334,9 +340,15 @@ fn events_during_a_split_end_with_the_shares() {
 ///   merge), took no part in it though it was their one link; the two sides never agreed and
 ///   the session ended with nothing moved (3/4/1 against 3/3/2). A newcomer passes such a
 ///   session on.
+/// - 6 sensors, target 2 from 10 to 22, 1 at 13, 3 from 17 to 22: target 2's group, one
+///   sensor that was still lingering on its split when both targets vanished, dissolved into
+///   group 3 at once, found no neighbour of group 3 in a session and took itself for late to
+///   group 3's merge; it joined the merge's last group, and group 3's one sensor, short of a
+///   majority, ran the merge out (2/4 against 3/3). A sensor is late to its group's merge
+///   only when no neighbour of the group is left (a dissolving group's sensors all leave it).
 #[test]
 fn rebuilt_timelines_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>); 7] = [
+    let cases: [(&str, usize, u64, Vec<Event>); 8] = [
         (
             "a ring with no candidate in a merge",
             23,
@@ -412,6 +424,12 @@ fn rebuilt_timelines_end_with_the_shares() {
                 (3, 11, None, 0.0),
                 (4, 10, Some(12), 0.0),
             ],
+        ),
+        (
+            "a group's one sensor taken for late to its merge",
+            6,
+            17_570_522_301_635_768_299,
+            vec![(1, 13, None, 0.0), (2, 10, Some(22), 2.941464843606132), (3, 17, Some(22), 0.0)],
         ),
     ];
     for (name, n, seed, events) in cases {
@@ -545,9 +563,24 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   later and stayed (39/29/19/29 against 29 each). A seed knows from the changes it
 ///   observed which earlier merges owe its group a part, and its count tells it which have
 ///   come.
+/// - 44 sensors, targets 1 and 4 from 1 to 71, 5 at 1, 3 from 13 to 48, 2 from 47 to 48;
+///   three sensors down for good from rounds 1, 10 and 19: the groups, of 7 to 11 sensors,
+///   were all short of their nominal sizes. Each seed waited for the sessions its group was
+///   owed until its election's last attempt, also for those that brought it nothing (their
+///   donors short too), so the waits chained and ran out before what they waited on came;
+///   and a short merge gave its first parts their whole due, leaving too few for a majority
+///   of the next part's base, whose parts then ran out one after another (15/26 against
+///   22/22). The groups' progress is gossiped, so a seed stops waiting for a session that is
+///   over; a merge's part leaves the next one a majority.
+/// - 34 sensors, targets 1 and 5 at 1, 4 at 53, 2 at 57, 3 at 65, all but 0 and 5 gone at
+///   74; three down for good: two newcomers that target 1's merge brought into group 4, next
+///   to no other sensor of it, began group 4's merge while the group still had two splits to
+///   give in; the group came to the merge in its last attempt and ran it out (11/20 against
+///   17/17). A newcomer waits until its group's progress shows the sessions of the changes
+///   before it came in over.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 19] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 21] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -908,35 +941,38 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 restart: true,
             },
         ),
+        (
+            "a small network whose groups all run short",
+            44,
+            6_524_305_567_247_042_079,
+            vec![
+                (1, 1, Some(71), 0.0),
+                (2, 47, Some(48), 0.0),
+                (3, 13, Some(48), 0.0),
+                (4, 1, Some(71), 0.0),
+                (5, 1, None, 0.0),
+            ],
+            Faults::down_for_good_from_round_one(3),
+        ),
+        (
+            "newcomers that no sensor of their group neighbours",
+            34,
+            15_099_365_592_575_986_193,
+            vec![
+                (1, 1, Some(74), 0.39629423823297966),
+                (2, 57, Some(74), 0.0),
+                (3, 65, Some(74), 4.250931540164288),
+                (4, 53, Some(74), 1.4885979871244286),
+                (5, 1, None, 4.977630933984907),
+            ],
+            Faults::down_for_good_from_round_one(3),
+        ),
     ];
     for (name, n, seed, events, f) in cases {
         let lives = lives_of(events);
         if let Err(why) = under_faults(n, seed, &lives, &f) {
             panic!("{name}: {why}");
         }
-    }
-}
-
-/// The open case (docs/protocol.md, "Known limits"): 44 sensors, targets 1 and 4 from 1 to
-/// 71, 5 at 1, 3 from 13 to 48, 2 from 47 to 48; three sensors down for good from rounds 1,
-/// 10 and 19, no link faults. The groups are of 7 to 11 sensors, each short of its nominal
-/// size by the crashed ones and by the sessions still to bring it sensors; a merge's part wins
-/// only with a majority of its nominal donor, so the parts towards group 0 ran out one after
-/// another and their sensors went to the last group, 5 (15/26 against 22/22).
-#[test]
-#[ignore = "open: docs/protocol.md, Known limits"]
-fn a_small_network_whose_groups_all_run_short_ends_with_the_shares() {
-    let lives = lives_of(vec![
-        (1, 1, Some(71), 0.0),
-        (2, 47, Some(48), 0.0),
-        (3, 13, Some(48), 0.0),
-        (4, 1, Some(71), 0.0),
-        (5, 1, None, 0.0),
-    ]);
-    let f =
-        Faults { loss: 0.0, duplicate: 0.0, max_delay: 0, reorder: false, crashes: 3, crash_round: 1, restart: false };
-    if let Err(why) = under_faults(44, 6_524_305_567_247_042_079, &lives, &f) {
-        panic!("{why}");
     }
 }
 

@@ -50,7 +50,15 @@ mod tests {
     use super::*;
 
     fn peer(id: u32, x: f64, y: f64) -> Peer {
-        Peer { id: AgentId(id), q: Vec2::new(x, y), group: TargetId(0), digest: None, near: true, touching: true }
+        Peer {
+            id: AgentId(id),
+            q: Vec2::new(x, y),
+            group: TargetId(0),
+            digest: None,
+            progress: None,
+            near: true,
+            touching: true,
+        }
     }
 
     #[test]

@@ -5,10 +5,10 @@ use crate::envelope::Destination;
 use crate::sggp::election::{ElectionStep, Thresholds, UNKNOWN_GENERATION};
 use crate::sggp::machine::{growing_in, mates_digests, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
-use crate::sggp::owed::{awaited, brings, owed_hops, NOT_OWED};
+use crate::sggp::owed::{awaited, bringing_session, brings, owed_hops, NOT_OWED};
 use crate::sggp::plan::plan;
 use crate::sggp::session::{Growth, Place, Session, Stage};
-use crate::sggp::tally::Tally;
+use crate::sggp::tally::{Arrival, Tally};
 use crate::sggp::timers::Timer;
 use crate::sggp::{Candidate, Digest, Peer, Phase, Sggp};
 
@@ -167,6 +167,21 @@ impl Sggp {
         gone(election.best(), election.generation()) || gone(election.anchor(), election.anchor_hops())
     }
 
+    /// Whether `arrival`, owed to this sensor's group by an earlier change, is over: the
+    /// owing group's progress ([`crate::sggp::progress`]) has reached the session that brings
+    /// it, and that news is `settle_rounds` old, so that the count has taken in what came by
+    /// it (116 sensors: a seed that ended its split with nothing as soon as it heard of the
+    /// merge's part, before the part's sensors were counted, kept them).
+    fn brought(&self, arrival: &Arrival, round: u64) -> bool {
+        let group = arrival.1;
+        let Some(needed) = bringing_session(arrival, self.group, &self.history, self.config.network_size) else {
+            return false;
+        };
+        let Some(&learnt) = self.progress_learnt.get(&group) else { return false };
+        self.progress.of(group).is_some_and(|news| news >= needed)
+            && round.saturating_sub(learnt) >= self.config.settle_rounds
+    }
+
     /// The election's round for a donor sensor (`member`) or a relay: count, win or end with
     /// nothing to give; then send the count again if the father's digest does not show it.
     fn elect(&mut self, session: &mut Session, input: &SggpInput<'_>, domain: &[&Peer], member: bool) {
@@ -190,7 +205,9 @@ impl Sggp {
         let awaited = if session.election.best().is_some_and(|b| b.id == self.me) {
             let group = self.group;
             let gave = self.finished.as_ref().filter(|f| f.id.donor == group).map(|f| f.id.change_key());
-            awaited(group, &id, &self.history, self.came_in_at().max(gave), self.config.network_size)
+            let mut owing = awaited(group, &id, &self.history, self.came_in_at().max(gave), self.config.network_size);
+            owing.retain(|arrival| !self.brought(arrival, round));
+            owing
         } else {
             Vec::new()
         };

@@ -279,10 +279,10 @@ impl Election {
     /// (`2·(keep + 1) > base`), so two disjoint parts of it can never both win. A merge's part
     /// wins with a majority of `base` too (`thresholds.dissolves`): a donor that holds less
     /// than its nominal size (crashed sensors, an earlier gift that fell short) then gives its
-    /// earlier parts their due and the shortfall falls to the later ones, instead of every part
-    /// but the last ending with nothing (33 sensors, five targets at once and three crashed:
-    /// the first part's receiver, which the crashes had already cut short, ended 6 against
-    /// 11). Two disjoint majorities cannot both win either. If the donor
+    /// parts what it can, leaving each next part a majority ([`crate::sggp::growth::gift`]),
+    /// instead of every part but the last ending with nothing (33 sensors, five targets at
+    /// once and three crashed: the first part's receiver, which the crashes had already cut
+    /// short, ended 6 against 11). Two disjoint majorities cannot both win either. If the donor
     /// holds no more than it keeps, there is nothing to give and the session ends without a
     /// seed, once at least `thresholds.to_end` live donor sensors are counted (a majority of
     /// the donor's nominal size, so that a pocket cut off from the rest does not end the
@@ -746,7 +746,7 @@ mod tests {
             pocket: None,
             owed: NOT_OWED,
         };
-        Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), near, touching: near }
+        Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), progress: None, near, touching: near }
     }
 
     /// The thresholds of a split of 120 sensors keeping 60, in `round`, nothing owed.

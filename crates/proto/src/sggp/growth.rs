@@ -13,7 +13,11 @@ use std::collections::BTreeSet;
 /// a donor that holds less than its base (the sensors still to come to it will make it up).
 /// A split's donor keeps at least one sensor it counted, so that its target stays tracked; a
 /// merge's donor dissolves and may give every one (kept back, the last would leave for the
-/// merge's last group and the part's receiver would stay one short). After an earlier win ([`Tally::earlier_win`]) sensors may have moved already,
+/// merge's last group and the part's receiver would stay one short); but a part before the
+/// merge's last grown one leaves the donor, as counted, more than half of the next part's
+/// base, so that the next part can still be won (a merge of a donor holding less than its
+/// nominal size gave its first parts their whole due, and every later part ran out: 44
+/// sensors, 15/26 against 22/22). After an earlier win ([`Tally::earlier_win`]) sensors may have moved already,
 /// so it gives only what it counted above the keep: the donor holds at most `base` less those
 /// moved, so the receiver never exceeds its share however many moved before; and never more
 /// than the share less the relays it counted.
@@ -26,7 +30,13 @@ pub fn gift(plan: &SessionPlan, tally: &Tally) -> usize {
         tally.total().saturating_sub(plan.keep).min(left)
     } else {
         let stays = usize::from(plan.keep > 0 && !plan.dissolves());
-        (plan.base - plan.keep).min(tally.total().saturating_sub(stays))
+        let share = (plan.base - plan.keep).min(tally.total().saturating_sub(stays));
+        match plan.next {
+            // A merge's part before the last grown one leaves the donor, as counted, more than
+            // half of the next part's base, so that the next can still be won.
+            Some(_) => share.min(tally.live().saturating_sub(plan.keep / 2 + 1)),
+            None => share,
+        }
     }
 }
 
@@ -199,6 +209,39 @@ mod tests {
         let mut grown = counted(110, true);
         grown.relays = (200..240).map(AgentId).collect();
         assert_eq!(gift(&plan, &grown), 20);
+    }
+
+    /// A merge's part before the last grown one leaves the donor, as counted, a majority of
+    /// the next part's base: 44 sensors, a donor of nominal 7 holding 4 (parts 1, 1, 2, 2 and
+    /// 1 for the remainder). Given its whole due at every part, the second part's base of 6
+    /// would find 3 left, and no majority.
+    #[test]
+    fn a_merge_part_leaves_the_next_one_a_majority() {
+        let next = |receiver: u32| {
+            Some(crate::sggp::SessionId {
+                epoch: 48,
+                step: 0,
+                part: 1,
+                donor: crate::TargetId(2),
+                receiver: crate::TargetId(receiver),
+                before: crate::sggp::TargetSet(0b11_1111),
+            })
+        };
+        let counted = |k: u32| tally(&(0..k).map(|id| (id, 0)).collect::<Vec<_>>());
+        let first = SessionPlan { base: 7, keep: 6, next: next(1), remainder: None };
+        assert_eq!(gift(&first, &counted(4)), 0, "6 / 2 + 1 = 4 must stay");
+        assert_eq!(gift(&first, &counted(7)), 1, "the whole donor: the whole due");
+        let second = SessionPlan { base: 6, keep: 5, next: next(3), remainder: None };
+        assert_eq!(gift(&second, &counted(4)), 1);
+        // The last grown part leaves only the remainder, which is no election: all may go.
+        let last = SessionPlan { base: 3, keep: 1, next: None, remainder: Some(crate::TargetId(5)) };
+        assert_eq!(gift(&last, &counted(2)), 2);
+        // Held sensors (perhaps gone) size the gift but are no part of the majority left.
+        let mut held = counted(7);
+        held.held = vec![AgentId(5), AgentId(6)];
+        assert_eq!(gift(&first, &held), 1);
+        held.held = vec![AgentId(3), AgentId(4), AgentId(5), AgentId(6)];
+        assert_eq!(gift(&first, &held), 0);
     }
 
     #[test]

@@ -12,6 +12,7 @@ use crate::sggp::growing::{admitted_in_donor, touches};
 use crate::sggp::machine::{Finished, SggpInput};
 use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::pocket::{may_go_over, Pocket};
+use crate::sggp::progress::key_of;
 use crate::sggp::session::Session;
 use crate::sggp::timers::Timer;
 use crate::sggp::Sggp;
@@ -32,6 +33,10 @@ impl Sggp {
     ) {
         let (id, attempt, plan) = (session.id, session.attempt, session.plan);
         let admission = admission.filter(|g| !g.admitted.is_empty());
+        // A donor sensor that finishes a session tells the others how far its group has come.
+        if self.group == id.donor && !session.passing() {
+            self.learn_progress(id.donor, key_of(&id), input.round);
+        }
         let mut finished = Finished {
             id,
             attempt,

@@ -13,6 +13,7 @@ use crate::sggp::messages::{Grow, ProtocolMessage};
 use crate::sggp::owed::NOT_OWED;
 use crate::sggp::plan::{plan, remainder, start, Start};
 use crate::sggp::pocket::Pocket;
+use crate::sggp::progress::{key_of, Progress, SessionKey};
 use crate::sggp::session::{Session, Stage};
 use crate::sggp::tally::Arrival;
 use crate::sggp::timers::{Timer, Timers};
@@ -20,7 +21,7 @@ use crate::sggp::{Peer, SggpConfig, SggpStatus};
 use crate::{AgentId, SensedTarget, TargetId};
 use flock_core::Vec2;
 use serde::{Deserialize, Serialize};
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 
 /// What the sensor knows this round, as the protocol needs it.
 #[derive(Debug, Clone, Copy)]
@@ -90,6 +91,12 @@ pub struct Sggp {
     /// The session and attempt this sensor won as seed in the current round, if any.
     pub(super) won: Option<(SessionId, u16)>,
     pub(super) timers: Timers,
+    /// How far it knows the groups have come through their sessions, told in its beacon
+    /// ([`crate::sggp::progress`]).
+    pub(super) progress: Progress,
+    /// The round it learnt each group's newest news of [`Sggp::progress`]: a seed waits for
+    /// its count to take in what that session brought ([`Sggp::owing`]).
+    pub(super) progress_learnt: BTreeMap<TargetId, u64>,
     /// Messages to send, in order.
     transmits: VecDeque<Envelope>,
 }
@@ -157,6 +164,8 @@ impl Sggp {
             finished: None,
             won: None,
             timers: Timers::default(),
+            progress: Progress::default(),
+            progress_learnt: BTreeMap::new(),
             transmits: VecDeque::new(),
         }
     }
@@ -212,6 +221,21 @@ impl Sggp {
             (None, Some((id, attempt))) => SggpStatus { session: Some(id), attempt, phase: Phase::Done, seed: true },
             (None, None) => SggpStatus::default(),
         }
+    }
+
+    /// How far it knows the groups have come through their sessions, for its beacon; `None`
+    /// while it knows nothing.
+    pub fn progress(&self) -> Option<Progress> {
+        (!self.progress.is_empty()).then_some(self.progress)
+    }
+
+    /// Takes in that a sensor of `group` finished its session at `key` (itself, or the news of
+    /// a neighbour's beacon) in `round`.
+    pub(super) fn learn_progress(&mut self, group: TargetId, key: SessionKey, round: u64) {
+        if self.progress.record(group, key) {
+            self.progress_learnt.insert(group, round);
+        }
+        self.progress_learnt.retain(|g, _| self.progress.of(*g).is_some());
     }
 
     /// The digest this sensor's beacon carries this round: its session's, or, while it
@@ -271,6 +295,13 @@ impl Sggp {
     /// neighbour still works on it).
     pub fn handle_observation(&mut self, input: &SggpInput<'_>) {
         self.won = None;
+        for peer in input.peers {
+            let news: Vec<(TargetId, SessionKey)> =
+                peer.progress.iter().flat_map(|p| self.progress.news_in(p)).collect();
+            for (group, key) in news {
+                self.learn_progress(group, key, input.round);
+            }
+        }
         let ids: Vec<TargetId> = input.targets.iter().map(|t| t.id).collect();
         for t in input.targets {
             match self.seen.iter_mut().find(|s| s.id == t.id) {
@@ -501,6 +532,18 @@ impl Sggp {
             match step {
                 Start::Stay => {}
                 Start::Join(group) => {
+                    // Its group dissolves into one other at once: that merge is over.
+                    if !change.appears() && change.target == self.group {
+                        let merge = SessionId {
+                            epoch: change.epoch,
+                            step: change.step,
+                            part: 0,
+                            donor: self.group,
+                            receiver: group,
+                            before: change.before,
+                        };
+                        self.learn_progress(self.group, key_of(&merge), input.round);
+                    }
                     // It leaves the group it grew: no admitted neighbour is to join that now.
                     if let Some(finished) = &mut self.finished {
                         finished.admission = None;
@@ -546,9 +589,7 @@ impl Sggp {
     fn came_late(&self, change: &Change, input: &SggpInput<'_>) -> bool {
         let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
         let by_merge = self.came_in_at().is_some_and(|key| self.history.iter().any(|c| c.key() == key && !c.appears()));
-        by_merge
-            && since > change.epoch
-            && !mates_digests(input.peers, self.group).any(|d| d.session.donor == self.group)
+        by_merge && since > change.epoch && !input.peers.iter().any(|p| p.group == self.group)
     }
 
     /// After a restart: the group of the nearest neighbour heard, never one that is receiving
@@ -655,9 +696,35 @@ impl Sggp {
     /// an earlier one began a later merge alone, and its mates that came in after that earlier
     /// change took themselves for left behind beside it and ended the group's split (85
     /// sensors: 29/21/35 against 29/28/28).
+    ///
+    /// A newcomer also knows by itself which sessions its group gives in at the changes before
+    /// it came in, and waits until the group's progress ([`crate::sggp::progress`]) shows the
+    /// last of them over, for at most a session's rounds after it came in (a group whose other
+    /// sensors are gone tells nothing): newcomers that no sensor of the group neighboured began
+    /// the group's merge alone while the group still had two splits to give in, and the group,
+    /// coming to the merge 1 500 rounds later, found it in its last attempt and ran it out (34
+    /// sensors, three crashed: 11/20 against 17/17).
     fn group_behind(&self, input: &SggpInput<'_>) -> bool {
         let Some(from) = self.came_in_at().max(self.knows_from) else { return false };
-        mates_digests(input.peers, self.group).any(|d| d.session.change_key() < from)
+        if mates_digests(input.peers, self.group).any(|d| d.session.change_key() < from) {
+            return true;
+        }
+        let Some(came_in) = self.came_in_at() else { return false };
+        let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
+        if input.round.saturating_sub(since) >= self.config.session_rounds() {
+            return false;
+        }
+        let n = self.config.network_size;
+        let last = self
+            .history
+            .iter()
+            .filter(|c| c.key() < came_in)
+            .filter_map(|c| match start(c, n, self.group) {
+                Start::Grow(first) => Some(last_part(first, n)),
+                _ => None,
+            })
+            .max();
+        last.is_some_and(|s| self.progress.of(self.group).is_none_or(|k| k < key_of(&s)))
     }
 
     /// The digests its neighbours of its group tell of the group's sessions of changes from
@@ -735,6 +802,16 @@ pub(super) fn growing_in<'p>(session: SessionId, attempt: u16, mut peers: impl I
 }
 
 /// The digests that the neighbours in `group` among `peers` tell (a sensor's *mates*).
+/// The last grown part of the sessions that begin with `first` (a merge's parts follow one
+/// another; a split is its one session).
+fn last_part(first: SessionId, n: usize) -> SessionId {
+    let mut last = first;
+    while let Some(next) = plan(&last, n).and_then(|p| p.next) {
+        last = next;
+    }
+    last
+}
+
 pub(super) fn mates_digests(peers: &[Peer], group: TargetId) -> impl Iterator<Item = Digest> + '_ {
     peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest)
 }

@@ -38,7 +38,7 @@
 //!   tree. [`tally`]: the counts as sets of `(id, growth key)`. [`growth`]: whom the seed
 //!   admits and whom a father passes the growth on to. [`plan`] and [`quota`]: what each split
 //!   and merge moves; [`owed`]: what earlier changes still owe a group, which its seed waits
-//!   for. [`pocket`]: what a lingering donor sensor reaches. [`digest`] and
+//!   for; [`progress`]: the gossip that tells it when they are over. [`pocket`]: what a lingering donor sensor reaches. [`digest`] and
 //!   [`messages`]: what travels.
 
 pub mod border;
@@ -54,6 +54,7 @@ pub mod messages;
 pub mod owed;
 pub mod plan;
 pub mod pocket;
+pub mod progress;
 pub mod quota;
 mod session;
 pub mod tally;
@@ -79,6 +80,9 @@ pub struct Peer {
     pub group: TargetId,
     /// Its digest of a session, if it is in one.
     pub digest: Option<Digest>,
+    /// How far it knows the groups have come through their sessions ([`progress`]), if it
+    /// knows anything.
+    pub progress: Option<progress::Progress>,
     /// Whether it is within the sensor's active range (a neighbour in the paper's sense); the
     /// others are heard but only keep the tree's edges and carry counts.
     pub near: bool,

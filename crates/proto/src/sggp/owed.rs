@@ -10,6 +10,7 @@
 //! it by a hop count in the digests of the session ([`owed_hops`]).
 
 use crate::sggp::change::Change;
+use crate::sggp::progress::{key_of, SessionKey};
 use crate::sggp::quota::{merge_parts, split_share};
 use crate::sggp::tally::Arrival;
 use crate::sggp::{Digest, Peer, Phase, SessionId};
@@ -104,6 +105,26 @@ pub fn awaited(
     owed
 }
 
+/// The session whose end means that `arrival` has brought group `group` what it owes it, as
+/// the [`SessionKey`] that the owing group's progress reaches then
+/// ([`crate::sggp::progress`]): the split itself; the merge's part for `group`, or its last
+/// grown part when `group` takes the remainder, or the merge's one step when the dissolving
+/// group joins `group` at once. `None` if `history` does not hold the change.
+pub fn bringing_session(arrival: &Arrival, group: TargetId, history: &[Change], n: usize) -> Option<SessionKey> {
+    let &((epoch, step), from) = arrival;
+    let change = history.iter().find(|c| c.key() == (epoch, step))?;
+    let part = if change.appears() {
+        0
+    } else {
+        let parts = merge_parts(n, &change.before.ids(), change.target);
+        let k = parts.iter().position(|&(r, _)| r == group)?;
+        k.min(parts.len().saturating_sub(2))
+    };
+    let part = u16::try_from(part).unwrap_or(u16::MAX);
+    let id = SessionId { epoch, step, part, donor: from, receiver: group, before: change.before };
+    Some(key_of(&id))
+}
+
 /// The hops from this sensor to the nearest one of its donor, electing in `id`, that sees an
 /// owing session: 0 if `sees` (it sees one itself), else one more than the least that its
 /// neighbours of the session tell (`mates`), [`NOT_OWED`] beyond [`MAX_OWED_HOPS`].
@@ -134,7 +155,15 @@ mod tests {
     }
 
     fn peer(group: u32, digest: Option<Digest>) -> Peer {
-        Peer { id: AgentId(5), q: Vec2::zeros(), group: TargetId(group), digest, near: true, touching: true }
+        Peer {
+            id: AgentId(5),
+            q: Vec2::zeros(),
+            group: TargetId(group),
+            digest,
+            progress: None,
+            near: true,
+            touching: true,
+        }
     }
 
     fn target(id: u32) -> SensedTarget {
@@ -204,6 +233,24 @@ mod tests {
         let splits = (0..3).map(|d| ((20, 0), TargetId(d))).collect::<Vec<_>>();
         let at_30 = session(30, 0, 4, 5, &[0, 1, 2, 4]);
         assert_eq!(awaited(TargetId(4), &at_30, &history, Some((20, 0)), 90), splits);
+    }
+
+    #[test]
+    fn what_owes_a_group_is_over_with_the_session_that_brings_it() {
+        // 90 sensors, targets 0, 1, 2, 3; 3 vanishes at 10 (parts to 0 and 1, the rest to 2),
+        // then 4 appears at 20 (every group gives a split towards it).
+        let mut history = changes(10, set(&[0, 1, 2, 3]), set(&[0, 1, 2]));
+        history.extend(changes(20, set(&[0, 1, 2]), set(&[0, 1, 2, 4])));
+        let merge = ((10, 0), TargetId(3));
+        let over = |group: u32, arrival| bringing_session(&arrival, TargetId(group), &history, 90);
+        assert_eq!(over(0, merge), Some((10, 0, 0)), "group 0's part");
+        assert_eq!(over(1, merge), Some((10, 0, 1)), "group 1's part");
+        assert_eq!(over(2, merge), Some((10, 0, 1)), "the remainder: after the last grown part");
+        assert_eq!(over(4, ((20, 0), TargetId(1))), Some((20, 0, 0)), "a split");
+        assert_eq!(over(0, ((30, 0), TargetId(1))), None, "a change it did not observe");
+        // One group left: the dissolving group joins it at once, in the merge's one step.
+        let alone = changes(10, set(&[0, 3]), set(&[0]));
+        assert_eq!(bringing_session(&((10, 0), TargetId(3)), TargetId(0), &alone, 90), Some((10, 0, 0)));
     }
 
     #[test]
