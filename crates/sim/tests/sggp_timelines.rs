@@ -5,9 +5,10 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! On perfect links and under faults 1 000 fresh timelines each pass with every kept failure
-//! (docs/protocol.md, "Known limits"). A fixed draw of each runs in the suite (32 on perfect
-//! links, 12 under faults).
+//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults one run
+//! of 1 000 fresh timelines passed and the next stopped after 582, on the open case
+//! `a_merge_won_at_the_end_of_its_election_gives_its_part` (docs/protocol.md, "Known
+//! limits"). A fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
 //! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
 //! --ignored` runs the long ones; the failures they found are kept in
 //! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures run in the
@@ -180,7 +181,7 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "long: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
+    #[ignore = "long, and not yet whole: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
     }
@@ -1000,4 +1001,30 @@ fn a_report_whose_acknowledgement_another_son_set_goes_again() {
     let out = h.run_until_settled(12000);
     let (won, over) = (out.won.expect("a win"), out.first_growth_over.expect("the growth ends"));
     assert!(over - won < 200, "the first growth took {} rounds (won in {won})", over - won);
+}
+
+/// The open case (docs/protocol.md, "Known limits"): 138 sensors, target 4 from 1 to 96, 1
+/// and 5 at 21, 3 from 54 to 58, 2 from 57 to 96, 0 gone at 96; 25 % loss, delays of up to 5,
+/// one sensor down for good from round 1. 23 of group 4's sensors began its merge at rounds
+/// 987 to 1 000, while the merges of 0 and 2 still owed the group parts, and their election
+/// ran its attempts while they waited; the 23 that those parts brought came in between 2 100
+/// and 2 816 and joined it in its last attempt. The seed, one of them, won the part towards
+/// group 1 at round 3 063; the first 23 ran their election out at 3 087 to 3 094, and their
+/// `Done` ended the session for 27 sensors before the news of the win reached them: they
+/// joined the merge's last group (65/72 against 69/69).
+#[test]
+#[ignore = "open: docs/protocol.md, Known limits"]
+fn a_merge_won_at_the_end_of_its_election_gives_its_part() {
+    let lives = lives_of(vec![
+        (0, 0, Some(96), 0.0),
+        (1, 21, None, 4.359717680652281),
+        (2, 57, Some(96), 0.0),
+        (3, 54, Some(58), 4.732024096756135),
+        (4, 1, Some(96), 0.45779882473775063),
+        (5, 21, None, 0.0),
+    ]);
+    let f = Faults { loss: 0.254461084793287, max_delay: 5, ..Faults::down_for_good_from_round_one(1) };
+    if let Err(why) = under_faults(138, 10_817_102_133_278_693_344, &lives, &f) {
+        panic!("{why}");
+    }
 }

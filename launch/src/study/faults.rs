@@ -660,10 +660,11 @@ mod tests {
 
     /// The family an earlier run of the 30-minute search found (`--search --minutes 30 --seed
     /// 1`, replayed from `launch/tests/data/search-9670.toml`: 30 % loss, delays of 5, a
-    /// partition of 62 sensors for 57 rounds, eight crashed, two for good): three attempts,
-    /// 27 735 messages, settled after 1 866 rounds with too few moved (`sizes-unsettled`,
-    /// `1:69 2:51`): the flock came apart before any seed won (docs/protocol.md, "Known
-    /// limits").
+    /// partition of 62 sensors for 57 rounds, eight crashed, two for good): four attempts,
+    /// 25 488 messages, settled after 2 163 rounds with too few moved (`sizes-unsettled`,
+    /// `1:69 2:51`): ten rounds after attempt 1 was won, a neighbour of its anchor (a
+    /// restarted sensor) lost it and began attempt 2, which overtook the growth
+    /// (docs/protocol.md, "Known limits").
     #[test]
     #[ignore = "open: docs/protocol.md, Known limits (the search's family on this version)"]
     fn a_split_under_thirty_percent_loss_and_a_long_partition_gives_its_share() {

@@ -95,7 +95,7 @@ pub struct Sggp {
     /// ([`crate::sggp::progress`]).
     pub(super) progress: Progress,
     /// The round it learnt each group's newest news of [`Sggp::progress`]: a seed waits for
-    /// its count to take in what that session brought ([`Sggp::owing`]).
+    /// its count to take in what that session brought (`Sggp::brought`).
     pub(super) progress_learnt: BTreeMap<TargetId, u64>,
     /// Messages to send, in order.
     transmits: VecDeque<Envelope>,
