@@ -296,8 +296,9 @@ impl Sggp {
     pub fn handle_observation(&mut self, input: &SggpInput<'_>) {
         self.won = None;
         for peer in input.peers {
-            let news: Vec<(TargetId, SessionKey)> =
-                peer.progress.iter().flat_map(|p| self.progress.news_in(p)).collect();
+            // Most rounds a neighbour knows what this sensor knows: nothing to merge.
+            let Some(theirs) = peer.progress.filter(|p| *p != self.progress) else { continue };
+            let news: Vec<(TargetId, SessionKey)> = self.progress.news_in(&theirs).collect();
             for (group, key) in news {
                 self.learn_progress(group, key, input.round);
             }
