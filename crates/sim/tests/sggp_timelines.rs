@@ -5,8 +5,8 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults one run
-//! of 1 000 fresh timelines passed and the next stopped after 582, on the open case
+//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults the last
+//! run of 1 000 fresh timelines passed, and an earlier one stopped on the open case
 //! `a_merge_won_at_the_end_of_its_election_gives_its_part` (docs/protocol.md, "Known
 //! limits"). A fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
 //! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
@@ -345,11 +345,13 @@ fn events_during_a_split_end_with_the_shares() {
 ///   sensor that was still lingering on its split when both targets vanished, dissolved into
 ///   group 3 at once, found no neighbour of group 3 in a session and took itself for late to
 ///   group 3's merge; it joined the merge's last group, and group 3's one sensor, short of a
-///   majority, ran the merge out (2/4 against 3/3). A sensor is late to its group's merge
-///   only when no neighbour of the group is left (a dissolving group's sensors all leave it).
+///   majority, ran the merge out (2/4 against 3/3). The same with no neighbour of the group
+///   left: 6 sensors, targets 3 and 2 from 10 and 13 to 98, 0 gone at 11, 1 and 5 at 21, 4 at
+///   53, group 3's one sensor out of reach (1/2/3 against 2/2/2). A sensor is late to its
+///   group's merge only when the group's progress shows the merge run.
 #[test]
 fn rebuilt_timelines_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>); 8] = [
+    let cases: [(&str, usize, u64, Vec<Event>); 9] = [
         (
             "a ring with no candidate in a merge",
             23,
@@ -431,6 +433,19 @@ fn rebuilt_timelines_end_with_the_shares() {
             6,
             17_570_522_301_635_768_299,
             vec![(1, 13, None, 0.0), (2, 10, Some(22), 2.941464843606132), (3, 17, Some(22), 0.0)],
+        ),
+        (
+            "a group's other sensor out of reach of one that came to its merge",
+            6,
+            2_166_654_484_198_954_196,
+            vec![
+                (0, 0, Some(11), 0.0),
+                (1, 21, None, 0.0),
+                (2, 13, Some(98), 6.045336704368587),
+                (3, 10, Some(98), 0.0),
+                (4, 53, None, 0.0),
+                (5, 21, None, 3.318868945067196),
+            ],
         ),
     ];
     for (name, n, seed, events) in cases {
@@ -579,9 +594,15 @@ fn rebuilt_timelines_end_with_the_shares() {
 ///   give in; the group came to the merge in its last attempt and ran it out (11/20 against
 ///   17/17). A newcomer waits until its group's progress shows the sessions of the changes
 ///   before it came in over.
+/// - 127 sensors, target 3 from 1 to 2, 2 at 79, 1 at 109; delays of up to 3; one sensor down
+///   from round 78 to 108: back, it knew only target 1's appearance and began that split while
+///   the group had target 2's still to run; its neighbours, in target 2's split beside no
+///   other, took themselves for left behind and followed it, and the group skipped target 2's
+///   split (106/21/0 against 43/42/42). A sensor is left behind only once its group's
+///   progress shows the session finished.
 #[test]
 fn rebuilt_timelines_under_faults_end_with_the_shares() {
-    let cases: [(&str, usize, u64, Vec<Event>, Faults); 21] = [
+    let cases: [(&str, usize, u64, Vec<Event>, Faults); 22] = [
         (
             "a sensor that comes back as its group's target vanishes",
             41,
@@ -967,6 +988,13 @@ fn rebuilt_timelines_under_faults_end_with_the_shares() {
                 (5, 1, None, 4.977630933984907),
             ],
             Faults::down_for_good_from_round_one(3),
+        ),
+        (
+            "a restarted sensor ahead of its group",
+            127,
+            1_904_095_043_651_944_802,
+            vec![(1, 109, None, 0.0), (2, 79, None, 0.0), (3, 1, Some(2), 4.634700000204928)],
+            Faults { max_delay: 3, crash_round: 78, restart: true, ..Faults::down_for_good_from_round_one(1) },
         ),
     ];
     for (name, n, seed, events, f) in cases {

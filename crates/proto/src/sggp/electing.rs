@@ -7,6 +7,7 @@ use crate::sggp::machine::{growing_in, mates_digests, SggpInput};
 use crate::sggp::messages::{Count, Grow, ProtocolMessage};
 use crate::sggp::owed::{awaited, bringing_session, brings, owed_hops, NOT_OWED};
 use crate::sggp::plan::plan;
+use crate::sggp::progress::key_of;
 use crate::sggp::session::{Growth, Place, Session, Stage};
 use crate::sggp::tally::{Arrival, Tally};
 use crate::sggp::timers::Timer;
@@ -38,7 +39,12 @@ impl Sggp {
         // (it restarted after this session's change and never knew of it). An earlier session
         // that the neighbour came into the group by (it says that one is done, and lingers)
         // counts too: this one is still to come for it. A merge's last grown part brings the
-        // donor's remaining sensors into the group of its remainder, not its receiver.
+        // donor's remaining sensors into the group of its remainder, not its receiver. And only
+        // once the group's progress shows this session finished somewhere: neighbours in a
+        // later session next to none in this one may all have followed a restarted sensor that
+        // never knew of it (127 sensors: one back from a crash began target 1's split while
+        // the group had target 2's still to run, its neighbours took themselves for left
+        // behind, and the group skipped target 2's split: 106/21/0 against 43/42/42).
         let mates = || mates_digests(input.peers, group);
         let of_group = |d: &Digest| d.session.donor == group;
         let n = self.config.network_size;
@@ -48,7 +54,8 @@ impl Sggp {
         };
         let left_behind = group == id.donor
             && !mates().any(|d| of_session(&d) || (id.is_newer_than(&d.session) && (of_group(&d) || into_group(&d))))
-            && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id));
+            && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id))
+            && self.progress.of(group).is_some_and(|news| news >= key_of(&id));
         // A later part of this merge under way next to it: this part is over (a part begins
         // only once the one before it is done), and the sensor missed its end (it came into
         // the group while the merge ran, and began from the merge's first part).

@@ -525,7 +525,7 @@ impl Sggp {
             let step = match start(&change, n, self.group) {
                 // Its group's merge, which it came too late for: it goes where the merge's
                 // last sensors go.
-                Start::Grow(first) if first.is_merge() && self.came_late(&change, input) => {
+                Start::Grow(first) if first.is_merge() && self.came_late(&change, first, input) => {
                     remainder(&change, n).map_or(Start::Stay, Start::Join)
                 }
                 step => step,
@@ -571,26 +571,28 @@ impl Sggp {
     }
 
     /// Whether it came into its group by a merge (a part, or the remainder, of another
-    /// group's dissolving) after the group's own target vanished (`change`, whose merge it is
-    /// to deal with), and no neighbour of the group is in, or lingers on, a session the group
-    /// gives in. The group's own sensors have then most likely run that merge already: the
-    /// part came after it (a group may wait for a part only so long, and learns that it is
-    /// owed one only from what it observed and its neighbours). Such late sensors hold far less
-    /// than the merge's plan, so none of its parts could be won (a seed needs a majority of
-    /// the nominal donor): each part ran out its election, then they joined the merge's last
-    /// group, and meanwhile the groups they owed parts waited for them (127 sensors: four
-    /// sensors that a part brought into the group of a target gone 1 800 rounds before ran
-    /// its merge alone for 5 400 rounds, and the group they owed a part waited on them). So
-    /// it does not take part and joins the merge's last group at once, where it would have
-    /// ended: the grown parts come first and the last group takes whatever is left, so the
-    /// sizes come out as if it had taken part whenever the group's own sensors held those
-    /// parts. Beside a neighbour at the group's sessions it takes part as any other; and a
-    /// sensor that came by a split (a target gone before its split ran) is where the merge's
-    /// plan expects it.
-    fn came_late(&self, change: &Change, input: &SggpInput<'_>) -> bool {
+    /// group's dissolving) after the group's own target vanished (`change`, whose merge begins
+    /// with `first`), and the group's progress ([`crate::sggp::progress`]) shows that merge
+    /// run: its last grown part finished. The part came after it (a group may wait for a part
+    /// only so long). Such late sensors hold far less than the merge's plan, so none of its
+    /// parts could be won (a seed needs a majority of the nominal donor): each part ran out its
+    /// election, then they joined the merge's last group, and meanwhile the groups they owed
+    /// parts waited for them (127 sensors: four sensors that a part brought into the group of a
+    /// target gone 1 800 rounds before ran its merge alone for 5 400 rounds, and the group they
+    /// owed a part waited on them). So it does not take part and joins the merge's last group
+    /// at once, where it would have ended: the grown parts come first and the last group takes
+    /// whatever is left, so the sizes come out as if it had taken part whenever the group's
+    /// own sensors held those parts. Judged by its neighbours instead (none of the group in a
+    /// session, or none left), a sensor took itself for late beside a group whose merge had
+    /// not begun, its one other sensor out of reach, and that one ran the merge out alone
+    /// (6 sensors, twice: 2/4 against 3/3, 1/2/3 against 2/2/2). A sensor that came by a split
+    /// (a target gone before its split ran) is where the merge's plan expects it.
+    fn came_late(&self, change: &Change, first: SessionId, input: &SggpInput<'_>) -> bool {
         let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
         let by_merge = self.came_in_at().is_some_and(|key| self.history.iter().any(|c| c.key() == key && !c.appears()));
-        by_merge && since > change.epoch && !input.peers.iter().any(|p| p.group == self.group)
+        let last = last_part(first, self.config.network_size);
+        let run = self.progress.of(self.group).is_some_and(|news| news >= key_of(&last));
+        by_merge && since > change.epoch && run
     }
 
     /// After a restart: the group of the nearest neighbour heard, never one that is receiving
