@@ -55,7 +55,7 @@ impl Sggp {
         let left_behind = group == id.donor
             && !mates().any(|d| of_session(&d) || (id.is_newer_than(&d.session) && (of_group(&d) || into_group(&d))))
             && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id))
-            && self.progress.of(group).is_some_and(|news| news >= key_of(&id));
+            && self.progress.reached(group, key_of(&id));
         // A later part of this merge under way next to it: this part is over (a part begins
         // only once the one before it is done), and the sensor missed its end (it came into
         // the group while the merge ran, and began from the merge's first part).
@@ -185,8 +185,7 @@ impl Sggp {
             return false;
         };
         let Some(&learnt) = self.progress_learnt.get(&group) else { return false };
-        self.progress.of(group).is_some_and(|news| news >= needed)
-            && round.saturating_sub(learnt) >= self.config.settle_rounds
+        self.progress.reached(group, needed) && round.saturating_sub(learnt) >= self.config.settle_rounds
     }
 
     /// The election's round for a donor sensor (`member`) or a relay: count, win or end with

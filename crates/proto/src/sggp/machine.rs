@@ -588,11 +588,20 @@ impl Sggp {
     /// (6 sensors, twice: 2/4 against 3/3, 1/2/3 against 2/2/2). A sensor that came by a split
     /// (a target gone before its split ran) is where the merge's plan expects it.
     fn came_late(&self, change: &Change, first: SessionId, input: &SggpInput<'_>) -> bool {
-        let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
+        let since = self.joined_group_at(input.round);
         let by_merge = self.came_in_at().is_some_and(|key| self.history.iter().any(|c| c.key() == key && !c.appears()));
         let last = last_part(first, self.config.network_size);
-        let run = self.progress.of(self.group).is_some_and(|news| news >= key_of(&last));
+        let run = self.progress.reached(self.group, key_of(&last));
         by_merge && since > change.epoch && run
+    }
+
+    /// The round it came into its present group (`round` if that was this round).
+    fn joined_group_at(&self, round: u64) -> u64 {
+        if self.joined.0 == self.group {
+            self.joined.1
+        } else {
+            round
+        }
     }
 
     /// After a restart: the group of the nearest neighbour heard, never one that is receiving
@@ -713,7 +722,7 @@ impl Sggp {
             return true;
         }
         let Some(came_in) = self.came_in_at() else { return false };
-        let since = if self.joined.0 == self.group { self.joined.1 } else { input.round };
+        let since = self.joined_group_at(input.round);
         if input.round.saturating_sub(since) >= self.config.session_rounds() {
             return false;
         }
@@ -727,7 +736,7 @@ impl Sggp {
                 _ => None,
             })
             .max();
-        last.is_some_and(|s| self.progress.of(self.group).is_none_or(|k| k < key_of(&s)))
+        last.is_some_and(|s| !self.progress.reached(self.group, key_of(&s)))
     }
 
     /// The digests its neighbours of its group tell of the group's sessions of changes from
@@ -804,7 +813,6 @@ pub(super) fn growing_in<'p>(session: SessionId, attempt: u16, mut peers: impl I
     peers.any(|p| p.digest.is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
 }
 
-/// The digests that the neighbours in `group` among `peers` tell (a sensor's *mates*).
 /// The last grown part of the sessions that begin with `first` (a merge's parts follow one
 /// another; a split is its one session).
 fn last_part(first: SessionId, n: usize) -> SessionId {
@@ -815,6 +823,7 @@ fn last_part(first: SessionId, n: usize) -> SessionId {
     last
 }
 
+/// The digests that the neighbours in `group` among `peers` tell (a sensor's *mates*).
 pub(super) fn mates_digests(peers: &[Peer], group: TargetId) -> impl Iterator<Item = Digest> + '_ {
     peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest)
 }

@@ -55,13 +55,18 @@ impl Progress {
         self.entries.iter().flatten().find(|f| u32::from(f.group) == group.0).map(|f| f.key)
     }
 
+    /// Whether it knows that `group` has finished its session at `key` (or a later one).
+    pub fn reached(&self, group: TargetId, key: SessionKey) -> bool {
+        self.of(group).is_some_and(|news| news >= key)
+    }
+
     /// Takes in that a sensor of `group` finished the session at `key`; whether that was news
     /// (newer than what it knew of the group). A group id above 63 names no group.
     pub fn record(&mut self, group: TargetId, key: SessionKey) -> bool {
-        let Ok(g) = u8::try_from(group.0) else { return false };
         if group.0 > crate::sggp::change::MAX_TARGET_ID {
             return false;
         }
+        let g = group.0 as u8;
         let mut known: Vec<News> = self.entries.iter().flatten().copied().collect();
         match known.iter_mut().find(|f| f.group == g) {
             Some(f) if f.key >= key => return false,
