@@ -663,10 +663,11 @@ mod tests {
     /// partition of 62 sensors for 57 rounds, eight crashed, two for good): four attempts,
     /// 25 488 messages, settled after 2 163 rounds with too few moved (`sizes-unsettled`,
     /// `1:69 2:51`): ten rounds after attempt 1 was won, a neighbour of its anchor (a
-    /// restarted sensor) lost it and began attempt 2, which overtook the growth
-    /// (docs/protocol.md, "Known limits").
+    /// restarted sensor) lost it and began attempt 2, which overtook the growth, and attempt
+    /// 2's best candidate came to stand among sensors that had joined the receiver, with no
+    /// donor neighbour, and counted no one. Such a sensor now gives up its candidacy
+    /// (docs/protocol.md, "One sensor's round", step 2).
     #[test]
-    #[ignore = "open: docs/protocol.md, Known limits (the search's family on this version)"]
     fn a_split_under_thirty_percent_loss_and_a_long_partition_gives_its_share() {
         let campaign = Campaign::new(&case1(), &[]).expect("case 1");
         let (row, line) = search_row(&campaign, "search-9670");

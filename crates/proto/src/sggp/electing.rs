@@ -95,7 +95,11 @@ impl Sggp {
         // The best candidate or the anchor is gone while electing: its wave would never end,
         // only loop (hops counted to infinity through the cycles of the graph, each a new key
         // and a recount) until the attempt timed out: another attempt begins now, without it.
-        if matches!(session.stage, Stage::Electing) && self.source_is_gone(session, input) {
+        // So too when this sensor is the best and stands alone among sensors that joined: its
+        // count would never gather the donor.
+        let best_alone =
+            session.election.best().is_some_and(|b| b.id == self.me) && self.alone_among_joined(session, input);
+        if matches!(session.stage, Stage::Electing) && (self.source_is_gone(session, input) || best_alone) {
             self.begin_attempt(session, session.attempt + 1, input);
         }
         let member = self.group == id.donor && !session.passing();

@@ -665,7 +665,9 @@ impl Sggp {
     /// an attempt in which the sensor knew no candidate at all, the last condition goes: it
     /// is local, so a donor whose every sensor seems to link its neighbours (a ring around a
     /// hole, each sensor's two neighbours out of range of each other) would have no candidate
-    /// in any attempt, and taking one sensor from a ring does not cut it.
+    /// in any attempt, and taking one sensor from a ring does not cut it. A sensor that knows
+    /// of a win and stands alone among sensors that joined is none
+    /// ([`Sggp::alone_among_joined`]).
     pub(super) fn begin_attempt(&mut self, session: &mut Session, attempt: u16, input: &SggpInput<'_>) {
         // The attempt's best candidate never goes back to none: with none now, it knew none.
         let may_link = attempt > 0 && session.election.best().is_none();
@@ -675,10 +677,27 @@ impl Sggp {
         let donor = self.group == session.id.donor && !session.joined && !session.passing();
         let border = is_border(input.peers, self.group)
             && (may_link || !links_its_neighbours(input.peers, self.group, input.range));
+        let alone = session.won_before && self.alone_among_joined(session, input);
         let candidate =
-            (donor && border).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
+            (donor && border && !alone).then(|| candidacy(self.me, input.q, &self.seen, session.id.receiver)).flatten();
         let election = Election::new(candidate, session.won_before).came_in(self.came_in);
         session.election = if session.passing() { election.passing() } else { election };
+    }
+
+    /// Whether this donor sensor of a split stands alone among sensors that joined the
+    /// receiver in this session: no neighbour of its group, and one of the receiver electing
+    /// or growing in the session. Its counts could reach the donor only through sensors that
+    /// have left it and head for the receiver's target, so it is no candidate once it knows of
+    /// a win, and a best candidate so placed begins the next attempt (fault schedule
+    /// search-9670: sensor 62, best of attempt 2, counted no one for 1 200 rounds).
+    pub(super) fn alone_among_joined(&self, session: &Session, input: &SggpInput<'_>) -> bool {
+        let id = session.id;
+        let joined =
+            |p: &Peer| p.group == id.receiver && p.digest.is_some_and(|d| d.session == id && d.phase != Phase::Done);
+        !id.is_merge()
+            && self.group == id.donor
+            && !input.peers.iter().any(|p| p.group == self.group)
+            && input.peers.iter().any(joined)
     }
 
     /// In no session: passes on the election of a session of its group that a neighbour of
