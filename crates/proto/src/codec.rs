@@ -17,7 +17,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// Version of the wire format; bumped on any change of a message's shape or meaning.
-pub const WIRE_VERSION: u8 = 12;
+pub const WIRE_VERSION: u8 = 13;
 
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
 /// id, group, u, desired distance, active range, the SGGP status, the round's traffic); the
@@ -92,7 +92,7 @@ pub fn decode<T: WireMessage>(bytes: &[u8]) -> Result<T, DecodeError> {
 const SNAPSHOT_MAGIC: &[u8; 8] = b"FLOCKRUN";
 
 /// Version of the snapshot format; bumped on any change of the shape of a run's state.
-pub const SNAPSHOT_VERSION: u8 = 20;
+pub const SNAPSHOT_VERSION: u8 = 21;
 
 /// Why a snapshot could not be read.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -259,7 +259,7 @@ mod tests {
     }
 
     #[test]
-    fn a_digest_adds_81_bytes_to_a_beacon_and_round_trips() {
+    fn a_digest_adds_82_bytes_to_a_beacon_and_round_trips() {
         use crate::sggp::{Candidate, Digest, Phase, SessionId};
         let plain = envelope_with(3, 1.5);
         let Body::Beacon(mut beacon) = plain.body.clone() else { unreachable!("a beacon") };
@@ -275,6 +275,7 @@ mod tests {
             },
             attempt: 1,
             phase: Phase::Growing,
+            ran_out: false,
             best,
             generation: 4,
             father: Some(AgentId(9)),
@@ -286,7 +287,7 @@ mod tests {
             owed: NOT_OWED,
         });
         let with = Envelope { body: Body::Beacon(beacon), ..plain.clone() };
-        assert_eq!(encoded_len(&with), encoded_len(&plain) + 81);
+        assert_eq!(encoded_len(&with), encoded_len(&plain) + 82);
         let mut bytes = Vec::new();
         encode(&with, &mut bytes);
         assert_eq!(decode::<Envelope>(&bytes), Ok(with));

@@ -5,10 +5,11 @@
 //! target and every group at its share of the present targets, off by no more than the sensors
 //! that crashed.
 //!
-//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults the last
-//! run of 1 000 fresh timelines passed, and an earlier one stopped on the open case
-//! `a_merge_won_at_the_end_of_its_election_gives_its_part` (docs/protocol.md, "Known
-//! limits"). A fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
+//! On perfect links 1 000 fresh timelines pass with every kept failure; under faults two runs
+//! of 1 000 fresh timelines passed, and the last stopped on an open case, kept in the
+//! regressions file and so replayed before any fresh one (44 sensors, three down for good:
+//! docs/protocol.md, "Known limits").
+//! A fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
 //! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
 //! --ignored` runs the long ones; the failures they found are kept in
 //! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures run in the
@@ -1031,7 +1032,7 @@ fn a_report_whose_acknowledgement_another_son_set_goes_again() {
     assert!(over - won < 200, "the first growth took {} rounds (won in {won})", over - won);
 }
 
-/// The open case (docs/protocol.md, "Known limits"): 138 sensors, target 4 from 1 to 96, 1
+/// 138 sensors, target 4 from 1 to 96, 1
 /// and 5 at 21, 3 from 54 to 58, 2 from 57 to 96, 0 gone at 96; 25 % loss, delays of up to 5,
 /// one sensor down for good from round 1. 23 of group 4's sensors began its merge at rounds
 /// 987 to 1 000, while the merges of 0 and 2 still owed the group parts, and their election
@@ -1039,9 +1040,9 @@ fn a_report_whose_acknowledgement_another_son_set_goes_again() {
 /// and 2 816 and joined it in its last attempt. The seed, one of them, won the part towards
 /// group 1 at round 3 063; the first 23 ran their election out at 3 087 to 3 094, and their
 /// `Done` ended the session for 27 sensors before the news of the win reached them: they
-/// joined the merge's last group (65/72 against 69/69).
+/// joined the merge's last group (65/72 against 69/69). A run-out election's `Done` ends no
+/// one else's session now (docs/protocol.md, "One sensor's round", step 1).
 #[test]
-#[ignore = "open: docs/protocol.md, Known limits"]
 fn a_merge_won_at_the_end_of_its_election_gives_its_part() {
     let lives = lives_of(vec![
         (0, 0, Some(96), 0.0),
@@ -1053,6 +1054,27 @@ fn a_merge_won_at_the_end_of_its_election_gives_its_part() {
     ]);
     let f = Faults { loss: 0.254461084793287, max_delay: 5, ..Faults::down_for_good_from_round_one(1) };
     if let Err(why) = under_faults(138, 10_817_102_133_278_693_344, &lives, &f) {
+        panic!("{why}");
+    }
+}
+
+/// The open case (docs/protocol.md, "Known limits"), as the last fresh run under faults shrank
+/// it: 44 sensors, three down for good from round 1, delays of up to 3, no loss; target 0
+/// from 0 to 40, 1 from 50 to 51, 2 from 10, 3 from 22, 4 from 21 to 51, 5 from 57. It ends
+/// `2:17 3:24 5:0` against 15, 15 and 14: target 5's group never gets a sensor.
+#[test]
+#[ignore = "open: docs/protocol.md, Known limits"]
+fn six_targets_on_a_small_network_with_three_down_end_with_the_shares() {
+    let lives = lives_of(vec![
+        (0, 0, Some(40), 0.0),
+        (1, 50, Some(51), 5.252211306285338),
+        (2, 10, None, 0.0),
+        (3, 22, None, 0.0),
+        (4, 21, Some(51), 0.0),
+        (5, 57, None, 0.0),
+    ]);
+    let f = Faults { max_delay: 3, ..Faults::down_for_good_from_round_one(3) };
+    if let Err(why) = under_faults(44, 2_017_394_401_184_081_363, &lives, &f) {
         panic!("{why}");
     }
 }

@@ -110,6 +110,9 @@ pub struct Digest {
     pub attempt: u16,
     /// Phase of this sensor in the attempt.
     pub phase: Phase,
+    /// `Done` because its election ran out, learning of no win: the end is its own and ends
+    /// no neighbour's session (they may have begun later, or hear of a win it missed).
+    pub ran_out: bool,
     /// The best candidate this sensor knows.
     pub best: Option<Candidate>,
     /// Its generation: hops from the best candidate along the count tree.
@@ -148,6 +151,7 @@ impl Digest {
             session,
             attempt,
             phase: Phase::Done,
+            ran_out: false,
             best: None,
             generation: 0,
             father: None,

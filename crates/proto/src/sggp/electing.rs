@@ -23,12 +23,17 @@ impl Sggp {
         let id = session.id;
         let of_session = |d: &Digest| d.session == id;
         // Done, or a later session of the sensor's group done: this one is long over (a
-        // group's sessions run one after the other), and the sensor missed its end.
+        // group's sessions run one after the other), and the sensor missed its end. Not a
+        // neighbour whose election ran out: that end is its own. It may have begun the session
+        // long before this sensor, or missed a win this one is about to hear of (138 sensors:
+        // 23 that began a merge 1 100 to 1 800 rounds before the sensors its owed parts
+        // brought ran it out 24 rounds after one of those won, and their `Done` ended it for
+        // 27 before the news of the win reached them: 65/72 against 69/69).
         let group = self.group;
         let over = |p: &Peer| {
             p.digest.is_some_and(|d| {
                 d.phase == Phase::Done
-                    && (of_session(&d)
+                    && ((of_session(&d) && !d.ran_out)
                         || (p.group == group && d.session.donor == group && d.session.is_newer_than(&id)))
             })
         };

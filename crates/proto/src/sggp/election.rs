@@ -736,6 +736,7 @@ mod tests {
             session: SESSION,
             attempt: 0,
             phase: Phase::Electing,
+            ran_out: false,
             best: Some(SEED),
             generation,
             father: Some(father),

@@ -21,13 +21,14 @@ use crate::{AgentId, TargetId};
 impl Sggp {
     /// The attempt of `session` is done: the sensor lingers, and a merge goes on with its next
     /// part or the remainder's switch. `admission`: the `Grow` it passed on, if it grew;
-    /// `ends`: the seed and the anchor it knew. A sensor that only passed the session on
+    /// `ran_out`: its election ran out; `ends`: the seed and the anchor it knew. A sensor that only passed the session on
     /// lingers too (a neighbour of the session may hear of its end only from it) and does
     /// nothing else: it had no part in it.
     pub(super) fn finish(
         &mut self,
         session: &Session,
         admission: Option<Grow>,
+        ran_out: bool,
         ends: [Option<AgentId>; 2],
         input: &SggpInput<'_>,
     ) {
@@ -41,6 +42,7 @@ impl Sggp {
             id,
             attempt,
             admission,
+            ran_out,
             next: None,
             ends,
             alone_at_end: false,

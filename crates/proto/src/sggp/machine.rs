@@ -111,6 +111,8 @@ pub(super) struct Finished {
     /// The admission of the won attempt, if this sensor grew in it: while it lingers it tells
     /// admitted neighbours still in the donor, which join even after their session ended.
     pub admission: Option<Grow>,
+    /// Whether its election ran out ([`Digest::ran_out`]).
+    pub ran_out: bool,
     /// In a merge, the next part, begun once the sensor has handed over ([`Sggp::handed_over`]).
     pub next: Option<SessionId>,
     /// The seed and the anchor of the session as this sensor knew them: each stays in the
@@ -243,13 +245,17 @@ impl Sggp {
     pub fn digest(&self) -> Option<Digest> {
         let Some(s) = &self.session else {
             let finished = self.finished.as_ref().filter(|_| self.timers.is_armed(Timer::Linger))?;
-            return Some(Digest::done(finished.id, finished.attempt, finished.pocket));
+            return Some(Digest {
+                ran_out: finished.ran_out,
+                ..Digest::done(finished.id, finished.attempt, finished.pocket)
+            });
         };
         let e = &s.election;
         Some(Digest {
             session: s.id,
             attempt: s.attempt,
             phase: s.stage.phase(),
+            ran_out: matches!(s.stage, Stage::Done { ran_out: true, .. }),
             best: e.best(),
             generation: e.generation(),
             // Growing, the father is the one that named it (none: it only overheard).
@@ -375,10 +381,10 @@ impl Sggp {
     pub fn handle_round(&mut self, input: &SggpInput<'_>) {
         if let Some(mut session) = self.session.take() {
             self.session_round(&mut session, input);
-            if let Stage::Done { admission } = &mut session.stage {
-                let admission = admission.take();
+            if let Stage::Done { admission, ran_out } = &mut session.stage {
+                let (admission, ran_out) = (admission.take(), *ran_out);
                 let ends = [session.election.best(), session.election.anchor()].map(|c| c.map(|c| c.id));
-                self.finish(&session, admission, ends, input);
+                self.finish(&session, admission, ran_out, ends, input);
             } else {
                 self.session = Some(session);
             }
@@ -469,8 +475,9 @@ impl Sggp {
                 let won_heard = growing_in(session.id, session.attempt, input.peers.iter());
                 let began = self.timers.since(Timer::Attempt, round);
                 if began.is_some_and(|rounds| rounds >= self.election_rounds(session)) && !won_heard {
-                    // No attempt won in time: the session ends with what it moved.
-                    session.end();
+                    // No attempt won in time: the session ends with what it moved, for this
+                    // sensor only.
+                    session.run_out();
                 } else if self.deadline(session).is_some_and(|deadline| round >= deadline) && !won_heard {
                     self.begin_attempt(session, session.attempt + 1, input);
                 }

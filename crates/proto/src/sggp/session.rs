@@ -44,6 +44,8 @@ pub(super) enum Stage {
     Done {
         /// The `Grow` it passed on, if it was growing.
         admission: Option<Grow>,
+        /// Whether it ran its election out, learning of no win.
+        ran_out: bool,
     },
 }
 
@@ -118,10 +120,16 @@ impl Session {
     pub fn end(&mut self) {
         let admission = match std::mem::replace(&mut self.stage, Stage::Electing) {
             Stage::Growing(g) => Some(g.message),
-            Stage::Done { admission } => admission,
+            Stage::Done { admission, .. } => admission,
             Stage::Electing => None,
         };
-        self.stage = Stage::Done { admission };
+        self.stage = Stage::Done { admission, ran_out: false };
+    }
+
+    /// Ends the session in this round: its election ran out, and it learnt of no win (so it
+    /// holds no admission).
+    pub fn run_out(&mut self) {
+        self.stage = Stage::Done { admission: None, ran_out: true };
     }
 
     /// Whether it has no part in the session and only passes its waves and counts on: it came
