@@ -103,8 +103,8 @@ impl Sggp {
         // So too when this sensor is the best and stands alone among sensors that joined: its
         // count would never gather the donor.
         let best_alone =
-            session.election.best().is_some_and(|b| b.id == self.me) && self.alone_among_joined(session, input);
-        if matches!(session.stage, Stage::Electing) && (self.source_is_gone(session, input) || best_alone) {
+            || session.election.best().is_some_and(|b| b.id == self.me) && self.alone_among_joined(session, input);
+        if matches!(session.stage, Stage::Electing) && (self.source_is_gone(session, input) || best_alone()) {
             self.begin_attempt(session, session.attempt + 1, input);
         }
         let member = self.group == id.donor && !session.passing();

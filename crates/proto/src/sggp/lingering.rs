@@ -21,9 +21,9 @@ use crate::{AgentId, TargetId};
 impl Sggp {
     /// The attempt of `session` is done: the sensor lingers, and a merge goes on with its next
     /// part or the remainder's switch. `admission`: the `Grow` it passed on, if it grew;
-    /// `ran_out`: its election ran out; `ends`: the seed and the anchor it knew. A sensor that only passed the session on
-    /// lingers too (a neighbour of the session may hear of its end only from it) and does
-    /// nothing else: it had no part in it.
+    /// `ran_out`: its election ran out; `ends`: the seed and the anchor it knew. A sensor that
+    /// only passed the session on lingers too (a neighbour of the session may hear of its end
+    /// only from it) and does nothing else: it had no part in it.
     pub(super) fn finish(
         &mut self,
         session: &Session,
