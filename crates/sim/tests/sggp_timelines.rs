@@ -8,10 +8,9 @@
 //! On perfect links 1 000 fresh timelines pass with every kept failure; under faults two runs
 //! of 1 000 fresh timelines passed, and the last stopped on an open case, kept in the
 //! regressions file and so replayed before any fresh one (44 sensors, three down for good:
-//! docs/protocol.md, "Known limits").
-//! A fixed draw of each runs in the suite (32 on perfect links, 12 under faults).
-//! `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim --test sggp_timelines --
-//! --ignored` runs the long ones; the failures they found are kept in
+//! docs/protocol.md, "Known limits"). A fixed draw of each runs in the suite (32 on perfect
+//! links, 12 under faults). `FLOCK_TIMELINE_CASES=1000 cargo test --release -p flock-sim
+//! --test sggp_timelines -- --ignored` runs the long ones; the failures they found are kept in
 //! `sggp_timelines.proptest-regressions` and replayed first. The rebuilt failures run in the
 //! suite, and so does the order property (every inbox shuffled, the same outcome; 24 fresh
 //! timelines, `FLOCK_TIMELINE_CASES` more).
@@ -1032,9 +1031,8 @@ fn a_report_whose_acknowledgement_another_son_set_goes_again() {
     assert!(over - won < 200, "the first growth took {} rounds (won in {won})", over - won);
 }
 
-/// 138 sensors, target 4 from 1 to 96, 1
-/// and 5 at 21, 3 from 54 to 58, 2 from 57 to 96, 0 gone at 96; 25 % loss, delays of up to 5,
-/// one sensor down for good from round 1. 23 of group 4's sensors began its merge at rounds
+/// 138 sensors, target 4 from 1 to 96, 1 and 5 at 21, 3 from 54 to 58, 2 from 57 to 96, 0
+/// gone at 96; 25 % loss, delays of up to 5, one sensor down for good from round 1. 23 of group 4's sensors began its merge at rounds
 /// 987 to 1 000, while the merges of 0 and 2 still owed the group parts, and their election
 /// ran its attempts while they waited; the 23 that those parts brought came in between 2 100
 /// and 2 816 and joined it in its last attempt. The seed, one of them, won the part towards
