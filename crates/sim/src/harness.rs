@@ -306,7 +306,10 @@ impl Harness {
     /// every `every` rounds, each group whose live sensors lie in pieces gets one new link,
     /// between the nearest two sensors of its largest piece and another, as if they had flown
     /// together. Without it, a group that successive sessions built from the pieces of
-    /// several donors stays apart for ever, which no flock does.
+    /// several donors stays apart for ever, which no flock does. Likewise a sensor that heads
+    /// for another group's target ([`Sggp::heading`]: admitted, and not touching the
+    /// receiver yet) gets a link to the nearest sensor of that group, as if it had flown
+    /// there: without it, one admitted whose only link to the receiver crashed waited for ever.
     pub fn gather(&mut self, every: u64) -> &mut Self {
         self.gather_every = Some(every.max(1));
         self
@@ -331,12 +334,31 @@ impl Harness {
                 .flat_map(|&j| pieces[0].iter().map(move |&i| (i, j)))
                 .min_by(|a, b| (q[a.0] - q[a.1]).norm_squared().total_cmp(&(q[b.0] - q[b.1]).norm_squared()));
             if let Some((i, j)) = nearest {
-                self.graph.edges[i].push(j);
-                self.graph.edges[i].sort_unstable();
-                self.graph.edges[j].push(i);
-                self.graph.edges[j].sort_unstable();
+                self.link(i, j);
             }
         }
+        let q = &self.graph.q;
+        let mut flown = Vec::new();
+        for (i, s) in self.sensors.iter().enumerate().filter(|&(i, _)| self.alive[i]) {
+            let Some(members) = groups.get(&s.heading()).filter(|_| s.heading() != s.group()) else { continue };
+            if members.iter().any(|j| self.graph.edges[i].binary_search(j).is_ok()) {
+                continue;
+            }
+            let nearest =
+                members.iter().min_by(|&&a, &&b| (q[i] - q[a]).norm_squared().total_cmp(&(q[i] - q[b]).norm_squared()));
+            flown.extend(nearest.map(|&j| (i, j)));
+        }
+        for (i, j) in flown {
+            self.link(i, j);
+        }
+    }
+
+    /// A new link between sensors `i` and `j`.
+    fn link(&mut self, i: usize, j: usize) {
+        self.graph.edges[i].push(j);
+        self.graph.edges[i].sort_unstable();
+        self.graph.edges[j].push(i);
+        self.graph.edges[j].sort_unstable();
     }
 
     /// The targets present in round `round`, by id.

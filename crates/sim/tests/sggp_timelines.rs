@@ -1056,12 +1056,15 @@ fn a_merge_won_at_the_end_of_its_election_gives_its_part() {
     }
 }
 
-/// The open case (docs/protocol.md, "Known limits"), as the last fresh run under faults shrank
-/// it: 44 sensors, three down for good from round 1, delays of up to 3, no loss; target 0
-/// from 0 to 40, 1 from 50 to 51, 2 from 10, 3 from 22, 4 from 21 to 51, 5 from 57. It ends
-/// `2:17 3:24 5:0` against 15, 15 and 14: target 5's group never gets a sensor.
+/// 44 sensors, three down for good from round 1, delays of up to 3, no loss; target 0 from 0
+/// to 40, 1 from 50 to 51, 2 from 10, 3 from 22, 4 from 21 to 51, 5 from 57. Target 0's merge
+/// ran its last grown part (to group 3) with the four sensors group 0 had left, and all four
+/// joined: no sensor of group 0 was left to tell that the part was finished, so group 4, which
+/// waited for the merge's remainder, waited through its whole election (2 200 rounds), the
+/// waits after it chained, and the splits towards target 5 ran out before their owed parts
+/// came: `2:17 3:24 5:0` against 15, 15 and 14. A sensor that a session took into the
+/// receiver tells its donor's progress too (docs/protocol.md, "Messages").
 #[test]
-#[ignore = "open: docs/protocol.md, Known limits"]
 fn six_targets_on_a_small_network_with_three_down_end_with_the_shares() {
     let lives = lives_of(vec![
         (0, 0, Some(40), 0.0),
@@ -1073,6 +1076,22 @@ fn six_targets_on_a_small_network_with_three_down_end_with_the_shares() {
     ]);
     let f = Faults { max_delay: 3, ..Faults::down_for_good_from_round_one(3) };
     if let Err(why) = under_faults(44, 2_017_394_401_184_081_363, &lives, &f) {
+        panic!("{why}");
+    }
+}
+
+/// 165 sensors, target 2 from round 10, 1 from 23; delays of up to 2, sensor 134 down for good
+/// at round 69. The seed won at 82 on a count that still held 134 (its father's recount had
+/// not climbed to the seed yet) and admitted it, and sensor 158, whose only link to the
+/// receiver was 134; 158 waited for its admission to take it somewhere it could join, and
+/// the growth ran to its deadline (600 rounds) with 80 of 82 moved (56/55/53 against 55
+/// each). A flock takes such a sensor to the receiver (it heads for the receiver's target);
+/// the harness now links it there as the flock would ([`Harness::gather`]).
+#[test]
+fn a_sensor_admitted_behind_a_crashed_one_flies_to_the_receiver() {
+    let lives = lives_of(vec![(0, 0, None, 0.0), (1, 23, None, 0.0), (2, 10, None, 2.759987672328721)]);
+    let f = Faults { max_delay: 2, crash_round: 69, ..Faults::down_for_good_from_round_one(1) };
+    if let Err(why) = under_faults(165, 5_666_471_539_972_905_330, &lives, &f) {
         panic!("{why}");
     }
 }

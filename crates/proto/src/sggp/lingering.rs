@@ -34,8 +34,10 @@ impl Sggp {
     ) {
         let (id, attempt, plan) = (session.id, session.attempt, session.plan);
         let admission = admission.filter(|g| !g.admitted.is_empty());
-        // A donor sensor that finishes a session tells the others how far its group has come.
-        if self.group == id.donor && !session.passing() {
+        // A donor sensor that finishes a session tells the others how far its group has come,
+        // also one that the session took into the receiver: a merge's part may take all the
+        // donor has left, and then no sensor of the donor is left to tell it.
+        if (self.group == id.donor || session.joined) && !session.passing() {
             self.learn_progress(id.donor, key_of(&id), input.round);
         }
         let mut finished = Finished {
