@@ -32,7 +32,9 @@
 //!   law's, reported as `connectivity-lost`.
 //! - `no-group`: at the end of a run, a live sensor is in no tracked target's group.
 //! - `session-overdue`: a live sensor has been in one session (electing or growing) for more
-//!   than [`SggpConfig::session_rounds`].
+//!   than [`SggpConfig::session_rounds`], counted from the later of its start and the deadline
+//!   of the changes before the session's (below): a session waits for what those still bring
+//!   its donor (docs/protocol.md, "Waiting for what is owed").
 //! - `vanished-group`: a live sensor is still in the group of a target that vanished, after
 //!   the change's deadline (below).
 //! - `sizes-unsettled`: after the last change's deadline, a group of a present target holds a
@@ -343,6 +345,8 @@ struct Deadlines {
     last: u64,
     /// The vanished targets, with the epoch and the deadline of their change.
     vanished: Vec<(TargetId, u64, u64)>,
+    /// Every change's place (tick, step) and deadline, in order.
+    over: Vec<((u64, u16), u64)>,
 }
 
 impl Deadlines {
@@ -350,13 +354,19 @@ impl Deadlines {
     fn observe(&mut self, config: &SggpConfig, tick: u64, targets: TargetSet) {
         let before = *self.targets.get_or_insert(targets);
         for change in changes(tick, before, targets) {
-            let parts = if change.appears() { 1 } else { change.after().ids().len() };
-            self.last = tick.max(self.last) + config.change_rounds(parts);
+            self.last = config.change_deadline(self.last, &change);
+            self.over.push((change.key(), self.last));
             if !change.appears() {
                 self.vanished.push((change.target, tick, self.last));
             }
         }
         self.targets = Some(targets);
+    }
+
+    /// The deadline of the changes before the one at `key` (0: none).
+    fn before(&self, key: (u64, u16)) -> u64 {
+        let i = self.over.partition_point(|&(k, _)| k < key);
+        i.checked_sub(1).map_or(0, |i| self.over[i].1)
     }
 }
 
@@ -609,11 +619,14 @@ impl InvariantChecker {
             };
             let session = now.expect("in a session");
             self.in_session[i] = Some((session, since));
-            if tick - since > bound && self.reported.insert((session, Rule::SessionOverdue)) {
+            // Its bound runs from the later of its start and the earlier changes' deadline: a
+            // session waits for what they still bring its donor.
+            let from = since.max(self.deadlines.before(session.change_key()));
+            if tick.saturating_sub(from) > bound && self.reported.insert((session, Rule::SessionOverdue)) {
                 new.push(self.violation(
                     tick,
                     Rule::SessionOverdue,
-                    format!("{session:?}: sensor {i} in it since tick {since}, bound {bound} rounds"),
+                    format!("{session:?}: sensor {i} in it since tick {since}, bound {bound} rounds from tick {from}"),
                 ));
             }
         }
@@ -1140,6 +1153,26 @@ mod tests {
             ..electing(5, 60)(tick)
         };
         assert!(bounds(60, down).is_empty());
+    }
+
+    #[test]
+    fn a_session_waiting_for_an_earlier_change_is_bound_from_its_deadline() {
+        // Target 2 appears at tick 3 (its change over by 3 + 50 = 53); the sensor elects in a
+        // session of tick 10's change from tick 5: its bound runs from 53, to tick 98.
+        let electing = |until: u64| {
+            move |tick: u64| Frame {
+                electing: if (5..until).contains(&tick) { vec![2] } else { Vec::new() },
+                ..frame(if tick < 3 { &[1] } else { &[1, 2] }, [1; 5])
+            }
+        };
+        let overdue = |until: u64| {
+            bounds(120, electing(until))
+                .into_iter()
+                .filter(|&(_, rule)| rule == Rule::SessionOverdue)
+                .collect::<Vec<_>>()
+        };
+        assert!(overdue(99).is_empty());
+        assert_eq!(overdue(100), vec![(99, Rule::SessionOverdue)]);
     }
 
     #[test]

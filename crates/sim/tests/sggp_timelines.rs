@@ -181,7 +181,7 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "long, and not yet whole: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
+    #[ignore = "long: 1 000 timelines under faults (docs/protocol.md, Known limits); run with --ignored"]
     fn overlapping_target_events_under_faults_end_with_the_shares_within_the_crashed(n in 5usize..200, seed in any::<u64>(), lives in timeline(), f in faults()) {
         under_faults(n, seed, &lives, &f)?;
     }
@@ -1092,6 +1092,57 @@ fn a_sensor_admitted_behind_a_crashed_one_flies_to_the_receiver() {
     let lives = lives_of(vec![(0, 0, None, 0.0), (1, 23, None, 0.0), (2, 10, None, 2.759987672328721)]);
     let f = Faults { max_delay: 2, crash_round: 69, ..Faults::down_for_good_from_round_one(1) };
     if let Err(why) = under_faults(165, 5_666_471_539_972_905_330, &lives, &f) {
+        panic!("{why}");
+    }
+}
+
+/// 124 sensors, targets 4 and 5 from round 1 (gone at 92 and 123), 2 from 17, 3 from 77 to
+/// 123, 1 from 91 to 188; 5 % loss, 19 % duplicates, delays of up to 5, one sensor down for
+/// good at round 70. Group 1's first 4 sensors began its merge at round 650; the sessions that
+/// brought the other 37 ran until round 2 600, and the election ran out for the first ones
+/// before it could win: they joined the merge's last group, and group 0 never got its part
+/// (`0:42 2:81` against 62 each). The election's clock stands still while a sensor hears of
+/// an earlier change's session still bringing sensors to its donor, up to those changes'
+/// deadline (docs/protocol.md, "Waiting for what is owed").
+#[test]
+fn a_merge_whose_sensors_come_over_two_thousand_rounds_gives_its_part() {
+    let lives = lives_of(vec![
+        (0, 0, None, 0.0),
+        (1, 91, Some(188), 5.478866158768369),
+        (2, 17, None, 1.1188539946760423),
+        (3, 77, Some(123), 1.0039505070651742),
+        (4, 1, Some(92), 0.5702864625974979),
+        (5, 1, Some(123), 3.084772931160799),
+    ]);
+    let f = Faults {
+        loss: 0.05491856123275441,
+        duplicate: 0.19308481640877825,
+        max_delay: 5,
+        crash_round: 70,
+        ..Faults::down_for_good_from_round_one(1)
+    };
+    if let Err(why) = under_faults(124, 13_790_635_385_688_482_647, &lives, &f) {
+        panic!("{why}");
+    }
+}
+
+/// 15 sensors, target 0 until round 20, 2 from 1 to 38, 3 from 1 to 2, 1 from 37; one
+/// sensor down at round 1 and back at 31. Back, it took part in group 0's split towards
+/// target 2 and stayed in group 0 after it: it never knew that target 0 had vanished, and no
+/// group it could adopt had a sensor yet. Group 2's split towards target 1 took it for a
+/// sensor of group 0 still to merge into group 2, and waited for it while its election's
+/// clock stood still: the network never settled. Group 0's progress shows its merge over,
+/// and then such a sensor owes nothing (docs/protocol.md, "Waiting for what is owed").
+#[test]
+fn a_restarted_sensor_left_in_a_vanished_group_is_owed_for_nothing() {
+    let lives = lives_of(vec![
+        (0, 0, Some(20), 0.0),
+        (1, 37, None, 0.0),
+        (2, 1, Some(38), 0.0),
+        (3, 1, Some(2), 3.0308366141268275),
+    ]);
+    let f = Faults { restart: true, ..Faults::down_for_good_from_round_one(1) };
+    if let Err(why) = under_faults(15, 3_181_875_813_686_424_099, &lives, &f) {
         panic!("{why}");
     }
 }

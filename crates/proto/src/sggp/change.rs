@@ -80,6 +80,16 @@ impl Change {
     pub fn key(&self) -> (u64, u16) {
         (self.epoch, self.step)
     }
+
+    /// How many sessions it opens one after the other: one for a split, one per remaining
+    /// target for a merge (its grown parts, then the remainder's hand-over).
+    pub fn parts(&self) -> usize {
+        if self.appears() {
+            1
+        } else {
+            self.after().ids().len()
+        }
+    }
 }
 
 /// The elementary changes that take the targets `before` to `after` at tick `epoch`:

@@ -110,9 +110,20 @@ impl Sggp {
         let member = self.group == id.donor && !session.passing();
         if matches!(session.stage, Stage::Electing) && (member || session.passing()) {
             let n = self.config.network_size;
-            let sees = input.peers.iter().any(|p| brings(&id, group, p, &self.history, input.targets, n));
+            let sees =
+                input.peers.iter().any(|p| brings(&id, group, p, &self.history, (input.targets, &self.progress), n));
             let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest.as_ref());
             session.owed = owed_hops(sees, &id, mates);
+            // While it hears of such a session, the election's clock stands still, up to the
+            // round by which the changes before this one are over: its attempts are for
+            // winning, and a donor still receiving cannot win what the plan asks of it (124
+            // sensors: a merge's first sensors began it with 4 of its 41, the sessions that
+            // brought the rest ran 2 000 rounds, and the election ran out for the first ones
+            // before it could win; they joined the merge's last group, 42/81 against 62/62).
+            let earlier = self.history.iter().filter(|c| c.key() < id.change_key());
+            if session.owed != NOT_OWED && input.round < self.config.deadline_of(earlier) {
+                self.timers.postpone(Timer::Attempt, 1);
+            }
         }
         if matches!(session.stage, Stage::Electing) && (member || session.joined || session.passing()) {
             self.elect(session, input, &domain, member);

@@ -156,6 +156,18 @@ impl SggpConfig {
     pub fn change_rounds(&self, parts: usize) -> u64 {
         parts.max(1) as u64 * (self.session_rounds() + self.linger_rounds)
     }
+
+    /// The round by which `change` is over, the changes before it over by round `before` (0:
+    /// none): its sessions wait for those, so its bound runs from the later of its epoch and
+    /// theirs, for [`SggpConfig::change_rounds`].
+    pub fn change_deadline(&self, before: u64, change: &Change) -> u64 {
+        change.epoch.max(before) + self.change_rounds(change.parts())
+    }
+
+    /// The round by which all of `changes` (in order) are over ([`SggpConfig::change_deadline`]).
+    pub fn deadline_of<'c>(&self, changes: impl IntoIterator<Item = &'c Change>) -> u64 {
+        changes.into_iter().fold(0, |before, c| self.change_deadline(before, c))
+    }
 }
 
 /// What a sensor reports of the protocol to the world with its control (the runtime's

@@ -10,7 +10,7 @@
 //! it by a hop count in the digests of the session ([`owed_hops`]).
 
 use crate::sggp::change::Change;
-use crate::sggp::progress::{key_of, SessionKey};
+use crate::sggp::progress::{key_of, Progress, SessionKey};
 use crate::sggp::quota::{merge_parts, split_share};
 use crate::sggp::tally::Arrival;
 use crate::sggp::{Digest, Peer, Phase, SessionId};
@@ -32,13 +32,17 @@ pub const MAX_OWED_HOPS: u8 = 48;
 /// - a split towards `group` whose donor sensor `peer` is and has not finished (the split
 ///   that made the group, still giving);
 /// - the merge of a vanished target whose group `peer` is in, if one of its parts or its
-///   remainder goes to `group` and `peer` has not gone past that part.
+///   remainder goes to `group`, `peer` has not gone past that part, and the group's
+///   `progress` does not show the session that brings it over ([`bringing_session`]): a
+///   sensor may sit in a vanished group long after its merge, not knowing of the vanishing
+///   (it restarted after it; 15 sensors: one back from a crash stayed in group 0 for good, and
+///   group 2's split, waiting for it, never ended).
 pub fn brings(
     id: &SessionId,
     group: TargetId,
     peer: &Peer,
     history: &[Change],
-    present: &[SensedTarget],
+    (present, progress): (&[SensedTarget], &Progress),
     n: usize,
 ) -> bool {
     if peer.group == group {
@@ -58,6 +62,10 @@ pub fn brings(
     let Some(change) = vanishing else { return false };
     let parts = merge_parts(n, &change.before.ids(), change.target);
     let Some(k) = parts.iter().position(|&(receiver, _)| receiver == group) else { return false };
+    let over = bringing_session(&(change.key(), change.target), group, history, n);
+    if over.is_some_and(|key| progress.reached(change.target, key)) {
+        return false;
+    }
     let of_merge = |d: &Digest| d.session.donor == change.target && d.session.change_key() == change.key();
     match peer.digest.filter(of_merge) {
         // Parts run in order; the last entry of `parts` is the remainder, which every sensor
@@ -184,11 +192,24 @@ mod tests {
         let id = session(20, 0, 2, 3, &[0, 1, 2]);
         let split = session(10, 0, 1, 2, &[0, 1]);
         let g = TargetId(2);
-        assert!(brings(&id, g, &peer(1, Some(electing(split, NOT_OWED))), &[], &home(), 90));
-        assert!(!brings(&id, g, &peer(1, Some(Digest::done(split, 0, None))), &[], &home(), 90));
+        assert!(brings(&id, g, &peer(1, Some(electing(split, NOT_OWED))), &[], (&home(), &Progress::default()), 90));
+        assert!(!brings(
+            &id,
+            g,
+            &peer(1, Some(Digest::done(split, 0, None))),
+            &[],
+            (&home(), &Progress::default()),
+            90
+        ));
         let later = session(30, 0, 1, 2, &[0, 1]);
-        assert!(!brings(&id, g, &peer(1, Some(electing(later, NOT_OWED))), &[], &home(), 90), "a later change");
-        assert!(!brings(&id, g, &peer(2, Some(electing(split, NOT_OWED))), &[], &home(), 90), "its own group");
+        assert!(
+            !brings(&id, g, &peer(1, Some(electing(later, NOT_OWED))), &[], (&home(), &Progress::default()), 90),
+            "a later change"
+        );
+        assert!(
+            !brings(&id, g, &peer(2, Some(electing(split, NOT_OWED))), &[], (&home(), &Progress::default()), 90),
+            "its own group"
+        );
     }
 
     #[test]
@@ -200,14 +221,40 @@ mod tests {
         let id = session(20, 0, 1, 4, &[0, 1, 2]);
         let g = TargetId(1);
         let part = |j: u16, receiver: u32| session(10, j, 3, receiver, &[0, 1, 2, 3]);
-        let owes = |d: Option<Digest>| brings(&id, g, &peer(3, d), &history, &present, 90);
+        let owes = |d: Option<Digest>| brings(&id, g, &peer(3, d), &history, (&present, &Progress::default()), 90);
         assert!(owes(None), "not begun");
         assert!(owes(Some(electing(part(0, 0), NOT_OWED))), "an earlier part");
         assert!(owes(Some(electing(part(1, 1), NOT_OWED))), "its part");
         assert!(!owes(Some(Digest::done(part(1, 1), 0, None))), "its part done");
-        assert!(brings(&id, TargetId(2), &peer(3, Some(Digest::done(part(1, 1), 0, None))), &history, &present, 90));
-        let past = brings(&id, TargetId(0), &peer(3, Some(electing(part(1, 1), NOT_OWED))), &history, &present, 90);
+        assert!(brings(
+            &id,
+            TargetId(2),
+            &peer(3, Some(Digest::done(part(1, 1), 0, None))),
+            &history,
+            (&present, &Progress::default()),
+            90
+        ));
+        let past = brings(
+            &id,
+            TargetId(0),
+            &peer(3, Some(electing(part(1, 1), NOT_OWED))),
+            &history,
+            (&present, &Progress::default()),
+            90,
+        );
         assert!(!past, "group 0's part is over");
+        // A sensor still in group 3 that never began the merge (it restarted after the
+        // vanishing): once group 3's progress shows its part for group 1 finished, it owes
+        // group 1 nothing more.
+        let mut progress = Progress::default();
+        let idle = |group: u32, progress: &Progress| {
+            brings(&id, TargetId(group), &peer(3, None), &history, (&present, progress), 90)
+        };
+        progress.record(TargetId(3), (10, 0, 0));
+        assert!(idle(1, &progress) && idle(2, &progress), "only group 0's part finished");
+        progress.record(TargetId(3), (10, 0, 1));
+        assert!(!idle(1, &progress), "group 1's part finished");
+        assert!(!idle(2, &progress), "the last grown part finished: the remainder went with it");
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //!
 //! | timer | armed when | runs for | then |
 //! | --- | --- | --- | --- |
-//! | [`Timer::Attempt`] | the session begins (its deadlines count from there) | `(attempt + 1) · attempt_rounds`, half an attempt more unless the sensor holds itself the best candidate | the next attempt begins (unless a win was heard) |
+//! | [`Timer::Attempt`] | the session begins (its deadlines count from there; postponed a round in every round the sensor hears of what is still owed, up to the earlier changes' deadline) | `(attempt + 1) · attempt_rounds`, half an attempt more unless the sensor holds itself the best candidate | the next attempt begins (unless a win was heard) |
 //! | [`Timer::Growth`] | the sensor learns of the attempt's win | `attempt_rounds` | the session ends for it, whatever the growth moved stays moved |
 //! | [`Timer::Count`] | it sends its count to its father | `retry_rounds` unacknowledged, [`STALE_RETRIES`] `· retry_rounds` anyway | the count goes again |
 //! | [`Timer::Grow`] | it sends its `Grow` | likewise (a son still waiting; a son not grown) | the `Grow` goes again |
@@ -76,6 +76,14 @@ impl Timers {
         }
     }
 
+    /// Moves armed `timer` `rounds` later, as if armed that much later: its clock stands still
+    /// for those rounds.
+    pub fn postpone(&mut self, timer: Timer, rounds: u64) {
+        if let Some(at) = &mut self.armed[timer as usize] {
+            *at = at.saturating_add(rounds);
+        }
+    }
+
     /// Disarms `timer`.
     pub fn disarm(&mut self, timer: Timer) {
         self.armed[timer as usize] = None;
@@ -143,6 +151,11 @@ mod tests {
         assert_eq!(t.since(Timer::Grown, 100), Some(90), "an older timer keeps its age");
         t.disarm(Timer::Count);
         assert_eq!(t.since(Timer::Count, 1000), None);
+        t.postpone(Timer::Count, 5);
+        assert!(!t.is_armed(Timer::Count), "not armed: stays so");
+        t.arm(Timer::Attempt, 10);
+        t.postpone(Timer::Attempt, 3);
+        assert_eq!(t.since(Timer::Attempt, 20), Some(7), "its clock stood still for three rounds");
         t.arm(Timer::Linger, 7);
         assert_eq!((t.since(Timer::Linger, 10), t.armed(Timer::Grow)), (Some(3), None));
     }
