@@ -111,7 +111,7 @@ impl Sggp {
         if matches!(session.stage, Stage::Electing) && (member || session.passing()) {
             let n = self.config.network_size;
             let sees =
-                input.peers.iter().any(|p| brings(&id, group, p, &self.history, (input.targets, &self.progress), n));
+                input.peers.iter().any(|p| brings(&id, group, p, &self.history, input.targets, &self.progress, n));
             let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest.as_ref());
             session.owed = owed_hops(sees, &id, mates);
             // While it hears of such a session, the election's clock stands still, up to the

@@ -42,7 +42,8 @@ pub fn brings(
     group: TargetId,
     peer: &Peer,
     history: &[Change],
-    (present, progress): (&[SensedTarget], &Progress),
+    present: &[SensedTarget],
+    progress: &Progress,
     n: usize,
 ) -> bool {
     if peer.group == group {
@@ -192,22 +193,15 @@ mod tests {
         let id = session(20, 0, 2, 3, &[0, 1, 2]);
         let split = session(10, 0, 1, 2, &[0, 1]);
         let g = TargetId(2);
-        assert!(brings(&id, g, &peer(1, Some(electing(split, NOT_OWED))), &[], (&home(), &Progress::default()), 90));
-        assert!(!brings(
-            &id,
-            g,
-            &peer(1, Some(Digest::done(split, 0, None))),
-            &[],
-            (&home(), &Progress::default()),
-            90
-        ));
+        assert!(brings(&id, g, &peer(1, Some(electing(split, NOT_OWED))), &[], &home(), &Progress::default(), 90));
+        assert!(!brings(&id, g, &peer(1, Some(Digest::done(split, 0, None))), &[], &home(), &Progress::default(), 90));
         let later = session(30, 0, 1, 2, &[0, 1]);
         assert!(
-            !brings(&id, g, &peer(1, Some(electing(later, NOT_OWED))), &[], (&home(), &Progress::default()), 90),
+            !brings(&id, g, &peer(1, Some(electing(later, NOT_OWED))), &[], &home(), &Progress::default(), 90),
             "a later change"
         );
         assert!(
-            !brings(&id, g, &peer(2, Some(electing(split, NOT_OWED))), &[], (&home(), &Progress::default()), 90),
+            !brings(&id, g, &peer(2, Some(electing(split, NOT_OWED))), &[], &home(), &Progress::default(), 90),
             "its own group"
         );
     }
@@ -221,7 +215,7 @@ mod tests {
         let id = session(20, 0, 1, 4, &[0, 1, 2]);
         let g = TargetId(1);
         let part = |j: u16, receiver: u32| session(10, j, 3, receiver, &[0, 1, 2, 3]);
-        let owes = |d: Option<Digest>| brings(&id, g, &peer(3, d), &history, (&present, &Progress::default()), 90);
+        let owes = |d: Option<Digest>| brings(&id, g, &peer(3, d), &history, &present, &Progress::default(), 90);
         assert!(owes(None), "not begun");
         assert!(owes(Some(electing(part(0, 0), NOT_OWED))), "an earlier part");
         assert!(owes(Some(electing(part(1, 1), NOT_OWED))), "its part");
@@ -231,7 +225,8 @@ mod tests {
             TargetId(2),
             &peer(3, Some(Digest::done(part(1, 1), 0, None))),
             &history,
-            (&present, &Progress::default()),
+            &present,
+            &Progress::default(),
             90
         ));
         let past = brings(
@@ -239,7 +234,8 @@ mod tests {
             TargetId(0),
             &peer(3, Some(electing(part(1, 1), NOT_OWED))),
             &history,
-            (&present, &Progress::default()),
+            &present,
+            &Progress::default(),
             90,
         );
         assert!(!past, "group 0's part is over");
@@ -248,7 +244,7 @@ mod tests {
         // group 1 nothing more.
         let mut progress = Progress::default();
         let idle = |group: u32, progress: &Progress| {
-            brings(&id, TargetId(group), &peer(3, None), &history, (&present, progress), 90)
+            brings(&id, TargetId(group), &peer(3, None), &history, &present, progress, 90)
         };
         progress.record(TargetId(3), (10, 0, 0));
         assert!(idle(1, &progress) && idle(2, &progress), "only group 0's part finished");
