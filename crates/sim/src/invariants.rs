@@ -341,8 +341,6 @@ impl SessionWatch {
 struct Deadlines {
     /// The targets of the last round seen (`None` before the first).
     targets: Option<TargetSet>,
-    /// The deadline of the last change (0: none yet).
-    last: u64,
     /// The vanished targets, with the epoch and the deadline of their change.
     vanished: Vec<(TargetId, u64, u64)>,
     /// Every change's place (tick, step) and deadline, in order.
@@ -354,13 +352,18 @@ impl Deadlines {
     fn observe(&mut self, config: &SggpConfig, tick: u64, targets: TargetSet) {
         let before = *self.targets.get_or_insert(targets);
         for change in changes(tick, before, targets) {
-            self.last = config.change_deadline(self.last, &change);
-            self.over.push((change.key(), self.last));
+            let deadline = config.change_deadline(self.last(), &change);
+            self.over.push((change.key(), deadline));
             if !change.appears() {
-                self.vanished.push((change.target, tick, self.last));
+                self.vanished.push((change.target, tick, deadline));
             }
         }
         self.targets = Some(targets);
+    }
+
+    /// The deadline of the last change (0: none yet).
+    fn last(&self) -> u64 {
+        self.over.last().map_or(0, |&(_, deadline)| deadline)
     }
 
     /// The deadline of the changes before the one at `key` (0: none).
@@ -652,7 +655,7 @@ impl InvariantChecker {
             shares(n, targets).iter().all(|&(t, s)| size.get(&t).copied().unwrap_or(0).abs_diff(s) <= down)
         };
         let began = *self.began_at_shares.get_or_insert_with(|| at_shares(0));
-        let last = self.deadlines.last;
+        let last = self.deadlines.last();
         let off = self.ever_down.len() + self.went_over.len();
         let unsettled = began && tick > last && !targets.is_empty() && !at_shares(off);
         if unsettled && self.late_reported.insert((Rule::SizesUnsettled, last, TargetId(0))) {
@@ -675,7 +678,7 @@ impl InvariantChecker {
     /// any more (the protocol settled before `from`, and `round` stays as it is): the rules of
     /// the bounds at the ticks they would fire, without running those ticks.
     pub fn check_settled(&mut self, from: u64, to: u64, round: &RoundFacts<'_>) -> Vec<Violation> {
-        let deadlines = self.deadlines.vanished.iter().map(|&(_, _, d)| d).chain([self.deadlines.last]);
+        let deadlines = self.deadlines.vanished.iter().map(|&(_, _, d)| d).chain([self.deadlines.last()]);
         let ticks: BTreeSet<u64> = deadlines.map(|d| (d + 1).max(from)).filter(|&t| t <= to).collect();
         ticks.into_iter().flat_map(|tick| self.check_bounds(tick, round)).collect()
     }
