@@ -340,7 +340,8 @@ impl Harness {
         let q = &self.graph.q;
         let mut flown = Vec::new();
         for (i, s) in self.sensors.iter().enumerate().filter(|&(i, _)| self.alive[i]) {
-            let Some(members) = groups.get(&s.heading()).filter(|_| s.heading() != s.group()) else { continue };
+            let heading = s.heading();
+            let Some(members) = groups.get(&heading).filter(|_| heading != s.group()) else { continue };
             if members.iter().any(|j| self.graph.edges[i].binary_search(j).is_ok()) {
                 continue;
             }

@@ -165,6 +165,13 @@ fn under_faults(n: usize, seed: u64, lives: &[Life], f: &Faults) -> Result<(), T
     Ok(())
 }
 
+/// [`under_faults`] for one rebuilt timeline: a failure is the test's panic.
+fn assert_under_faults(n: usize, seed: u64, lives: &[Life], f: &Faults) {
+    if let Err(why) = under_faults(n, seed, lives, f) {
+        panic!("{why}");
+    }
+}
+
 /// The generated run: fresh timelines each time, `FLOCK_TIMELINE_CASES` of them (1 000 by
 /// default).
 fn long_run() -> ProptestConfig {
@@ -1051,9 +1058,7 @@ fn a_merge_won_at_the_end_of_its_election_gives_its_part() {
         (5, 21, None, 0.0),
     ]);
     let f = Faults { loss: 0.254461084793287, max_delay: 5, ..Faults::down_for_good_from_round_one(1) };
-    if let Err(why) = under_faults(138, 10_817_102_133_278_693_344, &lives, &f) {
-        panic!("{why}");
-    }
+    assert_under_faults(138, 10_817_102_133_278_693_344, &lives, &f);
 }
 
 /// 44 sensors, three down for good from round 1, delays of up to 3, no loss; target 0 from 0
@@ -1075,9 +1080,7 @@ fn six_targets_on_a_small_network_with_three_down_end_with_the_shares() {
         (5, 57, None, 0.0),
     ]);
     let f = Faults { max_delay: 3, ..Faults::down_for_good_from_round_one(3) };
-    if let Err(why) = under_faults(44, 2_017_394_401_184_081_363, &lives, &f) {
-        panic!("{why}");
-    }
+    assert_under_faults(44, 2_017_394_401_184_081_363, &lives, &f);
 }
 
 /// 165 sensors, target 2 from round 10, 1 from 23; delays of up to 2, sensor 134 down for good
@@ -1091,9 +1094,7 @@ fn six_targets_on_a_small_network_with_three_down_end_with_the_shares() {
 fn a_sensor_admitted_behind_a_crashed_one_flies_to_the_receiver() {
     let lives = lives_of(vec![(0, 0, None, 0.0), (1, 23, None, 0.0), (2, 10, None, 2.759987672328721)]);
     let f = Faults { max_delay: 2, crash_round: 69, ..Faults::down_for_good_from_round_one(1) };
-    if let Err(why) = under_faults(165, 5_666_471_539_972_905_330, &lives, &f) {
-        panic!("{why}");
-    }
+    assert_under_faults(165, 5_666_471_539_972_905_330, &lives, &f);
 }
 
 /// 124 sensors, targets 4 and 5 from round 1 (gone at 92 and 123), 2 from 17, 3 from 77 to
@@ -1121,9 +1122,7 @@ fn a_merge_whose_sensors_come_over_two_thousand_rounds_gives_its_part() {
         crash_round: 70,
         ..Faults::down_for_good_from_round_one(1)
     };
-    if let Err(why) = under_faults(124, 13_790_635_385_688_482_647, &lives, &f) {
-        panic!("{why}");
-    }
+    assert_under_faults(124, 13_790_635_385_688_482_647, &lives, &f);
 }
 
 /// 15 sensors, target 0 until round 20, 2 from 1 to 38, 3 from 1 to 2, 1 from 37; one
@@ -1142,7 +1141,5 @@ fn a_restarted_sensor_left_in_a_vanished_group_is_owed_for_nothing() {
         (3, 1, Some(2), 3.0308366141268275),
     ]);
     let f = Faults { restart: true, ..Faults::down_for_good_from_round_one(1) };
-    if let Err(why) = under_faults(15, 3_181_875_813_686_424_099, &lives, &f) {
-        panic!("{why}");
-    }
+    assert_under_faults(15, 3_181_875_813_686_424_099, &lives, &f);
 }
