@@ -108,10 +108,12 @@ pub fn main() -> ExitCode {
             tracing::warn!(id = %args.id, "the world is gone; exiting");
             ExitCode::from(3)
         }
+        Ok(process::Ending::DeclaredDead) => {
+            tracing::warn!(id = %args.id, "the world declared this sensor dead (it was silent too long); exiting");
+            ExitCode::SUCCESS
+        }
         Err(e) => {
-            let text = flock_ipc::error_chain(&e);
-            tracing::error!(id = %args.id, "{text}");
-            eprintln!("flock-agent {}: error: {text}", args.id);
+            tracing::error!(id = %args.id, "{}", flock_ipc::error_chain(&e));
             ExitCode::FAILURE
         }
     }

@@ -22,6 +22,9 @@ pub enum Ending {
     Finished,
     /// The world or the launcher disappeared.
     WorldGone,
+    /// The world declared this sensor dead (it was silent for too long: stopped or hung) and
+    /// stopped observing it.
+    DeclaredDead,
 }
 
 /// The ports of the process.
@@ -85,9 +88,12 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let mut checked = Instant::now() - CHECK_EVERY;
     tracing::info!(id = %args.id, sensors = n, wait = wait.name(), "sensor ready");
     loop {
-        let Some(obs) = next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? else {
-            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
-            return Ok(Ending::WorldGone);
+        let obs = match next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? {
+            Ok(obs) => obs,
+            Err(ending) => {
+                neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
+                return Ok(ending);
+            }
         };
         inbox.clear();
         // Lock-step: exactly the previous round, as the in-process bus delivers. Real time:
@@ -159,7 +165,9 @@ fn write_error(path: &std::path::Path, source: std::io::Error) -> AgentError {
 /// of wall clock (`checked`: the last time, kept across rounds, so a busy sensor looks too) it
 /// checks that the world and the launcher are still there, and before the first observation
 /// it repeats its greeting, so the world learns that this sensor's ports are open whenever it
-/// starts listening. `None` when the world or the launcher is gone.
+/// starts listening. After the first observation, a service without publisher means the world
+/// has declared this sensor dead. `Err(ending)` when the world or the launcher is gone, or the
+/// sensor was declared dead.
 fn next_observation(
     ports: &mut Ports,
     wait: WaitStrategy,
@@ -167,12 +175,15 @@ fn next_observation(
     greeting: &mut bool,
     checked: &mut Instant,
     gone: &dyn Fn() -> bool,
-) -> Result<Option<Observation>, AgentError> {
+) -> Result<Result<Observation, Ending>, AgentError> {
     let started = Instant::now();
     loop {
         if checked.elapsed() >= CHECK_EVERY {
             if gone() {
-                return Ok(None);
+                return Ok(Err(Ending::WorldGone));
+            }
+            if !*greeting && !ports.observation.has_publisher() {
+                return Ok(Err(Ending::DeclaredDead));
             }
             if *greeting {
                 ports.control.send(ControlSample::hello(id))?;
@@ -185,7 +196,7 @@ fn next_observation(
         }
         if let Some(obs) = newest {
             *greeting = false;
-            return Ok(Some(obs));
+            return Ok(Ok(obs));
         }
         match (wait.next_step(started), &ports.tick) {
             (Step::Block, Some(listener)) => {

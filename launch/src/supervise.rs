@@ -149,6 +149,8 @@ impl Supervisor {
         let mut world_running = true;
         let mut give_up_at: Option<(Instant, &'static str)> = None;
         let mut world_died_at: Option<Instant> = None;
+        // The launcher is stopping every process itself: their ends are not deaths.
+        let mut stopping = false;
         while self.running > 0 {
             let timeout =
                 give_up_at.map_or(Duration::from_secs(3600), |(at, _)| at.saturating_duration_since(Instant::now()));
@@ -163,8 +165,10 @@ impl Supervisor {
                             if status.success() {
                                 outcome.world_finished = true;
                                 give_up_at = Some((Instant::now() + FINISH_GRACE, "finish"));
-                            } else if !outcome.interrupted {
-                                outcome.failures.push(failure(role, status, &log));
+                            } else if !outcome.interrupted && !stopping {
+                                let f = failure(role, status, &log);
+                                eprintln!("flock run: {f}");
+                                outcome.failures.push(f);
                                 world_died_at = Some(Instant::now());
                                 give_up_at = Some((Instant::now() + ORPHAN_GRACE, "notice the world's death"));
                             }
@@ -172,12 +176,13 @@ impl Supervisor {
                         Role::Agent(_) => {
                             // A sensor exits 0 after the last tick, and non-zero once the
                             // world is gone; anything else while the world runs is a death.
-                            if !status.success() && world_running && !outcome.interrupted {
+                            if !status.success() && world_running && !outcome.interrupted && !stopping {
                                 let f = failure(role, status, &log);
                                 eprintln!("flock run: {f}");
                                 outcome.failures.push(f);
                                 if !self.started_marker.exists() && give_up_at.is_none() {
                                     eprintln!("flock run: {role} died before the run started; stopping every process");
+                                    stopping = true;
                                     self.signal_all(Signal::SIGTERM);
                                     give_up_at = Some((Instant::now() + TERM_GRACE, "stop after SIGTERM"));
                                 }

@@ -3,67 +3,17 @@
 //! watchdog, and a guard that kills every process of the run and removes its files, also when
 //! the test fails.
 
+#[allow(dead_code)]
 mod support;
 
 use flock_testkit::{files_of, processes_of, workspace, RunGuard, TempDir};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::time::Duration;
-use support::{args, launch, wait_for_text};
-
-const WATCHDOG: Duration = Duration::from_secs(600);
-
-/// Runs `flock sim` and `flock run` (with `wait`) on the same scenario and overrides.
-fn run_both(tmp: &TempDir, guard: &RunGuard, scenario: &str, sets: &[&str], wait: &str) -> (String, String) {
-    let mut common = args(&[scenario, "--quiet"]);
-    for s in sets {
-        common.extend(args(&["--set", s]));
-    }
-    let sim_dir = tmp.arg(&format!("sim-{wait}"));
-    let run_dir = tmp.arg(&format!("run-{wait}"));
-    let mut sim = args(&["sim", "--out", &sim_dir]);
-    sim.extend(common.iter().cloned());
-    let (status, err) = launch(&sim, tmp.path(&format!("sim-{wait}.err"))).wait(WATCHDOG);
-    assert!(status.success(), "flock sim: {err}");
-    let mut run = args(&["run", "--out", &run_dir, "--run-id", guard.run(), "--wait", wait]);
-    run.extend(common);
-    let (status, err) = launch(&run, tmp.path(&format!("run-{wait}.err"))).wait(WATCHDOG);
-    assert!(status.success(), "flock run: {err}");
-    (sim_dir, run_dir)
-}
-
-/// `flock run scenarios/free-space.toml --quiet --out DIR --run-id RUN` with `sensors` sensors
-/// for `duration` seconds, then `extra`.
-fn free_space_run(dir: &str, run: &str, sensors: u32, duration: f64, extra: &[&str]) -> Vec<String> {
-    let (count, time) = (format!("sensors.count={sensors}"), format!("duration={duration}"));
-    let mut all = args(&["run", "scenarios/free-space.toml", "--quiet", "--out", dir, "--run-id", run]);
-    all.extend(args(&["--set", &count, "--set", &time]));
-    all.extend(args(extra));
-    all
-}
-
-fn read(dir: &str, name: &str) -> Vec<u8> {
-    std::fs::read(Path::new(dir).join(name)).unwrap_or_else(|e| panic!("{dir}/{name}: {e}"))
-}
-
-fn assert_same_outputs(sim: &str, run: &str) {
-    for name in ["trajectory.csv", "metrics.csv", "traffic.csv", "events.jsonl"] {
-        let (a, b) = (read(sim, name), read(run, name));
-        assert!(a.len() > 100 || name == "events.jsonl", "{name} is too short to compare");
-        assert!(a == b, "{name} differs between flock sim and flock run");
-    }
-    let summary: serde_json::Value = serde_json::from_slice(&read(run, "summary.json")).expect("summary");
-    assert_eq!(summary["runtime"], "multi-process");
-    assert!(summary["ticks_per_second"].as_f64().is_some_and(|t| t > 0.0));
-    assert!(summary["multi_process"]["cpu_seconds_all_processes"].as_f64().is_some_and(|t| t > 0.0));
-}
-
-fn assert_nothing_left(guard: &RunGuard) {
-    let left = processes_of(guard.run());
-    assert!(left.is_empty(), "processes left behind: {left:?}");
-    let files = files_of(guard.run());
-    assert!(files.is_empty(), "files left behind: {files:?}");
-}
+use support::{
+    agent_pid, args, assert_nothing_left, assert_same_outputs, free_space_run, launch, read, run_both, sigkill,
+    world_pid, WATCHDOG,
+};
 
 #[test]
 fn the_narrow_gap_runs_byte_identical_to_flock_sim() {
@@ -160,33 +110,15 @@ fn sensors_open_beacon_ports_only_of_sensors_within_radio_range() {
     assert!(most_open < 39, "no sensor listened to everyone at once (at most {most_open} open)");
 }
 
-/// The pid of sensor `id`'s process of run `run`.
-fn agent_pid(run: &str, id: u32) -> u32 {
-    let id = id.to_string();
-    let found = processes_of(run)
-        .into_iter()
-        .find(|(_, a)| a[0].ends_with("flock-agent") && a.windows(2).any(|w| w[0] == "--id" && w[1] == id));
-    found.map(|(pid, _)| pid).unwrap_or_else(|| panic!("sensor {id} of run {run} is not running"))
-}
-
-fn world_pid(run: &str) -> u32 {
-    let found = processes_of(run).into_iter().find(|(_, a)| a[0].ends_with("flock-world"));
-    found.map(|(pid, _)| pid).expect("the world is running")
-}
-
-fn sigkill(pid: u32) {
-    nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid as i32), nix::sys::signal::Signal::SIGKILL).expect("kill");
-}
-
 #[test]
 fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let tmp = TempDir::new("mp-kill");
     let guard = RunGuard::new("kill");
     let dir = tmp.arg("run");
     let run = free_space_run(&dir, guard.run(), 20, 8.0, &["--deadline-ms", "300"]);
-    let launched = launch(&run, tmp.path("run.err"));
+    let mut launched = launch(&run, tmp.path("run.err"));
     let world_log = Path::new(&dir).join("logs/world.log");
-    wait_for_text(&world_log, "run starts", WATCHDOG);
+    launched.wait_for_text(&world_log, "run starts");
     std::thread::sleep(Duration::from_millis(300));
     let victim = 7;
     sigkill(agent_pid(guard.run(), victim));
@@ -241,8 +173,8 @@ fn killing_the_world_makes_every_sensor_exit_within_a_second() {
     let guard = RunGuard::new("world");
     let dir = tmp.arg("run");
     let run = free_space_run(&dir, guard.run(), 20, 8.0, &[]);
-    let launched = launch(&run, tmp.path("run.err"));
-    wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
+    let mut launched = launch(&run, tmp.path("run.err"));
+    launched.wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts");
     std::thread::sleep(Duration::from_millis(200));
     sigkill(world_pid(guard.run()));
     let (status, err) = launched.wait(WATCHDOG);
@@ -259,8 +191,8 @@ fn sigterm_to_the_launcher_stops_every_process_and_removes_the_run_files() {
     let guard = RunGuard::new("term");
     let dir = tmp.arg("run");
     let run = free_space_run(&dir, guard.run(), 20, 30.0, &[]);
-    let launched = launch(&run, tmp.path("run.err"));
-    wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
+    let mut launched = launch(&run, tmp.path("run.err"));
+    launched.wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts");
     let launcher = launched.child.id() as i32;
     nix::sys::signal::kill(nix::unistd::Pid::from_raw(launcher), nix::sys::signal::Signal::SIGTERM).expect("kill");
     let (status, err) = launched.wait(WATCHDOG);
@@ -332,8 +264,8 @@ fn when_the_launcher_is_killed_its_processes_exit_and_flock_clean_removes_the_fi
     let dir = tmp.arg("run");
     // Long enough that the run cannot end by itself within the 5 s allowed below.
     let run = free_space_run(&dir, guard.run(), 10, 300.0, &[]);
-    let launched = launch(&run, tmp.path("run.err"));
-    wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts", WATCHDOG);
+    let mut launched = launch(&run, tmp.path("run.err"));
+    launched.wait_for_text(&Path::new(&dir).join("logs/world.log"), "run starts");
     sigkill(launched.child.id());
     let _ = launched.wait(WATCHDOG);
     let until = std::time::Instant::now() + Duration::from_secs(5);
@@ -360,7 +292,12 @@ fn a_sensor_that_dies_before_the_run_starts_stops_the_run_at_once() {
     let real = Path::new(env!("CARGO_BIN_EXE_flock-world"));
     std::os::unix::fs::symlink(real, bin.join("flock-world")).expect("link the world");
     let agent = bin.join("flock-agent");
-    std::fs::write(&agent, "#!/bin/sh\necho 'no sensor here' >&2\nexit 7\n").expect("fake agent");
+    // Sensor 2 dies at once; the others are real and are stopped by the launcher.
+    let real_agent = env!("CARGO_BIN_EXE_flock-agent");
+    let script = format!(
+        "#!/bin/sh\ncase \" $* \" in *' --id 2 '*) echo 'no sensor here' >&2; exit 7;; esac\nexec {real_agent} \"$@\"\n"
+    );
+    std::fs::write(&agent, script).expect("fake agent");
     std::fs::set_permissions(&agent, std::os::unix::fs::PermissionsExt::from_mode(0o755)).expect("chmod");
     let dir = tmp.arg("run");
     let run = free_space_run(&dir, guard.run(), 5, 1.0, &[]);
@@ -386,7 +323,9 @@ fn a_sensor_that_dies_before_the_run_starts_stops_the_run_at_once() {
     };
     let err = std::fs::read_to_string(tmp.path("run.err")).expect("stderr");
     assert_eq!(status.code(), Some(1), "{err}");
-    assert!(err.contains("died (exit status 7)") && err.contains("no sensor here"), "{err}");
+    assert!(err.contains("sensor 2 died (exit status 7)") && err.contains("no sensor here"), "{err}");
     assert!(err.contains("died before the run started"), "{err}");
+    assert_eq!(err.matches("no sensor here").count(), 1, "the failure is reported once: {err}");
+    assert_eq!(err.matches(" died (").count(), 1, "the sensors the launcher stopped did not die: {err}");
     assert_nothing_left(&guard);
 }

@@ -113,9 +113,7 @@ pub fn main() -> ExitCode {
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let text = flock_ipc::error_chain(&e);
-            tracing::error!("{text}");
-            eprintln!("flock-world: error: {text}");
+            tracing::error!("{}", flock_ipc::error_chain(&e));
             ExitCode::FAILURE
         }
     }

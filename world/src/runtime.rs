@@ -43,7 +43,9 @@ pub struct MultiProcessRuntime {
     world: World,
     /// Kept alive for as long as the ports (they belong to it).
     _node: Node<ipc::Service>,
-    observations: Vec<ObservationPublisher>,
+    /// Each sensor's observation publisher; dropped when the sensor is declared dead, which
+    /// tells a process that is still there (it was stopped or hung, and wakes) to exit.
+    observations: Vec<Option<ObservationPublisher>>,
     controls_in: Vec<ControlSubscriber>,
     tick_event: Option<WakeNotifier>,
     done_event: Option<WakeListener>,
@@ -83,7 +85,7 @@ impl MultiProcessRuntime {
         let mut observations = Vec::with_capacity(n);
         let mut controls_in = Vec::with_capacity(n);
         for id in AgentId::all(n) {
-            observations.push(ObservationPublisher::create(&node, &names.observation(id), &limits)?);
+            observations.push(Some(ObservationPublisher::create(&node, &names.observation(id), &limits)?));
             controls_in.push(ControlSubscriber::create(&node, &names.control(id))?);
         }
         let (tick_event, done_event) = if options.wait.notifies() {
@@ -180,7 +182,9 @@ impl MultiProcessRuntime {
         self.missing.clear();
         for obs in self.world.observations() {
             let id = obs.id.index();
-            let bytes = self.observations[id].send(obs).map_err(round_error)?;
+            // Only live sensors are observed, and only dead ones have lost their publisher.
+            let Some(publisher) = self.observations[id].as_mut() else { continue };
+            let bytes = publisher.send(obs).map_err(round_error)?;
             let tally = &mut self.traffic[id];
             *tally = TrafficTally::default();
             tally.record(MessageKind::Observation, bytes);
@@ -343,6 +347,7 @@ impl MultiProcessRuntime {
         if self.world.mark_dead(id) {
             tracing::warn!(sensor = %id, reason = %reason, "sensor declared dead");
             self.traffic[id.index()] = TrafficTally::default();
+            self.observations[id.index()] = None;
             self.deaths.push(Death { sensor: id, reason });
         }
     }

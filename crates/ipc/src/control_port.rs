@@ -162,6 +162,7 @@ fn open(node: &Node<ipc::Service>, name: &str, buffer: usize) -> Result<Factory,
         .max_subscribers(1)
         .max_nodes(2)
         .subscriber_max_buffer_size(buffer)
+        .subscriber_max_borrowed_samples(1)
         .history_size(0)
         .open_or_create()
         .map_err(|e| service_error(name, e))

@@ -184,6 +184,7 @@ impl<T: WireMessage> MessagePublisher<T> {
 #[derive(Debug)]
 pub struct MessageSubscriber<T: WireMessage> {
     name: String,
+    service: Factory,
     subscriber: Subscriber<ipc::Service, [u8], ()>,
     decode_errors: u64,
     kind: PhantomData<fn() -> T>,
@@ -198,8 +199,9 @@ pub type ObservationSubscriber = MessageSubscriber<flock_proto::Observation>;
 impl<T: WireMessage> MessageSubscriber<T> {
     /// A subscriber on service `name`, created with `limits` if it does not exist yet.
     pub fn create(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Self, PortError> {
-        let subscriber = open(node, name, limits)?.subscriber_builder().create().map_err(|e| port_error(name, e))?;
-        Ok(Self { name: name.to_string(), subscriber, decode_errors: 0, kind: PhantomData })
+        let service = open(node, name, limits)?;
+        let subscriber = service.subscriber_builder().create().map_err(|e| port_error(name, e))?;
+        Ok(Self { name: name.to_string(), service, subscriber, decode_errors: 0, kind: PhantomData })
     }
 
     /// The next message received, with its size on the wire, or `None` if nothing is waiting.
@@ -230,5 +232,11 @@ impl<T: WireMessage> MessageSubscriber<T> {
     /// Samples dropped because they did not decode.
     pub fn decode_errors(&self) -> u64 {
         self.decode_errors
+    }
+
+    /// Whether any publisher is connected to the service: a sensor learns that the world has
+    /// declared it dead when its observation service loses its publisher.
+    pub fn has_publisher(&self) -> bool {
+        self.service.dynamic_config().number_of_publishers() > 0
     }
 }

@@ -3,7 +3,7 @@
 //! (the event id names the sensor).
 
 use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use std::time::Duration;
@@ -85,8 +85,14 @@ impl WakeListener {
     }
 
     /// Blocks up to `timeout` for wake-ups; calls `woken(id)` for each id that fired (pending
-    /// ones included) and returns how many fired.
+    /// ones included) and returns how many fired. A wait interrupted by a signal (the process
+    /// was stopped and continued, say: a socket wait with a timeout then fails with EINTR even
+    /// without a handler) returns as if it had timed out: the caller polls and waits again.
     pub fn wait(&self, timeout: Duration, mut woken: impl FnMut(usize)) -> Result<u64, PortError> {
-        self.listener.timed_wait(|a| woken(a.id.as_value()), timeout).map_err(|e| transfer_error(&self.name, e))
+        match self.listener.timed_wait(|a| woken(a.id.as_value()), timeout) {
+            Ok(fired) => Ok(fired),
+            Err(ListenerWaitError::InterruptSignal) => Ok(0),
+            Err(e) => Err(transfer_error(&self.name, e)),
+        }
     }
 }

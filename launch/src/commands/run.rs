@@ -108,15 +108,13 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
         return Err(Interrupted(dir.display().to_string()).into());
     }
     if !outcome.world_finished {
-        let mut text = String::new();
-        for f in &outcome.failures {
-            text.push_str(&f.to_string());
-        }
-        match outcome.orphans_exited_within {
-            Some(t) => text.push_str(&format!("every sensor exited by itself {} ms after the world\n", t.as_millis())),
-            None => text.push_str(&format!("{} processes had to be killed\n", outcome.killed)),
-        }
-        anyhow::bail!("the world did not finish; {} is incomplete\n{text}", dir.display());
+        // Each failure was reported, with its log, when it happened.
+        let who: Vec<String> = outcome.failures.iter().map(|f| f.role.to_string()).collect();
+        let ending = match outcome.orphans_exited_within {
+            Some(t) => format!("every sensor exited by itself {} ms after the world", t.as_millis()),
+            None => format!("{} processes had to be killed", outcome.killed),
+        };
+        anyhow::bail!("the world did not finish; {} is incomplete; died: {}; {ending}", dir.display(), who.join(", "));
     }
     let summary_path = dir.join("summary.json");
     let text = std::fs::read_to_string(&summary_path).with_context(|| format!("reading {}", summary_path.display()))?;
@@ -138,14 +136,30 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
         println!("run directory: {}", dir.display());
         println!("{}", serde_json::to_string_pretty(&summary)?);
     }
-    if !outcome.failures.is_empty() {
-        let who: Vec<String> = outcome.failures.iter().map(|f| f.role.to_string()).collect();
-        return Err(SensorsDied(format!("{} died: {}", who.len(), who.join(", "))).into());
+    let dead = dead_sensors(outcome, &summary);
+    if !dead.is_empty() {
+        return Err(SensorsDied(format!("{} died: {}", plural(dead.len(), "sensor"), dead.join("; "))).into());
     }
     if outcome.killed > 0 {
         anyhow::bail!("{} processes did not exit after the run and were killed", outcome.killed);
     }
     Ok(())
+}
+
+/// Every sensor that died, once each, with how: its process's end as the launcher saw it and
+/// the world's declaration (`deaths` of the summary: a process gone, or one silent for too many
+/// deadlines, which then exits by itself when it wakes).
+fn dead_sensors(outcome: &Outcome, summary: &RunSummary) -> Vec<String> {
+    let mut how: std::collections::BTreeMap<u32, Vec<String>> = std::collections::BTreeMap::new();
+    for f in &outcome.failures {
+        if let Role::Agent(id) = f.role {
+            how.entry(id.0).or_default().push(f.status.clone());
+        }
+    }
+    for d in &summary.deaths {
+        how.entry(d.sensor.0).or_default().push(format!("declared dead at tick {}: {}", d.tick, d.reason));
+    }
+    how.into_iter().map(|(id, how)| format!("sensor {id} ({})", how.join(", "))).collect()
 }
 
 /// Peak memory and ports of the sensor processes, from the figures each wrote at its end (a
@@ -209,4 +223,13 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
         path.display()
     );
     Ok(path)
+}
+
+/// `1 sensor`, `2 sensors`.
+fn plural(count: usize, noun: &str) -> String {
+    if count == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{count} {noun}s")
+    }
 }
