@@ -80,9 +80,16 @@ impl NeighbourPorts {
         for &sender in listening.opened() {
             let started = std::time::Instant::now();
             let name = self.names.beacon(sender);
-            let port = EnvelopeSubscriber::create(node, &name, &beacon_limits(self.listeners)).map_err(|e| {
-                PortError::TooManyListeners { name: name.clone(), listeners: self.listeners, source: Box::new(e) }
-            })?;
+            let port =
+                EnvelopeSubscriber::create(node, &name, &beacon_limits(self.listeners)).map_err(|e| match e {
+                    // Outsiders hold slots: raising the limit is not the way out.
+                    PortError::Taken { .. } => e,
+                    e => PortError::TooManyListeners {
+                        name: name.clone(),
+                        listeners: self.listeners,
+                        source: Box::new(e),
+                    },
+                })?;
             self.ports.insert(sender, port);
             self.opening += started.elapsed();
             self.opened += 1;

@@ -88,7 +88,12 @@ pub struct Outcome {
     pub orphans_exited_within: Option<Duration>,
     /// Processes that had to be killed at the end.
     pub killed: usize,
+    /// Processes outside the run seen attached to its services, once each.
+    pub outsiders: Vec<flock_ipc::Outsider>,
 }
+
+/// How often the launcher looks for processes outside the run attached to its services.
+const AUDIT_EVERY: Duration = Duration::from_secs(1);
 
 /// The world's pid is needed by the sensors, so the world is spawned first.
 pub struct Supervisor {
@@ -141,9 +146,12 @@ impl Supervisor {
         }
     }
 
-    /// Waits until every process has ended, reacting to deaths and signals.
-    pub async fn supervise(mut self) -> anyhow::Result<Outcome> {
+    /// Waits until every process has ended, reacting to deaths and signals; every
+    /// [`AUDIT_EVERY`] it asks `audit` for processes outside the run attached to its services
+    /// and reports each new one.
+    pub async fn supervise(mut self, audit: &dyn Fn() -> Vec<flock_ipc::Outsider>) -> anyhow::Result<Outcome> {
         let mut outcome = Outcome::default();
+        let mut audits = tokio::time::interval(AUDIT_EVERY);
         let mut interrupt = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
         let mut terminate = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
         let mut world_running = true;
@@ -204,6 +212,14 @@ impl Supervisor {
                     outcome.interrupted = true;
                     self.signal_all(Signal::SIGTERM);
                     give_up_at = Some((Instant::now() + TERM_GRACE, "stop after SIGTERM"));
+                }
+                _ = audits.tick() => {
+                    for outsider in audit() {
+                        if !outcome.outsiders.contains(&outsider) {
+                            eprintln!("flock run: {outsider}, but it is not a process of this run");
+                            outcome.outsiders.push(outsider);
+                        }
+                    }
                 }
                 _ = tokio::time::sleep(timeout) => {
                     if let Some((_, what)) = give_up_at.take() {

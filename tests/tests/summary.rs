@@ -42,6 +42,7 @@ fn a_summary_reads_back_into_the_same_report() {
                 ports_opened: 900,
                 ms_opening_ports: 33.0,
             },
+            outsiders: vec!["process 77 holds a subscriber on `flock/r/beacon/5`".into()],
         }),
     });
     let text = serde_json::to_string_pretty(&summary).expect("serializes");

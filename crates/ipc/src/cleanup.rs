@@ -59,7 +59,7 @@ fn remove_matching(dir: &Path, prefix: &str, recurse: bool) -> std::io::Result<u
 /// The runs that have files in the shared-memory folder or iceoryx2's root folder, by id.
 pub fn runs_with_files() -> std::io::Result<Vec<RunId>> {
     let mut runs: Vec<RunId> = Vec::new();
-    let root = PathBuf::from(crate::config::ROOT_PATH);
+    let root = PathBuf::from(crate::config::root_path());
     let mut stack = vec![PathBuf::from(SHARED_MEMORY), root];
     while let Some(dir) = stack.pop() {
         let entries = match std::fs::read_dir(&dir) {
@@ -86,7 +86,7 @@ pub fn runs_with_files() -> std::io::Result<Vec<RunId>> {
 /// (a live node's folder always holds its files; iceoryx2 names node folders by node id, so
 /// an empty one cannot be told apart by run); returns how many it removed.
 pub fn remove_empty_node_folders(min_age: std::time::Duration) -> std::io::Result<usize> {
-    let nodes = Path::new(crate::config::ROOT_PATH).join("nodes");
+    let nodes = PathBuf::from(crate::config::root_path()).join("nodes");
     let entries = match std::fs::read_dir(&nodes) {
         Ok(entries) => entries,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(0),

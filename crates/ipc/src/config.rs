@@ -32,8 +32,61 @@ impl RunId {
     }
 }
 
-/// iceoryx2's folder of node and service entries for every run (in memory).
-pub const ROOT_PATH: &str = "/dev/shm/flock-iceoryx2/";
+/// iceoryx2's folder of node and service entries for the runs of this user (in memory):
+/// `/dev/shm/flock-iceoryx2-<uid>/`, mode 0700 ([`prepare_root`]), so that no other user can
+/// read or change a run's entries.
+pub fn root_path() -> String {
+    use std::os::unix::fs::MetadataExt;
+    let uid = std::fs::metadata("/proc/self").map_or(0, |m| m.uid());
+    format!("/dev/shm/flock-iceoryx2-{uid}/")
+}
+
+/// Why this user's iceoryx2 folder cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RootError {
+    /// It could not be created or inspected.
+    #[error("{path}: {source}")]
+    Io {
+        /// The folder.
+        path: String,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Another user owns it, or others may enter it.
+    #[error("{path} is owned by uid {owner} with mode {mode:o}; it must be this user's (uid {uid}) with mode 700: remove it")]
+    Foreign {
+        /// The folder.
+        path: String,
+        /// Its owner.
+        owner: u32,
+        /// Its permission bits.
+        mode: u32,
+        /// This user.
+        uid: u32,
+    },
+}
+
+/// Creates this user's iceoryx2 folder ([`root_path`]) with mode 0700 if it is missing, and
+/// checks that it is this user's and closed to everyone else (a folder that another user
+/// created in its place would let that user change the run's entries).
+pub fn prepare_root() -> Result<(), RootError> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let path = root_path();
+    let io = |source| RootError::Io { path: path.clone(), source };
+    match std::fs::DirBuilder::new().mode(0o700).create(&path) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => return Err(io(e)),
+    }
+    let meta = std::fs::symlink_metadata(&path).map_err(io)?;
+    let uid = std::fs::metadata("/proc/self").map_err(io)?.uid();
+    let mode = meta.mode() & 0o7777;
+    if !meta.is_dir() || meta.uid() != uid || mode & 0o077 != 0 {
+        return Err(RootError::Foreign { path, owner: meta.uid(), mode, uid });
+    }
+    Ok(())
+}
 
 /// The configuration every process of run `run` uses.
 ///
@@ -45,7 +98,7 @@ pub const ROOT_PATH: &str = "/dev/shm/flock-iceoryx2/";
 /// - A subscriber keeps 4 expired connections instead of 128 (about 39 KB instead of 480 KB of
 ///   private memory per subscriber).
 /// - iceoryx2's own folder (node and service entries, written at every node creation and
-///   service open) is [`ROOT_PATH`] in shared memory, not `/tmp/iceoryx2/` on disk: on ext4
+///   service open) is this user's [`root_path`] in shared memory, not `/tmp/iceoryx2/` on disk: on ext4
 ///   each port a sensor opened cost a file creation and an fsync (a profile of 120 sensors
 ///   showed 15 % of all CPU time there).
 pub fn run_config(run: &RunId) -> Config {
@@ -55,7 +108,7 @@ pub fn run_config(run: &RunId) -> Config {
     if let Ok(prefix) = FileName::new(prefix.as_bytes()) {
         config.global.prefix = prefix;
     }
-    if let Ok(root) = Path::new(ROOT_PATH.as_bytes()) {
+    if let Ok(root) = Path::new(root_path().as_bytes()) {
         config.global.set_root_path(&root);
     }
     config.global.node.cleanup_dead_nodes_on_creation = false;
@@ -67,9 +120,10 @@ pub fn run_config(run: &RunId) -> Config {
 
 /// The node of one process of run `run`, named `name`, with the run's configuration and
 /// signal handling left to the operating system (SIGTERM and SIGINT end the process at once;
-/// the launcher cleans up).
+/// the launcher cleans up). This user's iceoryx2 folder is prepared first ([`prepare_root`]).
 pub fn run_node(name: &str, run: &RunId) -> Result<Node<ipc::Service>, PortError> {
     let error = |source: crate::message_port::Iceoryx2Error| PortError::Node { name: name.to_string(), source };
+    prepare_root().map_err(|e| error(Box::new(e)))?;
     NodeBuilder::new()
         .name(&NodeName::new(name).map_err(|e| error(Box::new(e)))?)
         .config(&run_config(run))
@@ -97,6 +151,6 @@ mod tests {
         assert!(!config.global.node.cleanup_dead_nodes_on_creation);
         assert!(!config.global.service.cleanup_dead_nodes_on_open);
         assert_eq!(config.defaults.publish_subscribe.subscriber_expired_connection_buffer, 1);
-        assert_eq!(config.global.root_path().to_string(), ROOT_PATH);
+        assert_eq!(config.global.root_path().to_string(), root_path());
     }
 }

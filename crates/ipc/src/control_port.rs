@@ -1,6 +1,6 @@
 //! Controls from a sensor to the world: a fixed-size `#[repr(C)]` sample sent zero-copy.
 
-use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
+use crate::message_port::{attached, refused, service_error, service_name, transfer_error, Making, PortError};
 use flock_proto::sggp::{Phase, SessionId, TargetSet};
 use flock_proto::{codec, AgentId, Control, MessageKind, SggpStatus, TargetId, TrafficTally};
 use iceoryx2::port::publisher::Publisher;
@@ -153,19 +153,24 @@ impl ControlSample {
     }
 }
 
-type Factory = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, ControlSample, ()>;
+pub(crate) type Factory =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, ControlSample, ()>;
 
-fn open(node: &Node<ipc::Service>, name: &str, buffer: usize) -> Result<Factory, PortError> {
-    node.service_builder(&service_name(name)?)
+/// The control service `name`.
+pub(crate) fn open(node: &Node<ipc::Service>, name: &str, making: Making) -> Result<Factory, PortError> {
+    let builder = node
+        .service_builder(&service_name(name)?)
         .publish_subscribe::<ControlSample>()
         .max_publishers(1)
         .max_subscribers(1)
-        .max_nodes(2)
-        .subscriber_max_buffer_size(buffer)
+        .max_nodes(2 + crate::limits::LAUNCHER)
+        .subscriber_max_buffer_size(CONTROL_BUFFER)
         .subscriber_max_borrowed_samples(1)
-        .history_size(0)
-        .open_or_create()
-        .map_err(|e| service_error(name, e))
+        .history_size(0);
+    match making {
+        Making::Create => builder.create().map_err(|e| service_error(name, e)),
+        Making::OpenOrCreate => builder.open_or_create().map_err(|e| service_error(name, e)),
+    }
 }
 
 /// Samples a control subscriber buffers (lock-step needs one; a greeting may still wait).
@@ -181,8 +186,11 @@ pub struct ControlPublisher {
 impl ControlPublisher {
     /// The publisher on service `name`.
     pub fn create(node: &Node<ipc::Service>, name: &str) -> Result<Self, PortError> {
-        let publisher =
-            open(node, name, CONTROL_BUFFER)?.publisher_builder().create().map_err(|e| port_error(name, e))?;
+        let service = open(node, name, Making::OpenOrCreate)?;
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| refused(name, "publisher", 1, attached(&service, "publisher"), e))?;
         Ok(Self { name: name.to_string(), publisher })
     }
 
@@ -202,8 +210,11 @@ pub struct ControlSubscriber {
 impl ControlSubscriber {
     /// The subscriber on service `name`.
     pub fn create(node: &Node<ipc::Service>, name: &str) -> Result<Self, PortError> {
-        let subscriber =
-            open(node, name, CONTROL_BUFFER)?.subscriber_builder().create().map_err(|e| port_error(name, e))?;
+        let service = open(node, name, Making::OpenOrCreate)?;
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| refused(name, "subscriber", 1, attached(&service, "subscriber"), e))?;
         Ok(Self { name: name.to_string(), subscriber })
     }
 

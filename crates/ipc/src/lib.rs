@@ -14,11 +14,13 @@ pub mod message_port;
 pub mod names;
 pub mod pace;
 pub mod process;
+pub mod run_lock;
+pub mod services;
 pub mod wait;
 pub mod wake;
 
 pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
-pub use config::{run_config, run_node, RunId, RunIdError};
+pub use config::{prepare_root, root_path, run_config, run_node, RootError, RunId, RunIdError};
 pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
 pub use limits::{beacon_limits, listener_limit, observation_limits};
 pub use liveness::{agent_node_name, alive_node_names, process_alive, processes_of_run, WORLD_NODE_NAME};
@@ -29,5 +31,7 @@ pub use message_port::{
 pub use names::ServiceNames;
 pub use pace::Pace;
 pub use process::{error_chain, init_logging, RunArgs};
+pub use run_lock::{remove_stale_locks, RunLock, RunLockError};
+pub use services::{Outsider, RunServices, RunShape, LAUNCHER_NODE_NAME};
 pub use wait::{Step, WaitStrategy};
 pub use wake::{EventLimits, WakeListener, WakeNotifier};

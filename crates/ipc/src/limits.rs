@@ -3,6 +3,10 @@
 
 use crate::message_port::PortLimits;
 
+/// Nodes a service of a run admits besides those of its ports: the launcher's, which makes
+/// and holds every service of the run ([`crate::RunServices`]).
+pub const LAUNCHER: usize = 1;
+
 /// Largest beacon or protocol message on the wire (a beacon is 94 bytes without and 162
 /// with an SGGP digest; an SGGP count grows by up to 16 bytes per sensor of its subtree: id,
 /// growth key, sequence number, father).
@@ -14,7 +18,7 @@ pub const MAX_ENVELOPE_BYTES: usize = 2048;
 /// observation: fixed fields, every target, every obstacle, and a radio list of all others.
 pub fn observation_limits(n: usize, targets: usize, obstacles: usize) -> PortLimits {
     let max_message_bytes = 128 + 40 * targets + 40 * obstacles + 4 * n;
-    PortLimits { max_publishers: 1, max_subscribers: 1, max_nodes: 2, buffer: 4, max_message_bytes }
+    PortLimits { max_publishers: 1, max_subscribers: 1, max_nodes: 2 + LAUNCHER, buffer: 4, max_message_bytes }
 }
 
 /// A sensor's beacon service when at most `listeners` sensors listen to one sensor at once:
@@ -28,7 +32,7 @@ pub fn beacon_limits(listeners: usize) -> PortLimits {
     PortLimits {
         max_publishers: 1,
         max_subscribers: subscribers,
-        max_nodes: subscribers + 1,
+        max_nodes: subscribers + 1 + LAUNCHER,
         buffer: 2 * (1 + flock_proto::sggp::messages::MAX_PER_ROUND),
         max_message_bytes: MAX_ENVELOPE_BYTES,
     }

@@ -46,6 +46,14 @@ pub fn process_alive(pid: u32) -> bool {
     }
 }
 
+/// The parent of process `pid`, from `/proc`.
+pub fn parent_of(pid: u32) -> Option<u32> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // After the command name (in parentheses, may contain spaces): state, then the parent.
+    let (_, rest) = stat.rsplit_once(')')?;
+    rest.split_whitespace().nth(1)?.parse().ok()
+}
+
 /// The ids of the live processes whose command line names run `run` (`--run <run>`), from
 /// `/proc`.
 pub fn processes_of_run(run: &RunId) -> Vec<u32> {
@@ -74,5 +82,6 @@ mod tests {
         let pid = child.id();
         child.wait().expect("wait");
         assert!(!process_alive(pid));
+        assert_eq!(parent_of(std::process::id()), Some(std::os::unix::process::parent_id()));
     }
 }

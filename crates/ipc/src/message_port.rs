@@ -78,6 +78,19 @@ pub enum PortError {
         #[source]
         source: Iceoryx2Error,
     },
+    /// Every slot of a kind of port on the service is taken, some of them by processes that
+    /// are not the run's (the slot of a service's one publisher is meant for its owner alone).
+    #[error("port on `{name}`: its {max} {kind} slot(s) are taken, {} of them by processes outside this run (pids {outsiders:?})", outsiders.len())]
+    Taken {
+        /// The service.
+        name: String,
+        /// `publisher`, `subscriber`, `notifier` or `listener`.
+        kind: &'static str,
+        /// The slots of that kind.
+        max: usize,
+        /// The pids of the processes holding a slot that are not processes of this run.
+        outsiders: Vec<u32>,
+    },
     /// Sending or receiving failed.
     #[error("transfer on `{name}`")]
     Transfer {
@@ -101,7 +114,7 @@ pub enum PortError {
     },
 }
 
-type Factory = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [u8], ()>;
+pub(crate) type Factory = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [u8], ()>;
 
 /// `name` as an iceoryx2 service name.
 pub(crate) fn service_name(name: &str) -> Result<ServiceName, PortError> {
@@ -118,22 +131,96 @@ pub(crate) fn port_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
     PortError::Port { name: name.to_string(), source: e.into() }
 }
 
+/// The pids among `pids` that are not processes of this run: a run's processes are its
+/// launcher (this process's parent) and the launcher's children.
+pub(crate) fn outsiders(pids: impl IntoIterator<Item = u32>) -> Vec<u32> {
+    let launcher = std::os::unix::process::parent_id();
+    let mut found: Vec<u32> =
+        pids.into_iter().filter(|&pid| pid != launcher && crate::liveness::parent_of(pid) != Some(launcher)).collect();
+    found.sort_unstable();
+    found.dedup();
+    found
+}
+
+/// The pid of the process of node `node`, if iceoryx2 can tell.
+pub(crate) fn node_pid(node: &iceoryx2::identifiers::UniqueNodeId) -> Option<u32> {
+    node.pid::<ipc::Service>().ok().and_then(|p| u32::try_from(p.value()).ok())
+}
+
+/// The pids of the processes attached to a publish-subscribe service as `kind` (`publisher`
+/// or `subscriber`).
+pub(crate) fn attached<P: std::fmt::Debug + IceoryxSend + ?Sized>(
+    service: &iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, P, ()>,
+    kind: &str,
+) -> Vec<u32> {
+    let state = service.dynamic_config();
+    let mut pids = Vec::new();
+    if kind == "publisher" {
+        state.list_publishers(|p| {
+            pids.extend(node_pid(&p.node_id));
+            CallbackProgression::Continue
+        });
+    } else {
+        state.list_subscribers(|p| {
+            pids.extend(node_pid(&p.node_id));
+            CallbackProgression::Continue
+        });
+    }
+    pids
+}
+
+/// A port of `kind` on service `name` could not be made, and `attached` are the pids holding
+/// such ports: [`PortError::Taken`] naming the outsiders among them if there are any, else a
+/// [`PortError::Port`] with iceoryx2's reason.
+pub(crate) fn refused(
+    name: &str,
+    kind: &'static str,
+    max: usize,
+    attached: Vec<u32>,
+    e: impl Into<Iceoryx2Error>,
+) -> PortError {
+    let outsiders = outsiders(attached);
+    if outsiders.is_empty() {
+        port_error(name, e)
+    } else {
+        PortError::Taken { name: name.to_string(), kind, max, outsiders }
+    }
+}
+
 /// A [`PortError::Transfer`] for `name`.
 pub(crate) fn transfer_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
     PortError::Transfer { name: name.to_string(), source: e.into() }
 }
 
-fn open(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Factory, PortError> {
-    node.service_builder(&service_name(name)?)
+/// Whether a service is made by the caller or may exist already.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Making {
+    /// Create it; fail if it exists (the launcher makes every service of a run).
+    Create,
+    /// Open it, or create it if it does not exist yet (the run's processes, and tests).
+    OpenOrCreate,
+}
+
+/// The service `name` of bytes with `limits`.
+pub(crate) fn open(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: &PortLimits,
+    making: Making,
+) -> Result<Factory, PortError> {
+    let builder = node
+        .service_builder(&service_name(name)?)
         .publish_subscribe::<[u8]>()
         .max_publishers(limits.max_publishers)
         .max_subscribers(limits.max_subscribers)
         .max_nodes(limits.max_nodes)
         .subscriber_max_buffer_size(limits.buffer)
         .subscriber_max_borrowed_samples(1)
-        .history_size(0)
-        .open_or_create()
-        .map_err(|e| service_error(name, e))
+        .history_size(0);
+    match making {
+        Making::Create => builder.create().map_err(|e| service_error(name, e)),
+        Making::OpenOrCreate => builder.open_or_create().map_err(|e| service_error(name, e)),
+    }
 }
 
 /// Sends messages of type `T` on one service.
@@ -155,12 +242,16 @@ pub type ObservationPublisher = MessagePublisher<flock_proto::Observation>;
 impl<T: WireMessage> MessagePublisher<T> {
     /// A publisher on service `name`, created with `limits` if it does not exist yet.
     pub fn create(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Self, PortError> {
-        let publisher = open(node, name, limits)?
+        let service = open(node, name, limits, Making::OpenOrCreate)?;
+        let publisher = service
             .publisher_builder()
             .initial_max_slice_len(limits.max_message_bytes)
             .allocation_strategy(AllocationStrategy::Static)
             .create()
-            .map_err(|e| port_error(name, e))?;
+            .map_err(|e| {
+                let pids = attached(&service, "publisher");
+                refused(name, "publisher", limits.max_publishers, pids, e)
+            })?;
         let buffer = Vec::with_capacity(limits.max_message_bytes);
         Ok(Self { name: name.to_string(), publisher, buffer, max: limits.max_message_bytes, kind: PhantomData })
     }
@@ -199,8 +290,11 @@ pub type ObservationSubscriber = MessageSubscriber<flock_proto::Observation>;
 impl<T: WireMessage> MessageSubscriber<T> {
     /// A subscriber on service `name`, created with `limits` if it does not exist yet.
     pub fn create(node: &Node<ipc::Service>, name: &str, limits: &PortLimits) -> Result<Self, PortError> {
-        let service = open(node, name, limits)?;
-        let subscriber = service.subscriber_builder().create().map_err(|e| port_error(name, e))?;
+        let service = open(node, name, limits, Making::OpenOrCreate)?;
+        let subscriber = service.subscriber_builder().create().map_err(|e| {
+            let pids = attached(&service, "subscriber");
+            refused(name, "subscriber", limits.max_subscribers, pids, e)
+        })?;
         Ok(Self { name: name.to_string(), service, subscriber, decode_errors: 0, kind: PhantomData })
     }
 

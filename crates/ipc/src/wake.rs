@@ -2,7 +2,8 @@
 //! notification reaches every listener), each sensor wakes the world when its control is sent
 //! (the event id names the sensor).
 
-use crate::message_port::{port_error, service_error, service_name, transfer_error, PortError};
+use crate::limits::LAUNCHER;
+use crate::message_port::{node_pid, refused, service_error, service_name, transfer_error, Making, PortError};
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
@@ -24,27 +25,55 @@ pub struct EventLimits {
 impl EventLimits {
     /// The world's tick event of a run of `n` sensors: one notifier, `n` listeners.
     pub fn tick(n: usize) -> Self {
-        Self { max_notifiers: 1, max_listeners: n.max(1), max_nodes: n + 1, max_event_id: 1 }
+        Self { max_notifiers: 1, max_listeners: n.max(1), max_nodes: n + 1 + LAUNCHER, max_event_id: 1 }
     }
 
     /// The sensors' done event of a run of `n` sensors: `n` notifiers, one listener, one id per
     /// sensor.
     pub fn done(n: usize) -> Self {
-        Self { max_notifiers: n.max(1), max_listeners: 1, max_nodes: n + 1, max_event_id: n.max(1) }
+        Self { max_notifiers: n.max(1), max_listeners: 1, max_nodes: n + 1 + LAUNCHER, max_event_id: n.max(1) }
     }
 }
 
-type Factory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+pub(crate) type Factory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
-fn open(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Factory, PortError> {
-    node.service_builder(&service_name(name)?)
+/// The event service `name` with `limits`.
+pub(crate) fn open(
+    node: &Node<ipc::Service>,
+    name: &str,
+    limits: &EventLimits,
+    making: Making,
+) -> Result<Factory, PortError> {
+    let builder = node
+        .service_builder(&service_name(name)?)
         .event()
         .max_notifiers(limits.max_notifiers)
         .max_listeners(limits.max_listeners)
         .max_nodes(limits.max_nodes)
-        .event_id_max_value(limits.max_event_id)
-        .open_or_create()
-        .map_err(|e| service_error(name, e))
+        .event_id_max_value(limits.max_event_id);
+    match making {
+        Making::Create => builder.create().map_err(|e| service_error(name, e)),
+        Making::OpenOrCreate => builder.open_or_create().map_err(|e| service_error(name, e)),
+    }
+}
+
+/// The pids of the processes attached to an event service as `kind` (`notifier` or
+/// `listener`).
+pub(crate) fn attached(service: &Factory, kind: &str) -> Vec<u32> {
+    let mut pids = Vec::new();
+    let state = service.dynamic_config();
+    if kind == "notifier" {
+        state.list_notifiers(|p| {
+            pids.extend(node_pid(&p.node_id));
+            CallbackProgression::Continue
+        });
+    } else {
+        state.list_listeners(|p| {
+            pids.extend(node_pid(&p.node_id));
+            CallbackProgression::Continue
+        });
+    }
+    pids
 }
 
 /// Sends wake-ups.
@@ -57,7 +86,11 @@ pub struct WakeNotifier {
 impl WakeNotifier {
     /// A notifier on event service `name`.
     pub fn create(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Self, PortError> {
-        let notifier = open(node, name, limits)?.notifier_builder().create().map_err(|e| port_error(name, e))?;
+        let service = open(node, name, limits, Making::OpenOrCreate)?;
+        let notifier = service
+            .notifier_builder()
+            .create()
+            .map_err(|e| refused(name, "notifier", limits.max_notifiers, attached(&service, "notifier"), e))?;
         Ok(Self { name: name.to_string(), notifier })
     }
 
@@ -80,7 +113,11 @@ pub struct WakeListener {
 impl WakeListener {
     /// A listener on event service `name`.
     pub fn create(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Self, PortError> {
-        let listener = open(node, name, limits)?.listener_builder().create().map_err(|e| port_error(name, e))?;
+        let service = open(node, name, limits, Making::OpenOrCreate)?;
+        let listener = service
+            .listener_builder()
+            .create()
+            .map_err(|e| refused(name, "listener", limits.max_listeners, attached(&service, "listener"), e))?;
         Ok(Self { name: name.to_string(), listener })
     }
 

@@ -170,7 +170,8 @@ fn a_finished_run_leaves_no_files_after_clean_up() {
 fn the_files_of_a_node_that_never_cleaned_up_are_removed_with_its_folder() {
     let run = RunGuard::new("crash");
     let node = NodeBuilder::new().config(&run_config(&run.id)).create::<ipc::Service>().expect("node");
-    let folder = std::path::Path::new(flock_ipc::config::ROOT_PATH).join("nodes").join(node.id().value().to_string());
+    let folder =
+        std::path::PathBuf::from(flock_ipc::config::root_path()).join("nodes").join(node.id().value().to_string());
     let mut publisher =
         EnvelopePublisher::create(&node, &ServiceNames::new(run.id.clone()).beacon(AgentId(1)), &LIMITS)
             .expect("publisher");

@@ -108,6 +108,10 @@ pub struct LaunchReport {
     pub processes_killed_at_end: usize,
     /// The sensor processes' own figures.
     pub agents: AgentFigures,
+    /// Processes outside the run that were seen attached to its services (`process P holds a
+    /// KIND on SERVICE`); a run with any exits with status 1.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outsiders: Vec<String>,
 }
 
 /// The sensor processes' figures, from what each wrote at its end.

@@ -22,7 +22,10 @@ pub fn run(args: CleanArgs) -> anyhow::Result<()> {
     }
     if !args.dry_run {
         let folders = flock_ipc::remove_empty_node_folders(std::time::Duration::from_secs(60))?;
-        println!("{removed_runs} runs cleaned, {folders} empty node folders older than a minute removed");
+        let locks = flock_ipc::remove_stale_locks()?;
+        println!(
+            "{removed_runs} runs cleaned, {folders} empty node folders older than a minute and {locks} stale run locks removed"
+        );
     }
     Ok(())
 }

@@ -5,7 +5,7 @@ use crate::cli::RunArgs;
 use crate::supervise::{Outcome, Role, Spawn, Supervisor};
 use anyhow::Context;
 use flock_agent::AgentStats;
-use flock_ipc::{listener_limit, remove_run_files, RunId};
+use flock_ipc::{listener_limit, remove_run_files, RunId, RunLock, RunLockError, RunServices, RunShape};
 use flock_model::scenario::load;
 use flock_report::create_run_directory;
 use flock_sim::{AgentFigures, LaunchReport, RunSummary};
@@ -45,6 +45,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         None => RunId::new(&default_run_id())?,
     };
     let (world_bin, agent_bin) = (sibling("flock-world")?, sibling("flock-agent")?);
+    let lock = match RunLock::acquire(&run_id) {
+        Ok(lock) => lock,
+        Err(e @ (RunLockError::InUse { .. } | RunLockError::LiveNodes { .. })) => {
+            return Err(super::BadInput(e.to_string()).into())
+        }
+        Err(e) => return Err(e.into()),
+    };
     let dir = create_run_directory(sim.out.as_deref(), &scenario).context("creating the run directory")?;
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
@@ -55,6 +62,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         Some(k) => k.max(1),
         None => listener_limit(n, densest_neighbourhood(&scenario, &initial)),
     };
+    let shape = RunShape {
+        sensors: n,
+        targets: scenario.targets.len(),
+        obstacles: scenario.obstacles.len(),
+        max_listeners,
+        events: wait.notifies(),
+    };
+    let services = RunServices::create(&run_id, &shape)
+        .with_context(|| format!("making the services of run {} (another process made one first?)", run_id.as_str()))?;
+    tracing::info!(services = services.count(), "services made");
     let shared = flock_ipc::RunArgs {
         run: run_id.as_str().to_string(),
         scenario: sim.scenario.scenario.clone(),
@@ -93,9 +110,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             let spawn = Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log };
             supervisor.start(&spawn)?;
         }
-        supervisor.supervise().await
+        supervisor.supervise(&|| services.outsiders()).await
     });
+    drop(services);
     let removed = remove_run_files(&run_id).context("removing the run's shared-memory files")?;
+    drop(lock);
     tracing::info!(removed, "run files removed");
     let outcome = outcome?;
     let wall = started.elapsed().as_secs_f64();
@@ -128,6 +147,7 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
             cpu_cores_busy: cpu / wall.max(1e-9),
             processes_killed_at_end: outcome.killed,
             agents: agent_figures(&dir.join("logs"), n),
+            outsiders: outcome.outsiders.iter().map(|o| o.to_string()).collect(),
         });
     }
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
@@ -135,6 +155,10 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
     if !quiet {
         println!("run directory: {}", dir.display());
         println!("{}", serde_json::to_string_pretty(&summary)?);
+    }
+    if !outcome.outsiders.is_empty() {
+        let who: Vec<String> = outcome.outsiders.iter().map(|o| o.to_string()).collect();
+        anyhow::bail!("the run completed, but processes outside it attached to its services: {}", who.join("; "));
     }
     let dead = dead_sensors(outcome, &summary);
     if !dead.is_empty() {
