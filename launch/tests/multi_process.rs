@@ -198,7 +198,9 @@ fn sigterm_to_the_launcher_stops_every_process_and_removes_the_run_files() {
     let (status, err) = launched.wait(WATCHDOG);
     assert_eq!(status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted") && err.contains("incomplete"), "{err}");
-    assert!(!Path::new(&dir).join("summary.json").exists(), "an interrupted run has no summary");
+    let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");
+    assert_eq!(summary["completed"], false, "an interrupted run says so: {summary}");
+    assert!(Path::new(&dir).join("INCOMPLETE").is_file(), "and marks its directory");
     assert_nothing_left(&guard);
 }
 

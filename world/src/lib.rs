@@ -25,6 +25,9 @@ pub enum WorldError {
     /// The launcher is gone: nobody would collect the run's outputs.
     #[error("the launcher is gone")]
     LauncherGone,
+    /// SIGINT or SIGTERM arrived before the rounds began.
+    #[error("stopped by a signal before the rounds began")]
+    Interrupted,
     /// Sensors did not greet in time.
     #[error("{left} of {sensors} sensors did not greet within {timeout:?} (first: {silent:?})")]
     Greetings {
@@ -120,6 +123,9 @@ pub fn main() -> ExitCode {
 }
 
 fn run(args: &WorldArgs) -> Result<(), WorldError> {
+    // SIGINT and SIGTERM end the run after its current round, with every output file ending at
+    // the same tick and the summary saying why it did not complete.
+    flock_sim::interrupt::install().map_err(|source| WorldError::Outputs { dir: args.out.clone(), source })?;
     let scenario = flock_model::scenario::load(&args.run.scenario, &args.run.overrides)?;
     let initial = flock_model::initial::initial_states(&scenario)?;
     let options = runtime::Options {

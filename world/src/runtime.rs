@@ -141,6 +141,9 @@ impl MultiProcessRuntime {
             if std::os::unix::process::parent_id() != self.parent {
                 return Err(WorldError::LauncherGone);
             }
+            if flock_sim::interrupt::requested().is_some() {
+                return Err(WorldError::Interrupted);
+            }
             if Instant::now() >= until {
                 let silent: Vec<usize> = (0..n).filter(|&i| !greeted[i]).take(20).collect();
                 return Err(WorldError::Greetings { left, sensors: n, timeout, silent });
@@ -259,6 +262,9 @@ impl MultiProcessRuntime {
         let mut deadline = started + self.options.deadline;
         self.poll(None, tick)?;
         while !self.missing.is_empty() {
+            if flock_sim::interrupt::requested().is_some() {
+                return Err(RoundError::Interrupted);
+            }
             if Instant::now() >= deadline {
                 self.poll(None, tick)?;
                 self.check_silent()?;
@@ -291,6 +297,9 @@ impl MultiProcessRuntime {
         let started = Instant::now();
         self.poll(None, tick)?;
         while !self.missing.is_empty() && Instant::now() < due {
+            if flock_sim::interrupt::requested().is_some() {
+                return Err(RoundError::Interrupted);
+            }
             self.wait_once(started, due, tick)?;
         }
         if let Some(left) = due.checked_duration_since(Instant::now()) {

@@ -14,8 +14,9 @@ use flock_proto::{MessageKind, TargetId};
 use flock_sim::{RunObserver, RunSummary, TickView};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// At most this many samples per time series kept for the figures.
 const MAX_SERIES_POINTS: u64 = 4000;
@@ -27,12 +28,55 @@ const FILES: [&str; 4] = ["trajectory.csv", "metrics.csv", "traffic.csv", "event
 /// figures need; [`RunRecorder::finish`] writes `summary.json` and the figures.
 pub struct RunRecorder {
     dir: PathBuf,
-    trajectory: BufWriter<File>,
-    metrics: BufWriter<File>,
-    traffic: BufWriter<File>,
-    events: BufWriter<File>,
+    trajectory: RoundFile,
+    metrics: RoundFile,
+    traffic: RoundFile,
+    events: RoundFile,
     line: String,
     kept: Kept,
+    written: Instant,
+}
+
+/// The marker file of a run directory whose run has not finished (its process is running, was
+/// killed, or the run was stopped early: then it says why). Removed once a completed run has
+/// written `summary.json`.
+pub const INCOMPLETE: &str = "INCOMPLETE";
+
+/// Pending bytes over all files after which a recorded tick is written out.
+const WRITE_OUT_BYTES: usize = 1 << 20;
+
+/// Longest time between two write-outs.
+const WRITE_OUT_EVERY: Duration = Duration::from_millis(200);
+
+/// An output file written out only at the end of a tick, so that every file of the run
+/// always ends at the same complete tick (a `BufWriter` would write out mid-line whenever its
+/// buffer fills).
+struct RoundFile {
+    file: File,
+    pending: Vec<u8>,
+}
+
+impl RoundFile {
+    fn new(file: File) -> Self {
+        Self { file, pending: Vec::new() }
+    }
+
+    fn write_out(&mut self) -> std::io::Result<()> {
+        self.file.write_all(&self.pending)?;
+        self.pending.clear();
+        Ok(())
+    }
+}
+
+impl Write for RoundFile {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.pending.extend_from_slice(bytes);
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// What a recorder keeps between ticks besides its files.
@@ -62,7 +106,7 @@ pub struct SavedRecorder {
 impl RunRecorder {
     /// Opens the output files in `dir` (which must exist) for `scenario`.
     pub fn create(dir: &Path, scenario: &Scenario) -> std::io::Result<Self> {
-        let open = |name: &str| File::create(dir.join(name)).map(BufWriter::new);
+        let open = |name: &str| File::create(dir.join(name));
         let steps = scenario.steps();
         let snapshot_ticks: Vec<u64> = if scenario.output.snapshots.is_empty() {
             (0..5).map(|k| steps * k / 4).collect()
@@ -116,9 +160,9 @@ impl RunRecorder {
     /// The recorder of `saved` writing on in `dir` (which must exist): its files are written
     /// again as they were when it was saved.
     pub fn resume(dir: &Path, saved: &SavedRecorder) -> std::io::Result<Self> {
-        let open = |name: &str| -> std::io::Result<BufWriter<File>> {
+        let open = |name: &str| -> std::io::Result<File> {
             let bytes = saved.files.iter().find(|(n, _)| n == name).map_or(&[][..], |(_, b)| &b[..]);
-            let mut file = BufWriter::new(File::create(dir.join(name))?);
+            let mut file = File::create(dir.join(name))?;
             file.write_all(bytes)?;
             Ok(file)
         };
@@ -126,27 +170,32 @@ impl RunRecorder {
     }
 
     /// The recorder in `dir` keeping `kept`, its [`FILES`] opened by `open`.
-    fn with_files(
-        dir: &Path,
-        open: impl Fn(&str) -> std::io::Result<BufWriter<File>>,
-        kept: Kept,
-    ) -> std::io::Result<Self> {
+    fn with_files(dir: &Path, open: impl Fn(&str) -> std::io::Result<File>, kept: Kept) -> std::io::Result<Self> {
+        std::fs::write(dir.join(INCOMPLETE), "the run has not finished: it is going on, or its process ended early\n")?;
         Ok(Self {
             dir: dir.to_path_buf(),
-            trajectory: open(FILES[0])?,
-            metrics: open(FILES[1])?,
-            traffic: open(FILES[2])?,
-            events: open(FILES[3])?,
+            trajectory: RoundFile::new(open(FILES[0])?),
+            metrics: RoundFile::new(open(FILES[1])?),
+            traffic: RoundFile::new(open(FILES[2])?),
+            events: RoundFile::new(open(FILES[3])?),
             line: String::new(),
             kept,
+            written: Instant::now(),
         })
     }
 
+    /// Writes every file out to the end of the last tick recorded.
     fn flush(&mut self) -> std::io::Result<()> {
-        self.trajectory.flush()?;
-        self.metrics.flush()?;
-        self.traffic.flush()?;
-        self.events.flush()
+        self.trajectory.write_out()?;
+        self.metrics.write_out()?;
+        self.traffic.write_out()?;
+        self.events.write_out()?;
+        self.written = Instant::now();
+        Ok(())
+    }
+
+    fn pending(&self) -> usize {
+        self.trajectory.pending.len() + self.metrics.pending.len() + self.traffic.pending.len()
     }
 
     fn write_traffic(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
@@ -240,11 +289,16 @@ impl RunRecorder {
         Ok(())
     }
 
-    /// Flushes the files, writes `summary.json`, `snapshots.{png,svg}`,
+    /// Writes the files out, writes `summary.json` (then removes the [`INCOMPLETE`] marker, or
+    /// writes into it why the run did not complete), `snapshots.{png,svg}`,
     /// `timeseries.{png,svg}` and `replay.html`.
     pub fn finish(mut self, summary: &RunSummary) -> std::io::Result<()> {
         self.flush()?;
         write_json(&self.dir.join("summary.json"), summary)?;
+        match &summary.incomplete {
+            None => std::fs::remove_file(self.dir.join(INCOMPLETE))?,
+            Some(why) => std::fs::write(self.dir.join(INCOMPLETE), format!("{why}\n"))?,
+        }
         draw_snapshot_figure(&self.dir, "snapshots", &self.kept.title, &self.kept.scene)?;
         write_replay(&self.dir, &self.kept.title, &self.kept.scene, &self.kept.replay)?;
         if self.kept.group_ids.len() > 1 {
@@ -271,6 +325,10 @@ impl RunObserver for RunRecorder {
         for event in view.events {
             let text = serde_json::to_string(event).map_err(std::io::Error::other)?;
             writeln!(self.events, "{text}")?;
+        }
+        // Events are written out as they happen; the rest at least every WRITE_OUT_EVERY.
+        if !view.events.is_empty() || self.pending() >= WRITE_OUT_BYTES || self.written.elapsed() >= WRITE_OUT_EVERY {
+            self.flush()?;
         }
         self.keep_for_figures(view)
     }

@@ -10,6 +10,7 @@ pub mod bus;
 pub mod events;
 pub mod faults;
 pub mod harness;
+pub mod interrupt;
 pub mod invariants;
 pub mod rounds;
 pub mod run;

@@ -16,6 +16,10 @@ pub enum RoundError {
     /// The launcher of the run is gone: nobody would collect its outputs.
     #[error("the launcher is gone")]
     LauncherGone,
+    /// A stop was requested ([`crate::interrupt`]) while the round waited: the round is not
+    /// completed, and the run ends after the previous one.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// A sensor the runtime declared dead in the last round, and why.

@@ -125,6 +125,9 @@ pub struct RunState {
     /// The last tick run without measuring it, if it was ([`RunState::run_protocol_until`]).
     #[serde(skip)]
     unmeasured: Option<Unmeasured>,
+    /// The signal that stopped the run early ([`crate::interrupt`]), if one did.
+    #[serde(skip)]
+    interrupted: Option<i32>,
 }
 
 impl RunState {
@@ -149,6 +152,7 @@ impl RunState {
             wall: Duration::ZERO,
             settled_at: None,
             unmeasured: None,
+            interrupted: None,
         }
     }
 
@@ -194,8 +198,19 @@ impl RunState {
         let failed = |tick| move |error| RunError::Runtime { tick, error };
         while self.next < until.min(self.steps + 1) {
             let tick = self.next;
+            if let Some(signal) = crate::interrupt::requested() {
+                self.interrupted = Some(signal);
+                break;
+            }
             let round = Instant::now();
-            runtime.sense_and_decide().map_err(failed(tick))?;
+            match runtime.sense_and_decide() {
+                Ok(()) => {}
+                Err(RoundError::Interrupted) => {
+                    self.interrupted = Some(crate::interrupt::requested().unwrap_or(0));
+                    break;
+                }
+                Err(error) => return Err(failed(tick)(error)),
+            }
             self.stepping += round.elapsed();
             let (world, controls) = (runtime.world(), runtime.controls());
             let metrics = match observer {
@@ -353,6 +368,16 @@ impl RunState {
         summary.invariant_violations = self.checker.into_violations();
         summary.faults = runtime.fault_counts();
         summary.settled_at = self.settled_at;
+        if let Some(signal) = self.interrupted {
+            summary.completed = false;
+            let name = crate::interrupt::signal_name(signal);
+            summary.incomplete = Some(match self.next.checked_sub(1) {
+                Some(last) => {
+                    format!("stopped by {name} after tick {last} of {}; every file ends at that tick", self.steps)
+                }
+                None => format!("stopped by {name} before tick 0"),
+            });
+        }
         summary
     }
 }

@@ -65,10 +65,21 @@ pub struct RunSummary {
     /// How the multi-process runtime ran (absent in process).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multi_process: Option<MultiProcessReport>,
+    /// Whether the run went to its last tick. A run stopped early by a signal is not
+    /// completed: its files end at the same complete tick, and `incomplete` says why.
+    #[serde(default = "completed_by_default")]
+    pub completed: bool,
+    /// Why the run did not complete (absent when it did).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub incomplete: Option<String>,
     /// The last tick run, when the run stopped early because its protocol had settled (the
     /// fault study's forks; absent otherwise): the figures of motion stop there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settled_at: Option<u64>,
+}
+
+fn completed_by_default() -> bool {
+    true
 }
 
 /// What only a multi-process run has: its options and its waiting.
@@ -249,6 +260,8 @@ impl SummaryBuilder {
             faults: None,
             multi_process: None,
             settled_at: None,
+            completed: true,
+            incomplete: None,
         }
     }
 }

@@ -14,7 +14,7 @@ use std::time::Instant;
 
 /// Ctrl-C or SIGTERM stopped the run (exit status 130).
 #[derive(Debug, thiserror::Error)]
-#[error("interrupted; every process of the run was stopped; {0} is incomplete")]
+#[error("interrupted; {0} is incomplete (see its file INCOMPLETE)")]
 pub struct Interrupted(pub String);
 
 /// The run completed but sensors died on the way (exit status 3).
@@ -152,6 +152,10 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
     }
     std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", summary_path.display()))?;
+    if !summary.completed {
+        // The world was stopped by a signal of its own: it ended the run after a complete tick.
+        return Err(Interrupted(dir.display().to_string()).into());
+    }
     if !quiet {
         println!("run directory: {}", dir.display());
         println!("{}", serde_json::to_string_pretty(&summary)?);

@@ -21,6 +21,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let save_at = args.save_at.map(|t| save_tick(&scenario, t)).transpose()?;
     let resumed = args.resume.as_deref().map(|path| resume(path, &scenario)).transpose()?;
     let dir = create_run_directory(args.out.as_deref(), &scenario).context("creating the run directory")?;
+    // Ctrl-C and SIGTERM end the run after its current tick, every file ending at that tick.
+    flock_sim::interrupt::install().context("installing the handler of SIGINT and SIGTERM")?;
     tracing::info!(dir = %dir.display(), sensors = scenario.sensors.count, steps = scenario.steps(), "run starts");
     let opened = match &resumed {
         Some(saved) => RunRecorder::resume(&dir, &saved.recorder),
@@ -50,6 +52,9 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let summary = run.finish(&scenario);
     bar.finish_and_clear();
     recorder.finish(&summary).with_context(|| format!("writing outputs in {}", dir.display()))?;
+    if !summary.completed {
+        return Err(super::run::Interrupted(dir.display().to_string()).into());
+    }
     if !args.quiet {
         println!("run directory: {}", dir.display());
         println!("{}", serde_json::to_string_pretty(&summary)?);

@@ -142,6 +142,8 @@ pub fn assert_same_outputs(sim: &str, run: &str) {
     }
     let summary: serde_json::Value = serde_json::from_slice(&read(run, "summary.json")).expect("summary");
     assert_eq!(summary["runtime"], "multi-process");
+    assert_eq!(summary["completed"], true);
+    assert!(!Path::new(run).join("INCOMPLETE").exists(), "a completed run has no INCOMPLETE marker");
     assert!(summary["ticks_per_second"].as_f64().is_some_and(|t| t > 0.0));
     assert!(summary["multi_process"]["cpu_seconds_all_processes"].as_f64().is_some_and(|t| t > 0.0));
 }
