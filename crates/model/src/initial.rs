@@ -53,7 +53,9 @@ pub fn initial_states(scenario: &Scenario) -> Result<Vec<InitialState>, Scenario
 /// Reads `id,qx,qy,px,py` rows; ids must be exactly `0..count`, each once.
 pub fn read_csv(path: &Path, count: usize) -> Result<Vec<InitialState>, ScenarioError> {
     let fail = |line: usize, message: String| ScenarioError::InitialState { path: path.to_path_buf(), line, message };
-    let text = std::fs::read_to_string(path).map_err(|e| fail(0, format!("cannot read: {e}")))?;
+    // About 120 bytes a row at most for any sensor count allowed.
+    let limit = 256 * (count as u64 + 1) + 4096;
+    let text = crate::scenario::read_text(path, limit).map_err(|e| fail(0, format!("cannot read: {e}")))?;
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let header: Vec<&str> = lines.next().map(|(_, l)| l.split(',').map(str::trim).collect()).unwrap_or_default();
     const COLUMNS: [&str; 5] = ["id", "qx", "qy", "px", "py"];

@@ -41,9 +41,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let wait = args.wait;
     let run_id = match &args.run_id {
-        Some(id) => RunId::new(id)?,
+        Some(id) => RunId::new(id).map_err(|e| super::BadInput(format!("--run-id: {e}")))?,
         None => RunId::new(&default_run_id())?,
     };
+    let n = scenario.sensors.count;
+    if let Some(k) = args.max_listeners {
+        let most = n.saturating_sub(1).max(1);
+        if !(1..=most).contains(&k) {
+            let why = format!(
+                "--max-listeners {k}: must lie in [1, {most}] (a sensor is heard by at most the {most} others)"
+            );
+            return Err(super::BadInput(why).into());
+        }
+    }
+    ensure_file_descriptors(n)?;
     let (world_bin, agent_bin) = (sibling("flock-world")?, sibling("flock-agent")?);
     let lock = match RunLock::acquire(&run_id) {
         Ok(lock) => lock,
@@ -57,9 +68,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     remove_run_files(&run_id).context("removing files of an earlier run with the same id")?;
 
-    let n = scenario.sensors.count;
     let max_listeners = match args.max_listeners {
-        Some(k) => k.max(1),
+        Some(k) => k,
         None => listener_limit(n, densest_neighbourhood(&scenario, &initial)),
     };
     let shape = RunShape {
@@ -209,6 +219,32 @@ fn agent_figures(logs: &Path, n: usize) -> AgentFigures {
         ports_opened: stats.iter().map(|s| s.ports_opened).sum(),
         ms_opening_ports: stats.iter().map(|s| s.opening_ms).sum(),
     }
+}
+
+/// Open files the world process holds per sensor (its ports on the sensor's services:
+/// measured 627 at 40 sensors), and besides them.
+const WORLD_FILES_PER_SENSOR: u64 = 16;
+const WORLD_FILES_BESIDES: u64 = 256;
+
+/// Makes sure the processes may open the files a run of `n` sensors needs (the world holds the
+/// most): raises the soft limit to the hard one if that suffices (the processes inherit it),
+/// refuses the run with the numbers and the way out if not.
+fn ensure_file_descriptors(n: usize) -> anyhow::Result<()> {
+    use nix::sys::resource::{getrlimit, setrlimit, Resource};
+    let needed = WORLD_FILES_PER_SENSOR * n as u64 + WORLD_FILES_BESIDES;
+    let (soft, hard) = getrlimit(Resource::RLIMIT_NOFILE)?;
+    if needed > hard {
+        let most = hard.saturating_sub(WORLD_FILES_BESIDES) / WORLD_FILES_PER_SENSOR;
+        return Err(super::BadInput(format!(
+            "flock run of {n} sensors needs about {needed} open files in its world process ({WORLD_FILES_PER_SENSOR} per sensor), but this machine allows {hard} (`ulimit -Hn`): raise the hard limit, run at most {most} sensors, or use `flock sim`"
+        ))
+        .into());
+    }
+    if needed > soft {
+        setrlimit(Resource::RLIMIT_NOFILE, hard, hard)?;
+        tracing::info!(from = soft, to = hard, "raised the limit of open files");
+    }
+    Ok(())
 }
 
 /// The largest number of radio neighbours of one sensor at tick 0.

@@ -9,8 +9,8 @@ use std::path::Path;
 /// Reads `path`, applies each `key=value` of `overrides` (dotted paths), deserializes strictly
 /// (unknown fields are errors), resolves relative paths against the file's folder, validates.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
+    let text = read_text(path, MAX_SCENARIO_BYTES)
+        .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
     let mut scenario = from_toml_str(&text, path, overrides)?;
     if let Some(csv) = &scenario.sensors.initial_state {
         if csv.is_relative() {
@@ -20,6 +20,21 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError
         }
     }
     Ok(scenario)
+}
+
+/// Largest scenario file read.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// The text of file `path`, refused if it holds more than `limit` bytes (whatever it is: a
+/// device such as `/dev/zero` never ends, and would otherwise be read until memory runs out).
+pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?.take(limit + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > limit {
+        return Err(std::io::Error::other(format!("larger than {limit} bytes, the most read")));
+    }
+    Ok(text)
 }
 
 /// Parses and validates scenario text; `path` names it in errors.

@@ -10,9 +10,9 @@ mod validate;
 
 pub use error::{ScenarioError, ValidationError};
 pub use faults::{CrashSpec, FaultsSpec, PartitionSpec};
-pub use load::{from_toml_str, load};
+pub use load::{from_toml_str, load, read_text, MAX_SCENARIO_BYTES};
 pub use overrides::apply_override;
-pub use validate::validate;
+pub use validate::{validate, MAX_COORDINATE, MAX_MAGNITUDE, MAX_NAME_CHARS, MAX_SENSORS};
 
 use crate::integrator::Integrator;
 use crate::target::{ScriptedTarget, TargetVelocity};

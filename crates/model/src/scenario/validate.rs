@@ -32,10 +32,24 @@ fn validate_faults(v: &mut Rules, s: &Scenario) {
     }
 }
 
+/// Largest coordinate of any position in a scenario (boxes, targets, obstacles), in units:
+/// far beyond any experiment, and small enough that squared distances and the σ-norm stay
+/// exact to many digits (a box of 1e308 gave infinite distances and NaN states).
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// Largest speed, gain, spacing or range in a scenario.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// Most sensors in a scenario (one sensor's state in process is a few kilobytes).
+pub const MAX_SENSORS: usize = 1_000_000;
+
+/// Longest scenario name: it names the run directory (`runs/<name>-<seconds>/`).
+pub const MAX_NAME_CHARS: usize = 64;
+
 /// Every broken rule of `s` (empty: valid).
 pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     let mut v = Rules::default();
-    v.non_empty("name", &s.name);
+    v.file_name("name", &s.name);
     v.positive("dt", s.dt);
     v.positive("duration", s.duration);
     if s.dt.is_finite() && s.duration.is_finite() && s.dt > 0.0 && s.duration / s.dt > 1e9 {
@@ -44,15 +58,15 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     v.at_least("beacon_timeout_rounds", s.beacon_timeout_rounds as f64, 1.0);
     validate_faults(&mut v, s);
 
-    v.at_least("sensors.count", s.sensors.count as f64, 1.0);
+    v.within("sensors.count", s.sensors.count as f64, 1.0, MAX_SENSORS as f64);
     v.non_negative("sensors.max_initial_speed", s.sensors.max_initial_speed);
     match (&s.sensors.random_box, &s.sensors.initial_state) {
         (None, None) => v.fail("sensors", "{}", "give either random_box or initial_state"),
         (Some(_), Some(_)) => v.fail("sensors", "random_box and initial_state", "give only one of them"),
         (Some(b), None) => {
             for axis in 0..2 {
-                v.finite(&format!("sensors.random_box.min[{axis}]"), b.min[axis]);
-                v.finite(&format!("sensors.random_box.max[{axis}]"), b.max[axis]);
+                v.coordinate(&format!("sensors.random_box.min[{axis}]"), b.min[axis]);
+                v.coordinate(&format!("sensors.random_box.max[{axis}]"), b.max[axis]);
                 if b.min[axis] >= b.max[axis] {
                     v.fail(&format!("sensors.random_box.max[{axis}]"), b.max[axis], "must exceed min");
                 }
@@ -185,6 +199,15 @@ pub fn validate(s: &Scenario) -> Vec<ValidationError> {
     v.errors
 }
 
+/// `x` as a reader wants it in an error: in exponent form when very large or very small.
+fn show(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
 #[derive(Default)]
 struct Rules {
     errors: Vec<ValidationError>,
@@ -196,42 +219,59 @@ impl Rules {
     }
     fn finite(&mut self, field: &str, x: f64) {
         if !x.is_finite() {
-            self.fail(field, x, "must be a finite number");
+            self.fail(field, show(x), "must be a finite number");
         }
     }
+    /// A finite number of magnitude at most [`MAX_COORDINATE`].
+    fn coordinate(&mut self, field: &str, x: f64) {
+        if !(x.is_finite() && x.abs() <= MAX_COORDINATE) {
+            self.fail(field, show(x), format!("must be a finite number within ±{MAX_COORDINATE:e}"));
+        }
+    }
+    /// Both components of a position, velocity or direction within ±[`MAX_COORDINATE`].
     fn finite_pair(&mut self, field: &str, x: &[f64; 2]) {
         for (i, c) in x.iter().enumerate() {
-            self.finite(&format!("{field}[{i}]"), *c);
+            self.coordinate(&format!("{field}[{i}]"), *c);
+        }
+    }
+    /// Something that names a file: 1 to [`MAX_NAME_CHARS`] of `A-Z a-z 0-9 . _ -`, not
+    /// starting with a dot (`../x` would put the run directory elsewhere).
+    fn file_name(&mut self, field: &str, x: &str) {
+        let chars = x.chars().count();
+        let allowed = x.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+        if x.is_empty() || chars > MAX_NAME_CHARS || !allowed || x.starts_with('.') {
+            let shown: String = x.chars().take(MAX_NAME_CHARS + 8).collect();
+            let shown = if chars > MAX_NAME_CHARS + 8 { format!("{shown}… ({chars} characters)") } else { shown };
+            self.fail(
+                field,
+                format!("{shown:?}"),
+                format!("must be 1 to {MAX_NAME_CHARS} characters of A-Z a-z 0-9 . _ - (it names the run directory), not starting with a dot"),
+            );
         }
     }
     fn positive(&mut self, field: &str, x: f64) {
-        if !(x.is_finite() && x > 0.0) {
-            self.fail(field, x, "must be a finite number > 0");
+        if !(x.is_finite() && x > 0.0 && x <= MAX_MAGNITUDE) {
+            self.fail(field, show(x), format!("must be a finite number > 0, at most {MAX_MAGNITUDE:e}"));
         }
     }
     fn non_negative(&mut self, field: &str, x: f64) {
-        if !(x.is_finite() && x >= 0.0) {
-            self.fail(field, x, "must be a finite number ≥ 0");
+        if !(0.0..=MAX_MAGNITUDE).contains(&x) {
+            self.fail(field, show(x), format!("must be a finite number ≥ 0, at most {MAX_MAGNITUDE:e}"));
         }
     }
     fn at_least(&mut self, field: &str, x: f64, min: f64) {
         if x < min {
-            self.fail(field, x, format!("must be at least {min}"));
+            self.fail(field, show(x), format!("must be at least {min}"));
         }
     }
     fn within(&mut self, field: &str, x: f64, min: f64, max: f64) {
         if !(min..=max).contains(&x) {
-            self.fail(field, x, format!("must lie in [{min}, {max}]"));
+            self.fail(field, show(x), format!("must lie in [{min}, {max}]"));
         }
     }
     fn open_unit(&mut self, field: &str, x: f64) {
         if !(x > 0.0 && x < 1.0) {
-            self.fail(field, x, "must lie in (0, 1)");
-        }
-    }
-    fn non_empty(&mut self, field: &str, x: &str) {
-        if x.trim().is_empty() {
-            self.fail(field, "\"\"", "must not be empty");
+            self.fail(field, show(x), "must lie in (0, 1)");
         }
     }
 }
