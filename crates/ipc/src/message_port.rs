@@ -131,10 +131,9 @@ pub(crate) fn port_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
     PortError::Port { name: name.to_string(), source: e.into() }
 }
 
-/// The pids among `pids` that are not processes of this run: a run's processes are its
-/// launcher (this process's parent) and the launcher's children.
-pub(crate) fn outsiders(pids: impl IntoIterator<Item = u32>) -> Vec<u32> {
-    let launcher = std::os::unix::process::parent_id();
+/// The pids among `pids` that are not processes of the run launched by `launcher`: a run's
+/// processes are its launcher and the launcher's children.
+pub(crate) fn outsiders(pids: impl IntoIterator<Item = u32>, launcher: u32) -> Vec<u32> {
     let mut found: Vec<u32> =
         pids.into_iter().filter(|&pid| pid != launcher && crate::liveness::parent_of(pid) != Some(launcher)).collect();
     found.sort_unstable();
@@ -179,7 +178,8 @@ pub(crate) fn refused(
     attached: Vec<u32>,
     e: impl Into<Iceoryx2Error>,
 ) -> PortError {
-    let outsiders = outsiders(attached);
+    // The process making the port is one of the run's: its parent is the launcher.
+    let outsiders = outsiders(attached, std::os::unix::process::parent_id());
     if outsiders.is_empty() {
         port_error(name, e)
     } else {

@@ -10,7 +10,7 @@
 //! ([`RunServices::outsiders`]).
 
 use crate::config::{root_path, RunId};
-use crate::message_port::{Making, PortError};
+use crate::message_port::{outsiders, Making, PortError};
 use crate::names::ServiceNames;
 use crate::wake::EventLimits;
 use crate::{beacon_limits, control_port, message_port, observation_limits, run_node, wake};
@@ -102,8 +102,8 @@ impl RunServices {
         let this = std::process::id();
         let mut found = Vec::new();
         let mut note = |pids: Vec<u32>, kind: &'static str, service: &str| {
-            let pids = pids.into_iter().filter(|&p| p != this && crate::liveness::parent_of(p) != Some(this));
-            found.extend(pids.map(|pid| Outsider { pid, kind, service: service.to_string() }));
+            let pids = outsiders(pids, this);
+            found.extend(pids.into_iter().map(|pid| Outsider { pid, kind, service: service.to_string() }));
         };
         for (name, service) in &self.messages {
             note(message_port::attached(service, "publisher"), "publisher", name);

@@ -74,6 +74,8 @@ impl Write for RoundFile {
         Ok(bytes.len())
     }
 
+    /// Nothing: what is pending goes out with the other files at a tick's end
+    /// ([`RoundFile::write_out`]), never alone.
     fn flush(&mut self) -> std::io::Result<()> {
         Ok(())
     }
