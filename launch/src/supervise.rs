@@ -213,14 +213,7 @@ impl Supervisor {
                     self.signal_all(Signal::SIGTERM);
                     give_up_at = Some((Instant::now() + TERM_GRACE, "stop after SIGTERM"));
                 }
-                _ = audits.tick() => {
-                    for outsider in audit() {
-                        if !outcome.outsiders.contains(&outsider) {
-                            eprintln!("flock run: {outsider}, but it is not a process of this run");
-                            outcome.outsiders.push(outsider);
-                        }
-                    }
-                }
+                _ = audits.tick() => note_outsiders(&mut outcome, audit()),
                 _ = tokio::time::sleep(timeout) => {
                     if let Some((_, what)) = give_up_at.take() {
                         let left = self.children.iter().filter(|(_, pid)| flock_ipc::process_alive(*pid)).count();
@@ -231,7 +224,19 @@ impl Supervisor {
                 }
             }
         }
+        // Once more at the end: an outsider that came after the last look is named too.
+        note_outsiders(&mut outcome, audit());
         Ok(outcome)
+    }
+}
+
+/// Reports each outsider not reported yet, and keeps it in `outcome`.
+fn note_outsiders(outcome: &mut Outcome, found: Vec<flock_ipc::Outsider>) {
+    for outsider in found {
+        if !outcome.outsiders.contains(&outsider) {
+            eprintln!("flock run: {outsider}, but it is not a process of this run");
+            outcome.outsiders.push(outsider);
+        }
     }
 }
 

@@ -18,7 +18,7 @@ use support::{
 /// Longer than the world's deadline of one second, shorter than its five deadlines.
 const HOLD: Duration = Duration::from_millis(1300);
 
-const SETS: [&str; 2] = ["sensors.count=20", "duration=3"];
+const SETS: [&str; 2] = ["sensors.count=20", "duration=10"];
 
 /// Stops `pid` (or, with `group`, the process group `pid`) with `stop` for [`HOLD`] while the
 /// run is going, then continues it.
@@ -92,6 +92,6 @@ fn a_sensor_stopped_past_its_deadlines_is_declared_dead_and_exits_when_continued
     let summary: serde_json::Value = serde_json::from_slice(&support::read(&dir, "summary.json")).expect("summary");
     assert_eq!(summary["deaths"][0]["sensor"], 3);
     assert_eq!(summary["deaths"][0]["reason"], "missed 5 deadlines in a row");
-    assert_eq!(summary["steps"], 1500, "the run went to its end");
+    assert_eq!(summary["steps"], 5000, "the run went to its end");
     assert_nothing_left(&guard);
 }

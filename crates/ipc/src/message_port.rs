@@ -131,11 +131,14 @@ pub(crate) fn port_error(name: &str, e: impl Into<Iceoryx2Error>) -> PortError {
     PortError::Port { name: name.to_string(), source: e.into() }
 }
 
-/// The pids among `pids` that are not processes of the run launched by `launcher`: a run's
-/// processes are its launcher and the launcher's children.
+/// The live pids among `pids` that are not processes of the run launched by `launcher`: a
+/// run's processes are its launcher and the launcher's children (a process that died leaves
+/// stale ports until they are cleaned up; it is no intruder).
 pub(crate) fn outsiders(pids: impl IntoIterator<Item = u32>, launcher: u32) -> Vec<u32> {
-    let mut found: Vec<u32> =
-        pids.into_iter().filter(|&pid| pid != launcher && crate::liveness::parent_of(pid) != Some(launcher)).collect();
+    let foreign = |pid: u32| {
+        pid != launcher && crate::liveness::parent_of(pid) != Some(launcher) && crate::liveness::process_alive(pid)
+    };
+    let mut found: Vec<u32> = pids.into_iter().filter(|&pid| foreign(pid)).collect();
     found.sort_unstable();
     found.dedup();
     found
