@@ -36,9 +36,13 @@ impl RunId {
 /// `/dev/shm/flock-iceoryx2-<uid>/`, mode 0700 ([`prepare_root`]), so that no other user can
 /// read or change a run's entries.
 pub fn root_path() -> String {
+    format!("/dev/shm/flock-iceoryx2-{}/", current_uid())
+}
+
+/// The user this process runs as (the owner of `/proc/self`).
+pub(crate) fn current_uid() -> u32 {
     use std::os::unix::fs::MetadataExt;
-    let uid = std::fs::metadata("/proc/self").map_or(0, |m| m.uid());
-    format!("/dev/shm/flock-iceoryx2-{uid}/")
+    std::fs::metadata("/proc/self").map_or(0, |m| m.uid())
 }
 
 /// Why this user's iceoryx2 folder cannot be used.
@@ -80,7 +84,7 @@ pub fn prepare_root() -> Result<(), RootError> {
         Err(e) => return Err(io(e)),
     }
     let meta = std::fs::symlink_metadata(&path).map_err(io)?;
-    let uid = std::fs::metadata("/proc/self").map_err(io)?.uid();
+    let uid = current_uid();
     let mode = meta.mode() & 0o7777;
     if !meta.is_dir() || meta.uid() != uid || mode & 0o077 != 0 {
         return Err(RootError::Foreign { path, owner: meta.uid(), mode, uid });

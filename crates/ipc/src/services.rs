@@ -130,7 +130,7 @@ impl RunServices {
 fn close_to_others(run: &RunId) -> std::io::Result<()> {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
     let prefix = format!("flock_{}_", run.as_str());
-    let uid = std::fs::metadata("/proc/self")?.uid();
+    let uid = crate::config::current_uid();
     for dir in [std::path::PathBuf::from("/dev/shm"), std::path::PathBuf::from(root_path())] {
         for entry in std::fs::read_dir(&dir)?.flatten() {
             if !entry.file_name().to_string_lossy().starts_with(&prefix) {
