@@ -291,3 +291,70 @@ fn a_resumed_run_is_byte_identical_to_the_uninterrupted_one() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--save-at 9"), "{}", stderr(&o));
 }
+
+#[test]
+fn dead_sensors_count_in_their_group_size_and_nowhere_else() {
+    // Case 1 with 12 sensors crashing after the split, at generated rounds: the groups' other
+    // figures are those of the living, so they stay near those of the run without crashes.
+    let tmp = TempDir::new("cli-dead");
+    let text = std::fs::read_to_string(workspace().join("scenarios/case1-split.toml")).expect("scenario");
+    let clean = tmp.arg("clean");
+    let o = flock(&["sim", "scenarios/case1-split.toml", "--out", &clean, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let clean = summary_without_timing(&std::fs::read(Path::new(&clean).join("summary.json")).expect("summary"));
+    for seed in 1..=3u64 {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mut next = |below: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % below
+        };
+        let mut crashed: Vec<u64> = Vec::new();
+        while crashed.len() < 12 {
+            let sensor = next(120);
+            if !crashed.contains(&sensor) {
+                crashed.push(sensor);
+            }
+        }
+        let mut faults = format!("\n[faults]\nseed = {seed}\n");
+        for &sensor in &crashed {
+            faults += &format!("[[faults.crashes]]\nsensor = {sensor}\nround = {}\n", 2000 + next(1500));
+        }
+        let file = tmp.path(&format!("crashes-{seed}.toml"));
+        std::fs::write(&file, text.clone() + &faults).expect("write");
+        let out = tmp.arg(&format!("crashes-{seed}"));
+        let o = flock(&["sim", &file.display().to_string(), "--out", &out, "--quiet"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary = summary_without_timing(&std::fs::read(Path::new(&out).join("summary.json")).expect("summary"));
+        assert_eq!(summary["deaths"].as_array().map(Vec::len), Some(12), "seed {seed}");
+
+        // Each dead sensor stays in the group it last reported (trajectory.csv's last tick).
+        let trajectory = std::fs::read_to_string(Path::new(&out).join("trajectory.csv")).expect("trajectory");
+        let last_tick = trajectory.lines().last().and_then(|l| l.split(',').next()).expect("a row").to_string();
+        let group_of = |id: u64| -> u64 {
+            let row = trajectory
+                .lines()
+                .find(|l| l.starts_with(&format!("{last_tick},")) && l.split(',').nth(2) == Some(&id.to_string()));
+            row.and_then(|r| r.split(',').nth(9)).and_then(|g| g.parse().ok()).expect("the sensor's group")
+        };
+        let groups = summary["groups"].as_array().expect("groups");
+        assert_eq!(groups.len(), 2, "seed {seed}: {groups:?}");
+        let (mut sizes, mut alive) = (0, 0);
+        for (g, c) in groups.iter().zip(clean["groups"].as_array().expect("groups")) {
+            let target = g["target"].as_u64().expect("target");
+            let dead = crashed.iter().filter(|&&s| group_of(s) == target).count() as u64;
+            let (size, living) = (g["size"].as_u64().expect("size"), g["alive"].as_u64().expect("alive"));
+            assert_eq!(size - living, dead, "seed {seed}, group {target}: {g}");
+            assert_eq!(g["connected"], true, "seed {seed}: the living of group {target} stay connected: {g}");
+            let (e, e_clean) =
+                (g["tracking_error"].as_f64().expect("error"), c["tracking_error"].as_f64().expect("error"));
+            assert!(
+                e < e_clean + 2.0,
+                "seed {seed}, group {target}: tracking error {e} of the living ({e_clean} without crashes)"
+            );
+            (sizes, alive) = (sizes + size, alive + living);
+        }
+        assert_eq!((sizes, alive), (120, 108), "seed {seed}");
+    }
+}

@@ -98,6 +98,9 @@ fn ctrl_c_of_flock_run_ends_every_file_at_one_complete_tick_and_leaves_nothing()
     let tick = assert_cut_at_one_tick(&dir, &whole, 20);
     // The launcher passes Ctrl-C on to its world as SIGTERM.
     assert_marked_incomplete(&dir, "SIGTERM", tick);
+    let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");
+    assert!(summary["multi_process"]["launch_wall_seconds"].is_f64(), "the launcher wrote its figures: {summary}");
+    assert!(!Path::new(&dir).join("logs/world-summary.json").exists(), "the hand-over file is removed");
     assert_nothing_left(&guard);
 }
 

@@ -9,7 +9,7 @@ mod support;
 use flock_testkit::{files_of, processes_of, workspace, RunGuard, TempDir};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use support::{
     agent_pid, args, assert_nothing_left, assert_same_outputs, free_space_run, launch, read, run_both, sigkill,
     world_pid, WATCHDOG,
@@ -115,13 +115,22 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let tmp = TempDir::new("mp-kill");
     let guard = RunGuard::new("kill");
     let dir = tmp.arg("run");
-    let run = free_space_run(&dir, guard.run(), 20, 8.0, &["--deadline-ms", "300"]);
+    // A deadline far longer than the run: the world finds the dead process without waiting
+    // for it (it looks for the gone among the sensors still silent a tenth into the deadline,
+    // at most 100 ms into the round).
+    let deadline = Duration::from_secs(30);
+    let deadline_ms = deadline.as_millis().to_string();
+    let run = free_space_run(&dir, guard.run(), 20, 8.0, &["--deadline-ms", &deadline_ms]);
     let mut launched = launch(&run, tmp.path("run.err"));
     let world_log = Path::new(&dir).join("logs/world.log");
     launched.wait_for_text(&world_log, "run starts");
     std::thread::sleep(Duration::from_millis(300));
     let victim = 7;
+    let killed = Instant::now();
     sigkill(agent_pid(guard.run(), victim));
+    launched.wait_for_text(&world_log, "sensor declared dead");
+    let held_up = killed.elapsed();
+    assert!(held_up < deadline, "the death held the run up for {held_up:?}, a whole deadline");
     let (status, err) = launched.wait(WATCHDOG);
     assert_eq!(status.code(), Some(3), "completed with a death: {err}");
     assert!(err.contains("sensor 7 died (killed by signal 9)"), "the launcher reports the death: {err}");
@@ -143,6 +152,16 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     let summary: serde_json::Value = serde_json::from_slice(&read(&dir, "summary.json")).expect("summary");
     assert_eq!(summary["deaths"][0]["sensor"], victim);
     assert_eq!(summary["steps"], 4000, "the run went to its end");
+    let group = &summary["groups"][0];
+    assert_eq!((group["size"].as_u64(), group["alive"].as_u64()), (Some(20), Some(19)), "{group}");
+    let metrics = String::from_utf8(read(&dir, "metrics.csv")).expect("utf-8");
+    let alive_col = metrics.lines().next().and_then(|h| h.split(',').position(|c| c == "alive")).expect("alive");
+    for row in metrics.lines().skip(1) {
+        let cells: Vec<&str> = row.split(',').collect();
+        let tick: u64 = cells[0].parse().expect("tick");
+        let alive = if tick < died_at { "20" } else { "19" };
+        assert_eq!(cells[alive_col], alive, "living sensors at tick {tick} (death at {died_at})");
+    }
 
     let text = String::from_utf8(read(&dir, "trajectory.csv")).expect("utf-8");
     let speed = |tick: u64| {

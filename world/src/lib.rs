@@ -60,6 +60,11 @@ pub const MISSED_DEADLINES: u32 = 5;
 /// How long the world waits for every sensor's greeting (s).
 pub const STARTUP_TIMEOUT_S: u64 = 120;
 
+/// Where the world leaves its summary of the run for the launcher, in the run directory: the
+/// launcher adds what only it measures and writes `summary.json` once from the two
+/// (`flock run`), then removes this file.
+pub const HANDED_OVER_SUMMARY: &str = "logs/world-summary.json";
+
 /// Command line of `flock-world`.
 #[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "flock-world", about = "The world of a multi-process flock run (started by `flock run`).")]
@@ -147,7 +152,8 @@ fn run(args: &WorldArgs) -> Result<(), WorldError> {
     let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario).map_err(outputs)?;
     let mut summary = flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?;
     summary.multi_process = Some(runtime.report(since_launch));
-    recorder.finish(&summary).map_err(outputs)?;
+    recorder.finish_files().map_err(outputs)?;
+    flock_report::write_json(&args.out.join(HANDED_OVER_SUMMARY), &summary).map_err(outputs)?;
     tracing::info!(ticks_per_second = summary.ticks_per_second, deaths = summary.deaths.len(), "run finished");
     Ok(())
 }

@@ -33,6 +33,11 @@ pub struct Options {
     pub max_listeners: usize,
 }
 
+/// How long into a round the world first looks whether the processes of the sensors still
+/// silent are gone (at most; a tenth of the deadline if that is shorter), so that a killed
+/// sensor costs the others this long rather than a whole deadline.
+const LOOK_FOR_THE_GONE_AFTER: Duration = Duration::from_millis(100);
+
 /// Longest single block on the done event, so deadlines are checked on time.
 const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
 
@@ -260,18 +265,26 @@ impl MultiProcessRuntime {
     fn wait_lockstep(&mut self, tick: u64) -> Result<(), RoundError> {
         let started = Instant::now();
         let mut deadline = started + self.options.deadline;
+        let mut look_for_the_gone = Some(started + LOOK_FOR_THE_GONE_AFTER.min(self.options.deadline / 10));
         self.poll(None, tick)?;
         while !self.missing.is_empty() {
             if flock_sim::interrupt::requested().is_some() {
                 return Err(RoundError::Interrupted);
             }
-            if Instant::now() >= deadline {
+            let now = Instant::now();
+            if now >= deadline {
                 self.poll(None, tick)?;
                 self.check_silent()?;
                 deadline = Instant::now() + self.options.deadline;
                 continue;
             }
-            self.wait_once(started, deadline, tick)?;
+            if look_for_the_gone.is_some_and(|at| now >= at) {
+                look_for_the_gone = None;
+                self.poll(None, tick)?;
+                self.bury_the_gone()?;
+                continue;
+            }
+            self.wait_once(started, look_for_the_gone.unwrap_or(deadline).min(deadline), tick)?;
         }
         Ok(())
     }
@@ -323,9 +336,26 @@ impl MultiProcessRuntime {
     }
 
     /// A deadline passed with sensors still silent: those whose process is gone die now, the
-    /// others after `missed_deadlines` deadlines in a row. The run ends if the launcher is
-    /// gone (nobody would clean up or report).
+    /// others after `missed_deadlines` deadlines in a row.
     fn check_silent(&mut self) -> Result<(), RoundError> {
+        self.bury_the_gone()?;
+        for k in 0..self.missing.len() {
+            let id = self.missing[k];
+            let i = id.index();
+            self.silent_deadlines[i] += 1;
+            tracing::warn!(sensor = %id, missed = self.silent_deadlines[i], "sensor missed its deadline");
+            if self.silent_deadlines[i] >= self.options.missed_deadlines {
+                self.declare_dead(id, format!("missed {} deadlines in a row", self.options.missed_deadlines));
+            }
+        }
+        let world = &self.world;
+        self.missing.retain(|&id| world.is_live(id));
+        Ok(())
+    }
+
+    /// Declares dead every silent sensor whose process is gone, and drops it from the missing.
+    /// The run ends if the launcher is gone (nobody would clean up or report).
+    fn bury_the_gone(&mut self) -> Result<(), RoundError> {
         if std::os::unix::process::parent_id() != self.parent {
             return Err(RoundError::LauncherGone);
         }
@@ -335,16 +365,8 @@ impl MultiProcessRuntime {
         }
         for k in 0..self.missing.len() {
             let id = self.missing[k];
-            let i = id.index();
-            let name = agent_node_name(id);
-            if !alive.contains(&name) {
+            if !alive.contains(&agent_node_name(id)) {
                 self.declare_dead(id, "process gone".to_string());
-                continue;
-            }
-            self.silent_deadlines[i] += 1;
-            tracing::warn!(sensor = %id, missed = self.silent_deadlines[i], "sensor missed its deadline");
-            if self.silent_deadlines[i] >= self.options.missed_deadlines {
-                self.declare_dead(id, format!("missed {} deadlines in a row", self.options.missed_deadlines));
             }
         }
         let world = &self.world;

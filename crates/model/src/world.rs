@@ -105,6 +105,11 @@ impl World {
         &self.p
     }
 
+    /// Whether each sensor is alive, by id.
+    pub fn live(&self) -> &[bool] {
+        &self.live
+    }
+
     /// Whether sensor `id` is alive (it gets observations and is in radio lists).
     pub fn is_live(&self, id: AgentId) -> bool {
         self.live.get(id.index()).copied().unwrap_or(false)

@@ -10,6 +10,6 @@ pub mod run_dir;
 pub mod saved_run;
 
 pub use collector::SeriesCollector;
-pub use recorder::{RunRecorder, SavedRecorder, INCOMPLETE};
+pub use recorder::{mark_incomplete, write_summary, RunRecorder, SavedRecorder, INCOMPLETE};
 pub use run_dir::{create_run_directory, scenario_text, write_json, write_scenario};
 pub use saved_run::{SavedRun, SavedRunError};

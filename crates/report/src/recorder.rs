@@ -42,6 +42,24 @@ pub struct RunRecorder {
 /// written `summary.json`.
 pub const INCOMPLETE: &str = "INCOMPLETE";
 
+/// Writes the [`INCOMPLETE`] marker of a run that has not finished into `dir`.
+pub fn mark_incomplete(dir: &Path) -> std::io::Result<()> {
+    std::fs::write(dir.join(INCOMPLETE), "the run has not finished: it is going on, or its process ended early\n")
+}
+
+/// Writes `summary.json` into `dir` (once: the last file of a run), then removes the
+/// [`INCOMPLETE`] marker, or writes into it why the run did not complete.
+pub fn write_summary(dir: &Path, summary: &RunSummary) -> std::io::Result<()> {
+    write_json(&dir.join("summary.json"), summary)?;
+    match &summary.incomplete {
+        None => match std::fs::remove_file(dir.join(INCOMPLETE)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+            _ => Ok(()),
+        },
+        Some(why) => std::fs::write(dir.join(INCOMPLETE), format!("{why}\n")),
+    }
+}
+
 /// Pending bytes over all files after which a recorded tick is written out.
 const WRITE_OUT_BYTES: usize = 1 << 20;
 
@@ -132,10 +150,11 @@ impl RunRecorder {
         let mut recorder = Self::with_files(dir, open, kept)?;
         writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i,group")?;
         let mut header = String::from(
-            "tick,t,connectivity,components,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
+            "tick,t,connectivity,components,alive,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
         );
         for g in &recorder.kept.group_ids {
-            for col in ["size", "connectivity", "velocity_mismatch", "tracking_error", "edge_length_variance"] {
+            for col in ["size", "alive", "connectivity", "velocity_mismatch", "tracking_error", "edge_length_variance"]
+            {
                 header.push_str(&format!(",g{g}_{col}"));
             }
         }
@@ -173,7 +192,7 @@ impl RunRecorder {
 
     /// The recorder in `dir` keeping `kept`, its [`FILES`] opened by `open`.
     fn with_files(dir: &Path, open: impl Fn(&str) -> std::io::Result<File>, kept: Kept) -> std::io::Result<Self> {
-        std::fs::write(dir.join(INCOMPLETE), "the run has not finished: it is going on, or its process ended early\n")?;
+        mark_incomplete(dir)?;
         Ok(Self {
             dir: dir.to_path_buf(),
             trajectory: RoundFile::new(open(FILES[0])?),
@@ -227,17 +246,18 @@ impl RunRecorder {
     fn write_metrics(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         let m = view.metrics;
         let mut line = CsvLine::new(&mut self.line);
-        line.cell(view.tick).cell(view.t).cell(m.connectivity).cell(m.components).cell(m.velocity_mismatch);
+        line.cell(view.tick).cell(view.t).cell(m.connectivity).cell(m.components).cell(m.alive);
+        line.cell(m.velocity_mismatch);
         line.opt(m.mean_neighbour_distance).cell(m.neighbour_distance_variance).cell(m.edges);
         line.opt(m.min_pair_distance).opt(m.min_obstacle_clearance);
         for g in &self.kept.group_ids {
             match m.groups.iter().find(|x| x.target == *g) {
                 Some(x) => {
-                    line.cell(x.size).cell(x.connectivity).cell(x.velocity_mismatch);
+                    line.cell(x.size).cell(x.alive).cell(x.connectivity).cell(x.velocity_mismatch);
                     line.opt(x.tracking_error).cell(x.edge_length_variance);
                 }
                 None => {
-                    line.cell(0).opt(None::<f64>).opt(None::<f64>).opt(None::<f64>).opt(None::<f64>);
+                    line.cell(0).cell(0).opt(None::<f64>).opt(None::<f64>).opt(None::<f64>).opt(None::<f64>);
                 }
             }
         }
@@ -250,7 +270,7 @@ impl RunRecorder {
             for g in view.metrics.groups.iter().filter(|g| g.size > 0) {
                 let point = GroupPoint {
                     t: view.t,
-                    size: g.size as f64,
+                    alive: g.alive as f64,
                     tracking_error: g.tracking_error.unwrap_or(f64::NAN),
                     connectivity: g.connectivity,
                 };
@@ -291,16 +311,20 @@ impl RunRecorder {
         Ok(())
     }
 
-    /// Writes the files out, writes `summary.json` (then removes the [`INCOMPLETE`] marker, or
-    /// writes into it why the run did not complete), `snapshots.{png,svg}`,
-    /// `timeseries.{png,svg}` and `replay.html`.
-    pub fn finish(mut self, summary: &RunSummary) -> std::io::Result<()> {
+    /// Writes the files out and draws `snapshots.{png,svg}`, `timeseries.{png,svg}`,
+    /// `groups.{png,svg}` and `replay.html`, then writes `summary.json` and removes the
+    /// [`INCOMPLETE`] marker (or writes into it why the run did not complete).
+    pub fn finish(self, summary: &RunSummary) -> std::io::Result<()> {
+        let dir = self.dir.clone();
+        self.finish_files()?;
+        write_summary(&dir, summary)
+    }
+
+    /// Writes the files out and draws the figures, leaving `summary.json` and the
+    /// [`INCOMPLETE`] marker to the caller ([`write_summary`]): the world process of a
+    /// multi-process run, whose launcher adds its own figures to the summary.
+    pub fn finish_files(mut self) -> std::io::Result<()> {
         self.flush()?;
-        write_json(&self.dir.join("summary.json"), summary)?;
-        match &summary.incomplete {
-            None => std::fs::remove_file(self.dir.join(INCOMPLETE))?,
-            Some(why) => std::fs::write(self.dir.join(INCOMPLETE), format!("{why}\n"))?,
-        }
         draw_snapshot_figure(&self.dir, "snapshots", &self.kept.title, &self.kept.scene)?;
         write_replay(&self.dir, &self.kept.title, &self.kept.scene, &self.kept.replay)?;
         if self.kept.group_ids.len() > 1 {

@@ -344,7 +344,7 @@ impl RunState {
     /// The summary of the run on `runtime`, named `runtime_name`.
     pub fn finish(mut self, scenario: &Scenario, runtime: &dyn Rounds, runtime_name: &str) -> RunSummary {
         if let Some(last) = self.unmeasured.take() {
-            let motion = Motion { q: &last.q, p: &last.p, targets: &last.targets };
+            let motion = Motion { q: &last.q, p: &last.p, live: &last.live, targets: &last.targets };
             let obstacles = &runtime.world().config().obstacles;
             let (engine, ranges, groups) = (&mut self.engine, &mut self.ranges, &mut self.groups);
             let metrics = metrics_of(motion, obstacles, runtime.controls(), engine, ranges, groups);
@@ -409,7 +409,7 @@ pub fn tick_metrics(
     groups: &mut Vec<TargetId>,
 ) -> NetworkMetrics {
     let targets: Vec<(TargetId, Vec2)> = world.active_targets().iter().map(|x| (x.id, x.q)).collect();
-    let motion = Motion { q: world.positions(), p: world.velocities(), targets: &targets };
+    let motion = Motion { q: world.positions(), p: world.velocities(), live: world.live(), targets: &targets };
     metrics_of(motion, &world.config().obstacles, controls, engine, ranges, groups)
 }
 
@@ -418,6 +418,7 @@ pub fn tick_metrics(
 struct Motion<'a> {
     q: &'a [Vec2],
     p: &'a [Vec2],
+    live: &'a [bool],
     targets: &'a [(TargetId, Vec2)],
 }
 
@@ -440,6 +441,7 @@ fn metrics_of(
         p: motion.p,
         range: ranges,
         group: groups,
+        live: motion.live,
         obstacles,
         targets: motion.targets,
     })
@@ -452,6 +454,7 @@ struct Unmeasured {
     t: f64,
     q: Vec<Vec2>,
     p: Vec<Vec2>,
+    live: Vec<bool>,
     targets: Vec<(TargetId, Vec2)>,
 }
 
@@ -463,6 +466,8 @@ impl Unmeasured {
         self.q.extend_from_slice(world.positions());
         self.p.clear();
         self.p.extend_from_slice(world.velocities());
+        self.live.clear();
+        self.live.extend_from_slice(world.live());
         self.targets.clear();
         self.targets.extend(world.active_targets().iter().map(|x| (x.id, x.q)));
     }

@@ -16,15 +16,15 @@ pub struct RunSummary {
     pub formation_time: Option<f64>,
     /// Smallest C(t) after formation; `null` if never formed.
     pub min_connectivity_after_formation: Option<f64>,
-    /// C(t) at the last tick.
+    /// C(t) of the living sensors at the last tick.
     pub final_connectivity: f64,
-    /// Components at the last tick.
+    /// Components of the living sensors at the last tick.
     pub final_components: usize,
     /// Largest over groups of the tracking error at the last tick.
     pub final_tracking_error: Option<f64>,
     /// Largest tracking error after formation.
     pub max_tracking_error_after_formation: Option<f64>,
-    /// Smallest distance between two sensors over the run.
+    /// Smallest distance between two sensors (dead ones included) over the run.
     pub min_pair_distance: Option<f64>,
     /// Smallest signed clearance to an obstacle surface over the run (negative: a sensor was
     /// inside an obstacle); `null` without obstacles.
@@ -145,13 +145,16 @@ pub struct AgentFigures {
 pub struct GroupSummary {
     /// The target the group tracks.
     pub target: TargetId,
-    /// Its sensors.
+    /// Its sensors, dead ones included (a dead sensor stays in the group it last reported).
     pub size: usize,
-    /// Whether the group's own neighbour graph is connected.
+    /// Its living sensors.
+    pub alive: usize,
+    /// Whether the neighbour graph of its living sensors is connected.
     pub connected: bool,
     /// Variance of the lengths of the group's edges (the formation measure).
     pub formation_variance: f64,
-    /// Distance of the group's centre from its target; `null` while the target is absent.
+    /// Distance of the centre of its living sensors from its target; `null` while the target is
+    /// absent or none of its sensors lives.
     pub tracking_error: Option<f64>,
 }
 
@@ -240,6 +243,7 @@ impl SummaryBuilder {
                 .map(|g| GroupSummary {
                     target: g.target,
                     size: g.size,
+                    alive: g.alive,
                     connected: g.connectivity >= 1.0,
                     formation_variance: g.edge_length_variance,
                     tracking_error: g.tracking_error,

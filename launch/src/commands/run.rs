@@ -7,7 +7,7 @@ use anyhow::Context;
 use flock_agent::AgentStats;
 use flock_ipc::{listener_limit, remove_run_files, RunId, RunLock, RunLockError, RunServices, RunShape};
 use flock_model::scenario::load;
-use flock_report::create_run_directory;
+use flock_report::{create_run_directory, mark_incomplete, write_summary};
 use flock_sim::{AgentFigures, LaunchReport, RunSummary};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -64,6 +64,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         Err(e) => return Err(e.into()),
     };
     let dir = create_run_directory(sim.out.as_deref(), &scenario).context("creating the run directory")?;
+    mark_incomplete(&dir).with_context(|| format!("writing in {}", dir.display()))?;
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     remove_run_files(&run_id).context("removing files of an earlier run with the same id")?;
@@ -131,41 +132,51 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     finish(&dir, &outcome, wall, n, sim.quiet)
 }
 
-/// Reports how the run ended; amends `summary.json` with the CPU the processes used.
+/// Writes `summary.json` once, from the world's summary of the run and what only the launcher
+/// measures (the CPU of every process, the sensors' own figures, outsiders), and reports how
+/// the run ended.
 fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> anyhow::Result<()> {
-    if outcome.interrupted {
+    let summary = match handed_over_summary(dir)? {
+        Some(mut summary) => {
+            let cpu = children_cpu_seconds();
+            if let Some(mp) = summary.multi_process.as_mut() {
+                mp.launch = Some(LaunchReport {
+                    launch_wall_seconds: wall,
+                    cpu_seconds_all_processes: cpu,
+                    cpu_cores_busy: cpu / wall.max(1e-9),
+                    processes_killed_at_end: outcome.killed,
+                    agents: agent_figures(&dir.join("logs"), n),
+                    outsiders: outcome.outsiders.iter().map(|o| o.to_string()).collect(),
+                });
+            }
+            write_summary(dir, &summary).with_context(|| format!("writing {}", dir.join("summary.json").display()))?;
+            let handed = dir.join(flock_world::HANDED_OVER_SUMMARY);
+            std::fs::remove_file(&handed).with_context(|| format!("removing {}", handed.display()))?;
+            Some(summary)
+        }
+        None => None,
+    };
+    if outcome.interrupted || summary.as_ref().is_some_and(|s| !s.completed) {
+        // Ctrl-C, or the world was stopped by a signal of its own: it ended the run after a
+        // complete tick.
         return Err(Interrupted(dir.display().to_string()).into());
     }
-    if !outcome.world_finished {
-        // Each failure was reported, with its log, when it happened.
-        let who: Vec<String> = outcome.failures.iter().map(|f| f.role.to_string()).collect();
-        let ending = match outcome.orphans_exited_within {
-            Some(t) => format!("every sensor exited by itself {} ms after the world", t.as_millis()),
-            None => format!("{} processes had to be killed", outcome.killed),
-        };
-        anyhow::bail!("the world did not finish; {} is incomplete; died: {}; {ending}", dir.display(), who.join(", "));
-    }
-    let summary_path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&summary_path).with_context(|| format!("reading {}", summary_path.display()))?;
-    let mut summary: RunSummary =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", summary_path.display()))?;
-    let cpu = children_cpu_seconds();
-    if let Some(mp) = summary.multi_process.as_mut() {
-        mp.launch = Some(LaunchReport {
-            launch_wall_seconds: wall,
-            cpu_seconds_all_processes: cpu,
-            cpu_cores_busy: cpu / wall.max(1e-9),
-            processes_killed_at_end: outcome.killed,
-            agents: agent_figures(&dir.join("logs"), n),
-            outsiders: outcome.outsiders.iter().map(|o| o.to_string()).collect(),
-        });
-    }
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("writing {}", summary_path.display()))?;
-    if !summary.completed {
-        // The world was stopped by a signal of its own: it ended the run after a complete tick.
-        return Err(Interrupted(dir.display().to_string()).into());
-    }
+    let summary = match summary {
+        Some(summary) if outcome.world_finished => summary,
+        _ => {
+            // Each failure was reported, with its log, when it happened.
+            let who: Vec<String> = outcome.failures.iter().map(|f| f.role.to_string()).collect();
+            let ending = match outcome.orphans_exited_within {
+                Some(t) => format!("every sensor exited by itself {} ms after the world", t.as_millis()),
+                None => format!("{} processes had to be killed", outcome.killed),
+            };
+            anyhow::bail!(
+                "the world did not finish; {} is incomplete; died: {}; {ending}",
+                dir.display(),
+                who.join(", ")
+            );
+        }
+    };
     if !quiet {
         println!("run directory: {}", dir.display());
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -182,6 +193,19 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
         anyhow::bail!("{} processes did not exit after the run and were killed", outcome.killed);
     }
     Ok(())
+}
+
+/// The summary the world process left in `dir` when it ended the run (completed or stopped by
+/// a signal); `None` if it left none (it died).
+fn handed_over_summary(dir: &Path) -> anyhow::Result<Option<RunSummary>> {
+    let path = dir.join(flock_world::HANDED_OVER_SUMMARY);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    };
+    let summary = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    Ok(Some(summary))
 }
 
 /// Every sensor that died, once each, with how: its process's end as the launcher saw it and
@@ -217,7 +241,8 @@ fn agent_figures(logs: &Path, n: usize) -> AgentFigures {
             0.0
         },
         ports_opened: stats.iter().map(|s| s.ports_opened).sum(),
-        ms_opening_ports: stats.iter().map(|s| s.opening_ms).sum(),
+        // A fold from +0.0: an empty sum of floats is -0.0.
+        ms_opening_ports: stats.iter().map(|s| s.opening_ms).fold(0.0, |a, b| a + b),
     }
 }
 

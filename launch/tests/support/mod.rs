@@ -141,6 +141,17 @@ pub fn assert_same_outputs(sim: &str, run: &str) {
         assert!(a == b, "{name} differs between flock sim and flock run");
     }
     let summary: serde_json::Value = serde_json::from_slice(&read(run, "summary.json")).expect("summary");
+    // Every figure of the run itself is the same to the last bit (floats read back exactly).
+    let of_the_run = |dir: &str| {
+        let mut figures: serde_json::Value = serde_json::from_slice(&read(dir, "summary.json")).expect("summary");
+        let machine = ["runtime", "wall_seconds", "stepping_seconds", "agent_steps_per_second", "ticks_per_second"];
+        for key in machine.into_iter().chain(["multi_process"]) {
+            figures.as_object_mut().expect("an object").remove(key);
+        }
+        figures
+    };
+    assert_eq!(of_the_run(sim), of_the_run(run), "summary.json differs between flock sim and flock run");
+    assert!(!Path::new(run).join("logs/world-summary.json").exists(), "the hand-over file is removed");
     assert_eq!(summary["runtime"], "multi-process");
     assert_eq!(summary["completed"], true);
     assert!(!Path::new(run).join("INCOMPLETE").exists(), "a completed run has no INCOMPLETE marker");

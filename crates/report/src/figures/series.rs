@@ -39,11 +39,11 @@ pub struct LabelledSeries {
 pub struct GroupPoint {
     /// Time (s).
     pub t: f64,
-    /// Sensors in the group.
-    pub size: f64,
-    /// `‖q̄ − q_mt‖` of the group (`NaN` while its target is absent).
+    /// Living sensors in the group.
+    pub alive: f64,
+    /// `‖q̄ − q_mt‖` of the group's living sensors (`NaN` while its target is absent).
     pub tracking_error: f64,
-    /// C(t) of the group's own graph.
+    /// C(t) of the graph of the group's living sensors.
     pub connectivity: f64,
 }
 
@@ -78,7 +78,7 @@ const PANELS: [(&str, Metric<SeriesPoint>, Scale); 4] = [
 
 const GROUP_PANELS: [(&str, Metric<GroupPoint>, Scale); 3] = [
     ("tracking error of the group", |p| p.tracking_error, Scale::FromZero),
-    ("sensors in the group", |p| p.size, Scale::FromZero),
+    ("living sensors in the group", |p| p.alive, Scale::FromZero),
     ("connectivity of the group", |p| p.connectivity, Scale::Unit),
 ];
 
