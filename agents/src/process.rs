@@ -2,11 +2,13 @@
 
 use crate::neighbour_ports::NeighbourPorts;
 use crate::{AgentArgs, AgentError};
+use flock_ipc::InboxFaultSample;
 use flock_ipc::{
     agent_node_name, observation_limits, process_alive, run_node, ControlPublisher, ControlSample, EnvelopePublisher,
     EventLimits, ObservationSubscriber, Pace, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
 };
-use flock_proto::{AgentId, MessageKind, Observation, SensorAgent, TrafficTally};
+use flock_model::faults::{FaultCounts, InboxFaults, Schedule};
+use flock_proto::{AgentId, Envelope, MessageKind, Observation, SensorAgent, TrafficTally};
 use iceoryx2::prelude::*;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -79,6 +81,8 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let ports_record = args.ports_record.clone().unwrap_or_default();
     let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
+    let mut faults = Schedule::new(&scenario.faults, scenario.seed).map(|s| InboxFaults::new(s, args.id));
+    let crashes: Vec<u64> = scenario.faults.crashes.iter().filter(|c| c.sensor == args.id).map(|c| c.round).collect();
     let last_tick = scenario.steps();
     let parent = std::os::unix::process::parent_id();
     let gone = || std::os::unix::process::parent_id() != parent || args.world_pid.is_some_and(|p| !process_alive(p));
@@ -103,6 +107,17 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
             Pace::Realtime => 0,
         };
         neighbours.collect(obs.tick, oldest, &obs.radio, &mut inbox)?;
+        in_bus_order(&mut inbox, args.id, &obs.radio);
+        let mut faulted = InboxFaultSample::default();
+        if let Some(faults) = &mut faults {
+            // Faults act on what the sensor will hear: a port opened last round may or may not
+            // have caught what its sender sent in that round (the in-process runtime does the same).
+            let listening = agent.listening();
+            inbox.retain(|e| listening.will_hear(&obs.radio, e.from, e.sent_round()));
+            let before = faults.counts();
+            faults.pass(obs.tick, &mut inbox);
+            faulted = fault_sample(&before, &faults.counts());
+        }
         outbox.clear();
         let control = agent.step(&obs, &inbox, &mut outbox);
         neighbours.apply(&ports.node, obs.tick, agent.listening())?;
@@ -111,9 +126,19 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
             let bytes = ports.beacon.send(envelope)?;
             sent.record(envelope.kind(), bytes);
         }
-        ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent))?;
+        ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent, faulted))?;
         if let Some(done) = &ports.done {
             done.notify(args.id.index())?;
+        }
+        if crashes.contains(&(obs.tick + 1)) {
+            // The fault schedule crashes this sensor in the next round: it dies now, by
+            // SIGKILL, having answered this one (the world marks it dead at the start of the
+            // next round and waits for its process to end).
+            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
+            tracing::info!(id = %args.id, round = obs.tick + 1, "crashing (fault schedule)");
+            // Raising SIGKILL cannot fail for the process itself; if it returned, exit as killed.
+            let _ = nix::sys::signal::raise(nix::sys::signal::Signal::SIGKILL);
+            std::process::exit(137);
         }
         if obs.tick >= last_tick {
             neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
@@ -131,6 +156,26 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
             );
             return Ok(Ending::Finished);
         }
+    }
+}
+
+/// Puts what the ports gave in the order in which the in-process bus offers a receiver its
+/// round: only envelopes for `me` from the senders in `radio` (sorted by id), by sender, each
+/// sender's in the order it sent them (the sort is stable and a port delivers in order).
+/// Message faults draw by this place, so both runtimes draw the same.
+fn in_bus_order(inbox: &mut Vec<Envelope>, me: AgentId, radio: &[AgentId]) {
+    inbox.retain(|e| e.is_for(me) && radio.binary_search(&e.from).is_ok());
+    inbox.sort_by_key(|e| e.from);
+}
+
+/// What the message faults did between the counts `before` and `after`.
+fn fault_sample(before: &FaultCounts, after: &FaultCounts) -> InboxFaultSample {
+    let step = |a: u64, b: u64| (b - a) as u32;
+    InboxFaultSample {
+        lost: step(before.lost, after.lost),
+        duplicated: step(before.duplicated, after.duplicated),
+        delayed: step(before.delayed, after.delayed),
+        partitioned: step(before.partitioned, after.partitioned),
     }
 }
 

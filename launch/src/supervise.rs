@@ -98,6 +98,9 @@ const AUDIT_EVERY: Duration = Duration::from_secs(1);
 /// The world's pid is needed by the sensors, so the world is spawned first.
 pub struct Supervisor {
     children: Vec<(Role, u32)>,
+    /// Sensors the fault schedule crashes, each crash in order with the process to start
+    /// when it has happened (a restart), if any.
+    crashes: std::collections::BTreeMap<flock_proto::AgentId, std::collections::VecDeque<Option<Spawn>>>,
     exits: mpsc::UnboundedReceiver<(Role, std::io::Result<ExitStatus>, PathBuf)>,
     sender: mpsc::UnboundedSender<(Role, std::io::Result<ExitStatus>, PathBuf)>,
     running: usize,
@@ -110,7 +113,7 @@ impl Supervisor {
     /// is stopped at once instead of the world waiting for the greeting until its timeout.
     pub fn new(started_marker: PathBuf) -> Self {
         let (sender, exits) = mpsc::unbounded_channel();
-        Self { children: Vec::new(), exits, sender, running: 0, started_marker }
+        Self { children: Vec::new(), crashes: Default::default(), exits, sender, running: 0, started_marker }
     }
 
     /// Starts `spawn`; returns its pid.
@@ -138,6 +141,12 @@ impl Supervisor {
         Ok(pid)
     }
 
+    /// Expects sensor `id`'s process to end by the fault schedule's next crash of it (it kills
+    /// itself), and then starts `restart` if given.
+    pub fn expect_crash(&mut self, id: flock_proto::AgentId, restart: Option<Spawn>) {
+        self.crashes.entry(id).or_default().push_back(restart);
+    }
+
     fn signal_all(&self, signal: Signal) {
         for &(_, pid) in &self.children {
             if pid > 0 && flock_ipc::process_alive(pid) {
@@ -149,7 +158,13 @@ impl Supervisor {
     /// Waits until every process has ended, reacting to deaths and signals; every
     /// [`AUDIT_EVERY`] it asks `audit` for processes outside the run attached to its services
     /// and reports each new one.
-    pub async fn supervise(mut self, audit: &dyn Fn() -> Vec<flock_ipc::Outsider>) -> anyhow::Result<Outcome> {
+    /// `reclaim` removes what a crashed sensor's process left in shared memory before its
+    /// restart.
+    pub async fn supervise(
+        mut self,
+        audit: &dyn Fn() -> Vec<flock_ipc::Outsider>,
+        reclaim: &dyn Fn(flock_proto::AgentId),
+    ) -> anyhow::Result<Outcome> {
         let mut outcome = Outcome::default();
         let mut audits = tokio::time::interval(AUDIT_EVERY);
         let mut interrupt = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
@@ -179,6 +194,14 @@ impl Supervisor {
                                 outcome.failures.push(f);
                                 world_died_at = Some(Instant::now());
                                 give_up_at = Some((Instant::now() + ORPHAN_GRACE, "notice the world's death"));
+                            }
+                        }
+                        Role::Agent(id) if crashed_by_schedule(status) && self.crashes.get(&id).is_some_and(|c| !c.is_empty()) => {
+                            let restart = self.crashes.get_mut(&id).and_then(|c| c.pop_front()).flatten();
+                            tracing::info!(sensor = %id, restart = restart.is_some(), "sensor crashed (fault schedule)");
+                            if let (Some(spawn), true) = (restart, world_running && !outcome.interrupted && !stopping) {
+                                reclaim(id);
+                                self.start(&spawn)?;
                             }
                         }
                         Role::Agent(_) => {
@@ -238,6 +261,13 @@ fn note_outsiders(outcome: &mut Outcome, found: Vec<flock_ipc::Outsider>) {
             outcome.outsiders.push(outsider);
         }
     }
+}
+
+/// Whether a process ended as a crash of the fault schedule ends it: by SIGKILL, which it
+/// raises itself.
+fn crashed_by_schedule(status: ExitStatus) -> bool {
+    use std::os::unix::process::ExitStatusExt;
+    status.signal() == Some(Signal::SIGKILL as i32)
 }
 
 fn failure(role: Role, status: ExitStatus, log: &Path) -> Failure {

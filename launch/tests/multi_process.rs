@@ -271,10 +271,6 @@ fn bad_options_fail_before_anything_starts() {
             .wait(WATCHDOG);
     assert_ne!(status.code(), Some(0));
     assert!(err.contains("Bad/Id"), "{err}");
-    let faults = args(&["run", "scenarios/free-space.toml", "--out", &dir, "--set", "faults.loss=0.1"]);
-    let (status, err) = launch(&faults, tmp.path("d.err")).wait(WATCHDOG);
-    assert_ne!(status.code(), Some(0));
-    assert!(err.contains("[faults]") && err.contains("flock sim"), "{err}");
     assert_nothing_left(&guard);
 }
 

@@ -9,6 +9,7 @@ use flock_ipc::{
     ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
     WORLD_NODE_NAME,
 };
+use flock_model::faults::{FaultCounts, Schedule};
 use flock_model::initial::InitialState;
 use flock_model::scenario::Scenario;
 use flock_model::World;
@@ -38,6 +39,18 @@ pub struct Options {
 /// sensor costs the others this long rather than a whole deadline.
 const LOOK_FOR_THE_GONE_AFTER: Duration = Duration::from_millis(100);
 
+/// How long the world waits for a restarted sensor's fresh process to greet, and for a
+/// crashed sensor's process to end.
+const RESTART_TIMEOUT: Duration = Duration::from_secs(crate::STARTUP_TIMEOUT_S);
+
+/// A restarted sensor's fresh process did not greet in time.
+#[derive(Debug, thiserror::Error)]
+#[error("sensor {sensor} was to restart, but no fresh process greeted within {waited:?}")]
+struct NoRestart {
+    sensor: AgentId,
+    waited: Duration,
+}
+
 /// Longest single block on the done event, so deadlines are checked on time.
 const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
 
@@ -63,7 +76,17 @@ pub struct MultiProcessRuntime {
     silent_deadlines: Vec<u32>,
     late_ticks: Vec<u32>,
     deadline_misses: Vec<u64>,
-    deaths: Vec<Death>,
+    /// What happened to sensors this round, for `events.jsonl`, in order.
+    events: Vec<RuntimeEvent>,
+    /// The scenario's `[faults]`: crashes and restarts the world applies, partitions it reports
+    /// (the sensors apply the message faults to their own inboxes).
+    schedule: Option<Schedule>,
+    /// Crashes and restarts, and what the sensors' inboxes reported of message faults.
+    fault_counts: FaultCounts,
+    /// Sensors crashed this round whose processes may not be gone yet.
+    crashing: Vec<AgentId>,
+    names: ServiceNames,
+    observation_limits: flock_ipc::PortLimits,
     created: Instant,
     parent: u32,
     startup: Duration,
@@ -119,7 +142,12 @@ impl MultiProcessRuntime {
             silent_deadlines: vec![0; n],
             late_ticks: vec![0; n],
             deadline_misses: vec![0; n],
-            deaths: Vec::new(),
+            events: Vec::new(),
+            schedule: Schedule::new(&scenario.faults, scenario.seed),
+            fault_counts: FaultCounts::default(),
+            crashing: Vec::new(),
+            names,
+            observation_limits: limits,
             created: Instant::now(),
             parent: std::os::unix::process::parent_id(),
             startup: Duration::ZERO,
@@ -220,6 +248,12 @@ impl MultiProcessRuntime {
                 self.late_ticks[i] = 0;
                 self.traffic[i].add(&sample.sent());
                 self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
+                let f = sample.faults;
+                let counts = &mut self.fault_counts;
+                counts.lost += f.lost as u64;
+                counts.duplicated += f.duplicated as u64;
+                counts.delayed += f.delayed as u64;
+                counts.partitioned += f.partitioned as u64;
             }
         }
         Ok(())
@@ -374,12 +408,97 @@ impl MultiProcessRuntime {
         Ok(())
     }
 
+    /// Crashes, restarts and partitions of the fault schedule that begin in round `tick`, as
+    /// the in-process runtime applies them. A crashing sensor's process kills itself after
+    /// its control of the round before (it knows the schedule too): it is dead from this round
+    /// on whenever its process ends, and the round is integrated only once it has
+    /// ([`MultiProcessRuntime::await_the_crashed`]). A restarted sensor's fresh process (the
+    /// launcher starts it when the old one has ended) greets the world, which then observes
+    /// it again from this round on.
+    fn apply_schedule(&mut self, tick: u64) -> Result<(), RoundError> {
+        let Some(schedule) = &self.schedule else { return Ok(()) };
+        let crashes: Vec<AgentId> = schedule.crashes_at(tick).collect();
+        let restarts: Vec<AgentId> = schedule.restarts_at(tick).collect();
+        for id in crashes {
+            if self.world.mark_dead(id) {
+                tracing::info!(sensor = %id, "sensor crashed (fault schedule)");
+                self.fault_counts.crashes += 1;
+                self.traffic[id.index()] = TrafficTally::default();
+                self.observations[id.index()] = None;
+                self.events.push(RuntimeEvent::Died(Death { sensor: id, reason: flock_sim::CRASHED.to_string() }));
+                self.crashing.push(id);
+            }
+        }
+        for id in restarts {
+            if !self.world.is_live(id) {
+                self.await_greeting(id)?;
+                let publisher =
+                    ObservationPublisher::create(&self._node, &self.names.observation(id), &self.observation_limits)
+                        .map_err(round_error)?;
+                self.observations[id.index()] = Some(publisher);
+                self.world.revive(id);
+                let i = id.index();
+                (self.silent_deadlines[i], self.late_ticks[i]) = (0, 0);
+                self.fault_counts.restarts += 1;
+                self.events.push(RuntimeEvent::Restarted(id));
+                tracing::info!(sensor = %id, "sensor restarted (fault schedule)");
+            }
+        }
+        if let Some(schedule) = &self.schedule {
+            flock_sim::partition_events(schedule, tick, &mut self.events);
+        }
+        Ok(())
+    }
+
+    /// Waits for the greeting of sensor `id`'s fresh process, at most [`RESTART_TIMEOUT`].
+    fn await_greeting(&mut self, id: AgentId) -> Result<(), RoundError> {
+        let until = Instant::now() + RESTART_TIMEOUT;
+        loop {
+            while let Some(sample) = self.controls_in[id.index()].receive().map_err(round_error)? {
+                if sample.tick == HELLO_TICK {
+                    return Ok(());
+                }
+            }
+            if std::os::unix::process::parent_id() != self.parent {
+                return Err(RoundError::LauncherGone);
+            }
+            if flock_sim::interrupt::requested().is_some() {
+                return Err(RoundError::Interrupted);
+            }
+            if Instant::now() >= until {
+                return Err(round_error(NoRestart { sensor: id, waited: RESTART_TIMEOUT }));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+
+    /// Waits until the processes of the sensors crashed this round are gone (they kill
+    /// themselves; the world removes what they leave in shared memory), so that the launcher
+    /// can start a fresh one for a restart.
+    fn await_the_crashed(&mut self) -> Result<(), RoundError> {
+        let until = Instant::now() + RESTART_TIMEOUT;
+        while !self.crashing.is_empty() {
+            let (alive, _) = alive_node_names(&self.run).map_err(round_error)?;
+            self.crashing.retain(|&id| alive.contains(&agent_node_name(id)));
+            if self.crashing.is_empty() {
+                break;
+            }
+            if Instant::now() >= until {
+                tracing::warn!(sensors = ?self.crashing, "crashed sensors' processes are still there; going on");
+                self.crashing.clear();
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        Ok(())
+    }
+
     fn declare_dead(&mut self, id: AgentId, reason: String) {
         if self.world.mark_dead(id) {
             tracing::warn!(sensor = %id, reason = %reason, "sensor declared dead");
             self.traffic[id.index()] = TrafficTally::default();
             self.observations[id.index()] = None;
-            self.deaths.push(Death { sensor: id, reason });
+            self.events.push(RuntimeEvent::Died(Death { sensor: id, reason }));
         }
     }
 }
@@ -390,11 +509,13 @@ impl Rounds for MultiProcessRuntime {
         if std::os::unix::process::parent_id() != self.parent {
             return Err(RoundError::LauncherGone);
         }
+        self.apply_schedule(tick)?;
         self.publish_observations()?;
         match self.options.pace {
             Pace::Lockstep => self.wait_lockstep(tick)?,
             Pace::Realtime => self.wait_realtime(tick)?,
         }
+        self.await_the_crashed()?;
         self.applied.clear();
         for obs in self.world.observations() {
             self.applied.push((obs.id, self.controls[obs.id.index()]));
@@ -420,6 +541,10 @@ impl Rounds for MultiProcessRuntime {
     }
 
     fn take_events(&mut self, out: &mut Vec<RuntimeEvent>) {
-        out.extend(self.deaths.drain(..).map(RuntimeEvent::Died));
+        out.append(&mut self.events);
+    }
+
+    fn fault_counts(&self) -> Option<FaultCounts> {
+        self.schedule.as_ref().map(|_| self.fault_counts)
     }
 }

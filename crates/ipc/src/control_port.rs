@@ -32,6 +32,25 @@ pub struct ControlSample {
     pub sggp: StatusSample,
     /// Messages and bytes the sensor sent this round, by [`MessageKind::ALL`] index.
     pub sent: [[u32; 2]; MessageKind::ALL.len()],
+    /// What the scenario's message faults did to the sensor's inbox this round: lost, extra
+    /// copies, copies held back, cut by a partition. Instrumentation of the simulated radio,
+    /// not part of the control a real sensor sends: not counted in its bytes
+    /// ([`codec::CONTROL_WIRE_BYTES`]).
+    pub faults: InboxFaultSample,
+}
+
+/// One round's message fault counts of one inbox ([`ControlSample::faults`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct InboxFaultSample {
+    /// Messages lost.
+    pub lost: u32,
+    /// Extra copies.
+    pub duplicated: u32,
+    /// Copies held back a round or more.
+    pub delayed: u32,
+    /// Messages cut by a partition.
+    pub partitioned: u32,
 }
 
 /// [`SggpStatus`] as plain fixed-size data.
@@ -105,12 +124,15 @@ impl StatusSample {
     }
 }
 
-const _: () = assert!(std::mem::size_of::<ControlSample>() == codec::CONTROL_WIRE_BYTES);
+const _: () = assert!(
+    std::mem::size_of::<ControlSample>() == codec::CONTROL_WIRE_BYTES + std::mem::size_of::<InboxFaultSample>()
+);
 
 impl ControlSample {
     /// The sample of `control` for `tick` by sensor `id`, with what it sent (`sent` counts
-    /// messages and bytes; only envelope kinds are taken from it).
-    pub fn new(tick: u64, id: AgentId, control: &Control, sent: &TrafficTally) -> Self {
+    /// messages and bytes; only envelope kinds are taken from it) and what faults did to its
+    /// inbox this round.
+    pub fn new(tick: u64, id: AgentId, control: &Control, sent: &TrafficTally, faults: InboxFaultSample) -> Self {
         let mut counts = [[0u32; 2]; MessageKind::ALL.len()];
         for (slot, kind) in counts.iter_mut().zip(MessageKind::ALL) {
             *slot = [sent.messages(kind) as u32, sent.bytes(kind) as u32];
@@ -124,12 +146,13 @@ impl ControlSample {
             active_range: control.active_range,
             sggp: StatusSample::new(&control.sggp),
             sent: counts,
+            faults,
         }
     }
 
     /// The greeting of sensor `id`.
     pub fn hello(id: AgentId) -> Self {
-        Self::new(HELLO_TICK, id, &Control::default(), &TrafficTally::default())
+        Self::new(HELLO_TICK, id, &Control::default(), &TrafficTally::default(), InboxFaultSample::default())
     }
 
     /// The control it carries.
@@ -222,5 +245,55 @@ impl ControlSubscriber {
     pub fn receive(&self) -> Result<Option<ControlSample>, PortError> {
         let sample = self.subscriber.receive().map_err(|e| transfer_error(&self.name, e))?;
         Ok(sample.map(|s| *s.payload()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// A control sample is plain data: whatever bits a process puts in one (the fuzzing of
+        /// the fixed-size message), reading it back never panics, and a sample made from a
+        /// control reads back as that control.
+        #[test]
+        fn any_bits_read_back_without_panic(
+            words in proptest::collection::vec(any::<u64>(), 16),
+            bytes in proptest::collection::vec(any::<u8>(), 8),
+        ) {
+            let f = |k: usize| f64::from_bits(words[k]);
+            let sample = ControlSample {
+                tick: words[0],
+                id: words[1] as u32,
+                group: (words[1] >> 32) as u32,
+                u: [f(2), f(3)],
+                desired_distance: f(4),
+                active_range: f(5),
+                sggp: StatusSample {
+                    epoch: words[6],
+                    before: words[7],
+                    donor: words[8] as u32,
+                    receiver: (words[8] >> 32) as u32,
+                    part: words[9] as u16,
+                    attempt: (words[9] >> 16) as u16,
+                    step: (words[9] >> 32) as u16,
+                    phase: bytes[0],
+                    flags: bytes[1],
+                },
+                sent: std::array::from_fn(|k| [words[10 + k % 6] as u32, (words[10 + k % 6] >> 32) as u32]),
+                faults: InboxFaultSample {
+                    lost: words[11] as u32,
+                    duplicated: words[12] as u32,
+                    delayed: words[13] as u32,
+                    partitioned: words[14] as u32,
+                },
+            };
+            let control = sample.control();
+            let _ = sample.sent();
+            let again = ControlSample::new(sample.tick, AgentId(sample.id), &control, &TrafficTally::default(), sample.faults);
+            prop_assert_eq!(again.control().sggp, control.sggp);
+            prop_assert_eq!(again.control().group, control.group);
+        }
     }
 }

@@ -21,9 +21,9 @@ pub mod wake;
 
 pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
 pub use config::{prepare_root, root_path, run_config, run_node, RootError, RunId, RunIdError};
-pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, HELLO_TICK};
+pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, InboxFaultSample, HELLO_TICK};
 pub use limits::{beacon_limits, listener_limit, observation_limits};
-pub use liveness::{agent_node_name, alive_node_names, process_alive, processes_of_run, WORLD_NODE_NAME};
+pub use liveness::{agent_node_name, alive_node_names, process_alive, processes_of_run, reclaim_node, WORLD_NODE_NAME};
 pub use message_port::{
     EnvelopePublisher, EnvelopeSubscriber, MessagePublisher, MessageSubscriber, ObservationPublisher,
     ObservationSubscriber, PortError, PortLimits,

@@ -37,6 +37,43 @@ pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> 
     Ok((alive, removed))
 }
 
+/// Waits until run `run` lists no node named `name` any more, removing its stale resources
+/// (its ports on the run's services) if its process is dead, at most `timeout`; whether it is
+/// gone. Another process cleaning up at the same time may hold the removal back for a moment.
+pub fn reclaim_node(run: &RunId, name: &str, timeout: std::time::Duration) -> Result<bool, PortError> {
+    let config = run_config(run);
+    let until = std::time::Instant::now() + timeout;
+    loop {
+        let mut listed = false;
+        let mut dead = Vec::new();
+        Node::<ipc::Service>::list(&config, |state| {
+            let (view_name, dead_view) = match &state {
+                NodeState::Alive(view) => (view.details().as_ref().map(|d| d.name().as_str().to_string()), None),
+                NodeState::Dead(view) => {
+                    (view.details().as_ref().map(|d| d.name().as_str().to_string()), Some(view.clone()))
+                }
+                NodeState::Inaccessible(_) | NodeState::Undefined(_) => (None, None),
+            };
+            if view_name.as_deref() == Some(name) {
+                listed = true;
+                dead.extend(dead_view);
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(|e| PortError::ListNodes { run: run.as_str().to_string(), source: Box::new(e) })?;
+        if !listed {
+            return Ok(true);
+        }
+        for view in dead {
+            let _ = view.try_remove_stale_resources();
+        }
+        if std::time::Instant::now() >= until {
+            return Ok(false);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
 /// Whether process `pid` is alive (exists and is not a zombie), from `/proc`.
 pub fn process_alive(pid: u32) -> bool {
     match std::fs::read_to_string(format!("/proc/{pid}/stat")) {

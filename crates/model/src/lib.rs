@@ -2,6 +2,7 @@
 //! targets, holds the obstacles, and tells each sensor what it may sense ([`World`]). Scenario
 //! files describe a run ([`scenario`]).
 
+pub mod faults;
 pub mod initial;
 pub mod integrator;
 pub mod radio;

@@ -92,7 +92,7 @@ pub fn decode<T: WireMessage>(bytes: &[u8]) -> Result<T, DecodeError> {
 const SNAPSHOT_MAGIC: &[u8; 8] = b"FLOCKRUN";
 
 /// Version of the snapshot format; bumped on any change of the shape of a run's state.
-pub const SNAPSHOT_VERSION: u8 = 23;
+pub const SNAPSHOT_VERSION: u8 = 24;
 
 /// Why a snapshot could not be read.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

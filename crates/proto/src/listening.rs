@@ -98,6 +98,17 @@ impl ListeningSet {
         }
     }
 
+    /// Whether a message `sender` sent in tick `sent` will count in the next update's tick, in
+    /// which the radio list is `radio` (ids by increasing id): as [`ListeningSet::hears`] will
+    /// say after that update (which opens ports only for later messages). A runtime hands its
+    /// fault layer only such messages, so both runtimes draw faults over exactly what a
+    /// sensor process can receive (a port opened in a round may or may not catch what was
+    /// sent in it).
+    pub fn will_hear(&self, radio: &[AgentId], sender: AgentId, sent: u64) -> bool {
+        radio.binary_search(&sender).is_ok()
+            && self.ports.binary_search_by_key(&sender, |p| p.sender).is_ok_and(|at| self.ports[at].opened < sent)
+    }
+
     /// Senders listened to (in range or lingering), by increasing id.
     pub fn senders(&self) -> impl Iterator<Item = AgentId> + '_ {
         self.ports.iter().map(|p| p.sender)

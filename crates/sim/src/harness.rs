@@ -17,9 +17,9 @@
 //! assert_eq!(outcome.members(TargetId(1)).len(), 20);
 //! ```
 
-use crate::faults::{FaultLayer, Round};
 use crate::invariants::pocket_size;
 use flock_core::Vec2;
+use flock_model::faults::{FaultLayer, Round};
 use flock_model::scenario::{CrashSpec, FaultsSpec, PartitionSpec};
 use flock_proto::sggp::pocket::may_go_over;
 use flock_proto::sggp::quota::share_of;
@@ -443,10 +443,11 @@ impl Harness {
     }
 
     fn crash_and_restart(&mut self, round: u64) {
-        let Some(layer) = &self.layer else { return };
-        let crashed: Vec<AgentId> = layer.crashes_at(round).collect();
-        let restarted: Vec<AgentId> = layer.restarts_at(round).collect();
+        let Some(layer) = &mut self.layer else { return };
+        let crashed: Vec<AgentId> = layer.schedule().crashes_at(round).collect();
+        let restarted: Vec<AgentId> = layer.schedule().restarts_at(round).collect();
         for id in crashed {
+            layer.forget(id);
             self.alive[id.index()] = false;
             self.heard[id.index()].clear();
         }

@@ -1,14 +1,13 @@
 //! The in-process runtime: the world and every sensor in one process, driven in lock-step
 //! rounds as docs/architecture.md describes (a message sent in round k is acted on in round
 //! k + 1), deterministic for a scenario and seed. Used by tests, studies with very many
-//! sensors, and fault campaigns: the [`faults::FaultLayer`] sits between the
+//! sensors, and fault campaigns: the [`flock_model::faults::FaultLayer`] sits between the
 //! [`bus::MessageBus`] and the receivers. The run loop ([`run::run_rounds`]) also follows the
 //! SGGP sessions ([`sessions`]) and checks their invariants ([`invariants`]) for both runtimes.
 
 pub mod agent_store;
 pub mod bus;
 pub mod events;
-pub mod faults;
 pub mod harness;
 pub mod interrupt;
 pub mod invariants;
@@ -21,9 +20,9 @@ pub mod summary;
 
 pub use agent_store::AgentStore;
 pub use events::{Event, EventKind};
-pub use faults::{FaultCounts, FaultLayer};
+pub use flock_model::faults::{FaultCounts, FaultLayer};
 pub use invariants::{InvariantChecker, Rule, Violation};
-pub use rounds::{Death, RoundError, Rounds, RuntimeEvent};
+pub use rounds::{partition_events, Death, RoundError, Rounds, RuntimeEvent, CRASHED};
 pub use run::{run, run_rounds, tick_metrics, Discard, RunError, RunObserver, RunState, TickView};
 pub use runtime::InProcessRuntime;
 pub use sessions::{SessionKind, SessionSummary, SessionTracker};

@@ -52,6 +52,22 @@ pub enum RuntimeEvent {
     },
 }
 
+/// Why a sensor that crashed by the fault schedule died (`sensor-died` in `events.jsonl`).
+pub const CRASHED: &str = "crashed (fault schedule)";
+
+/// The events of the partitions of `schedule` that begin or end in round `tick`, in the order
+/// of the scenario (both runtimes report them so).
+pub fn partition_events(schedule: &flock_model::faults::Schedule, tick: u64, out: &mut Vec<RuntimeEvent>) {
+    for (index, p) in schedule.partitions().iter().enumerate() {
+        if p.start_round == tick {
+            out.push(RuntimeEvent::PartitionStarted { index, side: p.side.clone() });
+        }
+        if p.end_round == tick {
+            out.push(RuntimeEvent::PartitionEnded { index });
+        }
+    }
+}
+
 /// One lock-step round at a time: the world's observations go out, every live sensor decides,
 /// then the world integrates.
 pub trait Rounds {
@@ -78,7 +94,7 @@ pub trait Rounds {
     fn take_events(&mut self, out: &mut Vec<RuntimeEvent>);
 
     /// What the fault layer did, if the runtime has one.
-    fn fault_counts(&self) -> Option<crate::faults::FaultCounts> {
+    fn fault_counts(&self) -> Option<flock_model::faults::FaultCounts> {
         None
     }
 }

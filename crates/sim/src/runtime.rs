@@ -2,8 +2,8 @@
 
 use crate::agent_store::AgentStore;
 use crate::bus::MessageBus;
-use crate::faults::{FaultCounts, FaultLayer};
 use crate::rounds::{Death, RoundError, Rounds, RuntimeEvent};
+use flock_model::faults::{FaultCounts, FaultLayer};
 use flock_model::initial::InitialState;
 use flock_model::{World, WorldConfig};
 use flock_proto::{codec, AgentId, Control, Envelope, MessageKind, SensorAgent, SensorConfig, TrafficTally};
@@ -58,13 +58,14 @@ impl InProcessRuntime {
     /// Crashes, restarts and partitions of the fault schedule that begin in round `tick`.
     fn apply_schedule(&mut self, tick: u64) {
         let Some(faults) = &mut self.faults else { return };
-        let crashes: Vec<AgentId> = faults.crashes_at(tick).collect();
-        let restarts: Vec<AgentId> = faults.restarts_at(tick).collect();
+        let crashes: Vec<AgentId> = faults.schedule().crashes_at(tick).collect();
+        let restarts: Vec<AgentId> = faults.schedule().restarts_at(tick).collect();
         for id in crashes {
             if self.world.mark_dead(id) {
                 faults.count_crash(false);
+                faults.forget(id);
                 self.traffic[id.index()] = TrafficTally::default();
-                let reason = "crashed (fault schedule)".to_string();
+                let reason = crate::rounds::CRASHED.to_string();
                 self.events.push(RuntimeEvent::Died(Death { sensor: id, reason }));
             }
         }
@@ -75,14 +76,7 @@ impl InProcessRuntime {
                 self.events.push(RuntimeEvent::Restarted(id));
             }
         }
-        for (index, p) in faults.partitions().iter().enumerate() {
-            if p.start_round == tick {
-                self.events.push(RuntimeEvent::PartitionStarted { index, side: p.side.clone() });
-            }
-            if p.end_round == tick {
-                self.events.push(RuntimeEvent::PartitionEnded { index });
-            }
-        }
+        crate::rounds::partition_events(faults.schedule(), tick, &mut self.events);
     }
 
     /// Steps 1–2 of a round: every sensor reads what it received, computes its control and
@@ -110,7 +104,12 @@ impl InProcessRuntime {
             let offered = delivering.offered(id, &obs.radio);
             match faults {
                 None => inbox.extend(offered.map(|(_, e)| e)),
-                Some(faults) => faults.pass(tick, id, offered, &taken, &mut inbox),
+                Some(faults) => {
+                    // Faults act on what the sensor will hear, as a process's ports receive it.
+                    let listening = agent.listening();
+                    let heard = offered.filter(|(_, e)| listening.will_hear(&obs.radio, e.from, e.sent_round()));
+                    faults.pass(tick, id, heard, &taken, &mut inbox)
+                }
             }
             outbox.clear();
             let control = agent.step(obs, inbox.iter().copied(), outbox);

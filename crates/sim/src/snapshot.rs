@@ -2,10 +2,10 @@
 //! state together. A copy of it forks the run: the fault study runs the fault-free ticks
 //! before the target event once and every fault schedule on from there.
 
-use crate::faults::FaultLayer;
 use crate::run::{RunError, RunObserver, RunState};
 use crate::runtime::InProcessRuntime;
 use crate::summary::RunSummary;
+use flock_model::faults::FaultLayer;
 use flock_model::initial::initial_states;
 use flock_model::scenario::{FaultsSpec, Scenario};
 use serde::{Deserialize, Serialize};

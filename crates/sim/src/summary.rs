@@ -61,7 +61,7 @@ pub struct RunSummary {
     pub deaths: Vec<DeathRecord>,
     /// What the fault layer did (absent without faults).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub faults: Option<crate::faults::FaultCounts>,
+    pub faults: Option<flock_model::faults::FaultCounts>,
     /// How the multi-process runtime ran (absent in process).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multi_process: Option<MultiProcessReport>,

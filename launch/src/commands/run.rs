@@ -31,8 +31,12 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&sim.scenario.scenario, &overrides)?;
     let initial = flock_model::initial::initial_states(&scenario)?;
-    if scenario.faults.any() {
-        let why = "the [faults] table is injected by the in-process runtime only; run it with `flock sim`";
+    if let Some(c) = scenario.faults.crashes.iter().find(|c| c.round == 0) {
+        let why = format!(
+            "faults.crashes: sensor {} crashes in round 0, before its process takes part in any round; \
+             under `flock run` a crash round is 1 or later",
+            c.sensor
+        );
         return Err(super::BadInput(format!("{}: {why}", sim.scenario.scenario.display())).into());
     }
     if sim.save_at.is_some() || sim.resume.is_some() {
@@ -109,19 +113,37 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         let log = logs.join("world.log");
         let world_pid =
             supervisor.start(&Spawn { role: Role::World, program: world_bin, args: world_args.to_args(), log })?;
-        for id in flock_proto::AgentId::all(n) {
+        // A sensor process: the first of sensor `id` (`life` 0), or the fresh one of its
+        // `life`-th restart, with logs of its own.
+        let agent = |id: flock_proto::AgentId, life: usize| {
+            let name = match life {
+                0 => format!("agent-{id}"),
+                k => format!("agent-{id}.restart-{k}"),
+            };
             let agent_args = flock_agent::AgentArgs {
                 run: shared.clone(),
                 id,
                 world_pid: Some(world_pid),
-                ports_record: Some(logs.join(format!("agent-{id}.ports.csv"))),
-                stats: Some(logs.join(format!("agent-{id}.json"))),
+                ports_record: Some(logs.join(format!("{name}.ports.csv"))),
+                stats: Some(logs.join(format!("{name}.json"))),
             };
-            let log = logs.join(format!("agent-{id}.log"));
-            let spawn = Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log };
-            supervisor.start(&spawn)?;
+            let log = logs.join(format!("{name}.log"));
+            Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log }
+        };
+        for id in flock_proto::AgentId::all(n) {
+            supervisor.start(&agent(id, 0))?;
         }
-        supervisor.supervise(&|| services.outsiders()).await
+        // The fault schedule's crashes, in order of round: the end of each is expected, and a
+        // restart starts a fresh process as soon as the old one has ended.
+        let mut crashes = scenario.faults.crashes.clone();
+        crashes.sort_by_key(|c| c.round);
+        let mut lives = std::collections::BTreeMap::new();
+        for c in &crashes {
+            let life: &mut usize = lives.entry(c.sensor).or_default();
+            *life += 1;
+            supervisor.expect_crash(c.sensor, c.restart_round.map(|_| agent(c.sensor, *life)));
+        }
+        supervisor.supervise(&|| services.outsiders(), &|id| reclaim_sensor(&run_id, id)).await
     });
     drop(services);
     let removed = remove_run_files(&run_id).context("removing the run's shared-memory files")?;
@@ -195,6 +217,17 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
     Ok(())
 }
 
+/// Removes what sensor `id`'s ended process of run `run` left in shared memory, so that its
+/// fresh process (a restart) can take the ports of the one that crashed.
+fn reclaim_sensor(run: &RunId, id: flock_proto::AgentId) {
+    let name = flock_ipc::agent_node_name(id);
+    match flock_ipc::reclaim_node(run, &name, std::time::Duration::from_secs(5)) {
+        Ok(true) => {}
+        Ok(false) => tracing::warn!(sensor = %id, "the crashed process's node is still listed after 5 s"),
+        Err(e) => tracing::warn!(sensor = %id, "removing the resources of the crashed process: {e}"),
+    }
+}
+
 /// The summary the world process left in `dir` when it ended the run (completed or stopped by
 /// a signal); `None` if it left none (it died).
 fn handed_over_summary(dir: &Path) -> anyhow::Result<Option<RunSummary>> {
@@ -218,7 +251,7 @@ fn dead_sensors(outcome: &Outcome, summary: &RunSummary) -> Vec<String> {
             how.entry(id.0).or_default().push(f.status.clone());
         }
     }
-    for d in &summary.deaths {
+    for d in summary.deaths.iter().filter(|d| d.reason != flock_sim::CRASHED) {
         how.entry(d.sensor.0).or_default().push(format!("declared dead at tick {}: {}", d.tick, d.reason));
     }
     how.into_iter().map(|(id, how)| format!("sensor {id} ({})", how.join(", "))).collect()

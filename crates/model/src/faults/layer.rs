@@ -1,34 +1,16 @@
-//! The fault layer of the in-process runtime: between the bus and each receiver it loses,
-//! duplicates, delays and reorders messages and cuts partitions, as the scenario's `[faults]`
-//! table says. Every draw is a hash of the fault seed, the round, the link and the message's
-//! place, so a schedule replays exactly from its seed whatever order the sensors are stepped in.
+//! The fault layer of the in-process runtime: between the bus and every receiver it applies
+//! the [`Schedule`]'s draws. A delayed copy is a place in what the bus offered in its round,
+//! kept once however many receivers hold it back.
 
-use flock_model::scenario::FaultsSpec;
+use super::{Fate, FaultCounts, Schedule};
+use crate::scenario::FaultsSpec;
 use flock_proto::{AgentId, Body, Envelope};
 use serde::{Deserialize, Serialize};
-
-/// What the fault layer did over a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct FaultCounts {
-    /// Messages lost on their link.
-    pub lost: u64,
-    /// Extra copies delivered.
-    pub duplicated: u64,
-    /// Copies delivered one round or more late.
-    pub delayed: u64,
-    /// Messages dropped because a partition separated sender and receiver.
-    pub partitioned: u64,
-    /// Sensors crashed.
-    pub crashes: u64,
-    /// Sensors restarted.
-    pub restarts: u64,
-}
 
 /// The faults of one run and the messages they hold back.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FaultLayer {
-    spec: FaultsSpec,
-    seed: u64,
+    schedule: Schedule,
     /// Delayed copies: slot `r % (max_delay_rounds + 1)` holds those due in round `r`, as
     /// places in the envelopes offered in the round they were held back (`offered`).
     delayed: Vec<Due>,
@@ -74,15 +56,6 @@ impl Round {
     }
 }
 
-/// A uniform draw in [0, 1) from a hash of `key` (SplitMix64's finaliser).
-fn uniform(key: u64) -> f64 {
-    let mut z = key.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
-}
-
 /// The delayed copies due in one round, by receiver index (a slot of the ring is reused,
 /// its buffers kept, once its round is over).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -115,55 +88,23 @@ impl Due {
     }
 }
 
-/// What a draw decides.
-#[derive(Debug, Clone, Copy)]
-enum Draw {
-    Loss,
-    Duplicate,
-    Delay(u64),
-    Order,
-}
-
-/// One step of the keys' hash (FNV-like, rotated).
-fn mix(key: u64, part: u64) -> u64 {
-    (key ^ part).wrapping_mul(0x1000_0000_01B3).rotate_left(29)
-}
-
-/// The draw `what` of the message of `key` ([`FaultLayer::key`]).
-fn draw(key: u64, what: Draw) -> f64 {
-    let salt = match what {
-        Draw::Loss => 1,
-        Draw::Duplicate => 2,
-        Draw::Delay(copy) => 3 + copy,
-        Draw::Order => 11,
-    };
-    uniform(mix(key, salt))
-}
-
 impl FaultLayer {
     /// The layer of `spec`, drawing from `spec.seed` or else `scenario_seed`; `None` without
     /// any fault.
     pub fn new(spec: &FaultsSpec, scenario_seed: u64) -> Option<Self> {
-        spec.any().then(|| Self {
-            spec: spec.clone(),
-            seed: spec.seed.unwrap_or(scenario_seed),
-            delayed: vec![Due::default(); spec.max_delay_rounds as usize + 1],
-            offered: vec![Offered::default(); spec.max_delay_rounds as usize + 1],
+        let schedule = Schedule::new(spec, scenario_seed)?;
+        let span = schedule.span() as usize;
+        Some(Self {
+            schedule,
+            delayed: vec![Due::default(); span],
+            offered: vec![Offered::default(); span],
             counts: FaultCounts::default(),
         })
     }
 
-    /// The key of every draw about the `nth` message from `from` to `to` in `round`.
-    fn key(&self, round: u64, from: AgentId, to: AgentId, nth: usize) -> u64 {
-        [round, from.0 as u64, to.0 as u64, nth as u64].into_iter().fold(self.seed, mix)
-    }
-
-    /// Whether a partition separates `a` and `b` in `round`.
-    pub fn partitioned(&self, round: u64, a: AgentId, b: AgentId) -> bool {
-        self.spec
-            .partitions
-            .iter()
-            .any(|p| (p.start_round..p.end_round).contains(&round) && p.side.contains(&a) != p.side.contains(&b))
+    /// The schedule whose draws the layer applies.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
     }
 
     /// Round `round` of the layer, in which the bus offers `offered` (all of it, in its
@@ -171,9 +112,9 @@ impl FaultLayer {
     /// [`FaultLayer::end_round`] gives it back: the copies due now, and what the bus offered
     /// in the rounds they come from. Inboxes point into it.
     pub fn take_round(&mut self, round: u64, offered: &[Envelope]) -> Round {
-        let span = self.spec.max_delay_rounds + 1;
+        let span = self.schedule.span();
         let mut kept = std::mem::take(&mut self.offered);
-        if span > 1 && round >= self.spec.from_round {
+        if span > 1 && self.schedule.faulty(round) {
             let slot = &mut kept[(round % span) as usize];
             slot.round = round;
             slot.envelopes.clear();
@@ -186,7 +127,7 @@ impl FaultLayer {
     /// they were delivered, and those for a receiver that is down are dropped.
     pub fn end_round(&mut self, round: u64, mut taken: Round) {
         taken.due.by_receiver.iter_mut().for_each(Vec::clear);
-        let span = self.spec.max_delay_rounds + 1;
+        let span = self.schedule.span();
         self.delayed[(round % span) as usize] = taken.due;
         self.offered = taken.offered;
     }
@@ -205,52 +146,38 @@ impl FaultLayer {
         inbox: &mut Vec<&'e Envelope>,
     ) {
         let start = inbox.len();
-        if round < self.spec.from_round && self.spec.partitions.is_empty() {
+        let schedule = &self.schedule;
+        if schedule.clear(round) {
             inbox.extend(offered.into_iter().map(|(_, e)| e));
             return;
         }
-        let faulty = round >= self.spec.from_round;
-        let span = self.spec.max_delay_rounds + 1;
         inbox.extend(taken.due_for(round, receiver));
         for (nth, (index, envelope)) in offered.into_iter().enumerate() {
-            let from = envelope.from;
-            if self.partitioned(round, from, receiver) {
-                self.counts.partitioned += 1;
+            let Fate::Delivered { delays, copies } =
+                schedule.fate(round, envelope.from, receiver, nth, &mut self.counts)
+            else {
                 continue;
-            }
-            if !faulty {
-                inbox.push(envelope);
-                continue;
-            }
-            let key = self.key(round, from, receiver, nth);
-            if draw(key, Draw::Loss) < self.spec.loss {
-                self.counts.lost += 1;
-                continue;
-            }
-            // A rate of 0 needs no draw (each draw is its own hash: skipping one changes no other).
-            let duplicated = self.spec.duplicate > 0.0 && draw(key, Draw::Duplicate) < self.spec.duplicate;
-            let copies = if duplicated { 2 } else { 1 };
-            self.counts.duplicated += copies - 1;
-            for copy in 0..copies {
-                let delay = match span {
-                    1 => 0,
-                    _ => ((draw(key, Draw::Delay(copy)) * span as f64) as u64).min(span - 1),
-                };
+            };
+            for &delay in &delays[..copies] {
                 if delay == 0 {
                     inbox.push(envelope);
                 } else {
                     // Never into `due`'s slot: a delay is below the ring's span.
-                    self.counts.delayed += 1;
                     let late = Late { sent: round, index };
+                    let span = schedule.span();
                     self.delayed[((round + delay) % span) as usize].keep(round + delay, receiver, late);
                 }
             }
         }
-        if self.spec.reorder && faulty {
-            let mine = &mut inbox[start..];
-            for i in (1..mine.len()).rev() {
-                let j = (draw(self.key(round, receiver, receiver, i), Draw::Order) * (i + 1) as f64) as usize;
-                mine.swap(i, j.min(i));
+        schedule.reorder(round, receiver, &mut inbox[start..]);
+    }
+
+    /// Forgets the delayed copies held for `receiver`, which crashed: a real receiver keeps
+    /// them in its own memory and loses them with it.
+    pub fn forget(&mut self, receiver: AgentId) {
+        for due in &mut self.delayed {
+            if let Some(copies) = due.by_receiver.get_mut(receiver.index()) {
+                copies.clear();
             }
         }
     }
@@ -259,7 +186,7 @@ impl FaultLayer {
     /// `round` on: no crash, restart or partition boundary to come, and no delayed protocol
     /// message or digest (delayed plain beacons keep coming while loss and delay last).
     pub fn settled_from(&self, round: u64) -> bool {
-        let spec = &self.spec;
+        let spec = self.schedule.spec();
         spec.crashes.iter().all(|c| c.round < round && c.restart_round.is_none_or(|r| r < round))
             && spec.partitions.iter().all(|p| p.end_round < round)
             && self.delayed.iter().filter(|d| d.round >= round).flat_map(|d| d.by_receiver.iter().flatten()).all(
@@ -271,21 +198,6 @@ impl FaultLayer {
                     }
                 },
             )
-    }
-
-    /// The partitions of the schedule.
-    pub fn partitions(&self) -> &[flock_model::scenario::PartitionSpec] {
-        &self.spec.partitions
-    }
-
-    /// The sensors that crash in `round`.
-    pub fn crashes_at(&self, round: u64) -> impl Iterator<Item = AgentId> + '_ {
-        self.spec.crashes.iter().filter(move |c| c.round == round).map(|c| c.sensor)
-    }
-
-    /// The sensors that restart in `round`.
-    pub fn restarts_at(&self, round: u64) -> impl Iterator<Item = AgentId> + '_ {
-        self.spec.crashes.iter().filter(move |c| c.restart_round == Some(round)).map(|c| c.sensor)
     }
 
     /// Notes a crash and a restart in the counts.
@@ -306,7 +218,7 @@ impl FaultLayer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use flock_model::scenario::PartitionSpec;
+    use crate::scenario::PartitionSpec;
     use flock_proto::{Beacon, Destination};
     use std::collections::BTreeMap;
 
@@ -394,6 +306,7 @@ mod tests {
             ..FaultsSpec::default()
         };
         let f = layer(spec);
+        let f = f.schedule();
         assert!(f.partitioned(10, AgentId(1), AgentId(5)) && f.partitioned(19, AgentId(5), AgentId(2)));
         assert!(!f.partitioned(9, AgentId(1), AgentId(5)) && !f.partitioned(20, AgentId(1), AgentId(5)));
         assert!(!f.partitioned(15, AgentId(1), AgentId(2)) && !f.partitioned(15, AgentId(4), AgentId(5)));
