@@ -92,3 +92,53 @@ fn a_crash_in_round_0_is_refused_under_flock_run() {
     assert!(err.contains("zero.toml") && err.contains("sensor 2 crashes in round 0"), "{err}");
     assert!(!Path::new(&out).exists(), "nothing is written");
 }
+
+#[test]
+fn sggp_on_real_processes_survives_a_tenth_of_them_killed_around_the_split() {
+    // 12 of Case 1's 120 sensor processes killed (SIGKILL, by the fault schedule) at rounds
+    // drawn from a fixed seed within 80 rounds of the split, the fault-free seed among them
+    // during its election: the run completes, the split ends, the sizes are off the shares by
+    // no more than the dead, no invariant is violated, and the run is that of `flock sim`.
+    let tmp = TempDir::new("faults-kills");
+    let guard = RunGuard::new("kills");
+    let clean = flock_sim(&tmp, "scenarios/case1-split.toml", &["duration=4"], "clean");
+    let acted = events(&clean).into_iter().find(|e| e["event"] == "seed-acted").expect("a seed acts");
+    let (seed, acted_at) = (acted["seed"].as_u64().expect("seed"), acted["tick"].as_u64().expect("tick"));
+    let split = 630;
+    assert!(acted_at > split, "the seed acts after the split event");
+    let mut state = 0x5EED_u64;
+    let mut next = |below: u64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state % below
+    };
+    let mut crashes = vec![(seed, split + next(acted_at - split))];
+    while crashes.len() < 12 {
+        let sensor = next(120);
+        if crashes.iter().all(|&(s, _)| s != sensor) {
+            crashes.push((sensor, split + next(80)));
+        }
+    }
+    let text = std::fs::read_to_string(workspace().join("scenarios/case1-split.toml")).expect("scenario");
+    let mut faults = String::from("\n[faults]\n");
+    for (sensor, round) in &crashes {
+        faults += &format!("[[faults.crashes]]\nsensor = {sensor}\nround = {round}\n");
+    }
+    let path = tmp.path("kills.toml");
+    std::fs::write(&path, text + &faults).expect("write");
+    let (sim, run) = run_both(&tmp, &guard, &path.display().to_string(), &["duration=4"], "event");
+    assert_same_outputs(&sim, &run);
+    assert_nothing_left(&guard);
+
+    let summary: serde_json::Value = serde_json::from_slice(&read(&run, "summary.json")).expect("summary");
+    assert_eq!(summary["invariant_violations"], serde_json::json!([]), "no invariant is violated");
+    let split = &summary["splits"][0];
+    assert!(split["rounds_to_done"].as_u64().is_some(), "the split ended: {split}");
+    assert_eq!(summary["deaths"].as_array().map(Vec::len), Some(12));
+    let groups = summary["groups"].as_array().expect("groups");
+    let off: u64 = groups.iter().map(|g| g["size"].as_u64().expect("size").abs_diff(60)).sum::<u64>() / 2;
+    assert!(off <= 12, "the sizes are off the shares by {off}, more than the 12 dead: {groups:?}");
+    let alive: u64 = groups.iter().map(|g| g["alive"].as_u64().expect("alive")).sum();
+    assert_eq!(alive, 108);
+}
