@@ -126,7 +126,8 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
             let bytes = ports.beacon.send(envelope)?;
             sent.record(envelope.kind(), bytes);
         }
-        ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent, faulted))?;
+        let settled = agent.sggp().settled() && !faults.as_ref().is_some_and(InboxFaults::holds_protocol);
+        ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent, faulted, settled))?;
         if let Some(done) = &ports.done {
             done.notify(args.id.index())?;
         }

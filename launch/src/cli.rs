@@ -101,6 +101,10 @@ pub struct RunArgs {
     /// launcher's process id and the time); 1–32 characters of a-z, 0-9 and -.
     #[arg(long)]
     pub run_id: Option<String>,
+    /// End the run once its protocol has settled after the last target event (no sensor can
+    /// change group any more), as the fault study does; the files end at that tick.
+    #[arg(long)]
+    pub stop_when_settled: bool,
 }
 
 /// `flock clean`.
@@ -221,6 +225,11 @@ pub struct FaultsArgs {
     /// With `--search`: schedules kept from one generation to the next.
     #[arg(long, default_value_t = 16)]
     pub population: usize,
+    /// in-process (forks of one run, many at once) or multi-process (each schedule a real
+    /// `flock run`, one after the other; the run directory of a schedule that broke an
+    /// invariant or did not complete is kept in `processes/`).
+    #[arg(long, default_value = "in-process", value_parser = ["in-process", "multi-process"])]
+    pub runtime: String,
     /// What every study takes.
     #[command(flatten)]
     pub options: StudyOptions,

@@ -142,3 +142,38 @@ fn sggp_on_real_processes_survives_a_tenth_of_them_killed_around_the_split() {
     let alive: u64 = groups.iter().map(|g| g["alive"].as_u64().expect("alive")).sum();
     assert_eq!(alive, 108);
 }
+
+#[test]
+fn the_fault_study_on_processes_gives_the_rows_of_the_in_process_study() {
+    // The first schedule of the study (5 sensors crashed, 2 of them restarted, duplicates,
+    // loss, delays of up to 5 rounds), as a real `flock run` ended once settled: the same row,
+    // byte for byte, as the in-process fork's.
+    let tmp = TempDir::new("faults-study");
+    let study = |runtime: &str| {
+        let out = tmp.arg(runtime);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_flock"))
+            .args([
+                "study",
+                "faults",
+                "--schedules",
+                "1",
+                "--seed",
+                "1",
+                "--quiet",
+                "--runtime",
+                runtime,
+                "--out",
+                &out,
+            ])
+            .current_dir(workspace())
+            .output()
+            .expect("flock runs");
+        assert!(o.status.success(), "{runtime}: {}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let (in_process, on_processes) = (study("in-process"), study("multi-process"));
+    let rows = |dir: &str| String::from_utf8(read(dir, "faults.csv")).expect("utf-8");
+    assert_eq!(rows(&in_process).lines().count(), 2, "a header and a row");
+    assert_eq!(rows(&on_processes), rows(&in_process), "the rows of both runtimes");
+    assert!(!Path::new(&on_processes).join("processes").exists(), "no schedule broke anything: nothing kept");
+}

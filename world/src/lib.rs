@@ -90,6 +90,9 @@ pub struct WorldArgs {
     /// `summary.json` covers spawning every process.
     #[arg(long)]
     pub launched_at_us: Option<u128>,
+    /// End the run once its protocol has settled after the last target event.
+    #[arg(long)]
+    pub stop_when_settled: bool,
 }
 
 impl WorldArgs {
@@ -109,6 +112,9 @@ impl WorldArgs {
         ]);
         if let Some(t) = self.launched_at_us {
             args.extend(["--launched-at-us".to_string(), t.to_string()]);
+        }
+        if self.stop_when_settled {
+            args.push("--stop-when-settled".to_string());
         }
         args
     }
@@ -150,7 +156,10 @@ fn run(args: &WorldArgs) -> Result<(), WorldError> {
     tracing::info!(seconds = runtime.startup_seconds(), since_launch, "every sensor greeted; run starts");
     let outputs = |source| WorldError::Outputs { dir: args.out.clone(), source };
     let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario).map_err(outputs)?;
-    let mut summary = flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?;
+    let mut summary = match args.stop_when_settled {
+        true => flock_sim::run_rounds_until_settled(&scenario, &mut runtime, "multi-process", &mut recorder)?,
+        false => flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?,
+    };
     summary.multi_process = Some(runtime.report(since_launch));
     recorder.finish_files().map_err(outputs)?;
     flock_report::write_json(&args.out.join(HANDED_OVER_SUMMARY), &summary).map_err(outputs)?;
@@ -186,6 +195,7 @@ mod tests {
                 missed_deadlines: MISSED_DEADLINES + 2,
                 startup_timeout_s: STARTUP_TIMEOUT_S,
                 launched_at_us,
+                stop_when_settled: launched_at_us.is_some(),
             };
             let parsed = WorldArgs::try_parse_from(std::iter::once("flock-world".to_string()).chain(args.to_args()));
             assert_eq!(parsed.ok(), Some(args));

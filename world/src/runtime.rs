@@ -83,6 +83,8 @@ pub struct MultiProcessRuntime {
     schedule: Option<Schedule>,
     /// Crashes and restarts, and what the sensors' inboxes reported of message faults.
     fault_counts: FaultCounts,
+    /// Whether each sensor said in its last control that its protocol has settled.
+    settled: Vec<bool>,
     /// Sensors crashed this round whose processes may not be gone yet.
     crashing: Vec<AgentId>,
     names: ServiceNames,
@@ -146,6 +148,7 @@ impl MultiProcessRuntime {
             schedule: Schedule::new(&scenario.faults, scenario.seed),
             fault_counts: FaultCounts::default(),
             crashing: Vec::new(),
+            settled: vec![false; n],
             names,
             observation_limits: limits,
             created: Instant::now(),
@@ -248,6 +251,7 @@ impl MultiProcessRuntime {
                 self.late_ticks[i] = 0;
                 self.traffic[i].add(&sample.sent());
                 self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
+                self.settled[i] = sample.settled();
                 let f = sample.faults;
                 let counts = &mut self.fault_counts;
                 counts.lost += f.lost as u64;
@@ -542,6 +546,12 @@ impl Rounds for MultiProcessRuntime {
 
     fn take_events(&mut self, out: &mut Vec<RuntimeEvent>) {
         out.append(&mut self.events);
+    }
+
+    fn protocol_settled(&self) -> bool {
+        let tick = self.world.tick();
+        let idle = (0..self.settled.len()).all(|i| self.settled[i] || !self.world.is_live(AgentId::of_index(i)));
+        idle && self.schedule.as_ref().is_none_or(|s| s.nothing_scheduled_from(tick))
     }
 
     fn fault_counts(&self) -> Option<FaultCounts> {

@@ -73,12 +73,14 @@ pub struct StatusSample {
     pub step: u16,
     /// The phase (0 electing, 1 growing, 2 done).
     pub phase: u8,
-    /// Bit 0: in a session; bit 1: the seed of this attempt.
+    /// Bit 0: in a session; bit 1: the seed of this attempt; bit 2: settled (the sensor's
+    /// protocol can do nothing more unless a target appears or vanishes, and it holds no
+    /// delayed protocol message back: [`ControlSample::settled`]).
     pub flags: u8,
 }
 
 impl StatusSample {
-    fn new(status: &SggpStatus) -> Self {
+    fn new(status: &SggpStatus, settled: bool) -> Self {
         let s = status.session.unwrap_or(SessionId {
             epoch: 0,
             step: 0,
@@ -92,7 +94,7 @@ impl StatusSample {
             Phase::Growing => 1,
             Phase::Done => 2,
         };
-        let flags = u8::from(status.session.is_some()) | (u8::from(status.seed) << 1);
+        let flags = u8::from(status.session.is_some()) | (u8::from(status.seed) << 1) | (u8::from(settled) << 2);
         Self {
             epoch: s.epoch,
             before: s.before.0,
@@ -130,9 +132,16 @@ const _: () = assert!(
 
 impl ControlSample {
     /// The sample of `control` for `tick` by sensor `id`, with what it sent (`sent` counts
-    /// messages and bytes; only envelope kinds are taken from it) and what faults did to its
-    /// inbox this round.
-    pub fn new(tick: u64, id: AgentId, control: &Control, sent: &TrafficTally, faults: InboxFaultSample) -> Self {
+    /// messages and bytes; only envelope kinds are taken from it), what faults did to its
+    /// inbox this round, and whether its protocol has settled.
+    pub fn new(
+        tick: u64,
+        id: AgentId,
+        control: &Control,
+        sent: &TrafficTally,
+        faults: InboxFaultSample,
+        settled: bool,
+    ) -> Self {
         let mut counts = [[0u32; 2]; MessageKind::ALL.len()];
         for (slot, kind) in counts.iter_mut().zip(MessageKind::ALL) {
             *slot = [sent.messages(kind) as u32, sent.bytes(kind) as u32];
@@ -144,7 +153,7 @@ impl ControlSample {
             u: [control.u.x, control.u.y],
             desired_distance: control.desired_distance,
             active_range: control.active_range,
-            sggp: StatusSample::new(&control.sggp),
+            sggp: StatusSample::new(&control.sggp, settled),
             sent: counts,
             faults,
         }
@@ -152,7 +161,7 @@ impl ControlSample {
 
     /// The greeting of sensor `id`.
     pub fn hello(id: AgentId) -> Self {
-        Self::new(HELLO_TICK, id, &Control::default(), &TrafficTally::default(), InboxFaultSample::default())
+        Self::new(HELLO_TICK, id, &Control::default(), &TrafficTally::default(), InboxFaultSample::default(), false)
     }
 
     /// The control it carries.
@@ -164,6 +173,11 @@ impl ControlSample {
             group: TargetId(self.group),
             sggp: self.sggp.status(),
         }
+    }
+
+    /// Whether the sensor said its protocol has settled ([`StatusSample::flags`]).
+    pub fn settled(&self) -> bool {
+        self.sggp.flags & 4 != 0
     }
 
     /// What the sensor sent this round, per kind.
@@ -291,7 +305,9 @@ mod tests {
             };
             let control = sample.control();
             let _ = sample.sent();
-            let again = ControlSample::new(sample.tick, AgentId(sample.id), &control, &TrafficTally::default(), sample.faults);
+            let again =
+                ControlSample::new(sample.tick, AgentId(sample.id), &control, &TrafficTally::default(), sample.faults, true);
+            prop_assert!(again.settled());
             prop_assert_eq!(again.control().sggp, control.sggp);
             prop_assert_eq!(again.control().group, control.group);
         }

@@ -84,6 +84,9 @@ fn mutate(draws: &mut Draws, input: &[u8], other: &[u8]) -> Vec<u8> {
     bytes
 }
 
+/// A count with `came_by` written as a present empty list.
+const FOUND_NON_CANONICAL: &str = "0d0700000001000000090000000100000000000000760200000000000000000000010000000200000002000000000000000100800200000000000007004d00680000000200020000000000000007000000fdff01fbff02000009000000feff02faff0100010700000001000000000000000c00000001000000000000000f00000001000000000000000900000001010000000000000000";
+
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
@@ -96,7 +99,7 @@ fn check<T: codec::WireMessage + std::fmt::Debug>(bytes: &[u8], kind: &str) -> b
         Ok(message) => {
             let mut again = Vec::new();
             codec::encode(&message, &mut again);
-            assert!(again == bytes, "{kind} decoded from {} encodes to {}", hex(bytes), hex(&again));
+            assert!(again == bytes, "{kind} decoded from {} encodes to {}: {message:?}", hex(bytes), hex(&again));
             true
         }
         Err(_) => false,
@@ -116,6 +119,10 @@ fn the_decoder_survives_mutated_messages() {
         };
         assert!(decodes, "the golden {name} decodes");
     }
+    // Found by this fuzzer: a `Count` whose `came_by` is present but empty (written as none)
+    // decoded, and encoded back one byte shorter.
+    let found = golden::bytes(FOUND_NON_CANONICAL);
+    assert!(!check::<Envelope>(&found, "the found count"), "a present empty list is malformed");
     let mut draws = Draws(seed);
     let until = Instant::now() + Duration::from_secs_f64(seconds);
     let (mut inputs, mut accepted) = (0u64, 0u64);

@@ -23,7 +23,9 @@ pub use events::{Event, EventKind};
 pub use flock_model::faults::{FaultCounts, FaultLayer};
 pub use invariants::{InvariantChecker, Rule, Violation};
 pub use rounds::{partition_events, Death, RoundError, Rounds, RuntimeEvent, CRASHED};
-pub use run::{run, run_rounds, tick_metrics, Discard, RunError, RunObserver, RunState, TickView};
+pub use run::{
+    run, run_rounds, run_rounds_until_settled, tick_metrics, Discard, RunError, RunObserver, RunState, TickView,
+};
 pub use runtime::InProcessRuntime;
 pub use sessions::{SessionKind, SessionSummary, SessionTracker};
 pub use snapshot::Snapshot;

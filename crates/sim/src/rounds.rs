@@ -93,6 +93,11 @@ pub trait Rounds {
     /// Appends what happened to sensors since the last call to `out`.
     fn take_events(&mut self, out: &mut Vec<RuntimeEvent>);
 
+    /// Whether the protocol can do nothing more unless a target appears or vanishes (the
+    /// caller rules that out): every live sensor is settled and the fault schedule holds
+    /// nothing more that could move it. From here on no sensor changes group.
+    fn protocol_settled(&self) -> bool;
+
     /// What the fault layer did, if the runtime has one.
     fn fault_counts(&self) -> Option<flock_model::faults::FaultCounts> {
         None

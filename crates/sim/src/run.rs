@@ -99,6 +99,27 @@ pub fn run_rounds(
     Ok(state.finish(scenario, runtime, runtime_name))
 }
 
+/// [`run_rounds`], but ending the run once its protocol has settled after the scenario's last
+/// target event ([`RunState::skip_settled`]), as the fault study's in-process forks do
+/// ([`crate::Snapshot::finish_when_settled`]): `flock run --stop-when-settled`.
+pub fn run_rounds_until_settled(
+    scenario: &Scenario,
+    runtime: &mut dyn Rounds,
+    runtime_name: &str,
+    observer: &mut dyn RunObserver,
+) -> Result<RunSummary, RunError> {
+    let last_event = scenario.target_events().last().map_or(0, |&(tick, _)| tick);
+    let mut state = RunState::new(scenario, runtime.controls().len());
+    while state.next_tick() <= scenario.steps() && !state.interrupted() {
+        let next = state.next_tick();
+        state.run_until(runtime, next + 1, observer, &mut |_| {})?;
+        if next >= last_event && runtime.protocol_settled() {
+            state.skip_settled(runtime);
+        }
+    }
+    Ok(state.finish(scenario, runtime, runtime_name))
+}
+
 /// A run between two ticks: everything the run loop keeps besides the runtime and the
 /// observer (metrics, events, sessions, the checker, the summary so far). With a copy of the
 /// runtime it forks the run: the fault study runs the fault-free ticks before the event once
@@ -131,6 +152,11 @@ pub struct RunState {
 }
 
 impl RunState {
+    /// Whether a stop was requested ([`crate::interrupt`]) and the run ended early.
+    pub fn interrupted(&self) -> bool {
+        self.interrupted.is_some()
+    }
+
     /// The state before tick 0 of `scenario` with `sensors` sensors.
     pub fn new(scenario: &Scenario, sensors: usize) -> Self {
         Self {

@@ -184,6 +184,10 @@ impl Rounds for InProcessRuntime {
         out.append(&mut self.events);
     }
 
+    fn protocol_settled(&self) -> bool {
+        InProcessRuntime::protocol_settled(self)
+    }
+
     fn fault_counts(&self) -> Option<FaultCounts> {
         self.faults.as_ref().map(FaultLayer::counts)
     }

@@ -109,6 +109,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             missed_deadlines: flock_world::MISSED_DEADLINES,
             startup_timeout_s: flock_world::STARTUP_TIMEOUT_S,
             launched_at_us: Some(launched_at_us),
+            stop_when_settled: args.stop_when_settled,
         };
         let log = logs.join("world.log");
         let world_pid =

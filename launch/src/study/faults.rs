@@ -174,7 +174,11 @@ impl Campaign {
 pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     let campaign = Campaign::new(&args.scenario, &args.options.overrides)?;
     let out = super::study_directory(args.options.out.as_deref(), "faults-study")?;
-    if args.search {
+    if args.search || (args.only.is_some() && args.runtime != "in-process") {
+        if args.runtime != "in-process" {
+            let why = "--search and --only run in process only; drop --runtime multi-process";
+            return Err(crate::commands::BadInput(why.to_string()).into());
+        }
         return super::search::run(&campaign, &args, &out);
     }
     let (base, split, seed_sensor) = (&campaign.base, campaign.split, campaign.seed_sensor);
@@ -196,9 +200,18 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     }
     let seeds: Vec<(u64, u64)> = (0..args.schedules).map(|i| (i, schedule_seed(args.seed, i))).collect();
     let started = std::time::Instant::now();
-    let results = super::parallel(&seeds, args.options.jobs, |&(index, seed)| {
+    let on_processes = args.runtime == "multi-process";
+    // Each `flock run` takes every core: one schedule at a time.
+    let jobs = if on_processes { Some(1) } else { args.options.jobs };
+    let results = super::parallel(&seeds, jobs, |&(index, seed)| {
         let scenario = campaign.scenario(schedule(seed, n, split, seed_sensor));
-        let r = campaign.run(index, &scenario)?;
+        let r = match on_processes {
+            true => {
+                let dir = out.join("processes").join(format!("schedule-{seed}"));
+                super::faults_on_processes::run(&campaign, index, &scenario, &dir)?
+            }
+            false => campaign.run(index, &scenario)?,
+        };
         if !args.options.quiet && (index + 1) % 100 == 0 {
             eprintln!("{} schedules run", index + 1);
         }
@@ -212,12 +225,19 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
         rows.push(r?);
     }
     let seconds = started.elapsed().as_secs_f64();
+    if on_processes {
+        // Kept only for schedules that broke something: removed if none did.
+        let _ = std::fs::remove_dir(out.join("processes"));
+    }
     let mut text = csv_header() + "\n";
     for r in &rows {
         text += &(csv_line(r) + "\n");
     }
     std::fs::write(out.join("faults.csv"), text).context("writing faults.csv")?;
-    let table = markdown(&rows, base, args.seed, seconds);
+    let mut table = markdown(&rows, base, args.seed, seconds);
+    if on_processes {
+        table = format!("Each schedule a `flock run` (a process per sensor), ended once settled.\n\n{table}");
+    }
     std::fs::write(out.join("faults.md"), &table).context("writing faults.md")?;
     println!("{table}");
     println!("study directory: {}", out.display());

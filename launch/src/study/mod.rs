@@ -2,6 +2,7 @@
 //! faults, and the runtimes' speed.
 
 pub mod faults;
+mod faults_on_processes;
 pub mod ipc;
 pub mod narrow_gap;
 mod obstacles_passed;

@@ -56,6 +56,16 @@ impl InboxFaults {
         *offered = inbox;
     }
 
+    /// Whether a delayed copy it holds could still move the protocol: a protocol message or a
+    /// beacon with an SGGP digest (delayed plain beacons keep coming while loss and delay
+    /// last). After [`InboxFaults::pass`] of a round, every copy held is due later.
+    pub fn holds_protocol(&self) -> bool {
+        self.delayed.iter().flat_map(|(_, copies)| copies).any(|e| match &e.body {
+            flock_proto::Body::Beacon(b) => b.sggp.is_some(),
+            flock_proto::Body::Protocol(_) => true,
+        })
+    }
+
     /// What the faults did to this inbox so far (messages only).
     pub fn counts(&self) -> FaultCounts {
         self.counts

@@ -186,9 +186,7 @@ impl FaultLayer {
     /// `round` on: no crash, restart or partition boundary to come, and no delayed protocol
     /// message or digest (delayed plain beacons keep coming while loss and delay last).
     pub fn settled_from(&self, round: u64) -> bool {
-        let spec = self.schedule.spec();
-        spec.crashes.iter().all(|c| c.round < round && c.restart_round.is_none_or(|r| r < round))
-            && spec.partitions.iter().all(|p| p.end_round < round)
+        self.schedule.nothing_scheduled_from(round)
             && self.delayed.iter().filter(|d| d.round >= round).flat_map(|d| d.by_receiver.iter().flatten()).all(
                 |late| {
                     let span = self.offered.len() as u64;

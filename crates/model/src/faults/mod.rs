@@ -204,6 +204,14 @@ impl Schedule {
         self.spec.crashes.iter().filter(move |c| c.restart_round == Some(round)).map(|c| c.sensor)
     }
 
+    /// Whether the schedule holds no crash, restart or partition boundary from round `round`
+    /// on.
+    pub fn nothing_scheduled_from(&self, round: u64) -> bool {
+        let spec = &self.spec;
+        spec.crashes.iter().all(|c| c.round < round && c.restart_round.is_none_or(|r| r < round))
+            && spec.partitions.iter().all(|p| p.end_round < round)
+    }
+
     /// Whether sensor `id` is down in `round` (crashed at or before it, not yet restarted).
     pub fn down(&self, id: AgentId, round: u64) -> bool {
         self.spec

@@ -164,8 +164,13 @@ mod empty_as_none {
         (!list.is_empty()).then_some(list).serialize(serializer)
     }
 
+    /// The list; a present but empty one is malformed (it is written as none), so every list
+    /// has exactly one encoding (found by the decoder's fuzzer).
     pub fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>>(deserializer: D) -> Result<Vec<T>, D::Error> {
-        Ok(Option::<Vec<T>>::deserialize(deserializer)?.unwrap_or_default())
+        match Option::<Vec<T>>::deserialize(deserializer)? {
+            Some(list) if list.is_empty() => Err(serde::de::Error::custom("an empty list is written as none")),
+            list => Ok(list.unwrap_or_default()),
+        }
     }
 }
 
