@@ -253,11 +253,15 @@ impl MultiProcessRuntime {
                 self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
                 self.settled[i] = sample.settled();
                 let f = sample.faults;
-                let counts = &mut self.fault_counts;
-                counts.lost += f.lost as u64;
-                counts.duplicated += f.duplicated as u64;
-                counts.delayed += f.delayed as u64;
-                counts.partitioned += f.partitioned as u64;
+                let (lost, duplicated, delayed, partitioned) =
+                    (f.lost as u64, f.duplicated as u64, f.delayed as u64, f.partitioned as u64);
+                self.fault_counts.add_messages(&FaultCounts {
+                    lost,
+                    duplicated,
+                    delayed,
+                    partitioned,
+                    ..FaultCounts::default()
+                });
             }
         }
         Ok(())

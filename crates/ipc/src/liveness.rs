@@ -2,7 +2,7 @@
 
 use crate::config::{run_config, RunId};
 use crate::message_port::PortError;
-use iceoryx2::node::NodeView;
+use iceoryx2::node::{DeadNodeView, NodeDetails, NodeView};
 use iceoryx2::prelude::*;
 
 /// The node name of sensor `id`'s process.
@@ -13,27 +13,38 @@ pub fn agent_node_name(id: flock_proto::AgentId) -> String {
 /// The node name of the world process.
 pub const WORLD_NODE_NAME: &str = "world";
 
-/// The names of the nodes of run `run` whose processes are alive. Nodes of dead processes have
-/// their stale resources removed on the way (so killed sensors' shared memory is reclaimed
-/// during the run); returns how many were removed.
-pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> {
+/// A node of a run: its name if readable, and, if its process is dead, the view to remove its
+/// stale resources with.
+type Listed = (Option<String>, Option<DeadNodeView<ipc::Service>>);
+
+/// Every node of run `run` iceoryx2 lists.
+fn nodes(run: &RunId) -> Result<Vec<Listed>, PortError> {
     let config = run_config(run);
-    let mut alive = Vec::new();
-    let mut dead = Vec::new();
+    let mut nodes = Vec::new();
     Node::<ipc::Service>::list(&config, |state| {
+        let name = |details: &Option<NodeDetails>| details.as_ref().map(|d| d.name().as_str().to_string());
         match state {
-            NodeState::Alive(view) => {
-                if let Some(details) = view.details().as_ref() {
-                    alive.push(details.name().as_str().to_string());
-                }
-            }
-            NodeState::Dead(view) => dead.push(view),
+            NodeState::Alive(view) => nodes.push((name(view.details()), None)),
+            NodeState::Dead(view) => nodes.push((name(view.details()), Some(view))),
             NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
         }
         CallbackProgression::Continue
     })
     .map_err(|e| PortError::ListNodes { run: run.as_str().to_string(), source: Box::new(e) })?;
-    let removed = dead.into_iter().filter(|view| view.clone().try_remove_stale_resources().is_ok()).count();
+    Ok(nodes)
+}
+
+/// The names of the nodes of run `run` whose processes are alive. Nodes of dead processes have
+/// their stale resources removed on the way (so killed sensors' shared memory is reclaimed
+/// during the run); returns how many were removed.
+pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> {
+    let (mut alive, mut removed) = (Vec::new(), 0);
+    for (name, dead) in nodes(run)? {
+        match dead {
+            None => alive.extend(name),
+            Some(view) => removed += usize::from(view.try_remove_stale_resources().is_ok()),
+        }
+    }
     Ok((alive, removed))
 }
 
@@ -41,30 +52,13 @@ pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> 
 /// (its ports on the run's services) if its process is dead, at most `timeout`; whether it is
 /// gone. Another process cleaning up at the same time may hold the removal back for a moment.
 pub fn reclaim_node(run: &RunId, name: &str, timeout: std::time::Duration) -> Result<bool, PortError> {
-    let config = run_config(run);
     let until = std::time::Instant::now() + timeout;
     loop {
-        let mut listed = false;
-        let mut dead = Vec::new();
-        Node::<ipc::Service>::list(&config, |state| {
-            let (view_name, dead_view) = match &state {
-                NodeState::Alive(view) => (view.details().as_ref().map(|d| d.name().as_str().to_string()), None),
-                NodeState::Dead(view) => {
-                    (view.details().as_ref().map(|d| d.name().as_str().to_string()), Some(view.clone()))
-                }
-                NodeState::Inaccessible(_) | NodeState::Undefined(_) => (None, None),
-            };
-            if view_name.as_deref() == Some(name) {
-                listed = true;
-                dead.extend(dead_view);
-            }
-            CallbackProgression::Continue
-        })
-        .map_err(|e| PortError::ListNodes { run: run.as_str().to_string(), source: Box::new(e) })?;
-        if !listed {
+        let listed: Vec<_> = nodes(run)?.into_iter().filter(|(n, _)| n.as_deref() == Some(name)).collect();
+        if listed.is_empty() {
             return Ok(true);
         }
-        for view in dead {
+        for view in listed.into_iter().filter_map(|(_, dead)| dead) {
             let _ = view.try_remove_stale_resources();
         }
         if std::time::Instant::now() >= until {

@@ -211,12 +211,4 @@ impl Schedule {
         spec.crashes.iter().all(|c| c.round < round && c.restart_round.is_none_or(|r| r < round))
             && spec.partitions.iter().all(|p| p.end_round < round)
     }
-
-    /// Whether sensor `id` is down in `round` (crashed at or before it, not yet restarted).
-    pub fn down(&self, id: AgentId, round: u64) -> bool {
-        self.spec
-            .crashes
-            .iter()
-            .any(|c| c.sensor == id && c.round <= round && c.restart_round.is_none_or(|r| round < r))
-    }
 }
