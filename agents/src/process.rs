@@ -82,7 +82,6 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
     let mut faults = Schedule::new(&scenario.faults, scenario.seed).map(|s| InboxFaults::new(s, args.id));
-    let crashes: Vec<u64> = scenario.faults.crashes.iter().filter(|c| c.sensor == args.id).map(|c| c.round).collect();
     let last_tick = scenario.steps();
     let parent = std::os::unix::process::parent_id();
     let gone = || std::os::unix::process::parent_id() != parent || args.world_pid.is_some_and(|p| !process_alive(p));
@@ -131,7 +130,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
         if let Some(done) = &ports.done {
             done.notify(args.id.index())?;
         }
-        if crashes.contains(&(obs.tick + 1)) {
+        if faults.as_ref().is_some_and(|f| f.schedule().crashes_at(obs.tick + 1).any(|s| s == args.id)) {
             // The fault schedule crashes this sensor in the next round: it dies now, by
             // SIGKILL, having answered this one (the world marks it dead at the start of the
             // next round and waits for its process to end).

@@ -110,13 +110,7 @@ pub fn run_rounds_until_settled(
 ) -> Result<RunSummary, RunError> {
     let last_event = scenario.target_events().last().map_or(0, |&(tick, _)| tick);
     let mut state = RunState::new(scenario, runtime.controls().len());
-    while state.next_tick() <= scenario.steps() && !state.interrupted() {
-        let next = state.next_tick();
-        state.run_until(runtime, next + 1, observer, &mut |_| {})?;
-        if next >= last_event && runtime.protocol_settled() {
-            state.skip_settled(runtime);
-        }
-    }
+    state.run_until_settled(runtime, last_event, Some(observer))?;
     Ok(state.finish(scenario, runtime, runtime_name))
 }
 
@@ -185,6 +179,30 @@ impl RunState {
     /// The next tick to run (past the last: the run is over).
     pub fn next_tick(&self) -> u64 {
         self.next
+    }
+
+    /// Runs tick by tick to the end, or until the protocol has settled after the last target
+    /// event `last_event` ([`RunState::skip_settled`]), measured and shown to `observer` if
+    /// there is one (without: motion is measured only at the last tick, as
+    /// [`RunState::run_protocol_until`]).
+    pub fn run_until_settled(
+        &mut self,
+        runtime: &mut dyn Rounds,
+        last_event: u64,
+        mut observer: Option<&mut dyn RunObserver>,
+    ) -> Result<(), RunError> {
+        while self.next <= self.steps && self.interrupted.is_none() {
+            let next = self.next;
+            let shown: Option<&mut dyn RunObserver> = match &mut observer {
+                Some(o) => Some(&mut **o),
+                None => None,
+            };
+            self.run_ticks(runtime, next + 1, shown, &mut |_| {})?;
+            if next >= last_event && runtime.protocol_settled() {
+                self.skip_settled(runtime);
+            }
+        }
+        Ok(())
     }
 
     /// Runs the ticks from the next one up to `until` (exclusive; at most to the last tick)

@@ -60,13 +60,7 @@ impl Snapshot {
     /// event `last_event` ([`RunState::skip_settled`]: the sessions, groups and violations are
     /// those of the whole run), and returns the summary.
     pub fn finish_when_settled(mut self, scenario: &Scenario, last_event: u64) -> Result<RunSummary, RunError> {
-        while self.state.next_tick() <= scenario.steps() {
-            let next = self.state.next_tick();
-            self.state.run_protocol_until(&mut self.runtime, next + 1)?;
-            if next >= last_event && self.runtime.protocol_settled() {
-                self.state.skip_settled(&self.runtime);
-            }
-        }
+        self.state.run_until_settled(&mut self.runtime, last_event, None)?;
         Ok(self.finish(scenario))
     }
 

@@ -66,6 +66,11 @@ impl InboxFaults {
         })
     }
 
+    /// The schedule whose draws it applies.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+
     /// What the faults did to this inbox so far (messages only).
     pub fn counts(&self) -> FaultCounts {
         self.counts
