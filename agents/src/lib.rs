@@ -4,6 +4,7 @@
 //! listening set says, then publishes its own beacon and its control. It exits after the
 //! scenario's last tick, or within about 100 ms when the world or the launcher is gone.
 
+mod misbehaviour;
 mod neighbour_ports;
 mod process;
 
@@ -30,6 +31,13 @@ pub enum AgentError {
     /// A node, service or port of the run failed.
     #[error(transparent)]
     Port(#[from] flock_ipc::PortError),
+    /// The handlers of SIGINT and SIGTERM could not be installed.
+    #[error("installing the handlers of SIGINT and SIGTERM")]
+    Signals {
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
     /// A file of the process could not be written.
     #[error("writing {}", path.display())]
     Write {
@@ -42,8 +50,8 @@ pub enum AgentError {
 }
 
 /// What a sensor process reports of itself at its end (`--stats`, JSON), for the launcher's
-/// summary.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+/// summary: it writes them however it ends, except when killed by someone else.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct AgentStats {
     /// Peak resident memory (`VmHWM` of /proc/self/status), kB.
     pub peak_rss_kb: u64,
@@ -53,8 +61,18 @@ pub struct AgentStats {
     pub opening_ms: f64,
     /// Beacons sent.
     pub beacons_sent: u64,
-    /// Samples that did not decode.
-    pub decode_errors: u64,
+    /// What it rejected from its neighbours' ports, by sender (only senders with a rejection).
+    pub rejected: std::collections::BTreeMap<flock_proto::AgentId, flock_proto::admission::Rejected>,
+    /// The most admitted messages it held at once for later rounds (at most
+    /// [`flock_proto::admission::held_per_sender`] of its pace's lead per open port).
+    pub held_most: usize,
+    /// What it did of its own process faults (absent for an honest process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub misbehaved: Option<flock_model::faults::Misbehaved>,
+    /// How it ended: `finished` (its last tick), `world-gone`, `unobserved` (declared dead, or
+    /// the world ended the run early), `signalled`, or
+    /// `crashing` (the round before its scheduled crash).
+    pub ending: String,
 }
 
 /// Command line of `flock-agent`.
@@ -98,6 +116,10 @@ impl AgentArgs {
     }
 }
 
+/// A sensor that ended on signal `s` exits with status `128 + s` (130 for SIGINT, 143 for
+/// SIGTERM), as a shell reports a process the signal ended.
+pub const EXIT_SIGNALLED_BASE: u8 = 128;
+
 /// Runs the sensor process; the exit status says how it ended.
 pub fn main() -> ExitCode {
     let args = AgentArgs::parse();
@@ -108,9 +130,15 @@ pub fn main() -> ExitCode {
             tracing::warn!(id = %args.id, "the world is gone; exiting");
             ExitCode::from(3)
         }
-        Ok(process::Ending::DeclaredDead) => {
-            tracing::warn!(id = %args.id, "the world declared this sensor dead (it was silent too long); exiting");
+        Ok(process::Ending::Unobserved) => {
+            tracing::warn!(id = %args.id, "the world stopped observing this sensor (declared it dead, or ended the run); exiting");
             ExitCode::SUCCESS
+        }
+        // A crashing process raises SIGKILL instead of returning.
+        Ok(process::Ending::Crashing) => ExitCode::FAILURE,
+        Ok(process::Ending::Signalled(signal)) => {
+            tracing::info!(id = %args.id, signal, "asked to end by a signal; exiting");
+            ExitCode::from(EXIT_SIGNALLED_BASE + signal as u8)
         }
         Err(e) => {
             tracing::error!(id = %args.id, "{}", flock_ipc::error_chain(&e));

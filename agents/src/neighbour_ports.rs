@@ -1,8 +1,10 @@
 //! The beacon subscriptions of one sensor process: opened and closed exactly as the sensor's
-//! [`flock_proto::ListeningSet`] says, drained every round, with a record of every change
-//! (`logs/agent-<id>.ports.csv`: `tick,change,sender`).
+//! [`flock_proto::ListeningSet`] says, drained every round through the sensor's
+//! [`Admission`], with a record of every change (`logs/agent-<id>.ports.csv`:
+//! `tick,change,sender`).
 
 use flock_ipc::{beacon_limits, EnvelopeSubscriber, PortError, ServiceNames};
+use flock_proto::admission::Admission;
 use flock_proto::{AgentId, Envelope, ListeningSet};
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
@@ -12,26 +14,33 @@ use std::io::Write;
 pub struct NeighbourPorts {
     names: ServiceNames,
     listeners: usize,
+    /// Samples a beacon port buffers: the most read from one port in a round.
+    buffer: usize,
     ports: BTreeMap<AgentId, EnvelopeSubscriber>,
     /// Envelopes received early (sent in the current round or later), kept for later rounds.
     early: Vec<Envelope>,
     record: Option<std::io::BufWriter<std::fs::File>>,
-    decode_errors: u64,
+    admission: Admission,
+    /// The most envelopes held early at once.
+    held_most: usize,
     opened: u64,
     opening: std::time::Duration,
 }
 
 impl NeighbourPorts {
-    /// No subscriptions yet, on beacon services of at most `listeners` subscribers; changes are
-    /// recorded to `record` if given.
-    pub fn new(names: ServiceNames, listeners: usize, record: Option<std::fs::File>) -> Self {
+    /// No subscriptions yet, on beacon services of at most `listeners` subscribers, admitting
+    /// messages up to `lead` rounds ahead ([`Admission::new`]); changes are recorded to
+    /// `record` if given.
+    pub fn new(names: ServiceNames, listeners: usize, lead: u64, record: Option<std::fs::File>) -> Self {
         Self {
             names,
             listeners,
+            buffer: beacon_limits(listeners).buffer,
             ports: BTreeMap::new(),
             early: Vec::new(),
             record: record.map(std::io::BufWriter::new),
-            decode_errors: 0,
+            admission: Admission::new(lead),
+            held_most: 0,
             opened: 0,
             opening: std::time::Duration::ZERO,
         }
@@ -39,9 +48,10 @@ impl NeighbourPorts {
 
     /// Appends to `inbox` what the senders in `radio` sent from round `oldest` to round
     /// `tick − 1`; keeps what they sent in round `tick` or later (neighbours already a round
-    /// ahead) for the next rounds, and drops older envelopes. Lingering ports (senders out of
-    /// radio range) are not read: nothing from them counts, and their services overwrite the
-    /// oldest sample when the small buffer is full.
+    /// ahead) for the next rounds, and drops older envelopes. Only what the [`Admission`]
+    /// admits is kept. Lingering ports (senders out of radio range) are not read: nothing from
+    /// them counts, and their services overwrite the oldest sample when the small buffer is
+    /// full.
     pub fn collect(
         &mut self,
         tick: u64,
@@ -56,27 +66,37 @@ impl NeighbourPorts {
                 inbox.push(envelope);
             }
         }
-        for sender in radio {
-            let Some(port) = self.ports.get_mut(sender) else { continue };
-            while let Some((envelope, _)) = port.receive()? {
+        for &sender in radio {
+            let Some(port) = self.ports.get_mut(&sender) else { continue };
+            // At most a buffer's worth a round: a sender that floods its port while this sensor
+            // reads it cannot keep it reading.
+            for _ in 0..self.buffer {
+                let Some((envelope, _)) = port.receive()? else { break };
+                if self.admission.admit(sender, &envelope, tick, oldest).is_err() {
+                    continue;
+                }
                 if envelope.sent_round() >= tick {
                     self.early.push(envelope);
                 } else if envelope.sent_round() >= oldest {
                     inbox.push(envelope);
                 }
             }
+            self.admission.undecodable(sender, port.take_decode_errors());
         }
+        self.held_most = self.held_most.max(self.early.len());
         Ok(())
     }
 
     /// Opens and closes subscriptions as `listening` changed in round `tick`.
     pub fn apply(&mut self, node: &Node<ipc::Service>, tick: u64, listening: &ListeningSet) -> Result<(), PortError> {
         for &sender in listening.closed() {
-            if let Some(port) = self.ports.remove(&sender) {
-                self.decode_errors += port.decode_errors();
+            if let Some(mut port) = self.ports.remove(&sender) {
+                self.admission.undecodable(sender, port.take_decode_errors());
             }
             self.note(tick, "close", sender);
         }
+        let ports = &self.ports;
+        self.admission.retain_senders(|id| ports.contains_key(&id));
         for &sender in listening.opened() {
             let started = std::time::Instant::now();
             let name = self.names.beacon(sender);
@@ -105,6 +125,11 @@ impl NeighbourPorts {
         }
     }
 
+    /// The names of the run's services.
+    pub fn names(&self) -> &ServiceNames {
+        &self.names
+    }
+
     /// Subscriptions opened so far, and the time spent opening them.
     pub fn opened(&self) -> (u64, std::time::Duration) {
         (self.opened, self.opening)
@@ -115,9 +140,16 @@ impl NeighbourPorts {
         self.ports.len()
     }
 
-    /// Samples dropped because they did not decode, over all subscriptions so far.
-    pub fn decode_errors(&self) -> u64 {
-        self.decode_errors + self.ports.values().map(|p| p.decode_errors()).sum::<u64>()
+    /// What the sensor admitted and rejected so far (the decode errors of ports still open
+    /// that were not read since are counted at the next read or close).
+    pub fn admission(&self) -> &Admission {
+        &self.admission
+    }
+
+    /// The most envelopes held early at once: at most
+    /// [`flock_proto::admission::held_per_sender`] of the lead per open port.
+    pub fn held_most(&self) -> usize {
+        self.held_most
     }
 
     /// Writes the record out.

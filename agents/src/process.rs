@@ -1,5 +1,6 @@
 //! One sensor process from greeting to the last tick.
 
+use crate::misbehaviour::Misbehaviour;
 use crate::neighbour_ports::NeighbourPorts;
 use crate::{AgentArgs, AgentError};
 use flock_ipc::InboxFaultSample;
@@ -10,8 +11,15 @@ use flock_ipc::{
 use flock_model::faults::{FaultCounts, InboxFaults, Schedule};
 use flock_proto::{AgentId, Envelope, MessageKind, Observation, SensorAgent, TrafficTally};
 use iceoryx2::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// The signal (SIGINT, SIGTERM) that asked the process to end, 0 while none did.
+static SIGNALLED: AtomicUsize = AtomicUsize::new(0);
+
+/// A SIGTERM a process that ignores it receives: noted, and never read.
+static IGNORED: AtomicUsize = AtomicUsize::new(0);
 
 /// How often a waiting sensor checks that the world and the launcher are still there, and
 /// repeats its greeting before the first observation.
@@ -24,9 +32,44 @@ pub enum Ending {
     Finished,
     /// The world or the launcher disappeared.
     WorldGone,
-    /// The world declared this sensor dead (it was silent for too long: stopped or hung) and
-    /// stopped observing it.
-    DeclaredDead,
+    /// The world stopped observing this sensor: it declared it dead (it was silent for too
+    /// long: stopped or hung), or it ended the run early (its protocol settled, or a signal).
+    Unobserved,
+    /// SIGINT or SIGTERM (the launcher stopping the run) asked it to end.
+    Signalled(i32),
+    /// The fault schedule crashes it (it raises SIGKILL after writing its figures).
+    Crashing,
+}
+
+impl Ending {
+    /// How the process ended, in its figures.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Finished => "finished",
+            Ending::WorldGone => "world-gone",
+            Ending::Unobserved => "unobserved",
+            Ending::Signalled(_) => "signalled",
+            Ending::Crashing => "crashing",
+        }
+    }
+}
+
+/// Makes SIGINT and SIGTERM ask the process to end (it writes its figures first), or, for a
+/// process that is to ignore SIGTERM, makes SIGTERM do nothing.
+fn install_signals(ignore_sigterm: bool) -> std::io::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    signal_hook::flag::register_usize(SIGINT, &SIGNALLED, SIGINT as usize)?;
+    let flag = if ignore_sigterm { &IGNORED } else { &SIGNALLED };
+    signal_hook::flag::register_usize(SIGTERM, flag, SIGTERM as usize)?;
+    Ok(())
+}
+
+/// The signal that asked the process to end, if one did.
+fn signalled() -> Option<i32> {
+    match SIGNALLED.load(Ordering::SeqCst) {
+        0 => None,
+        signal => Some(signal as i32),
+    }
 }
 
 /// The ports of the process.
@@ -79,12 +122,31 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
         None => None,
     };
     let ports_record = args.ports_record.clone().unwrap_or_default();
-    let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, record);
+    let lead = match args.run.pace {
+        Pace::Lockstep => flock_proto::admission::LOCKSTEP_LEAD,
+        Pace::Realtime => flock_proto::admission::REALTIME_LEAD,
+    };
+    let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, lead, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
     let mut faults = Schedule::new(&scenario.faults, scenario.seed).map(|s| InboxFaults::new(s, args.id));
+    let mut misbehaviour = Misbehaviour::new(&scenario, args.id, flock_ipc::MAX_ENVELOPE_BYTES);
+    let ignore_sigterm = misbehaviour.as_ref().is_some_and(Misbehaviour::ignores_sigterm);
+    install_signals(ignore_sigterm).map_err(|source| AgentError::Signals { source })?;
+    if ignore_sigterm {
+        tracing::info!(id = %args.id, "ignoring SIGTERM (process fault)");
+    }
     let last_tick = scenario.steps();
     let parent = std::os::unix::process::parent_id();
     let gone = || std::os::unix::process::parent_id() != parent || args.world_pid.is_some_and(|p| !process_alive(p));
+    // Every ending writes the process's figures and its port record.
+    let end =
+        |ending: Ending, agent: &SensorAgent, neighbours: &mut NeighbourPorts, misbehaviour: &Option<Misbehaviour>| {
+            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
+            if let Some(path) = &args.stats {
+                write_stats(path, ending, agent, neighbours, misbehaviour.as_ref())?;
+            }
+            Ok::<Ending, AgentError>(ending)
+        };
     let (mut inbox, mut outbox) = (Vec::new(), Vec::new());
     let mut greeting = true;
     // Greet (and look around) at once.
@@ -93,10 +155,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     loop {
         let obs = match next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? {
             Ok(obs) => obs,
-            Err(ending) => {
-                neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
-                return Ok(ending);
-            }
+            Err(ending) => return end(ending, &agent, &mut neighbours, &misbehaviour),
         };
         inbox.clear();
         // Lock-step: exactly the previous round, as the in-process bus delivers. Real time:
@@ -125,37 +184,52 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
             let bytes = ports.beacon.send(envelope)?;
             sent.record(envelope.kind(), bytes);
         }
+        if let Some(m) = &mut misbehaviour {
+            m.after_messages(obs.tick, &outbox, &mut ports.beacon, &ports.node, neighbours.names())?;
+            m.before_control(obs.tick, &ports.control)?;
+        }
         let settled = agent.sggp().settled() && !faults.as_ref().is_some_and(InboxFaults::holds_protocol);
-        ports.control.send(ControlSample::new(obs.tick, args.id, &control, &sent, faulted, settled))?;
+        let sample = ControlSample::new(obs.tick, args.id, &control, &sent, faulted, settled);
+        ports.control.send(sample)?;
+        if let Some(m) = &mut misbehaviour {
+            m.after_control(obs.tick, sample, &ports.control)?;
+        }
         if let Some(done) = &ports.done {
             done.notify(args.id.index())?;
         }
         if faults.as_ref().is_some_and(|f| f.schedule().crashes_at(obs.tick + 1).any(|s| s == args.id)) {
             // The fault schedule crashes this sensor in the next round: it dies now, by
             // SIGKILL, having answered this one (the world marks it dead at the start of the
-            // next round and waits for its process to end).
-            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
+            // next round and waits for its process to end). Its figures are written first.
+            end(Ending::Crashing, &agent, &mut neighbours, &misbehaviour)?;
             tracing::info!(id = %args.id, round = obs.tick + 1, "crashing (fault schedule)");
             // Raising SIGKILL cannot fail for the process itself; if it returned, exit as killed.
             let _ = nix::sys::signal::raise(nix::sys::signal::Signal::SIGKILL);
             std::process::exit(137);
         }
         if obs.tick >= last_tick {
-            neighbours.flush().map_err(|source| write_error(&ports_record, source))?;
-            if let Some(path) = &args.stats {
-                write_stats(path, &agent, &neighbours)?;
-            }
             tracing::info!(
                 id = %args.id,
                 beacons = agent.traffic().sent(MessageKind::Beacon),
                 open_ports = neighbours.open_count(),
                 ports_opened = neighbours.opened().0,
                 opening_ms = neighbours.opened().1.as_secs_f64() * 1e3,
-                decode_errors = neighbours.decode_errors(),
+                rejected = neighbours.admission().total().total(),
                 "last tick answered"
             );
-            return Ok(Ending::Finished);
+            linger(&ports, &gone);
+            return end(Ending::Finished, &agent, &mut neighbours, &misbehaviour);
         }
+    }
+}
+
+/// Keeps the process's ports after its last control until the world has ended the run (its
+/// observation service lost its publisher) or is gone, or a signal asks the process to end:
+/// iceoryx2 drops what a publisher sent when the publisher goes before its subscriber read it,
+/// so a sensor that ended at once could take its last control with it.
+fn linger(ports: &Ports, gone: &dyn Fn() -> bool) {
+    while ports.observation.has_publisher() && !gone() && signalled().is_none() {
+        std::thread::sleep(CHECK_EVERY / 5);
     }
 }
 
@@ -180,7 +254,13 @@ fn fault_sample(before: &FaultCounts, after: &FaultCounts) -> InboxFaultSample {
 }
 
 /// Writes the process's figures ([`crate::AgentStats`]).
-fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPorts) -> Result<(), AgentError> {
+fn write_stats(
+    path: &std::path::Path,
+    ending: Ending,
+    agent: &SensorAgent,
+    ports: &NeighbourPorts,
+    misbehaviour: Option<&Misbehaviour>,
+) -> Result<(), AgentError> {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     let peak_rss_kb: u64 = status
         .lines()
@@ -194,9 +274,12 @@ fn write_stats(path: &std::path::Path, agent: &SensorAgent, ports: &NeighbourPor
         ports_opened: opened,
         opening_ms: opening.as_secs_f64() * 1e3,
         beacons_sent: agent.traffic().sent(MessageKind::Beacon),
-        decode_errors: ports.decode_errors(),
+        rejected: ports.admission().rejected().clone(),
+        held_most: ports.held_most(),
+        misbehaved: misbehaviour.map(Misbehaviour::did),
+        ending: ending.name().to_string(),
     };
-    // A struct of numbers always serializes.
+    // A struct of numbers and maps keyed by numbers always serializes.
     let text = serde_json::to_string(&stats).unwrap_or_default() + "\n";
     std::fs::write(path, text).map_err(|source| write_error(path, source))
 }
@@ -211,8 +294,8 @@ fn write_error(path: &std::path::Path, source: std::io::Error) -> AgentError {
 /// checks that the world and the launcher are still there, and before the first observation
 /// it repeats its greeting, so the world learns that this sensor's ports are open whenever it
 /// starts listening. After the first observation, a service without publisher means the world
-/// has declared this sensor dead. `Err(ending)` when the world or the launcher is gone, or the
-/// sensor was declared dead.
+/// has declared this sensor dead. `Err(ending)` when the world or the launcher is gone, the
+/// sensor was declared dead, or a signal asked it to end.
 fn next_observation(
     ports: &mut Ports,
     wait: WaitStrategy,
@@ -223,12 +306,15 @@ fn next_observation(
 ) -> Result<Result<Observation, Ending>, AgentError> {
     let started = Instant::now();
     loop {
+        if let Some(signal) = signalled() {
+            return Ok(Err(Ending::Signalled(signal)));
+        }
         if checked.elapsed() >= CHECK_EVERY {
             if gone() {
                 return Ok(Err(Ending::WorldGone));
             }
             if !*greeting && !ports.observation.has_publisher() {
-                return Ok(Err(Ending::DeclaredDead));
+                return Ok(Err(Ending::Unobserved));
             }
             if *greeting {
                 ports.control.send(ControlSample::hello(id))?;

@@ -5,6 +5,7 @@ mod cli;
 mod commands;
 mod study;
 mod supervise;
+mod suspects;
 
 use clap::Parser;
 use std::process::ExitCode;

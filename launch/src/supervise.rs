@@ -90,6 +90,11 @@ pub struct Outcome {
     pub killed: usize,
     /// Processes outside the run seen attached to its services, once each.
     pub outsiders: Vec<flock_ipc::Outsider>,
+    /// Sensor processes that did not end on the launcher's SIGTERM: how each ended instead.
+    pub ignored_sigterm: Vec<String>,
+    /// Sensors the world had declared dead whose processes were still there when it ended
+    /// (hung, never continued): killed at once.
+    pub declared_dead_killed: Vec<flock_proto::AgentId>,
 }
 
 /// How often the launcher looks for processes outside the run attached to its services.
@@ -105,6 +110,8 @@ pub struct Supervisor {
     sender: mpsc::UnboundedSender<(Role, std::io::Result<ExitStatus>, PathBuf)>,
     running: usize,
     started_marker: PathBuf,
+    /// When the launcher first sent SIGTERM to every process.
+    terminated_at: Option<Instant>,
 }
 
 impl Supervisor {
@@ -113,7 +120,15 @@ impl Supervisor {
     /// is stopped at once instead of the world waiting for the greeting until its timeout.
     pub fn new(started_marker: PathBuf) -> Self {
         let (sender, exits) = mpsc::unbounded_channel();
-        Self { children: Vec::new(), crashes: Default::default(), exits, sender, running: 0, started_marker }
+        Self {
+            children: Vec::new(),
+            crashes: Default::default(),
+            exits,
+            sender,
+            running: 0,
+            started_marker,
+            terminated_at: None,
+        }
     }
 
     /// Starts `spawn`; returns its pid.
@@ -147,23 +162,48 @@ impl Supervisor {
         self.crashes.entry(id).or_default().push_back(restart);
     }
 
-    fn signal_all(&self, signal: Signal) {
+    /// Sends `signal` to every process still alive; SIGTERM is followed by SIGCONT, so that a
+    /// stopped process acts on it too (as a shell's `kill` does for a stopped job).
+    fn signal_all(&mut self, signal: Signal) {
+        if signal == Signal::SIGTERM {
+            self.terminated_at.get_or_insert_with(Instant::now);
+        }
         for &(_, pid) in &self.children {
             if pid > 0 && flock_ipc::process_alive(pid) {
                 let _ = kill(Pid::from_raw(pid as i32), signal);
+                if signal == Signal::SIGTERM {
+                    let _ = kill(Pid::from_raw(pid as i32), Signal::SIGCONT);
+                }
             }
         }
+    }
+
+    /// Kills the processes of `sensors` (declared dead by the world, which has ended) that are
+    /// still there; returns those it killed.
+    fn kill_the_declared_dead(&self, sensors: &[flock_proto::AgentId]) -> Vec<flock_proto::AgentId> {
+        let mut killed = Vec::new();
+        for &(role, pid) in &self.children {
+            let Role::Agent(id) = role else { continue };
+            if sensors.contains(&id) && pid > 0 && flock_ipc::process_alive(pid) {
+                eprintln!("flock run: sensor {id} was declared dead but its process {pid} is still there; killing it");
+                let _ = kill(Pid::from_raw(pid as i32), Signal::SIGKILL);
+                killed.push(id);
+            }
+        }
+        killed
     }
 
     /// Waits until every process has ended, reacting to deaths and signals; every
     /// [`AUDIT_EVERY`] it asks `audit` for processes outside the run attached to its services
     /// and reports each new one.
     /// `reclaim` removes what a crashed sensor's process left in shared memory before its
-    /// restart.
+    /// restart; `declared_dead` tells, once the world has finished, which sensors it declared
+    /// dead.
     pub async fn supervise(
         mut self,
         audit: &dyn Fn() -> Vec<flock_ipc::Outsider>,
         reclaim: &dyn Fn(flock_proto::AgentId),
+        declared_dead: &dyn Fn() -> Vec<flock_proto::AgentId>,
     ) -> anyhow::Result<Outcome> {
         let mut outcome = Outcome::default();
         let mut audits = tokio::time::interval(AUDIT_EVERY);
@@ -188,6 +228,7 @@ impl Supervisor {
                             if status.success() {
                                 outcome.world_finished = true;
                                 give_up_at = Some((Instant::now() + FINISH_GRACE, "finish"));
+                                outcome.declared_dead_killed = self.kill_the_declared_dead(&declared_dead());
                             } else if !outcome.interrupted && !stopping {
                                 let f = failure(role, status, &log);
                                 eprintln!("flock run: {f}");
@@ -203,6 +244,12 @@ impl Supervisor {
                                 reclaim(id);
                                 self.start(&spawn)?;
                             }
+                        }
+                        Role::Agent(id) if self.terminated_at.is_some() && !ended_on_signal(status) => {
+                            let ms = self.terminated_at.map_or(0, |at| at.elapsed().as_millis());
+                            let how = status_text(status);
+                            eprintln!("flock run: sensor {id} did not end on SIGTERM: {how}, {ms} ms after it");
+                            outcome.ignored_sigterm.push(format!("sensor {id}: {how}, {ms} ms after SIGTERM"));
                         }
                         Role::Agent(_) => {
                             // A sensor exits 0 after the last tick, and non-zero once the
@@ -263,6 +310,13 @@ fn note_outsiders(outcome: &mut Outcome, found: Vec<flock_ipc::Outsider>) {
     }
 }
 
+/// Whether a sensor process ended as SIGINT or SIGTERM asks it to: with status 128 + the
+/// signal.
+fn ended_on_signal(status: ExitStatus) -> bool {
+    let base = i32::from(flock_agent::EXIT_SIGNALLED_BASE);
+    [Signal::SIGINT, Signal::SIGTERM].iter().any(|&s| status.code() == Some(base + s as i32))
+}
+
 /// Whether a process ended as a crash of the fault schedule ends it: by SIGKILL, which it
 /// raises itself.
 fn crashed_by_schedule(status: ExitStatus) -> bool {
@@ -271,13 +325,17 @@ fn crashed_by_schedule(status: ExitStatus) -> bool {
 }
 
 fn failure(role: Role, status: ExitStatus, log: &Path) -> Failure {
+    Failure { role, status: status_text(status), tail: tail(log, TAIL_LINES) }
+}
+
+/// `exit status N` or `killed by signal N`.
+fn status_text(status: ExitStatus) -> String {
     use std::os::unix::process::ExitStatusExt;
-    let status = match (status.code(), status.signal()) {
+    match (status.code(), status.signal()) {
         (Some(code), _) => format!("exit status {code}"),
         (None, Some(signal)) => format!("killed by signal {signal}"),
         (None, None) => "unknown status".to_string(),
-    };
-    Failure { role, status, tail: tail(log, TAIL_LINES) }
+    }
 }
 
 /// The last `lines` lines of the file at `path` (empty if it cannot be read).

@@ -69,10 +69,14 @@ fn message_faults_a_partition_crashes_and_a_restart_give_the_run_of_flock_sim() 
     }
     assert_eq!((faults["crashes"].as_u64(), faults["restarts"].as_u64()), (Some(3), Some(1)), "{faults}");
     assert_eq!(summary["deaths"].as_array().map(Vec::len), Some(3));
-    // The fresh process of sensor 3 ran to the end and wrote its own figures.
-    let logs = Path::new(&run).join("logs");
-    assert!(logs.join("agent-3.restart-1.json").exists(), "the restarted process finished");
-    assert!(!logs.join("agent-3.json").exists(), "the crashed process wrote no figures");
+    // The fresh process of sensor 3 ran to the end and wrote its own figures; the crashed one
+    // wrote its own before it died.
+    let ending = |name: &str| -> serde_json::Value {
+        let stats: serde_json::Value = serde_json::from_slice(&read(&run, &format!("logs/{name}"))).expect("figures");
+        stats["ending"].clone()
+    };
+    assert_eq!(ending("agent-3.restart-1.json"), "finished", "the restarted process finished");
+    assert_eq!(ending("agent-3.json"), "crashing");
 }
 
 #[test]

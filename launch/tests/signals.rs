@@ -84,7 +84,7 @@ fn a_sensor_stopped_past_its_deadlines_is_declared_dead_and_exits_when_continued
     assert!(launched.child.try_wait().expect("try_wait").is_none(), "the run goes on without the sensor");
     signal(victim, Signal::SIGCONT);
     let agent_log = Path::new(&dir).join("logs/agent-3.log");
-    launched.wait_for_text(&agent_log, "declared this sensor dead");
+    launched.wait_for_text(&agent_log, "the world stopped observing this sensor");
     let (status, err) = launched.wait(WATCHDOG);
     assert_eq!(status.code(), Some(3), "the run completed with a death: {err}");
     assert_eq!(err.matches("sensor 3").count(), 1, "the death is reported once: {err}");

@@ -94,6 +94,76 @@ fn each_rule_has_its_own_message() {
     }
 }
 
+/// Every rule of `[[faults.processes]]`: the fields each kind needs, in range, and none of the
+/// fields of other kinds.
+#[test]
+fn each_process_fault_rule_has_its_own_message() {
+    let p = |entry: &str| format!("faults.processes=[{{ {entry} }}]");
+    let cases: &[(String, &[&str])] = &[
+        (p("sensor = 9, kind = \"slow\", extra_ms = 5"), &["faults.processes[0].sensor = 9", "no such sensor"]),
+        (p("sensor = 1, kind = \"forge\""), &["faults.processes[0].claims", "needs the id"]),
+        (p("sensor = 1, kind = \"forge\", claims = 1"), &["faults.processes[0].claims = 1", "another sensor"]),
+        (p("sensor = 1, kind = \"forge\", claims = 7"), &["faults.processes[0].claims = 7", "no such sensor"]),
+        (p("sensor = 1, kind = \"slow\""), &["faults.processes[0].extra_ms", "needs the extra time"]),
+        (p("sensor = 1, kind = \"slow\", extra_ms = 0"), &["faults.processes[0].extra_ms = 0", "[1, 60000]"]),
+        (p("sensor = 1, kind = \"flood\", per_round = 0"), &["faults.processes[0].per_round = 0", "[1, 10000]"]),
+        (p("sensor = 1, kind = \"hang\", round = 9, resume_round = 9"), &["resume_round = 9", "exceed round"]),
+        (p("sensor = 1, kind = \"hang\", round = 9, end_round = 20"), &["end_round = 20", "not a field of `hang`"]),
+        (p("sensor = 1, kind = \"garbage\", extra_ms = 3"), &["extra_ms = 3", "not a field of `garbage`"]),
+        (p("sensor = 1, kind = \"flood\", claims = 2"), &["claims = 2", "not a field of `flood`"]),
+        (p("sensor = 1, kind = \"slow\", extra_ms = 2, resume_round = 4"), &["resume_round = 4", "of `slow`"]),
+        (p("sensor = 1, kind = \"garbage\", round = 5, end_round = 5"), &["end_round = 5", "exceed round"]),
+        (p("sensor = 1, kind = \"ignore-sigterm\", round = 5"), &["round = 5", "from the start"]),
+        (
+            "faults.processes=[{ sensor = 1, kind = \"flood\" }, { sensor = 1, kind = \"flood\" }]".to_string(),
+            &["faults.processes[1].kind = flood", "earlier `flood` entry"],
+        ),
+        (
+            "faults.processes=[{ sensor = 2, kind = \"hang\", round = 3 }]".to_string(),
+            &["faults.processes[0].sensor = 2"],
+        ),
+    ];
+    for (k, (entry, parts)) in cases.iter().enumerate() {
+        // The last case is valid alone; with a crash of the same sensor it is not.
+        let crash = "faults.crashes=[{ sensor = 2, round = 5 }]";
+        let overrides: Vec<&str> = if k + 1 == cases.len() { vec![entry, crash] } else { vec![entry] };
+        assert_names(&error_for(&overrides), parts);
+    }
+    assert_names(&error_for(&[&p("sensor = 1, kind = \"stall\"")]), &["unknown variant `stall`", "hang"]);
+    assert_names(&error_for(&[&p("sensor = 1, kind = \"hang\", after = 3")]), &["unknown field `after`"]);
+    let fine = [
+        p("sensor = 1, kind = \"hang\", round = 9, resume_round = 30"),
+        p("sensor = 1, kind = \"ignore-sigterm\""),
+        p("sensor = 1, kind = \"garbage\", round = 3, end_round = 9, per_round = 4"),
+        p("sensor = 1, kind = \"forge\", claims = 2, per_round = 2"),
+        p("sensor = 1, kind = \"flood\", per_round = 10000"),
+        p("sensor = 1, kind = \"slow\", extra_ms = 60000"),
+    ];
+    for entry in &fine {
+        assert!(load(VALID, &[entry]).is_ok(), "{entry} is valid");
+    }
+}
+
+/// The in-process runtime refuses process faults, naming each; `flock run`'s loading takes them.
+#[test]
+fn the_in_process_runtime_refuses_process_faults() {
+    let dir = std::env::temp_dir().join(format!("flock-pf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("pf.toml");
+    let faults = "\n[[faults.processes]]\nsensor = 1\nkind = \"flood\"\n[[faults.processes]]\nsensor = 2\nkind = \"ignore-sigterm\"\n";
+    std::fs::write(&path, format!("{VALID}{faults}")).expect("write");
+    let refused = flock_model::scenario::load_in_process(&path, &[]).expect_err("refused").to_string();
+    for part in
+        ["pf.toml", "faults.processes[0].kind = flood", "faults.processes[1].kind = ignore-sigterm", "flock run"]
+    {
+        assert!(refused.contains(part), "`{refused}` does not mention `{part}`");
+    }
+    let taken = flock_model::scenario::load(&path, &[]).expect("flock run loads it");
+    assert_eq!(taken.faults.processes.len(), 2);
+    assert!(!taken.faults.any(), "process faults are no message faults");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn unknown_fields_and_wrong_types_are_named() {
     assert_names(&error_for(&["flocking.dd=7"]), &["unknown field `dd`"]);

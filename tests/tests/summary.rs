@@ -2,7 +2,13 @@
 //! [`RunSummary`], so `flock run` amends it through the type (its launch figures) rather than
 //! by key, and studies read it through the type.
 
-use flock_sim::{AgentFigures, LaunchReport, MultiProcessReport, RunObserver, RunSummary, TickView};
+use flock_model::faults::Misbehaved;
+use flock_proto::admission::Rejected;
+use flock_proto::AgentId;
+use flock_sim::{
+    AgentFigures, AnswerTimes, ControlRejects, HangRecord, LaunchReport, MultiProcessReport, RejectReport, RunObserver,
+    RunSummary, Suspect, TickView,
+};
 use flock_testkit::shipped;
 
 /// Keeps nothing of the ticks.
@@ -30,6 +36,11 @@ fn a_summary_reads_back_into_the_same_report() {
         launch_to_first_round_seconds: Some(1.5),
         deadline_misses_total: 2,
         deadline_misses: [("17".to_string(), 2)].into(),
+        controls_rejected: [("7".to_string(), ControlRejects { nonsense: 3, excess: 40, ..Default::default() })].into(),
+        slowest_answers: vec![AnswerTimes { sensor: AgentId(7), mean_ms: 4.5, max_ms: 150.25, max_at_tick: 90 }],
+        answer_ms_median: 0.5,
+        detection_ms: [("9".to_string(), 5012.5)].into(),
+        hangs: vec![HangRecord { sensor: AgentId(9), stopped_at: 300, continued_at: Some(600) }],
         launch: Some(LaunchReport {
             launch_wall_seconds: 12.5,
             cpu_seconds_all_processes: 20.25,
@@ -43,6 +54,20 @@ fn a_summary_reads_back_into_the_same_report() {
                 ms_opening_ports: 33.0,
             },
             outsiders: vec!["process 77 holds a subscriber on `flock/r/beacon/5`".into()],
+            rejected: RejectReport {
+                total: Rejected { forged: 12, undecodable: 3, ..Default::default() },
+                by_sender: [("7".to_string(), Rejected { forged: 12, undecodable: 3, ..Default::default() })].into(),
+                by_receiver: [("6".to_string(), 10), ("8".to_string(), 5)].into(),
+                held_most: 4,
+            },
+            suspects: vec![Suspect { sensor: AgentId(7), why: vec!["its neighbours rejected 15 messages".into()] }],
+            misbehaved: [(
+                "7".to_string(),
+                Misbehaved { forged: 15, foreign_publisher_refused: 1, ..Default::default() },
+            )]
+            .into(),
+            ignored_sigterm: vec!["sensor 3: exit status 3, 120 ms after SIGTERM".into()],
+            declared_dead_killed: vec![AgentId(9)],
         }),
     });
     let text = serde_json::to_string_pretty(&summary).expect("serializes");

@@ -3,6 +3,7 @@
 //! integrates, and records the run exactly as `flock sim` does (the same run loop,
 //! [`flock_sim::run_rounds`], over [`runtime::MultiProcessRuntime`]).
 
+mod hang;
 pub mod runtime;
 
 use clap::Parser;

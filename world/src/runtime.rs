@@ -4,6 +4,7 @@
 //! too many deadlines, is declared dead.
 
 use crate::WorldError;
+use flock_ipc::BadControl;
 use flock_ipc::{
     agent_node_name, alive_node_names, observation_limits, run_node, ControlSubscriber, EventLimits,
     ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
@@ -14,7 +15,7 @@ use flock_model::initial::InitialState;
 use flock_model::scenario::Scenario;
 use flock_model::World;
 use flock_proto::{codec, AgentId, Control, MessageKind, TrafficTally};
-use flock_sim::{Death, MultiProcessReport, RoundError, Rounds, RuntimeEvent};
+use flock_sim::{AnswerTimes, ControlRejects, Death, MultiProcessReport, RoundError, Rounds, RuntimeEvent};
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -50,6 +51,9 @@ struct NoRestart {
     sensor: AgentId,
     waited: Duration,
 }
+
+/// Sensors named in the report's slowest answers.
+const SLOWEST_REPORTED: usize = 5;
 
 /// Longest single block on the done event, so deadlines are checked on time.
 const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
@@ -87,6 +91,16 @@ pub struct MultiProcessRuntime {
     settled: Vec<bool>,
     /// Sensors crashed this round whose processes may not be gone yet.
     crashing: Vec<AgentId>,
+    /// The `hang` process faults.
+    hangs: crate::hang::Hangs,
+    /// Control samples rejected, per sensor.
+    control_rejects: Vec<ControlRejects>,
+    /// Per sensor: answers, their total and longest time (ms), and the tick of the longest.
+    answers: Vec<(u64, f64, f64, u64)>,
+    /// When this round's observations were published.
+    published: Instant,
+    /// How long into its round each sensor declared dead was declared (ms).
+    detection_ms: BTreeMap<String, f64>,
     names: ServiceNames,
     observation_limits: flock_ipc::PortLimits,
     created: Instant,
@@ -148,6 +162,11 @@ impl MultiProcessRuntime {
             schedule: Schedule::new(&scenario.faults, scenario.seed),
             fault_counts: FaultCounts::default(),
             crashing: Vec::new(),
+            hangs: crate::hang::Hangs::new(scenario),
+            control_rejects: vec![ControlRejects::default(); n],
+            answers: vec![(0, 0.0, 0.0, 0); n],
+            published: Instant::now(),
+            detection_ms: BTreeMap::new(),
             settled: vec![false; n],
             names,
             observation_limits: limits,
@@ -205,6 +224,24 @@ impl MultiProcessRuntime {
             .filter(|(_, &m)| m > 0)
             .map(|(id, &m)| (id.to_string(), m))
             .collect();
+        let controls_rejected = (self.control_rejects.iter().enumerate())
+            .filter(|(_, r)| r.total() > 0)
+            .map(|(id, r)| (id.to_string(), *r))
+            .collect();
+        let mut slowest: Vec<AnswerTimes> = (self.answers.iter().enumerate())
+            .filter(|(_, a)| a.0 > 0)
+            .map(|(id, &(count, total, max, at))| AnswerTimes {
+                sensor: AgentId::of_index(id),
+                mean_ms: total / count as f64,
+                max_ms: max,
+                max_at_tick: at,
+            })
+            .collect();
+        let mut means: Vec<f64> = slowest.iter().map(|a| a.mean_ms).collect();
+        means.sort_by(f64::total_cmp);
+        let answer_ms_median = means.get(means.len() / 2).copied().unwrap_or(0.0);
+        slowest.sort_by(|a, b| b.max_ms.total_cmp(&a.max_ms).then(a.sensor.cmp(&b.sensor)));
+        slowest.truncate(SLOWEST_REPORTED);
         MultiProcessReport {
             wait: self.options.wait.name().to_string(),
             pace: self.options.pace.name().to_string(),
@@ -213,6 +250,11 @@ impl MultiProcessRuntime {
             launch_to_first_round_seconds: since_launch,
             deadline_misses_total: self.deadline_misses.iter().sum(),
             deadline_misses,
+            controls_rejected,
+            slowest_answers: slowest,
+            answer_ms_median,
+            detection_ms: self.detection_ms.clone(),
+            hangs: self.hangs.records().to_vec(),
             launch: None,
         }
     }
@@ -230,38 +272,61 @@ impl MultiProcessRuntime {
             self.answered[id] = false;
             self.missing.push(obs.id);
         }
+        self.published = Instant::now();
         if let Some(event) = &self.tick_event {
             event.notify(0).map_err(round_error)?;
         }
         Ok(())
     }
 
-    /// Takes what sensor `id` sent: the control of `tick` counts; a late one (real time) only
-    /// replaces its newest control; greetings are skipped.
+    /// Takes what sensor `id` sent: the control of `tick` counts; in real time a late one only
+    /// replaces its newest control; greetings are skipped. Every other sample is rejected and
+    /// counted ([`ControlRejects`]): one that is no control of this sensor
+    /// ([`flock_ipc::ControlSample::check`]), a further control of a tick already answered or
+    /// past, one of a tick to come.
     fn take_controls(&mut self, id: AgentId, tick: u64) -> Result<(), RoundError> {
         let i = id.index();
-        while let Some(sample) = self.controls_in[i].receive().map_err(round_error)? {
-            if sample.tick == HELLO_TICK || sample.tick > tick {
-                continue;
-            }
-            self.controls[i] = sample.control();
-            if sample.tick == tick && !self.answered[i] {
-                self.answered[i] = true;
-                self.silent_deadlines[i] = 0;
-                self.late_ticks[i] = 0;
-                self.traffic[i].add(&sample.sent());
-                self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
-                self.settled[i] = sample.settled();
-                let f = sample.faults;
-                let (lost, duplicated, delayed, partitioned) =
-                    (f.lost as u64, f.duplicated as u64, f.delayed as u64, f.partitioned as u64);
-                self.fault_counts.add_messages(&FaultCounts {
-                    lost,
-                    duplicated,
-                    delayed,
-                    partitioned,
-                    ..FaultCounts::default()
-                });
+        // At most a buffer's worth at a time: a sensor flooding its port cannot keep the world
+        // reading it.
+        for _ in 0..flock_ipc::CONTROL_BUFFER {
+            let Some(sample) = self.controls_in[i].receive().map_err(round_error)? else { break };
+            let rejects = &mut self.control_rejects[i];
+            match sample.check(id) {
+                Err(BadControl::OtherSender) => rejects.other_sender += 1,
+                Err(BadControl::Nonsense) => rejects.nonsense += 1,
+                Ok(()) if sample.tick == HELLO_TICK => {}
+                Ok(()) if sample.tick > tick => rejects.from_the_future += 1,
+                Ok(()) if self.answered[i] => rejects.excess += 1,
+                Ok(()) if sample.tick < tick => match self.options.pace {
+                    Pace::Realtime => self.controls[i] = sample.control(),
+                    Pace::Lockstep => rejects.excess += 1,
+                },
+                Ok(()) => {
+                    self.controls[i] = sample.control();
+                    self.answered[i] = true;
+                    self.silent_deadlines[i] = 0;
+                    self.late_ticks[i] = 0;
+                    self.traffic[i].add(&sample.sent());
+                    self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
+                    self.settled[i] = sample.settled();
+                    let f = sample.faults;
+                    let (lost, duplicated, delayed, partitioned) =
+                        (f.lost as u64, f.duplicated as u64, f.delayed as u64, f.partitioned as u64);
+                    self.fault_counts.add_messages(&FaultCounts {
+                        lost,
+                        duplicated,
+                        delayed,
+                        partitioned,
+                        ..FaultCounts::default()
+                    });
+                    let ms = self.published.elapsed().as_secs_f64() * 1e3;
+                    let answers = &mut self.answers[i];
+                    answers.0 += 1;
+                    answers.1 += ms;
+                    if ms > answers.2 {
+                        (answers.2, answers.3) = (ms, tick);
+                    }
+                }
             }
         }
         Ok(())
@@ -316,14 +381,17 @@ impl MultiProcessRuntime {
             let now = Instant::now();
             if now >= deadline {
                 self.poll(None, tick)?;
-                self.check_silent()?;
+                for k in 0..self.missing.len() {
+                    self.deadline_misses[self.missing[k].index()] += 1;
+                }
+                self.check_silent(tick)?;
                 deadline = Instant::now() + self.options.deadline;
                 continue;
             }
             if look_for_the_gone.is_some_and(|at| now >= at) {
                 look_for_the_gone = None;
                 self.poll(None, tick)?;
-                self.bury_the_gone()?;
+                self.bury_the_gone(tick)?;
                 continue;
             }
             self.wait_once(started, look_for_the_gone.unwrap_or(deadline).min(deadline), tick)?;
@@ -369,7 +437,7 @@ impl MultiProcessRuntime {
             check |= self.late_ticks[i] >= ticks_per_deadline;
         }
         if check {
-            self.check_silent()?;
+            self.check_silent(tick)?;
             for k in 0..self.missing.len() {
                 self.late_ticks[self.missing[k].index()] = 0;
             }
@@ -379,8 +447,8 @@ impl MultiProcessRuntime {
 
     /// A deadline passed with sensors still silent: those whose process is gone die now, the
     /// others after `missed_deadlines` deadlines in a row.
-    fn check_silent(&mut self) -> Result<(), RoundError> {
-        self.bury_the_gone()?;
+    fn check_silent(&mut self, tick: u64) -> Result<(), RoundError> {
+        self.bury_the_gone(tick)?;
         for k in 0..self.missing.len() {
             let id = self.missing[k];
             let i = id.index();
@@ -396,23 +464,32 @@ impl MultiProcessRuntime {
     }
 
     /// Declares dead every silent sensor whose process is gone, and drops it from the missing.
-    /// The run ends if the launcher is gone (nobody would clean up or report).
-    fn bury_the_gone(&mut self) -> Result<(), RoundError> {
+    /// The processes are listed first and the controls read again after: a sensor that sent
+    /// its control and ended in between is not silent. Only then are the resources of dead
+    /// processes removed (which would lose what they sent). The run ends if the launcher is
+    /// gone (nobody would clean up or report).
+    fn bury_the_gone(&mut self, tick: u64) -> Result<(), RoundError> {
         if std::os::unix::process::parent_id() != self.parent {
             return Err(RoundError::LauncherGone);
         }
-        let (alive, reclaimed) = alive_node_names(&self.run).map_err(round_error)?;
-        if reclaimed > 0 {
-            tracing::info!(reclaimed, "removed the resources of dead processes");
-        }
+        let (alive, _) = alive_node_names(&self.run, false).map_err(round_error)?;
+        self.poll(None, tick)?;
+        let mut buried = false;
         for k in 0..self.missing.len() {
             let id = self.missing[k];
             if !alive.contains(&agent_node_name(id)) {
                 self.declare_dead(id, "process gone".to_string());
+                buried = true;
             }
         }
         let world = &self.world;
         self.missing.retain(|&id| world.is_live(id));
+        if buried {
+            let (_, reclaimed) = alive_node_names(&self.run, true).map_err(round_error)?;
+            if reclaimed > 0 {
+                tracing::info!(reclaimed, "removed the resources of dead processes");
+            }
+        }
         Ok(())
     }
 
@@ -486,7 +563,7 @@ impl MultiProcessRuntime {
     fn await_the_crashed(&mut self) -> Result<(), RoundError> {
         let until = Instant::now() + RESTART_TIMEOUT;
         while !self.crashing.is_empty() {
-            let (alive, _) = alive_node_names(&self.run).map_err(round_error)?;
+            let (alive, _) = alive_node_names(&self.run, true).map_err(round_error)?;
             self.crashing.retain(|&id| alive.contains(&agent_node_name(id)));
             if self.crashing.is_empty() {
                 break;
@@ -503,7 +580,9 @@ impl MultiProcessRuntime {
 
     fn declare_dead(&mut self, id: AgentId, reason: String) {
         if self.world.mark_dead(id) {
-            tracing::warn!(sensor = %id, reason = %reason, "sensor declared dead");
+            let ms = self.published.elapsed().as_secs_f64() * 1e3;
+            self.detection_ms.insert(id.to_string(), ms);
+            tracing::warn!(sensor = %id, reason = %reason, ms, "sensor declared dead");
             self.traffic[id.index()] = TrafficTally::default();
             self.observations[id.index()] = None;
             self.events.push(RuntimeEvent::Died(Death { sensor: id, reason }));
@@ -518,6 +597,7 @@ impl Rounds for MultiProcessRuntime {
             return Err(RoundError::LauncherGone);
         }
         self.apply_schedule(tick)?;
+        self.hangs.apply(&self.run, tick, self.parent).map_err(round_error)?;
         self.publish_observations()?;
         match self.options.pace {
             Pace::Lockstep => self.wait_lockstep(tick)?,

@@ -8,6 +8,7 @@ pub mod action;
 pub mod bump;
 pub mod components;
 pub mod control;
+pub mod draws;
 pub mod grid;
 pub mod ids;
 pub mod metrics;

@@ -175,6 +175,66 @@ impl ControlSample {
         }
     }
 
+    /// A sample of random bits, each field drawn from `next` (what a faulty process might put
+    /// in its control port, and the fuzzing of this fixed-size message).
+    pub fn of_random_bits(next: &mut dyn FnMut() -> u64) -> Self {
+        let mut f = || f64::from_bits(next());
+        let (u, desired_distance, active_range) = ([f(), f()], f(), f());
+        let (a, b, c) = (next(), next(), next());
+        Self {
+            tick: next(),
+            id: a as u32,
+            group: (a >> 32) as u32,
+            u,
+            desired_distance,
+            active_range,
+            sggp: StatusSample {
+                epoch: next(),
+                before: next(),
+                donor: b as u32,
+                receiver: (b >> 32) as u32,
+                part: c as u16,
+                attempt: (c >> 16) as u16,
+                step: (c >> 32) as u16,
+                phase: (c >> 48) as u8,
+                flags: (c >> 56) as u8,
+            },
+            sent: std::array::from_fn(|_| {
+                let w = next();
+                [w as u32, (w >> 32) as u32]
+            }),
+            faults: InboxFaultSample {
+                lost: next() as u32,
+                duplicated: next() as u32,
+                delayed: next() as u32,
+                partitioned: next() as u32,
+            },
+        }
+    }
+
+    /// Whether this sample can be sensor `id`'s control: it names `id`, and its numbers are
+    /// ones a control law gives (finite, spacings and ranges not negative, accelerations at
+    /// most [`MAX_CONTROL`], a known SGGP phase and flags). The world rejects any other
+    /// sample: a faulty process must not move the world with NaN or 1e300.
+    pub fn check(&self, id: AgentId) -> Result<(), BadControl> {
+        if self.id != id.0 {
+            return Err(BadControl::OtherSender);
+        }
+        let magnitude = |x: f64| x.is_finite() && x.abs() <= MAX_CONTROL;
+        let sane = self.u.iter().all(|&x| magnitude(x))
+            && magnitude(self.desired_distance)
+            && magnitude(self.active_range)
+            && self.desired_distance >= 0.0
+            && self.active_range >= 0.0
+            && self.sggp.phase <= 2
+            && self.sggp.flags < 8;
+        if sane {
+            Ok(())
+        } else {
+            Err(BadControl::Nonsense)
+        }
+    }
+
     /// Whether the sensor said its protocol has settled ([`StatusSample::flags`]).
     pub fn settled(&self) -> bool {
         self.sggp.flags & 4 != 0
@@ -188,6 +248,20 @@ impl ControlSample {
         }
         tally
     }
+}
+
+/// Largest acceleration (and spacing, range) in a control the world accepts: far beyond what
+/// any control law of a valid scenario gives, and small enough that integrating it stays
+/// finite.
+pub const MAX_CONTROL: f64 = 1e12;
+
+/// Why the world rejected a control sample ([`ControlSample::check`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BadControl {
+    /// It names another sensor than the owner of its port.
+    OtherSender,
+    /// Its numbers are no control (NaN, infinite, too large, negative ranges, unknown phase).
+    Nonsense,
 }
 
 pub(crate) type Factory =
@@ -272,37 +346,10 @@ mod tests {
         /// the fixed-size message), reading it back never panics, and a sample made from a
         /// control reads back as that control.
         #[test]
-        fn any_bits_read_back_without_panic(
-            words in proptest::collection::vec(any::<u64>(), 16),
-            bytes in proptest::collection::vec(any::<u8>(), 8),
-        ) {
-            let f = |k: usize| f64::from_bits(words[k]);
-            let sample = ControlSample {
-                tick: words[0],
-                id: words[1] as u32,
-                group: (words[1] >> 32) as u32,
-                u: [f(2), f(3)],
-                desired_distance: f(4),
-                active_range: f(5),
-                sggp: StatusSample {
-                    epoch: words[6],
-                    before: words[7],
-                    donor: words[8] as u32,
-                    receiver: (words[8] >> 32) as u32,
-                    part: words[9] as u16,
-                    attempt: (words[9] >> 16) as u16,
-                    step: (words[9] >> 32) as u16,
-                    phase: bytes[0],
-                    flags: bytes[1],
-                },
-                sent: std::array::from_fn(|k| [words[10 + k % 6] as u32, (words[10 + k % 6] >> 32) as u32]),
-                faults: InboxFaultSample {
-                    lost: words[11] as u32,
-                    duplicated: words[12] as u32,
-                    delayed: words[13] as u32,
-                    partitioned: words[14] as u32,
-                },
-            };
+        fn any_bits_read_back_without_panic(words in proptest::collection::vec(any::<u64>(), 40)) {
+            let mut next = words.into_iter();
+            let sample = ControlSample::of_random_bits(&mut || next.next().unwrap_or(0));
+            let _ = sample.check(AgentId(sample.id));
             let control = sample.control();
             let _ = sample.sent();
             let again =
@@ -310,6 +357,21 @@ mod tests {
             prop_assert!(again.settled());
             prop_assert_eq!(again.control().sggp, control.sggp);
             prop_assert_eq!(again.control().group, control.group);
+        }
+
+        /// A control a sensor made passes the world's check; the same with another id, or a
+        /// NaN or huge acceleration, does not.
+        #[test]
+        fn the_world_accepts_a_real_control_and_nothing_else(ux in -1e6f64..1e6, id in 0u32..1000) {
+            let control = Control { u: flock_core::Vec2::new(ux, -ux), ..Control::default() };
+            let sample = ControlSample::new(7, AgentId(id), &control, &TrafficTally::default(), InboxFaultSample::default(), false);
+            prop_assert_eq!(sample.check(AgentId(id)), Ok(()));
+            prop_assert_eq!(sample.check(AgentId(id + 1)), Err(BadControl::OtherSender));
+            for bad in [f64::NAN, f64::INFINITY, 1e300] {
+                let mut poisoned = sample;
+                poisoned.u[0] = bad;
+                prop_assert_eq!(poisoned.check(AgentId(id)), Err(BadControl::Nonsense));
+            }
         }
     }
 }

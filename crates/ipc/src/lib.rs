@@ -21,9 +21,15 @@ pub mod wake;
 
 pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
 pub use config::{prepare_root, root_path, run_config, run_node, RootError, RunId, RunIdError};
-pub use control_port::{ControlPublisher, ControlSample, ControlSubscriber, InboxFaultSample, HELLO_TICK};
-pub use limits::{beacon_limits, listener_limit, observation_limits};
-pub use liveness::{agent_node_name, alive_node_names, process_alive, processes_of_run, reclaim_node, WORLD_NODE_NAME};
+pub use control_port::{
+    BadControl, ControlPublisher, ControlSample, ControlSubscriber, InboxFaultSample, CONTROL_BUFFER, HELLO_TICK,
+    MAX_CONTROL,
+};
+pub use limits::{beacon_limits, listener_limit, observation_limits, MAX_ENVELOPE_BYTES};
+pub use liveness::{
+    agent_node_name, alive_node_names, node_process, process_alive, process_stopped, processes_of_run, reclaim_node,
+    WORLD_NODE_NAME,
+};
 pub use message_port::{
     EnvelopePublisher, EnvelopeSubscriber, MessagePublisher, MessageSubscriber, ObservationPublisher,
     ObservationSubscriber, PortError, PortLimits,
@@ -34,4 +40,4 @@ pub use process::{error_chain, init_logging, RunArgs};
 pub use run_lock::{remove_stale_locks, RunLock, RunLockError};
 pub use services::{Outsider, RunServices, RunShape, LAUNCHER_NODE_NAME};
 pub use wait::{Step, WaitStrategy};
-pub use wake::{EventLimits, WakeListener, WakeNotifier};
+pub use wake::{EventLimits, WakeListener, WakeNotifier, SHORTEST_BLOCK};

@@ -13,9 +13,9 @@ pub fn agent_node_name(id: flock_proto::AgentId) -> String {
 /// The node name of the world process.
 pub const WORLD_NODE_NAME: &str = "world";
 
-/// A node of a run: its name if readable, and, if its process is dead, the view to remove its
-/// stale resources with.
-type Listed = (Option<String>, Option<DeadNodeView<ipc::Service>>);
+/// A node of a run: its name if readable, its process's id if iceoryx2 can tell, and, if its
+/// process is dead, the view to remove its stale resources with.
+type Listed = (Option<String>, Option<u32>, Option<DeadNodeView<ipc::Service>>);
 
 /// Every node of run `run` iceoryx2 lists.
 fn nodes(run: &RunId) -> Result<Vec<Listed>, PortError> {
@@ -24,8 +24,10 @@ fn nodes(run: &RunId) -> Result<Vec<Listed>, PortError> {
     Node::<ipc::Service>::list(&config, |state| {
         let name = |details: &Option<NodeDetails>| details.as_ref().map(|d| d.name().as_str().to_string());
         match state {
-            NodeState::Alive(view) => nodes.push((name(view.details()), None)),
-            NodeState::Dead(view) => nodes.push((name(view.details()), Some(view))),
+            NodeState::Alive(view) => {
+                nodes.push((name(view.details()), crate::message_port::node_pid(view.id()), None))
+            }
+            NodeState::Dead(view) => nodes.push((name(view.details()), None, Some(view))),
             NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
         }
         CallbackProgression::Continue
@@ -35,14 +37,16 @@ fn nodes(run: &RunId) -> Result<Vec<Listed>, PortError> {
 }
 
 /// The names of the nodes of run `run` whose processes are alive. Nodes of dead processes have
-/// their stale resources removed on the way (so killed sensors' shared memory is reclaimed
-/// during the run); returns how many were removed.
-pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> {
+/// their stale resources removed on the way when `reclaim` (so killed sensors' shared memory
+/// is reclaimed during the run); returns how many were removed. What a dead process sent and
+/// nobody received yet is lost with its resources: read it before reclaiming.
+pub fn alive_node_names(run: &RunId, reclaim: bool) -> Result<(Vec<String>, usize), PortError> {
     let (mut alive, mut removed) = (Vec::new(), 0);
-    for (name, dead) in nodes(run)? {
+    for (name, _, dead) in nodes(run)? {
         match dead {
             None => alive.extend(name),
-            Some(view) => removed += usize::from(view.try_remove_stale_resources().is_ok()),
+            Some(view) if reclaim => removed += usize::from(view.try_remove_stale_resources().is_ok()),
+            Some(_) => {}
         }
     }
     Ok((alive, removed))
@@ -54,17 +58,35 @@ pub fn alive_node_names(run: &RunId) -> Result<(Vec<String>, usize), PortError> 
 pub fn reclaim_node(run: &RunId, name: &str, timeout: std::time::Duration) -> Result<bool, PortError> {
     let until = std::time::Instant::now() + timeout;
     loop {
-        let listed: Vec<_> = nodes(run)?.into_iter().filter(|(n, _)| n.as_deref() == Some(name)).collect();
+        let listed: Vec<_> = nodes(run)?.into_iter().filter(|(n, _, _)| n.as_deref() == Some(name)).collect();
         if listed.is_empty() {
             return Ok(true);
         }
-        for view in listed.into_iter().filter_map(|(_, dead)| dead) {
+        for view in listed.into_iter().filter_map(|(_, _, dead)| dead) {
             let _ = view.try_remove_stale_resources();
         }
         if std::time::Instant::now() >= until {
             return Ok(false);
         }
         std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// The process of run `run`'s live node `name`, if there is one: a process of this run only (a
+/// child of `launcher`), so that nothing outside the run is ever signalled by its id.
+pub fn node_process(run: &RunId, name: &str, launcher: u32) -> Result<Option<u32>, PortError> {
+    let found = nodes(run)?.into_iter().find_map(|(n, pid, dead)| match (n, pid, dead) {
+        (Some(n), Some(pid), None) if n == name => Some(pid),
+        _ => None,
+    });
+    Ok(found.filter(|&pid| parent_of(pid) == Some(launcher) && process_alive(pid)))
+}
+
+/// Whether process `pid` is stopped (by SIGSTOP or a debugger), from `/proc`.
+pub fn process_stopped(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => stat.rsplit_once(')').is_some_and(|(_, rest)| rest.trim_start().starts_with(['T', 't'])),
+        Err(_) => false,
     }
 }
 

@@ -272,6 +272,16 @@ impl<T: WireMessage> MessagePublisher<T> {
         sample.write_from_slice(&self.buffer).send().map_err(|e| transfer_error(&self.name, e))?;
         Ok(self.buffer.len())
     }
+
+    /// Sends `bytes` as they are, whether they are a message or not: what a faulty process
+    /// puts on its port (fault injection). iceoryx2 refuses more bytes than the port's shared
+    /// memory was sized for ([`PortLimits::max_message_bytes`]): nothing larger can reach a
+    /// subscriber.
+    pub fn send_bytes(&mut self, bytes: &[u8]) -> Result<usize, PortError> {
+        let sample = self.publisher.loan_slice_uninit(bytes.len()).map_err(|e| transfer_error(&self.name, e))?;
+        sample.write_from_slice(bytes).send().map_err(|e| transfer_error(&self.name, e))?;
+        Ok(bytes.len())
+    }
 }
 
 /// Receives messages of type `T` from one service.
@@ -281,6 +291,8 @@ pub struct MessageSubscriber<T: WireMessage> {
     service: Factory,
     subscriber: Subscriber<ipc::Service, [u8], ()>,
     decode_errors: u64,
+    /// Decode errors already handed out by [`MessageSubscriber::take_decode_errors`].
+    taken: u64,
     kind: PhantomData<fn() -> T>,
 }
 
@@ -298,7 +310,7 @@ impl<T: WireMessage> MessageSubscriber<T> {
             let pids = attached(&service, "subscriber");
             refused(name, "subscriber", limits.max_subscribers, pids, e)
         })?;
-        Ok(Self { name: name.to_string(), service, subscriber, decode_errors: 0, kind: PhantomData })
+        Ok(Self { name: name.to_string(), service, subscriber, decode_errors: 0, taken: 0, kind: PhantomData })
     }
 
     /// The next message received, with its size on the wire, or `None` if nothing is waiting.
@@ -329,6 +341,13 @@ impl<T: WireMessage> MessageSubscriber<T> {
     /// Samples dropped because they did not decode.
     pub fn decode_errors(&self) -> u64 {
         self.decode_errors
+    }
+
+    /// The decode errors since the last call.
+    pub fn take_decode_errors(&mut self) -> u64 {
+        let new = self.decode_errors - self.taken;
+        self.taken = self.decode_errors;
+        new
     }
 
     /// Whether any publisher is connected to the service: a sensor learns that the world has

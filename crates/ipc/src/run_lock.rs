@@ -89,7 +89,7 @@ impl RunLock {
             file.set_len(0).map_err(io)?;
             file.rewind().map_err(io)?;
             write!(file, "{}", std::process::id()).map_err(io)?;
-            let (alive, _) = crate::alive_node_names(run).unwrap_or_default();
+            let (alive, _) = crate::alive_node_names(run, true).unwrap_or_default();
             if !alive.is_empty() {
                 let _ = std::fs::remove_file(&path);
                 return Err(RunLockError::LiveNodes { run: run.as_str().to_string(), nodes: alive });

@@ -110,6 +110,9 @@ pub struct WakeListener {
     listener: Listener<ipc::Service>,
 }
 
+/// The shortest timeout [`WakeListener::wait`] blocks for.
+pub const SHORTEST_BLOCK: Duration = Duration::from_millis(1);
+
 impl WakeListener {
     /// A listener on event service `name`.
     pub fn create(node: &Node<ipc::Service>, name: &str, limits: &EventLimits) -> Result<Self, PortError> {
@@ -125,8 +128,16 @@ impl WakeListener {
     /// ones included) and returns how many fired. A wait interrupted by a signal (the process
     /// was stopped and continued, say: a socket wait with a timeout then fails with EINTR even
     /// without a handler) returns as if it had timed out: the caller polls and waits again.
+    /// A timeout shorter than [`SHORTEST_BLOCK`] does not block: the socket's timeout is kept
+    /// in whole microseconds, and one of zero blocks forever (a world whose deadline came due
+    /// between its check and its wait would wait for a stopped sensor that never wakes it).
     pub fn wait(&self, timeout: Duration, mut woken: impl FnMut(usize)) -> Result<u64, PortError> {
-        match self.listener.timed_wait(|a| woken(a.id.as_value()), timeout) {
+        let waited = if timeout < SHORTEST_BLOCK {
+            self.listener.try_wait(|a| woken(a.id.as_value()))
+        } else {
+            self.listener.timed_wait(|a| woken(a.id.as_value()), timeout)
+        };
+        match waited {
             Ok(fired) => Ok(fired),
             Err(ListenerWaitError::InterruptSignal) => Ok(0),
             Err(e) => Err(transfer_error(&self.name, e)),

@@ -183,3 +183,44 @@ fn the_files_of_a_node_that_never_cleaned_up_are_removed_with_its_folder() {
     assert!(remove_run_files(&run.id).expect("clean up") > 0);
     assert!(!folder.exists(), "the node's folder is removed with its files");
 }
+
+/// What a publisher sent and nobody read yet is lost when the publisher is dropped (iceoryx2
+/// 0.10): which is why a sensor keeps its ports after its last control until the world has
+/// ended the run. (A killed process drops nothing: its samples stay until its resources are
+/// removed, which the world does only after reading.)
+#[test]
+fn samples_not_read_before_their_publisher_is_dropped_are_lost() {
+    let run = unique_run("drop");
+    let subscriber_node = node(&run);
+    let name = ServiceNames::new(run.id.clone()).beacon(AgentId(4));
+    let mut subscriber = EnvelopeSubscriber::create(&subscriber_node, &name, &LIMITS).expect("subscriber");
+    {
+        let publisher_node = node(&run);
+        let mut publisher = EnvelopePublisher::create(&publisher_node, &name, &LIMITS).expect("publisher");
+        publisher.send(&beacon(4, 2.0)).expect("send");
+    }
+    let mut got = Vec::new();
+    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 0, "the sample went with its publisher");
+}
+
+/// A faulty process's raw bytes: any size up to the port's limit reaches the subscriber, which
+/// counts and drops what does not decode; iceoryx2 refuses anything larger at the sender.
+#[test]
+fn raw_garbage_is_counted_and_oversized_samples_never_leave_their_sender() {
+    let run = unique_run("raw");
+    let node = node(&run);
+    let name = ServiceNames::new(run.id.clone()).beacon(AgentId(5));
+    let mut subscriber = EnvelopeSubscriber::create(&node, &name, &LIMITS).expect("subscriber");
+    let mut publisher = EnvelopePublisher::create(&node, &name, &LIMITS).expect("publisher");
+    let max = LIMITS.max_message_bytes;
+    assert_eq!(publisher.send_bytes(&vec![0xEE; max]).expect("as large as the port takes"), max);
+    publisher.send_bytes(&[1, 2, 3]).expect("a short sample");
+    assert!(publisher.send_bytes(&vec![0; max + 1]).is_err(), "one byte too many is refused");
+    assert!(publisher.send_bytes(&vec![0; 4 * max]).is_err());
+    publisher.send(&beacon(5, 1.0)).expect("an honest message after them");
+    let mut got = Vec::new();
+    assert_eq!(subscriber.receive_all(&mut got).expect("receive"), 1);
+    assert_eq!(subscriber.decode_errors(), 2);
+    assert_eq!(subscriber.take_decode_errors(), 2);
+    assert_eq!(subscriber.take_decode_errors(), 0, "each counted once");
+}

@@ -54,6 +54,7 @@
 //! assert_eq!(control.group, TargetId(0));
 //! ```
 
+pub mod admission;
 pub mod agent;
 pub mod beacon;
 pub mod codec;

@@ -12,24 +12,13 @@
 
 mod golden;
 
+use flock_core::draws::Draws;
 use flock_proto::{codec, Envelope, Observation};
 use std::time::{Duration, Instant};
 
-/// splitmix64: the fuzzer's stream of draws.
-struct Draws(u64);
-
-impl Draws {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
+/// A draw in `0..n` (0 if `n` is 0).
+fn pick(draws: &mut Draws, n: usize) -> usize {
+    draws.below(n as u64) as usize
 }
 
 /// Values that make decoders trip: zero, all ones, high bits, and lengths near the limits.
@@ -38,15 +27,15 @@ const BOUNDARY: [u64; 8] = [0, 1, 0x7f, 0xff, 0xffff_ffff, u64::MAX, 1 << 31, 1 
 /// `input` changed by one to four mutations, some of them splicing in `other`.
 fn mutate(draws: &mut Draws, input: &[u8], other: &[u8]) -> Vec<u8> {
     let mut bytes = input.to_vec();
-    for _ in 0..1 + draws.below(4) {
-        let at = draws.below(bytes.len().max(1));
-        match draws.below(9) {
-            0 if !bytes.is_empty() => bytes[at] ^= 1 << draws.below(8),
-            1 if !bytes.is_empty() => bytes[at] = draws.next() as u8,
+    for _ in 0..1 + pick(draws, 4) {
+        let at = pick(draws, bytes.len().max(1));
+        match pick(draws, 9) {
+            0 if !bytes.is_empty() => bytes[at] ^= 1 << pick(draws, 8),
+            1 if !bytes.is_empty() => bytes[at] = draws.next_u64() as u8,
             2 => {
                 // A boundary value over 1, 4 or 8 bytes (lengths, counts, tags).
-                let value = BOUNDARY[draws.below(BOUNDARY.len())].to_le_bytes();
-                let width = [1, 4, 8][draws.below(3)];
+                let value = BOUNDARY[pick(draws, BOUNDARY.len())].to_le_bytes();
+                let width = [1, 4, 8][pick(draws, 3)];
                 for (k, b) in value.iter().take(width).enumerate() {
                     if let Some(slot) = bytes.get_mut(at + k) {
                         *slot = *b;
@@ -54,22 +43,22 @@ fn mutate(draws: &mut Draws, input: &[u8], other: &[u8]) -> Vec<u8> {
                 }
             }
             3 => {
-                let extra: Vec<u8> = (0..1 + draws.below(16)).map(|_| draws.next() as u8).collect();
+                let extra: Vec<u8> = (0..1 + pick(draws, 16)).map(|_| draws.next_u64() as u8).collect();
                 bytes.splice(at..at, extra);
             }
             4 if !bytes.is_empty() => {
-                let end = (at + 1 + draws.below(16)).min(bytes.len());
+                let end = (at + 1 + pick(draws, 16)).min(bytes.len());
                 bytes.drain(at..end);
             }
             5 if !bytes.is_empty() => {
-                let end = (at + 1 + draws.below(32)).min(bytes.len());
+                let end = (at + 1 + pick(draws, 32)).min(bytes.len());
                 let copy = bytes[at..end].to_vec();
                 bytes.splice(at..at, copy);
             }
             6 => bytes.truncate(at),
             7 if !other.is_empty() => {
                 // The head of this message, the tail of another.
-                let from = draws.below(other.len());
+                let from = pick(draws, other.len());
                 bytes.truncate(at);
                 bytes.extend_from_slice(&other[from..]);
             }
@@ -130,8 +119,8 @@ fn the_decoder_survives_mutated_messages() {
     let mut pool = corpus.clone();
     while Instant::now() < until {
         for _ in 0..256 {
-            let input = &pool[draws.below(pool.len())];
-            let other = &pool[draws.below(pool.len())];
+            let input = &pool[pick(&mut draws, pool.len())];
+            let other = &pool[pick(&mut draws, pool.len())];
             let bytes = mutate(&mut draws, input, other);
             let envelope = check::<Envelope>(&bytes, "an envelope");
             let observation = check::<Observation>(&bytes, "an observation");

@@ -30,5 +30,6 @@ pub use runtime::InProcessRuntime;
 pub use sessions::{SessionKind, SessionSummary, SessionTracker};
 pub use snapshot::Snapshot;
 pub use summary::{
-    AgentFigures, DeathRecord, GroupSummary, LaunchReport, MultiProcessReport, RunSummary, SummaryBuilder,
+    AgentFigures, AnswerTimes, ControlRejects, DeathRecord, GroupSummary, HangRecord, LaunchReport, MultiProcessReport,
+    RejectReport, RunSummary, SummaryBuilder, Suspect,
 };

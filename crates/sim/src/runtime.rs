@@ -113,6 +113,9 @@ impl InProcessRuntime {
             }
             outbox.clear();
             let control = agent.step(obs, inbox.iter().copied(), outbox);
+            // What a sensor process admits from a port holds an honest sender to this budget;
+            // every in-process test run in debug checks that no sensor exceeds it.
+            debug_assert!(flock_proto::admission::within_budget(outbox.iter()), "sensor {id} exceeded its budget");
             publishing.publish(id, outbox);
             controls.push((id, control));
             by_id[id.index()] = control;

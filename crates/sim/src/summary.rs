@@ -100,10 +100,71 @@ pub struct MultiProcessReport {
     pub deadline_misses_total: u64,
     /// Deadline misses per sensor (only sensors that missed one).
     pub deadline_misses: BTreeMap<String, u64>,
+    /// Control samples the world rejected, per sensor port (only sensors with a rejection).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub controls_rejected: BTreeMap<String, ControlRejects>,
+    /// The sensors slowest to answer (by their longest answer, at most five): from the
+    /// publication of an observation to the arrival of its control.
+    #[serde(default)]
+    pub slowest_answers: Vec<AnswerTimes>,
+    /// The median over sensors of their mean answer time (ms).
+    #[serde(default)]
+    pub answer_ms_median: f64,
+    /// For each sensor the world declared dead (not a scheduled crash): how long into its round
+    /// the world took to declare it (ms).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub detection_ms: BTreeMap<String, f64>,
+    /// Processes the world stopped and continued (`hang` process faults).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hangs: Vec<HangRecord>,
     /// What the launcher measured of the whole run, once every process ended (absent until
     /// `flock run` adds it).
     #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
     pub launch: Option<LaunchReport>,
+}
+
+/// Control samples the world rejected from one sensor's port.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct ControlRejects {
+    /// Samples naming another sensor.
+    pub other_sender: u64,
+    /// Samples whose numbers are no control (NaN, infinite, huge, unknown phase).
+    pub nonsense: u64,
+    /// Further controls of a tick already answered, or of a tick past (lock-step).
+    pub excess: u64,
+    /// Controls of a tick the world has not reached.
+    pub from_the_future: u64,
+}
+
+impl ControlRejects {
+    /// Every rejection.
+    pub fn total(&self) -> u64 {
+        self.other_sender + self.nonsense + self.excess + self.from_the_future
+    }
+}
+
+/// How long one sensor took to answer its observations.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AnswerTimes {
+    /// The sensor.
+    pub sensor: AgentId,
+    /// Mean time from observation to control (ms).
+    pub mean_ms: f64,
+    /// Longest (ms).
+    pub max_ms: f64,
+    /// The tick of the longest.
+    pub max_at_tick: u64,
+}
+
+/// A sensor process the world stopped (SIGSTOP) and maybe continued (SIGCONT).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HangRecord {
+    /// The sensor.
+    pub sensor: AgentId,
+    /// The round it was stopped in.
+    pub stopped_at: u64,
+    /// The round it was continued in, if it was.
+    pub continued_at: Option<u64>,
 }
 
 /// What `flock run` adds to [`MultiProcessReport`] once every process has ended.
@@ -119,6 +180,20 @@ pub struct LaunchReport {
     pub processes_killed_at_end: usize,
     /// The sensor processes' own figures.
     pub agents: AgentFigures,
+    /// What the sensors rejected from each other's ports.
+    pub rejected: RejectReport,
+    /// Sensors whose processes misbehaved, each with what gave it away (empty: none).
+    pub suspects: Vec<Suspect>,
+    /// What each misbehaving sensor process said it did of its process faults.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub misbehaved: BTreeMap<String, flock_model::faults::Misbehaved>,
+    /// Sensor processes that did not end on the launcher's SIGTERM, and how they ended.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ignored_sigterm: Vec<String>,
+    /// Sensor processes the world had declared dead that were still there when it ended (a
+    /// hung process never continued), killed by the launcher.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub declared_dead_killed: Vec<AgentId>,
     /// Processes outside the run that were seen attached to its services (`process P holds a
     /// KIND on SERVICE`); a run with any exits with status 1.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -138,6 +213,29 @@ pub struct AgentFigures {
     pub ports_opened: u64,
     /// Time spent opening them, over all sensors (ms).
     pub ms_opening_ports: f64,
+}
+
+/// What the sensors rejected from each other's beacon ports
+/// ([`flock_proto::admission::Admission`]), from the figures each wrote at its end.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RejectReport {
+    /// Every rejection, by reason.
+    pub total: flock_proto::admission::Rejected,
+    /// By the sender whose port carried it (only senders with a rejection).
+    pub by_sender: BTreeMap<String, flock_proto::admission::Rejected>,
+    /// Rejections by the receiving sensor (only receivers with a rejection).
+    pub by_receiver: BTreeMap<String, u64>,
+    /// The most admitted messages one sensor held at once for later rounds.
+    pub held_most: usize,
+}
+
+/// A sensor whose process misbehaved, and how the run saw it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Suspect {
+    /// The sensor.
+    pub sensor: AgentId,
+    /// What gave it away, one line each.
+    pub why: Vec<String>,
 }
 
 /// A group of sensors (those tracking one target) at the end of a run.

@@ -144,7 +144,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             *life += 1;
             supervisor.expect_crash(c.sensor, c.restart_round.map(|_| agent(c.sensor, *life)));
         }
-        supervisor.supervise(&|| services.outsiders(), &|id| reclaim_sensor(&run_id, id)).await
+        let declared_dead = || match handed_over_summary(&dir) {
+            Ok(Some(summary)) => summary.deaths.iter().map(|d| d.sensor).collect(),
+            _ => Vec::new(),
+        };
+        supervisor.supervise(&|| services.outsiders(), &|id| reclaim_sensor(&run_id, id), &declared_dead).await
     });
     drop(services);
     let removed = remove_run_files(&run_id).context("removing the run's shared-memory files")?;
@@ -162,15 +166,32 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
     let summary = match handed_over_summary(dir)? {
         Some(mut summary) => {
             let cpu = children_cpu_seconds();
-            if let Some(mp) = summary.multi_process.as_mut() {
-                mp.launch = Some(LaunchReport {
+            let stats = agent_stats(&dir.join("logs"), n);
+            let rejected = crate::suspects::reject_report(&stats);
+            if let Some(mp) = summary.multi_process.clone() {
+                let ignored = &outcome.ignored_sigterm;
+                let suspects = crate::suspects::suspects(&summary, &mp, &rejected, ignored);
+                for line in crate::suspects::news(&summary, &mp, &rejected, ignored) {
+                    eprintln!("flock run: {line}");
+                }
+                let misbehaved =
+                    (stats.iter()).filter_map(|(id, s)| s.misbehaved.map(|m| (id.to_string(), m))).collect();
+                let launch = LaunchReport {
                     launch_wall_seconds: wall,
                     cpu_seconds_all_processes: cpu,
                     cpu_cores_busy: cpu / wall.max(1e-9),
                     processes_killed_at_end: outcome.killed,
-                    agents: agent_figures(&dir.join("logs"), n),
+                    agents: agent_figures(&stats),
                     outsiders: outcome.outsiders.iter().map(|o| o.to_string()).collect(),
-                });
+                    rejected,
+                    suspects,
+                    misbehaved,
+                    ignored_sigterm: outcome.ignored_sigterm.clone(),
+                    declared_dead_killed: outcome.declared_dead_killed.clone(),
+                };
+                if let Some(mp) = summary.multi_process.as_mut() {
+                    mp.launch = Some(launch);
+                }
             }
             write_summary(dir, &summary).with_context(|| format!("writing {}", dir.join("summary.json").display()))?;
             let handed = dir.join(flock_world::HANDED_OVER_SUMMARY);
@@ -258,13 +279,24 @@ fn dead_sensors(outcome: &Outcome, summary: &RunSummary) -> Vec<String> {
     how.into_iter().map(|(id, how)| format!("sensor {id} ({})", how.join(", "))).collect()
 }
 
-/// Peak memory and ports of the sensor processes, from the figures each wrote at its end (a
-/// sensor that died wrote none).
-fn agent_figures(logs: &Path, n: usize) -> AgentFigures {
-    let stats: Vec<AgentStats> = flock_proto::AgentId::all(n)
-        .filter_map(|id| std::fs::read_to_string(logs.join(format!("agent-{id}.json"))).ok())
-        .filter_map(|text| serde_json::from_str(&text).ok())
-        .collect();
+/// The figures every sensor process wrote at its end (`agent-<id>.json`, and
+/// `agent-<id>.restart-<k>.json` of restarted ones), by sensor; a process killed by someone
+/// else wrote none.
+fn agent_stats(logs: &Path, n: usize) -> Vec<(flock_proto::AgentId, AgentStats)> {
+    let mut all = Vec::new();
+    for id in flock_proto::AgentId::all(n) {
+        let read = |name: String| std::fs::read_to_string(logs.join(name)).ok();
+        let first = read(format!("agent-{id}.json"));
+        let restarts = (1..).map_while(|k| read(format!("agent-{id}.restart-{k}.json")));
+        let lives = first.into_iter().chain(restarts);
+        all.extend(lives.filter_map(|text| serde_json::from_str(&text).ok()).map(|s| (id, s)));
+    }
+    all
+}
+
+/// Peak memory and ports of the sensor processes, from the figures each wrote at its end.
+fn agent_figures(all: &[(flock_proto::AgentId, AgentStats)]) -> AgentFigures {
+    let stats: Vec<&AgentStats> = all.iter().map(|(_, s)| s).collect();
     let reported = stats.len();
     AgentFigures {
         reported,

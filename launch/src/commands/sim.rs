@@ -3,7 +3,7 @@
 use super::BadInput;
 use crate::cli::SimArgs;
 use anyhow::Context;
-use flock_model::scenario::{load, Scenario};
+use flock_model::scenario::{load_in_process, Scenario};
 use flock_report::{create_run_directory, scenario_text, RunRecorder, SavedRun};
 use flock_sim::Snapshot;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -16,7 +16,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if let Some(k) = args.record_every {
         overrides.push(format!("output.record_every={k}"));
     }
-    let scenario = load(&args.scenario.scenario, &overrides)?;
+    let scenario = load_in_process(&args.scenario.scenario, &overrides)?;
     flock_model::initial::initial_states(&scenario)?;
     let save_at = args.save_at.map(|t| save_tick(&scenario, t)).transpose()?;
     let resumed = args.resume.as_deref().map(|path| resume(path, &scenario)).transpose()?;

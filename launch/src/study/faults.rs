@@ -6,7 +6,8 @@
 
 use crate::cli::FaultsArgs;
 use anyhow::Context;
-use flock_model::scenario::{load, CrashSpec, FaultsSpec, Scenario};
+pub(super) use flock_core::draws::Draws;
+use flock_model::scenario::{load_in_process, CrashSpec, FaultsSpec, Scenario};
 use flock_proto::{AgentId, TargetId};
 use flock_report::{create_run_directory, RunRecorder};
 use flock_sim::{Discard, RunSummary, Snapshot};
@@ -50,29 +51,7 @@ pub fn schedule(seed: u64, n: usize, split: u64, seed_sensor: Option<AgentId>) -
         reorder: draws.unit() < 0.5,
         partitions: Vec::new(),
         crashes,
-    }
-}
-
-/// splitmix64: the study's own stream of draws.
-pub(super) struct Draws(pub(super) u64);
-
-impl Draws {
-    pub(super) fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    pub(super) fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub(super) fn below(&mut self, n: u64) -> u64 {
-        if n == 0 {
-            0
-        } else {
-            self.next() % n
-        }
+        processes: Vec::new(),
     }
 }
 
@@ -138,7 +117,7 @@ impl Campaign {
         // the end has overrun it (`session-overdue`).
         let mut all = vec!["duration=7".to_string()];
         all.extend(overrides.iter().cloned());
-        let base = load(scenario, &all)?;
+        let base = load_in_process(scenario, &all)?;
         let Some(&(split, _)) = base.target_events().first() else {
             anyhow::bail!("{}: no target appears after the start, so nothing splits", scenario.display());
         };
@@ -248,7 +227,7 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
 /// JSON and spreadsheets).
 pub fn schedule_seed(study: u64, index: u64) -> u64 {
     let mut d = Draws(study ^ index.wrapping_mul(0xD6E8_FEB8_6659_FD93));
-    d.next() >> 11
+    d.next_u64() >> 11
 }
 
 /// Writes the scenario of a schedule that failed to `failures/NAME.toml` in `out`.
@@ -528,7 +507,7 @@ mod tests {
     /// the search wrote, forked from `campaign`.
     fn search_row(campaign: &Campaign, name: &str) -> (Row, String) {
         let path = flock_testkit::workspace().join(format!("launch/tests/data/{name}.toml"));
-        let found = load(&path, &[]).expect("a scenario the search wrote");
+        let found = load_in_process(&path, &[]).expect("a scenario the search wrote");
         let row = campaign.run(0, &campaign.scenario(found.faults)).expect("schedule");
         let line = csv_line(&row);
         (row, line)

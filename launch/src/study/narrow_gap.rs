@@ -5,7 +5,7 @@
 use super::obstacles_passed::sensors_past;
 use crate::cli::NarrowGapArgs;
 use anyhow::Context;
-use flock_model::scenario::{load, Scenario};
+use flock_model::scenario::{load_in_process, Scenario};
 use flock_report::figures::{draw_series_figure, LabelledSeries, SeriesPoint};
 use flock_report::{create_run_directory, RunRecorder, SeriesCollector};
 use flock_sim::RunSummary;
@@ -32,7 +32,7 @@ const CONTROLLERS: [&str; 2] = ["regular", "adaptive"];
 /// Runs the study: every trial of both laws, spread over `--jobs` threads; the outputs do not
 /// depend on the number of threads.
 pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
-    let base = load(&args.scenario, &args.options.overrides)?;
+    let base = load_in_process(&args.scenario, &args.options.overrides)?;
     let out = super::study_directory(args.options.out.as_deref(), "narrow-gap-study")?;
     let jobs: Vec<(&str, u64)> =
         CONTROLLERS.iter().flat_map(|&c| (0..args.trials).map(move |trial| (c, trial))).collect();
@@ -81,7 +81,7 @@ fn run_trial(args: &NarrowGapArgs, base: &Scenario, out: &Path, controller: &str
     let mut overrides = args.options.overrides.clone();
     overrides.push(format!("controller={controller}"));
     overrides.push(format!("seed={}", base.seed + trial));
-    let scenario = load(&args.scenario, &overrides)?;
+    let scenario = load_in_process(&args.scenario, &overrides)?;
     let (summary, series) = if trial == 0 {
         run_recorded(&scenario, &out.join(format!("trial-0-{controller}")))?
     } else {

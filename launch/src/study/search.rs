@@ -99,7 +99,7 @@ fn mutate(parent: &FaultsSpec, campaign: &Campaign, draws: &mut Draws) -> Faults
                 c.round = round;
             }
             7 if f.partitions.len() < 2 => f.partitions.push(partition(campaign, draws)),
-            _ => f.seed = Some(draws.next() >> 11),
+            _ => f.seed = Some(draws.next_u64() >> 11),
         }
     }
     f

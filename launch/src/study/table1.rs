@@ -6,7 +6,7 @@
 use super::split_metrics::{GroupFigures, SplitRecorder};
 use crate::cli::Table1Args;
 use anyhow::Context;
-use flock_model::scenario::{load, Scenario};
+use flock_model::scenario::{load_in_process, Scenario};
 use flock_proto::TargetId;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -25,7 +25,7 @@ struct Row {
 
 /// Runs the study.
 pub fn run(args: Table1Args) -> anyhow::Result<()> {
-    let base = load(&args.scenario, &args.options.overrides)?;
+    let base = load_in_process(&args.scenario, &args.options.overrides)?;
     let out = super::study_directory(args.options.out.as_deref(), "table1-study")?;
     let jobs: Vec<(&'static str, u64)> = (0..args.runs).flat_map(|r| METHODS.iter().map(move |&m| (m, r))).collect();
     let results = super::parallel(&jobs, args.options.jobs, |&(method, run)| {
@@ -63,7 +63,7 @@ fn run_one(
     let mut overrides = overrides.to_vec();
     overrides.push(format!("partition={method}"));
     overrides.push(format!("seed={}", base.seed + run));
-    let scenario = load(path, &overrides)?;
+    let scenario = load_in_process(path, &overrides)?;
     let Some(&(split, _)) = scenario.target_events().first() else {
         anyhow::bail!("{}: no target appears after the start, so nothing splits", path.display());
     };

@@ -12,9 +12,11 @@
 
 mod inbox;
 mod layer;
+mod misbehaved;
 
 pub use inbox::InboxFaults;
 pub use layer::{FaultLayer, Round};
+pub use misbehaved::Misbehaved;
 
 use crate::scenario::FaultsSpec;
 use flock_proto::AgentId;

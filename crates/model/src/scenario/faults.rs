@@ -1,5 +1,7 @@
-//! The `[faults]` table of a scenario: what the in-process runtime's fault layer injects between
-//! senders and receivers, drawn from its own seed so that a fault schedule replays exactly.
+//! The `[faults]` table of a scenario: message faults and crashes, which both runtimes inject
+//! between senders and receivers, drawn from their own seed so that a fault schedule replays
+//! exactly; and process faults (`[[faults.processes]]`), the misbehaviour of a real sensor
+//! process, which only `flock run` has.
 
 use flock_proto::AgentId;
 use serde::{Deserialize, Serialize};
@@ -29,6 +31,87 @@ pub struct FaultsSpec {
     /// Sensors that stop at a round (and may start again, with a fresh state).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub crashes: Vec<CrashSpec>,
+    /// Sensor processes that misbehave (multi-process runs only).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub processes: Vec<ProcessFaultSpec>,
+}
+
+/// How a sensor process misbehaves ([`ProcessFaultSpec::kind`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProcessFaultKind {
+    /// The world stops the process (SIGSTOP) at `round`, and continues it (SIGCONT) at
+    /// `resume_round` if given.
+    Hang,
+    /// The process ignores SIGTERM.
+    IgnoreSigterm,
+    /// Each round the process sends `per_round` samples of random bytes on its beacon port
+    /// (one of them as large as the port allows), tries one larger than the port allows, and
+    /// sends a control sample of random bits before its control.
+    Garbage,
+    /// Each round the process sends `per_round` well-formed copies of its beacon and protocol
+    /// messages claiming to come from sensor `claims`, and tries to publish on that sensor's
+    /// own beacon service.
+    Forge,
+    /// Each round the process sends `per_round` extra copies of its beacon and of its control.
+    Flood,
+    /// The process's step takes `extra_ms` more milliseconds.
+    Slow,
+}
+
+impl ProcessFaultKind {
+    /// The name in a scenario file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Hang => "hang",
+            Self::IgnoreSigterm => "ignore-sigterm",
+            Self::Garbage => "garbage",
+            Self::Forge => "forge",
+            Self::Flood => "flood",
+            Self::Slow => "slow",
+        }
+    }
+}
+
+/// One misbehaving sensor process: `sensor` misbehaves as `kind` from `round` (inclusive) to
+/// `end_round` (exclusive; default: to the end). The other fields belong to some kinds only.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessFaultSpec {
+    /// The sensor.
+    pub sensor: AgentId,
+    /// What it does.
+    pub kind: ProcessFaultKind,
+    /// First round of the misbehaviour (`hang`: the round the process is stopped in).
+    #[serde(default)]
+    pub round: u64,
+    /// First round after it (not for `hang` and `ignore-sigterm`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_round: Option<u64>,
+    /// `hang`: the round the process is continued in (default: never).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resume_round: Option<u64>,
+    /// `garbage`, `forge`, `flood`: bad messages a round.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub per_round: Option<u32>,
+    /// `forge`: the sensor whose id the forged messages claim.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub claims: Option<AgentId>,
+    /// `slow`: the extra time of each step (ms).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extra_ms: Option<u64>,
+}
+
+impl ProcessFaultSpec {
+    /// Whether the misbehaviour acts in `round`.
+    pub fn acts_in(&self, round: u64) -> bool {
+        round >= self.round && self.end_round.is_none_or(|end| round < end)
+    }
+
+    /// Bad messages a round (`garbage`, `forge`, `flood`); 1 if not given.
+    pub fn per_round(&self) -> u32 {
+        self.per_round.unwrap_or(1)
+    }
 }
 
 /// A partition: from `start_round` (inclusive) to `end_round` (exclusive) no message passes
@@ -63,7 +146,8 @@ fn is_zero(x: &u64) -> bool {
 }
 
 impl FaultsSpec {
-    /// Whether any fault is configured.
+    /// Whether any message fault or crash is configured (process faults are not: they are the
+    /// processes' own, [`FaultsSpec::processes`]).
     pub fn any(&self) -> bool {
         self.loss > 0.0
             || self.duplicate > 0.0
@@ -71,5 +155,10 @@ impl FaultsSpec {
             || self.reorder
             || !self.partitions.is_empty()
             || !self.crashes.is_empty()
+    }
+
+    /// The process faults of sensor `id`.
+    pub fn of_process(&self, id: AgentId) -> impl Iterator<Item = &ProcessFaultSpec> + '_ {
+        self.processes.iter().filter(move |p| p.sensor == id)
     }
 }

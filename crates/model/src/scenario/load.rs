@@ -1,6 +1,6 @@
 //! Reading a scenario file, applying `--set` overrides, checking it.
 
-use super::error::ScenarioError;
+use super::error::{ScenarioError, ValidationError};
 use super::overrides::apply_override;
 use super::validate::validate;
 use super::Scenario;
@@ -20,6 +20,31 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError
         }
     }
     Ok(scenario)
+}
+
+/// [`load`] for the in-process runtime, which refuses process faults (`[[faults.processes]]`):
+/// each acts on what only a real sensor process has (signals, the bytes and identities of its
+/// shared-memory ports, wall-clock time), so it cannot be modelled in one process.
+pub fn load_in_process(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    let scenario = load(path, overrides)?;
+    let errors: Vec<ValidationError> = scenario
+        .faults
+        .processes
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            ValidationError::new(
+                format!("faults.processes[{k}].kind"),
+                p.kind.name(),
+                "is a fault of a real sensor process, which the in-process runtime does not have: run it with `flock run`",
+            )
+        })
+        .collect();
+    if errors.is_empty() {
+        Ok(scenario)
+    } else {
+        Err(ScenarioError::Invalid { path: path.to_path_buf(), errors })
+    }
 }
 
 /// Largest scenario file read.

@@ -9,8 +9,8 @@ mod resolve;
 mod validate;
 
 pub use error::{ScenarioError, ValidationError};
-pub use faults::{CrashSpec, FaultsSpec, PartitionSpec};
-pub use load::{from_toml_str, load, read_text, MAX_SCENARIO_BYTES};
+pub use faults::{CrashSpec, FaultsSpec, PartitionSpec, ProcessFaultKind, ProcessFaultSpec};
+pub use load::{from_toml_str, load, load_in_process, read_text, MAX_SCENARIO_BYTES};
 pub use overrides::apply_override;
 pub use validate::{validate, MAX_COORDINATE, MAX_MAGNITUDE, MAX_NAME_CHARS, MAX_SENSORS};
 

@@ -1,6 +1,6 @@
 //! The rules a scenario must satisfy beyond its types. Every rule names the field and value.
 
-use super::{ObstacleSpec, Scenario, ValidationError};
+use super::{ObstacleSpec, ProcessFaultKind, ProcessFaultSpec, Scenario, ValidationError};
 use crate::target::TargetPath;
 use flock_proto::sggp::change::MAX_TARGET_ID;
 
@@ -28,6 +28,88 @@ fn validate_faults(v: &mut Rules, s: &Scenario) {
         }
         if c.restart_round.is_some_and(|r| r <= c.round) {
             v.fail(&format!("faults.crashes[{k}].restart_round"), c.restart_round.unwrap_or(0), "must exceed round");
+        }
+    }
+    for (k, p) in f.processes.iter().enumerate() {
+        validate_process_fault(v, s, k, p);
+    }
+}
+
+/// Most bad messages a misbehaving process sends a round (`per_round`).
+pub const MAX_BAD_PER_ROUND: u32 = 10_000;
+
+/// Longest extra time of a slow step (ms).
+pub const MAX_EXTRA_MS: u64 = 60_000;
+
+/// The rules of `faults.processes[k]`: the fields its kind uses, in range; no other fields.
+fn validate_process_fault(v: &mut Rules, s: &Scenario, k: usize, p: &ProcessFaultSpec) {
+    use ProcessFaultKind::*;
+    let at = |field: &str| format!("faults.processes[{k}].{field}");
+    let n = s.sensors.count as u64;
+    let kind = p.kind.name();
+    if p.sensor.0 as u64 >= n {
+        v.fail(&at("sensor"), p.sensor, format!("no such sensor (0..{n})"));
+    }
+    if s.faults.processes[..k].iter().any(|q| q.sensor == p.sensor && q.kind == p.kind) {
+        v.fail(&at("kind"), kind, format!("sensor {} has an earlier `{kind}` entry: give one per sensor", p.sensor));
+    }
+    let not_for = |v: &mut Rules, field: &str, given: Option<String>| {
+        if let Some(value) = given {
+            v.fail(&at(field), value, format!("is not a field of `{kind}`"));
+        }
+    };
+    let shown = |x: Option<u64>| x.map(|x| x.to_string());
+    if !matches!(p.kind, Hang) {
+        not_for(v, "resume_round", shown(p.resume_round));
+    }
+    if !matches!(p.kind, Garbage | Forge | Flood) {
+        not_for(v, "per_round", shown(p.per_round.map(u64::from)));
+    }
+    if !matches!(p.kind, Forge) {
+        not_for(v, "claims", p.claims.map(|c| c.to_string()));
+    }
+    if !matches!(p.kind, Slow) {
+        not_for(v, "extra_ms", shown(p.extra_ms));
+    }
+    match p.kind {
+        Hang | IgnoreSigterm => not_for(v, "end_round", shown(p.end_round)),
+        Garbage | Forge | Flood | Slow => {
+            if p.end_round.is_some_and(|end| end <= p.round) {
+                v.fail(&at("end_round"), p.end_round.unwrap_or(0), "must exceed round");
+            }
+        }
+    }
+    if matches!(p.kind, IgnoreSigterm) && p.round != 0 {
+        v.fail(&at("round"), p.round, "`ignore-sigterm` acts from the start: leave round out");
+    }
+    if matches!(p.kind, Hang) {
+        if p.resume_round.is_some_and(|r| r <= p.round) {
+            v.fail(&at("resume_round"), p.resume_round.unwrap_or(0), "must exceed round");
+        }
+        if s.faults.crashes.iter().any(|c| c.sensor == p.sensor) {
+            v.fail(&at("sensor"), p.sensor, "also crashes in faults.crashes: a sensor either hangs or crashes");
+        }
+    }
+    if let Some(per) = p.per_round {
+        if !(1..=MAX_BAD_PER_ROUND).contains(&per) {
+            v.fail(&at("per_round"), per, format!("must lie in [1, {MAX_BAD_PER_ROUND}]"));
+        }
+    }
+    if matches!(p.kind, Forge) {
+        match p.claims {
+            None => v.fail(&at("claims"), "(missing)", "`forge` needs the id its messages claim"),
+            Some(c) if c == p.sensor => v.fail(&at("claims"), c, "must be another sensor than the forger"),
+            Some(c) if c.0 as u64 >= n => v.fail(&at("claims"), c, format!("no such sensor (0..{n})")),
+            Some(_) => {}
+        }
+    }
+    if matches!(p.kind, Slow) {
+        match p.extra_ms {
+            None => v.fail(&at("extra_ms"), "(missing)", "`slow` needs the extra time of a step"),
+            Some(ms) if !(1..=MAX_EXTRA_MS).contains(&ms) => {
+                v.fail(&at("extra_ms"), ms, format!("must lie in [1, {MAX_EXTRA_MS}]"))
+            }
+            Some(_) => {}
         }
     }
 }
