@@ -63,6 +63,10 @@ pub struct AgentStats {
     pub beacons_sent: u64,
     /// What it rejected from its neighbours' ports, by sender (only senders with a rejection).
     pub rejected: std::collections::BTreeMap<flock_proto::AgentId, flock_proto::admission::Rejected>,
+    /// The senders it put in quarantine ([`flock_proto::admission::STRIKES`]), each with its
+    /// round, in order.
+    #[serde(default)]
+    pub quarantines: Vec<(flock_proto::AgentId, u64)>,
     /// The most admitted messages it held at once for later rounds (at most
     /// [`flock_proto::admission::held_per_sender`] of its pace's lead per open port).
     pub held_most: usize,

@@ -82,6 +82,7 @@ impl NeighbourPorts {
                 }
             }
             self.admission.undecodable(sender, port.take_decode_errors());
+            self.admission.end_round(sender, tick);
         }
         self.held_most = self.held_most.max(self.early.len());
         Ok(())

@@ -275,6 +275,7 @@ fn write_stats(
         opening_ms: opening.as_secs_f64() * 1e3,
         beacons_sent: agent.traffic().sent(MessageKind::Beacon),
         rejected: ports.admission().rejected().clone(),
+        quarantines: ports.admission().quarantines().to_vec(),
         held_most: ports.held_most(),
         misbehaved: misbehaviour.map(Misbehaviour::did),
         ending: ending.name().to_string(),

@@ -94,7 +94,8 @@ def main():
     parser.add_argument("--sensor", type=int, default=40)
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
-    out = args.out or tempfile.mkdtemp(prefix="process-faults-")
+    out = os.path.abspath(args.out or tempfile.mkdtemp(prefix="process-faults-"))
+    os.makedirs(out, exist_ok=True)
     flock = os.path.join(os.path.abspath(args.bin), "flock")
     if not os.path.isfile(flock):
         sys.exit(f"{flock} not found: build with `cargo build --release`")

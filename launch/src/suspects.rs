@@ -30,6 +30,12 @@ pub fn reject_report(stats: &[(AgentId, AgentStats)]) -> RejectReport {
             *report.by_receiver.entry(receiver.to_string()).or_default() += of_receiver;
         }
         report.held_most = report.held_most.max(s.held_most);
+        for (sender, _) in &s.quarantines {
+            let by = report.quarantined_by.entry(sender.to_string()).or_default();
+            if !by.contains(receiver) {
+                by.push(*receiver);
+            }
+        }
     }
     report.by_sender = by_sender.into_iter().map(|(id, r)| (id.to_string(), r)).collect();
     report
@@ -65,14 +71,18 @@ fn signs(
     let id_of = |key: &str| key.parse::<u32>().ok().map(AgentId);
     for (sender, r) in &rejected.by_sender {
         let line = format!(
-            "its neighbours rejected {} of its messages (undecodable {}, forged {}, excess {}, from the future {})",
+            "its neighbours rejected {} of its messages (undecodable {}, forged {}, excess {}, from the future {}, in quarantine {})",
             r.total(),
             r.undecodable,
             r.forged,
             r.excess,
-            r.from_the_future
+            r.from_the_future,
+            r.quarantined
         );
         note(id_of(sender), Sign::Rejected, line);
+    }
+    for (sender, by) in &rejected.quarantined_by {
+        note(id_of(sender), Sign::Rejected, format!("{} of its neighbours put it in quarantine", by.len()));
     }
     for (sensor, r) in &mp.controls_rejected {
         let line = format!(

@@ -141,7 +141,8 @@ fn forgeries_garbage_small_floods_and_slow_steps_are_rejected_and_change_nothing
     assert_eq!(rejected_senders(&summary), BTreeSet::from([forger, garbler, flooder]), "{faults}{}", mp["rejected"]);
     let only = |id: u64, reason: &str| {
         let r = &by_sender[id.to_string()];
-        let total: u64 = ["undecodable", "forged", "excess", "from_the_future"].iter().map(|k| u(&r[k])).sum();
+        let total: u64 =
+            ["undecodable", "forged", "excess", "from_the_future", "quarantined"].iter().map(|k| u(&r[k])).sum();
         assert!(u(&r[reason]) > 0 && u(&r[reason]) == total, "sensor {id}: only `{reason}`: {r}");
         total
     };
@@ -195,6 +196,10 @@ fn a_flood_beyond_its_ports_buffer_costs_the_others_a_bounded_memory() {
     assert_eq!(rejected_senders(&summary), BTreeSet::from([flooder]));
     let excess = u(&mp["rejected"]["by_sender"][flooder.to_string()]["excess"]);
     assert!(excess > 0, "copies of the flood are rejected");
+    // Its neighbours put it in quarantine, and only it.
+    let quarantined_by = mp["rejected"]["quarantined_by"].as_object().expect("quarantined_by");
+    assert_eq!(quarantined_by.keys().collect::<Vec<_>>(), vec![&flooder.to_string()]);
+    assert!(u(&mp["rejected"]["by_sender"][flooder.to_string()]["quarantined"]) > 0);
     // Each receiver reads at most its buffer (8) of the flooder's port a round.
     let by_receiver = mp["rejected"]["by_receiver"].as_object().expect("by_receiver");
     for (receiver, count) in by_receiver {
@@ -309,26 +314,34 @@ fn a_sensor_that_ignores_sigterm_is_named_and_the_interrupted_run_ends_cleanly()
     assert!(ignored[0].as_str().is_some_and(|l| l.starts_with(&format!("sensor {stubborn}: "))), "{ignored:?}");
     assert_eq!(suspects(&summary), BTreeSet::from([stubborn]));
     for id in 0..n {
-        let ending = if id == stubborn { "world-gone" } else { "signalled" };
-        assert_eq!(stats(&dir, id as u32)["ending"], ending, "sensor {id}");
+        let ending = stats(&dir, id as u32)["ending"].clone();
+        if id == stubborn {
+            // It saw the world end the run (its observation service lost its publisher), or gone.
+            assert!(ending == "unobserved" || ending == "world-gone", "sensor {id}: {ending}");
+        } else {
+            assert_eq!(ending, "signalled", "sensor {id}");
+        }
     }
     assert_eq!(u(&mp["processes_killed_at_end"]), 0, "no process had to be killed");
 }
 
-/// During Case 1's split a sensor forges beacons and SGGP messages in another sensor's name:
-/// each is rejected (the port names its sender), the split completes with the shares, and the
-/// invariant checker finds nothing.
+/// During Case 1's split one sensor forges beacons and SGGP messages in another sensor's name
+/// and another floods its port: each forgery is rejected (the port names its sender), the
+/// flooder's neighbours put it in quarantine (it drowns its own protocol messages in its
+/// port, so they would wait for them forever), the split completes with the shares (the
+/// flooder, cut off, may end on either side) and the invariant checker finds nothing.
 #[test]
-fn forged_sggp_messages_are_rejected_during_a_split() {
+fn forgeries_and_a_flood_during_a_split_are_rejected_and_the_split_completes() {
     let tmp = TempDir::new("pf-sggp");
     let guard = RunGuard::new("pf-sggp");
     let mut draws = Draws(0x5EED_0037);
-    let ids = distinct(&mut draws, 120, 2);
+    let ids = distinct(&mut draws, 120, 3);
+    let (forger, claimed, flooder) = (ids[0], ids[1], ids[2]);
     let faults = format!(
-        "[[faults.processes]]\nsensor = {}\nkind = \"forge\"\nclaims = {}\nround = 600\nper_round = 3\n",
-        ids[0], ids[1]
+        "[[faults.processes]]\nsensor = {forger}\nkind = \"forge\"\nclaims = {claimed}\nround = 600\nper_round = 3\n\
+         [[faults.processes]]\nsensor = {flooder}\nkind = \"flood\"\nround = 600\nper_round = 1000\n"
     );
-    let scenario = with_faults(&tmp, "scenarios/case1-split.toml", "forged-split.toml", &faults);
+    let scenario = with_faults(&tmp, "scenarios/case1-split.toml", "faulty-split.toml", &faults);
     let sets = vec!["duration=3".to_string()];
     let (run, status, err) = flock_run(&tmp, &guard, &scenario, &sets, &["--stop-when-settled"], "split");
     assert!(status.success(), "flock run: {err}");
@@ -336,13 +349,16 @@ fn forged_sggp_messages_are_rejected_during_a_split() {
 
     let summary = json(&run, "summary.json");
     let mp = &summary["multi_process"];
-    let did = &mp["misbehaved"][ids[0].to_string()];
+    let did = &mp["misbehaved"][forger.to_string()];
     assert!(u(&did["forged_protocol"]) > 0, "SGGP messages were forged: {did}");
-    assert_eq!(rejected_senders(&summary), BTreeSet::from([ids[0]]));
-    let r = &mp["rejected"]["by_sender"][ids[0].to_string()];
+    assert_eq!(rejected_senders(&summary), BTreeSet::from([forger, flooder]));
+    let r = &mp["rejected"]["by_sender"][forger.to_string()];
     assert!(u(&r["forged"]) >= u(&did["forged"]) && u(&r["excess"]) == 0, "{r}");
+    let quarantined_by = mp["rejected"]["quarantined_by"].as_object().expect("quarantined_by");
+    assert_eq!(quarantined_by.keys().collect::<Vec<_>>(), vec![&flooder.to_string()], "only the flooder");
     let sizes: Vec<u64> = summary["groups"].as_array().expect("groups").iter().map(|g| u(&g["size"])).collect();
-    assert_eq!(sizes, vec![60, 60]);
+    assert!(sizes.len() == 2 && sizes.iter().all(|&s| s.abs_diff(60) <= 1), "{sizes:?}");
     assert_eq!(summary["invariant_violations"], serde_json::json!([]));
-    assert_eq!(u(&summary["splits"][0]["moved"]), 60, "{}", summary["splits"]);
+    assert!(summary["splits"][0]["rounds_to_complete"].is_u64(), "the split completed: {}", summary["splits"]);
+    assert_eq!(suspects(&summary), BTreeSet::from([forger, flooder]));
 }

@@ -58,6 +58,7 @@ fn a_summary_reads_back_into_the_same_report() {
                 total: Rejected { forged: 12, undecodable: 3, ..Default::default() },
                 by_sender: [("7".to_string(), Rejected { forged: 12, undecodable: 3, ..Default::default() })].into(),
                 by_receiver: [("6".to_string(), 10), ("8".to_string(), 5)].into(),
+                quarantined_by: [("7".to_string(), vec![AgentId(6), AgentId(8)])].into(),
                 held_most: 4,
             },
             suspects: vec![Suspect { sensor: AgentId(7), why: vec!["its neighbours rejected 15 messages".into()] }],

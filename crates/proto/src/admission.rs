@@ -31,6 +31,17 @@ pub const fn held_per_sender(lead: u64) -> usize {
     (lead as usize + 1) * (1 + MAX_PER_ROUND)
 }
 
+/// Rounds in a row in which a sender's port carries more rejected samples than an honest
+/// round's whole budget before the receiver puts the sender in quarantine: it then ignores
+/// everything of that port, as if the link were lost. A sender that floods its port drowns its
+/// own honest messages in it (a port keeps only its newest samples), so its neighbours would
+/// otherwise go on hearing copies of its beacons but never its protocol messages, and wait
+/// for them (one such sensor kept Case 1 from splitting at all).
+pub const STRIKES: u32 = 3;
+
+/// Rounds in a row without a rule broken after which a sender leaves quarantine.
+pub const PAROLE: u32 = 50;
+
 /// Why a received sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Reason {
@@ -44,6 +55,8 @@ pub enum Reason {
     /// It claims a round further ahead of the receiver's than the lead allowed
     /// ([`LOCKSTEP_LEAD`], [`REALTIME_LEAD`]).
     FromTheFuture,
+    /// Its sender is in quarantine: it broke the rules for [`STRIKES`] rounds in a row.
+    Quarantined,
 }
 
 /// Samples rejected, by [`Reason`].
@@ -57,6 +70,9 @@ pub struct Rejected {
     pub excess: u64,
     /// Messages claiming a round too far ahead.
     pub from_the_future: u64,
+    /// Samples of a sender in quarantine, whatever they were.
+    #[serde(default)]
+    pub quarantined: u64,
 }
 
 impl Rejected {
@@ -67,6 +83,7 @@ impl Rejected {
             Reason::Forged => self.forged += 1,
             Reason::Excess => self.excess += 1,
             Reason::FromTheFuture => self.from_the_future += 1,
+            Reason::Quarantined => self.quarantined += 1,
         }
     }
 
@@ -76,11 +93,12 @@ impl Rejected {
         self.forged += other.forged;
         self.excess += other.excess;
         self.from_the_future += other.from_the_future;
+        self.quarantined += other.quarantined;
     }
 
     /// Every rejection.
     pub fn total(&self) -> u64 {
-        self.undecodable + self.forged + self.excess + self.from_the_future
+        self.undecodable + self.forged + self.excess + self.from_the_future + self.quarantined
     }
 }
 
@@ -102,30 +120,83 @@ struct RoundSent {
     protocol: usize,
 }
 
+/// How a sender stands with one receiver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Standing {
+    /// Rules broken in the current round.
+    broken: u64,
+    /// Rounds in a row with more broken than an honest round's budget.
+    strikes: u32,
+    /// In quarantine: rounds in a row since with nothing broken.
+    quarantine: Option<u32>,
+}
+
 /// The admission of one receiver: the budget used per sender in the rounds it may still
-/// receive, and the rejections per sender.
+/// receive, how each sender stands, and the rejections per sender.
 #[derive(Debug, Clone)]
 pub struct Admission {
     lead: u64,
     sent: BTreeMap<AgentId, Vec<RoundSent>>,
+    standing: BTreeMap<AgentId, Standing>,
     rejected: BTreeMap<AgentId, Rejected>,
+    /// Every quarantine begun: the sender and the receiver's round.
+    quarantines: Vec<(AgentId, u64)>,
 }
 
 impl Admission {
     /// Nothing received yet; messages may be `lead` rounds ahead of the receiver.
     pub fn new(lead: u64) -> Self {
-        Self { lead, sent: BTreeMap::new(), rejected: BTreeMap::new() }
+        Self {
+            lead,
+            sent: BTreeMap::new(),
+            standing: BTreeMap::new(),
+            rejected: BTreeMap::new(),
+            quarantines: Vec::new(),
+        }
     }
 
     /// Admits or rejects `envelope`, which came by the port of `sender`, at the receiver's
     /// round `tick`; messages of rounds before `oldest` are no longer counted (the receiver
-    /// drops them as stale, honest leftovers of a port it did not read).
+    /// drops them as stale, honest leftovers of a port it did not read). Everything of a
+    /// sender in quarantine is rejected as such (and still judged, to see whether it keeps
+    /// to the rules again).
     pub fn admit(&mut self, sender: AgentId, envelope: &Envelope, tick: u64, oldest: u64) -> Result<(), Reason> {
         let verdict = self.judge(sender, envelope, tick, oldest);
+        let standing = self.standing.entry(sender).or_default();
+        standing.broken += u64::from(verdict.is_err());
+        let verdict = match standing.quarantine {
+            Some(_) => Err(Reason::Quarantined),
+            None => verdict,
+        };
         if let Err(reason) = verdict {
             self.rejected.entry(sender).or_default().count(reason);
         }
         verdict
+    }
+
+    /// Ends the receiver's reading of `sender`'s port in round `tick`: a round with more rules
+    /// broken than an honest round has messages is a strike, [`STRIKES`] in a row put the
+    /// sender in quarantine, and [`PAROLE`] rounds in a row with none broken take it out.
+    pub fn end_round(&mut self, sender: AgentId, tick: u64) {
+        let Some(standing) = self.standing.get_mut(&sender) else { return };
+        let broken = std::mem::take(&mut standing.broken);
+        match standing.quarantine {
+            Some(calm) if broken == 0 && calm + 1 >= PAROLE => *standing = Standing::default(),
+            Some(calm) => standing.quarantine = Some(if broken == 0 { calm + 1 } else { 0 }),
+            None if broken > (1 + MAX_PER_ROUND) as u64 => {
+                standing.strikes += 1;
+                if standing.strikes >= STRIKES {
+                    standing.quarantine = Some(0);
+                    self.quarantines.push((sender, tick));
+                }
+            }
+            None => standing.strikes = 0,
+        }
+    }
+
+    /// Every quarantine begun, in order: the sender and the receiver's round.
+    pub fn quarantines(&self) -> &[(AgentId, u64)] {
+        &self.quarantines
     }
 
     fn judge(&mut self, sender: AgentId, envelope: &Envelope, tick: u64, oldest: u64) -> Result<(), Reason> {
@@ -164,14 +235,16 @@ impl Admission {
         Ok(())
     }
 
-    /// Counts `samples` samples of `sender`'s port that did not decode.
+    /// Counts `samples` samples of `sender`'s port that did not decode (as rules broken).
     pub fn undecodable(&mut self, sender: AgentId, samples: u64) {
         if samples > 0 {
             self.rejected.entry(sender).or_default().undecodable += samples;
+            self.standing.entry(sender).or_default().broken += samples;
         }
     }
 
-    /// Forgets the budget of senders not in `keep` (their ports were closed).
+    /// Forgets the budget of senders not in `keep` (their ports were closed); a quarantine
+    /// stays.
     pub fn retain_senders(&mut self, keep: impl Fn(AgentId) -> bool) {
         self.sent.retain(|&id, _| keep(id));
     }
@@ -238,6 +311,33 @@ mod tests {
             let kept: u64 = admitted.len() as u64;
             prop_assert_eq!(admission.total().total() + kept, judged);
         }
+    }
+
+    /// A sender that breaks the rules beyond an honest round's budget three rounds in a row is
+    /// ignored from then on, and heard again after fifty calm rounds; one that breaks them less
+    /// often is never put in quarantine.
+    #[test]
+    fn a_flooding_sender_is_put_in_quarantine_and_let_out_when_calm() {
+        let mut admission = Admission::new(LOCKSTEP_LEAD);
+        let flood = |a: &mut Admission, tick: u64, copies: usize| {
+            let verdicts: Vec<_> =
+                (0..copies).map(|_| a.admit(AgentId(1), &beacon(1, tick - 1), tick, tick - 1)).collect();
+            a.end_round(AgentId(1), tick);
+            verdicts
+        };
+        for tick in 1..=20 {
+            assert_eq!(flood(&mut admission, tick, 5)[0], Ok(()), "4 excess copies a round are no strike");
+        }
+        for tick in 21..=23 {
+            assert_eq!(flood(&mut admission, tick, 6)[0], Ok(()), "strike {}", tick - 20);
+        }
+        assert_eq!(admission.quarantines(), &[(AgentId(1), 23)]);
+        assert_eq!(flood(&mut admission, 24, 1), vec![Err(Reason::Quarantined)], "even a lone beacon");
+        for tick in 25..24 + PAROLE as u64 {
+            assert_eq!(flood(&mut admission, tick, 1), vec![Err(Reason::Quarantined)]);
+        }
+        assert_eq!(flood(&mut admission, 24 + PAROLE as u64, 1), vec![Ok(())], "out after {PAROLE} calm rounds");
+        assert_eq!(admission.rejected()[&AgentId(1)].quarantined, PAROLE as u64);
     }
 
     #[test]

@@ -225,6 +225,10 @@ pub struct RejectReport {
     pub by_sender: BTreeMap<String, flock_proto::admission::Rejected>,
     /// Rejections by the receiving sensor (only receivers with a rejection).
     pub by_receiver: BTreeMap<String, u64>,
+    /// By sender: the receivers that put it in quarantine (it broke the rules three rounds in
+    /// a row; they ignored its port from then on, as if the link were lost).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub quarantined_by: BTreeMap<String, Vec<AgentId>>,
     /// The most admitted messages one sensor held at once for later rounds.
     pub held_most: usize,
 }
