@@ -91,7 +91,7 @@ pub struct Outcome {
     /// Processes outside the run seen attached to its services, once each.
     pub outsiders: Vec<flock_ipc::Outsider>,
     /// Sensor processes that did not end on the launcher's SIGTERM: how each ended instead.
-    pub ignored_sigterm: Vec<String>,
+    pub ignored_sigterm: Vec<(flock_proto::AgentId, String)>,
     /// Sensors the world had declared dead whose processes were still there when it ended
     /// (hung, never continued): killed at once.
     pub declared_dead_killed: Vec<flock_proto::AgentId>,
@@ -249,7 +249,7 @@ impl Supervisor {
                             let ms = self.terminated_at.map_or(0, |at| at.elapsed().as_millis());
                             let how = status_text(status);
                             eprintln!("flock run: sensor {id} did not end on SIGTERM: {how}, {ms} ms after it");
-                            outcome.ignored_sigterm.push(format!("sensor {id}: {how}, {ms} ms after SIGTERM"));
+                            outcome.ignored_sigterm.push((id, format!("sensor {id}: {how}, {ms} ms after SIGTERM")));
                         }
                         Role::Agent(_) => {
                             // A sensor exits 0 after the last tick, and non-zero once the

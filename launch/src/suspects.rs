@@ -56,21 +56,28 @@ enum Sign {
 }
 
 /// Every sensor the run saw misbehave, in id order, each sign with its line.
-fn signs(
-    summary: &RunSummary,
-    mp: &MultiProcessReport,
-    rejected: &RejectReport,
-    ignored: &[String],
-) -> BTreeMap<AgentId, Vec<(Sign, String)>> {
-    let mut why: BTreeMap<AgentId, Vec<(Sign, String)>> = BTreeMap::new();
-    let mut note = |id: Option<AgentId>, sign: Sign, line: String| {
-        if let Some(id) = id {
-            why.entry(id).or_default().push((sign, line));
-        }
-    };
-    let id_of = |key: &str| key.parse::<u32>().ok().map(AgentId);
-    for (sender, r) in &rejected.by_sender {
-        let line = format!(
+pub struct Signs(BTreeMap<AgentId, Vec<(Sign, String)>>);
+
+impl Signs {
+    /// What gave each sensor away: its messages rejected by its neighbours (and quarantines),
+    /// its control samples rejected by the world, its death by silence, deadlines missed,
+    /// SIGTERM ignored (`ignored`: the sensors and how they ended), answers far slower than
+    /// the others'.
+    pub fn of(
+        summary: &RunSummary,
+        mp: &MultiProcessReport,
+        rejected: &RejectReport,
+        ignored: &[(AgentId, String)],
+    ) -> Self {
+        let mut why: BTreeMap<AgentId, Vec<(Sign, String)>> = BTreeMap::new();
+        let mut note = |id: Option<AgentId>, sign: Sign, line: String| {
+            if let Some(id) = id {
+                why.entry(id).or_default().push((sign, line));
+            }
+        };
+        let id_of = |key: &str| key.parse::<u32>().ok().map(AgentId);
+        for (sender, r) in &rejected.by_sender {
+            let line = format!(
             "its neighbours rejected {} of its messages (undecodable {}, forged {}, excess {}, from the future {}, in quarantine {})",
             r.total(),
             r.undecodable,
@@ -79,13 +86,13 @@ fn signs(
             r.from_the_future,
             r.quarantined
         );
-        note(id_of(sender), Sign::Rejected, line);
-    }
-    for (sender, by) in &rejected.quarantined_by {
-        note(id_of(sender), Sign::Rejected, format!("{} of its neighbours put it in quarantine", by.len()));
-    }
-    for (sensor, r) in &mp.controls_rejected {
-        let line = format!(
+            note(id_of(sender), Sign::Rejected, line);
+        }
+        for (sender, by) in &rejected.quarantined_by {
+            note(id_of(sender), Sign::Rejected, format!("{} of its neighbours put it in quarantine", by.len()));
+        }
+        for (sensor, r) in &mp.controls_rejected {
+            let line = format!(
             "the world rejected {} of its control samples (another sender {}, nonsense {}, excess {}, from the future {})",
             r.total(),
             r.other_sender,
@@ -93,55 +100,47 @@ fn signs(
             r.excess,
             r.from_the_future
         );
-        note(id_of(sensor), Sign::Rejected, line);
+            note(id_of(sensor), Sign::Rejected, line);
+        }
+        for d in summary.deaths.iter().filter(|d| d.reason != flock_sim::CRASHED) {
+            let after = mp.detection_ms.get(&d.sensor.to_string()).map(|ms| format!(", {ms:.0} ms into its round"));
+            let line = format!("declared dead at tick {}: {}{}", d.tick, d.reason, after.unwrap_or_default());
+            note(Some(d.sensor), Sign::Silence, line);
+        }
+        for (sensor, misses) in &mp.deadline_misses {
+            note(id_of(sensor), Sign::Silence, format!("missed {misses} deadlines"));
+        }
+        for (id, line) in ignored {
+            note(Some(*id), Sign::IgnoredSigterm, format!("did not end on SIGTERM ({line})"));
+        }
+        let median = mp.answer_ms_median;
+        for a in mp.slowest_answers.iter().filter(|a| a.mean_ms > SLOW_FACTOR * median + SLOW_MS) {
+            let line = format!(
+                "its answers took {:.1} ms on average (the median sensor's {:.2} ms), the longest {:.0} ms at tick {}",
+                a.mean_ms, median, a.max_ms, a.max_at_tick
+            );
+            note(Some(a.sensor), Sign::Slow, line);
+        }
+        Signs(why)
     }
-    for d in summary.deaths.iter().filter(|d| d.reason != flock_sim::CRASHED) {
-        let after = mp.detection_ms.get(&d.sensor.to_string()).map(|ms| format!(", {ms:.0} ms into its round"));
-        let line = format!("declared dead at tick {}: {}{}", d.tick, d.reason, after.unwrap_or_default());
-        note(Some(d.sensor), Sign::Silence, line);
-    }
-    for (sensor, misses) in &mp.deadline_misses {
-        note(id_of(sensor), Sign::Silence, format!("missed {misses} deadlines"));
-    }
-    for line in ignored {
-        let id = line.strip_prefix("sensor ").and_then(|rest| rest.split(':').next()).and_then(id_of);
-        note(id, Sign::IgnoredSigterm, format!("did not end on SIGTERM ({line})"));
-    }
-    let median = mp.answer_ms_median;
-    for a in mp.slowest_answers.iter().filter(|a| a.mean_ms > SLOW_FACTOR * median + SLOW_MS) {
-        let line = format!(
-            "its answers took {:.1} ms on average (the median sensor's {:.2} ms), the longest {:.0} ms at tick {}",
-            a.mean_ms, median, a.max_ms, a.max_at_tick
-        );
-        note(Some(a.sensor), Sign::Slow, line);
-    }
-    why
-}
 
-/// Every sensor the run saw misbehave, in id order, with one line per sign: its messages
-/// rejected by its neighbours, its control samples rejected by the world, its death by
-/// silence, deadlines missed, SIGTERM ignored, answers far slower than the others'.
-pub fn suspects(
-    summary: &RunSummary,
-    mp: &MultiProcessReport,
-    rejected: &RejectReport,
-    ignored: &[String],
-) -> Vec<Suspect> {
-    let all = signs(summary, mp, rejected, ignored);
-    all.into_iter().map(|(sensor, why)| Suspect { sensor, why: why.into_iter().map(|(_, l)| l).collect() }).collect()
-}
+    /// Every suspect with one line per sign, for `summary.json`.
+    pub fn suspects(&self) -> Vec<Suspect> {
+        let lines = |why: &[(Sign, String)]| why.iter().map(|(_, l)| l.clone()).collect();
+        self.0.iter().map(|(&sensor, why)| Suspect { sensor, why: lines(why) }).collect()
+    }
 
-/// The lines `flock run` prints on stderr about misbehaving sensors at its end: each suspect's
-/// signs but those it has named already (a death, deadlines missed, SIGTERM ignored).
-pub fn news(summary: &RunSummary, mp: &MultiProcessReport, rejected: &RejectReport, ignored: &[String]) -> Vec<String> {
-    let all = signs(summary, mp, rejected, ignored);
-    let told = |sign: &Sign| matches!(sign, Sign::Rejected | Sign::Slow);
-    (all.into_iter())
-        .filter_map(|(sensor, why)| {
-            let lines: Vec<String> = why.into_iter().filter(|(sign, _)| told(sign)).map(|(_, l)| l).collect();
-            (!lines.is_empty()).then(|| format!("sensor {sensor} misbehaved: {}", lines.join("; ")))
-        })
-        .collect()
+    /// The lines `flock run` prints on stderr at its end: each suspect's signs but those it
+    /// has named already (a death, deadlines missed, SIGTERM ignored).
+    pub fn news(&self) -> Vec<String> {
+        let told = |sign: &Sign| matches!(sign, Sign::Rejected | Sign::Slow);
+        (self.0.iter())
+            .filter_map(|(sensor, why)| {
+                let lines: Vec<&str> = why.iter().filter(|(sign, _)| told(sign)).map(|(_, l)| l.as_str()).collect();
+                (!lines.is_empty()).then(|| format!("sensor {sensor} misbehaved: {}", lines.join("; ")))
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

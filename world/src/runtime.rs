@@ -335,8 +335,10 @@ impl MultiProcessRuntime {
     fn poll(&mut self, ids: Option<&[AgentId]>, tick: u64) -> Result<(), RoundError> {
         match ids {
             Some(ids) => {
+                // Only the live: a sensor declared dead that wakes later may still send (its
+                // late control is no answer, and reading it is no business of this round).
                 for &id in ids {
-                    if id.index() < self.answered.len() && !self.answered[id.index()] {
+                    if id.index() < self.answered.len() && !self.answered[id.index()] && self.world.is_live(id) {
                         self.take_controls(id, tick)?;
                     }
                 }

@@ -169,9 +169,8 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
             let stats = agent_stats(&dir.join("logs"), n);
             let rejected = crate::suspects::reject_report(&stats);
             if let Some(mp) = summary.multi_process.clone() {
-                let ignored = &outcome.ignored_sigterm;
-                let suspects = crate::suspects::suspects(&summary, &mp, &rejected, ignored);
-                for line in crate::suspects::news(&summary, &mp, &rejected, ignored) {
+                let signs = crate::suspects::Signs::of(&summary, &mp, &rejected, &outcome.ignored_sigterm);
+                for line in signs.news() {
                     eprintln!("flock run: {line}");
                 }
                 let misbehaved =
@@ -184,9 +183,9 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
                     agents: agent_figures(&stats),
                     outsiders: outcome.outsiders.iter().map(|o| o.to_string()).collect(),
                     rejected,
-                    suspects,
+                    suspects: signs.suspects(),
                     misbehaved,
-                    ignored_sigterm: outcome.ignored_sigterm.clone(),
+                    ignored_sigterm: outcome.ignored_sigterm.iter().map(|(_, how)| how.clone()).collect(),
                     declared_dead_killed: outcome.declared_dead_killed.clone(),
                 };
                 if let Some(mp) = summary.multi_process.as_mut() {
