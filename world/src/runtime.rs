@@ -6,9 +6,9 @@
 use crate::WorldError;
 use flock_ipc::BadControl;
 use flock_ipc::{
-    agent_node_name, alive_node_names, observation_limits, run_node, ControlSubscriber, EventLimits,
-    ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier, HELLO_TICK,
-    WORLD_NODE_NAME,
+    agent_node_name, alive_node_names, observation_limits, reclaim_dead_nodes, run_node, ControlSubscriber,
+    EventLimits, ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
+    HELLO_TICK, WORLD_NODE_NAME,
 };
 use flock_model::faults::{FaultCounts, Schedule};
 use flock_model::initial::InitialState;
@@ -50,6 +50,27 @@ const RESTART_TIMEOUT: Duration = Duration::from_secs(crate::STARTUP_TIMEOUT_S);
 struct NoRestart {
     sensor: AgentId,
     waited: Duration,
+}
+
+/// How long one sensor's answers took, from the publication of its observation to the arrival
+/// of its control.
+#[derive(Debug, Clone, Copy, Default)]
+struct AnswerTally {
+    count: u64,
+    total_ms: f64,
+    max_ms: f64,
+    max_at_tick: u64,
+}
+
+impl AnswerTally {
+    /// An answer of `ms` to the observation of `tick`.
+    fn add(&mut self, ms: f64, tick: u64) {
+        self.count += 1;
+        self.total_ms += ms;
+        if ms > self.max_ms {
+            (self.max_ms, self.max_at_tick) = (ms, tick);
+        }
+    }
 }
 
 /// Sensors named in the report's slowest answers.
@@ -95,8 +116,8 @@ pub struct MultiProcessRuntime {
     hangs: crate::hang::Hangs,
     /// Control samples rejected, per sensor.
     control_rejects: Vec<ControlRejects>,
-    /// Per sensor: answers, their total and longest time (ms), and the tick of the longest.
-    answers: Vec<(u64, f64, f64, u64)>,
+    /// Per sensor: how long its answers took.
+    answers: Vec<AnswerTally>,
     /// When this round's observations were published.
     published: Instant,
     /// How long into its round each sensor declared dead was declared (ms).
@@ -164,7 +185,7 @@ impl MultiProcessRuntime {
             crashing: Vec::new(),
             hangs: crate::hang::Hangs::new(scenario),
             control_rejects: vec![ControlRejects::default(); n],
-            answers: vec![(0, 0.0, 0.0, 0); n],
+            answers: vec![AnswerTally::default(); n],
             published: Instant::now(),
             detection_ms: BTreeMap::new(),
             settled: vec![false; n],
@@ -229,12 +250,12 @@ impl MultiProcessRuntime {
             .map(|(id, r)| (id.to_string(), *r))
             .collect();
         let mut slowest: Vec<AnswerTimes> = (self.answers.iter().enumerate())
-            .filter(|(_, a)| a.0 > 0)
-            .map(|(id, &(count, total, max, at))| AnswerTimes {
+            .filter(|(_, a)| a.count > 0)
+            .map(|(id, a)| AnswerTimes {
                 sensor: AgentId::of_index(id),
-                mean_ms: total / count as f64,
-                max_ms: max,
-                max_at_tick: at,
+                mean_ms: a.total_ms / a.count as f64,
+                max_ms: a.max_ms,
+                max_at_tick: a.max_at_tick,
             })
             .collect();
         let mut means: Vec<f64> = slowest.iter().map(|a| a.mean_ms).collect();
@@ -319,13 +340,7 @@ impl MultiProcessRuntime {
                         partitioned,
                         ..FaultCounts::default()
                     });
-                    let ms = self.published.elapsed().as_secs_f64() * 1e3;
-                    let answers = &mut self.answers[i];
-                    answers.0 += 1;
-                    answers.1 += ms;
-                    if ms > answers.2 {
-                        (answers.2, answers.3) = (ms, tick);
-                    }
+                    self.answers[i].add(self.published.elapsed().as_secs_f64() * 1e3, tick);
                 }
             }
         }
@@ -474,7 +489,7 @@ impl MultiProcessRuntime {
         if std::os::unix::process::parent_id() != self.parent {
             return Err(RoundError::LauncherGone);
         }
-        let (alive, _) = alive_node_names(&self.run, false).map_err(round_error)?;
+        let alive = alive_node_names(&self.run).map_err(round_error)?;
         self.poll(None, tick)?;
         let mut buried = false;
         for k in 0..self.missing.len() {
@@ -487,7 +502,7 @@ impl MultiProcessRuntime {
         let world = &self.world;
         self.missing.retain(|&id| world.is_live(id));
         if buried {
-            let (_, reclaimed) = alive_node_names(&self.run, true).map_err(round_error)?;
+            let reclaimed = reclaim_dead_nodes(&self.run).map_err(round_error)?;
             if reclaimed > 0 {
                 tracing::info!(reclaimed, "removed the resources of dead processes");
             }
@@ -565,7 +580,8 @@ impl MultiProcessRuntime {
     fn await_the_crashed(&mut self) -> Result<(), RoundError> {
         let until = Instant::now() + RESTART_TIMEOUT;
         while !self.crashing.is_empty() {
-            let (alive, _) = alive_node_names(&self.run, true).map_err(round_error)?;
+            reclaim_dead_nodes(&self.run).map_err(round_error)?;
+            let alive = alive_node_names(&self.run).map_err(round_error)?;
             self.crashing.retain(|&id| alive.contains(&agent_node_name(id)));
             if self.crashing.is_empty() {
                 break;

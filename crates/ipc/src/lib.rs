@@ -27,8 +27,8 @@ pub use control_port::{
 };
 pub use limits::{beacon_limits, listener_limit, observation_limits, MAX_ENVELOPE_BYTES};
 pub use liveness::{
-    agent_node_name, alive_node_names, node_process, process_alive, process_stopped, processes_of_run, reclaim_node,
-    WORLD_NODE_NAME,
+    agent_node_name, alive_node_names, node_process, process_alive, process_stopped, processes_of_run,
+    reclaim_dead_nodes, reclaim_node, WORLD_NODE_NAME,
 };
 pub use message_port::{
     EnvelopePublisher, EnvelopeSubscriber, MessagePublisher, MessageSubscriber, ObservationPublisher,

@@ -36,20 +36,17 @@ fn nodes(run: &RunId) -> Result<Vec<Listed>, PortError> {
     Ok(nodes)
 }
 
-/// The names of the nodes of run `run` whose processes are alive. Nodes of dead processes have
-/// their stale resources removed on the way when `reclaim` (so killed sensors' shared memory
-/// is reclaimed during the run); returns how many were removed. What a dead process sent and
-/// nobody received yet is lost with its resources: read it before reclaiming.
-pub fn alive_node_names(run: &RunId, reclaim: bool) -> Result<(Vec<String>, usize), PortError> {
-    let (mut alive, mut removed) = (Vec::new(), 0);
-    for (name, _, dead) in nodes(run)? {
-        match dead {
-            None => alive.extend(name),
-            Some(view) if reclaim => removed += usize::from(view.try_remove_stale_resources().is_ok()),
-            Some(_) => {}
-        }
-    }
-    Ok((alive, removed))
+/// The names of the nodes of run `run` whose processes are alive.
+pub fn alive_node_names(run: &RunId) -> Result<Vec<String>, PortError> {
+    Ok(nodes(run)?.into_iter().filter(|(_, _, dead)| dead.is_none()).filter_map(|(name, _, _)| name).collect())
+}
+
+/// Removes the stale resources of run `run`'s nodes whose processes are dead (so killed
+/// sensors' shared memory is reclaimed during the run); returns how many were removed. What a
+/// dead process sent and nobody received yet is lost with its resources: read it first.
+pub fn reclaim_dead_nodes(run: &RunId) -> Result<usize, PortError> {
+    let dead = nodes(run)?.into_iter().filter_map(|(_, _, dead)| dead);
+    Ok(dead.map(|view| usize::from(view.try_remove_stale_resources().is_ok())).sum())
 }
 
 /// Waits until run `run` lists no node named `name` any more, removing its stale resources

@@ -89,7 +89,9 @@ impl RunLock {
             file.set_len(0).map_err(io)?;
             file.rewind().map_err(io)?;
             write!(file, "{}", std::process::id()).map_err(io)?;
-            let (alive, _) = crate::alive_node_names(run, true).unwrap_or_default();
+            // Dead nodes of an earlier run with this id are removed, live ones refuse the id.
+            let _ = crate::reclaim_dead_nodes(run);
+            let alive = crate::alive_node_names(run).unwrap_or_default();
             if !alive.is_empty() {
                 let _ = std::fs::remove_file(&path);
                 return Err(RunLockError::LiveNodes { run: run.as_str().to_string(), nodes: alive });
