@@ -58,6 +58,44 @@ fn bad_input_exits_with_2_and_names_file_field_and_value() {
     assert!(!out.exists(), "a run directory was created for bad input");
 }
 
+/// Process faults: `flock validate` takes them, `flock sim` and the in-process studies refuse
+/// them with exit status 2 naming each entry, before writing anything.
+#[test]
+fn process_faults_are_validated_and_refused_in_process() {
+    let tmp = TempDir::new("cli-pf");
+    let path = tmp.path("pf.toml");
+    let text = std::fs::read_to_string(workspace().join("scenarios/free-space.toml")).expect("scenario");
+    let faults = "\n[[faults.processes]]\nsensor = 3\nkind = \"hang\"\nround = 10\n\
+                  [[faults.processes]]\nsensor = 4\nkind = \"forge\"\nclaims = 5\n";
+    std::fs::write(&path, format!("{text}{faults}")).expect("write");
+    let scenario = path.display().to_string();
+    let o = flock(&["validate", &scenario]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = tmp.path("run");
+    let refusals = [
+        vec!["sim", &scenario, "--out", out.to_str().expect("utf-8")],
+        vec!["study", "table1", "--scenario", &scenario, "--runs", "1", "--out", out.to_str().expect("utf-8")],
+    ];
+    for args in refusals {
+        let o = flock(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        for part in ["pf.toml", "faults.processes[0].kind = hang", "faults.processes[1].kind = forge", "flock run"] {
+            assert!(e.contains(part), "{args:?}: `{e}` does not mention `{part}`");
+        }
+        assert!(!out.exists(), "{args:?} wrote a directory for refused input");
+    }
+    let bad = std::fs::read_to_string(&path).expect("read").replace("claims = 5", "claims = 4");
+    std::fs::write(&path, bad).expect("write");
+    let o = flock(&["validate", &scenario]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("faults.processes[1].claims = 4: must be another sensor than the forger"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 #[test]
 fn sim_writes_a_complete_run_directory() {
     let tmp = TempDir::new("cli-sim");
