@@ -3,47 +3,25 @@
 //! `tests/golden/mod.rs`). Divan prints the time per call; the step's throughput counts
 //! neighbours heard.
 //!
-//! `cargo bench -p flock-proto --bench hot_paths`
+//! `cargo bench -p flock-sim --bench hot_paths`
 
-#[path = "../tests/golden/mod.rs"]
+#[path = "../../proto/tests/golden/mod.rs"]
 mod golden;
 
-use flock_core::control::Navigation;
-use flock_core::params::{FlockingParams, GainPair, Gains};
 use flock_core::Vec2;
 use flock_proto::*;
+use std::path::Path;
 use std::sync::Arc;
 
 fn main() {
     divan::main();
 }
 
-/// The sensor configuration of the scenarios (d = 7.5, adaptive law, SGGP for two groups).
+/// The sensor configuration of `scenarios/case1-split.toml` (d = 7.5, adaptive law, SGGP).
 fn config() -> Arc<SensorConfig> {
-    let params =
-        FlockingParams { d: 7.5, k: 1.2, epsilon: 0.1, a: 5.0, b: 5.0, h_alpha: 0.2, h_beta: 0.9, r_prime: 5.0 };
-    let pair = GainPair::critically_damped;
-    Arc::new(SensorConfig {
-        params,
-        gains: Gains {
-            alpha: pair(60.0),
-            beta: pair(1500.0),
-            target: pair(4.0),
-            alpha_weak: pair(30.0),
-            target_weak: pair(5.0),
-            weak_neighbours: 3,
-        },
-        controller: ControllerKind::Adaptive,
-        navigation: Navigation::Linear,
-        adaptive: AdaptiveOptions::default(),
-        beacon_timeout_rounds: 3,
-        port_linger_rounds: 50,
-        extrapolate_beacons: true,
-        group: TargetId(0),
-        partition: PartitionMethod::Sggp,
-        across_groups: AcrossGroups::Full,
-        sggp: SggpConfig::for_network(2),
-    })
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/case1-split.toml");
+    let scenario = flock_model::scenario::load(&path, &[]).expect("the shipped Case 1 loads");
+    Arc::new(scenario.sensor_config())
 }
 
 /// Sensor 0 at the origin with `k` neighbours on a ring at the spacing d, in round `tick`.
