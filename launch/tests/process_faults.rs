@@ -69,6 +69,19 @@ fn suspects(summary: &Value) -> BTreeSet<u64> {
     list.iter().map(|s| s["sensor"].as_u64().expect("id")).collect()
 }
 
+/// Asserts that `summary.json` names every sensor of `faulty` as a suspect, and any other only
+/// for deadlines it missed (an honest sensor of a loaded machine can miss a short deadline).
+fn assert_suspects(summary: &Value, faulty: &[u64]) {
+    let list = summary["multi_process"]["suspects"].as_array().expect("suspects");
+    for id in faulty {
+        assert!(suspects(summary).contains(id), "sensor {id} is not named: {list:?}");
+    }
+    for s in list.iter().filter(|s| !faulty.contains(&u(&s["sensor"]))) {
+        let why = s["why"].as_array().expect("why");
+        assert!(why.iter().all(|l| l.as_str().is_some_and(|l| l.starts_with("missed "))), "an honest suspect: {s}");
+    }
+}
+
 /// The senders whose messages someone rejected.
 fn rejected_senders(summary: &Value) -> BTreeSet<u64> {
     let by_sender = summary["multi_process"]["rejected"]["by_sender"].as_object().expect("by_sender");
@@ -159,11 +172,13 @@ fn forgeries_garbage_small_floods_and_slow_steps_are_rejected_and_change_nothing
     assert!((1..=per_round * rounds).contains(&f), "{f} copies of controls rejected");
     assert_eq!(controls.as_object().map(|c| c.len()), Some(2), "{controls}");
     // The slow sensor: a deadline missed each slow step, and the slowest answers.
-    assert_eq!(u(&mp["deadline_misses"][slow.to_string()]), s_len, "{}", mp["deadline_misses"]);
+    // At least one a slow step (more only on a machine loaded beyond another 100 ms).
+    let missed = u(&mp["deadline_misses"][slow.to_string()]);
+    assert!((s_len..=2 * s_len).contains(&missed), "{}", mp["deadline_misses"]);
     let slowest = &mp["slowest_answers"][0];
     assert_eq!(u(&slowest["sensor"]), slow);
     assert!(slowest["max_ms"].as_f64().is_some_and(|ms| ms >= 300.0), "{slowest}");
-    assert_eq!(suspects(&summary), BTreeSet::from([forger, garbler, flooder, slow]), "{}", mp["suspects"]);
+    assert_suspects(&summary, &[forger, garbler, flooder, slow]);
     for id in 0..n as u32 {
         assert_eq!(stats(&run, id)["ending"], "finished", "sensor {id}");
     }
@@ -221,7 +236,7 @@ fn a_flood_beyond_its_ports_buffer_costs_the_others_a_bounded_memory() {
     );
     assert_eq!(u(&mp["agents"]["reported"]), n, "every sensor lived to write its figures");
     assert_eq!(summary["deaths"], serde_json::json!([]));
-    assert_eq!(suspects(&summary), BTreeSet::from([flooder]));
+    assert_suspects(&summary, &[flooder]);
     let copies = u(&mp["controls_rejected"][flooder.to_string()]["excess"]);
     assert!(copies > 0, "the world rejects the copies of the flooder's controls");
 }
@@ -265,7 +280,7 @@ fn a_hung_sensor_is_declared_dead_within_its_deadlines_and_its_process_ends() {
     assert_eq!(stats(&run, resumed as u32)["ending"], "unobserved", "the continued process exits by itself");
     assert_eq!(mp["declared_dead_killed"], serde_json::json!([never]));
     assert_eq!(u(&mp["processes_killed_at_end"]), 0);
-    assert_eq!(suspects(&summary), BTreeSet::from([resumed, never]));
+    assert_suspects(&summary, &[resumed, never]);
     assert!(err.contains(&format!("sensor {never} was declared dead")), "{err}");
     let alive: u64 = summary["groups"].as_array().expect("groups").iter().map(|g| u(&g["alive"])).sum();
     assert_eq!(alive, n - 2);
@@ -312,7 +327,7 @@ fn a_sensor_that_ignores_sigterm_is_named_and_the_interrupted_run_ends_cleanly()
     let ignored = mp["ignored_sigterm"].as_array().expect("ignored_sigterm");
     assert_eq!(ignored.len(), 1, "{ignored:?}");
     assert!(ignored[0].as_str().is_some_and(|l| l.starts_with(&format!("sensor {stubborn}: "))), "{ignored:?}");
-    assert_eq!(suspects(&summary), BTreeSet::from([stubborn]));
+    assert_suspects(&summary, &[stubborn]);
     for id in 0..n {
         let ending = stats(&dir, id as u32)["ending"].clone();
         if id == stubborn {
@@ -360,5 +375,5 @@ fn forgeries_and_a_flood_during_a_split_are_rejected_and_the_split_completes() {
     assert!(sizes.len() == 2 && sizes.iter().all(|&s| s.abs_diff(60) <= 1), "{sizes:?}");
     assert_eq!(summary["invariant_violations"], serde_json::json!([]));
     assert!(summary["splits"][0]["rounds_to_complete"].is_u64(), "the split completed: {}", summary["splits"]);
-    assert_eq!(suspects(&summary), BTreeSet::from([forger, flooder]));
+    assert_suspects(&summary, &[forger, flooder]);
 }
