@@ -18,14 +18,18 @@ pub struct Misbehaviour {
     faults: Vec<ProcessFaultSpec>,
     /// The largest sample its beacon port takes.
     max_bytes: usize,
+    /// The subscriber limit of every beacon service of the run (a service opens only with its
+    /// creator's limits).
+    listeners: usize,
     did: Misbehaved,
     tried_foreign_port: bool,
 }
 
 impl Misbehaviour {
     /// The process faults sensor `id`'s process commits in `scenario` (every kind but `hang`),
-    /// on a beacon port that takes samples of at most `max_bytes`; `None` if it has none.
-    pub fn new(scenario: &Scenario, id: AgentId, max_bytes: usize) -> Option<Self> {
+    /// on a beacon port that takes samples of at most `max_bytes`, in a run whose beacon
+    /// services take `listeners` subscribers; `None` if it has none.
+    pub fn new(scenario: &Scenario, id: AgentId, max_bytes: usize, listeners: usize) -> Option<Self> {
         let faults: Vec<ProcessFaultSpec> =
             scenario.faults.of_process(id).filter(|f| f.kind != ProcessFaultKind::Hang).copied().collect();
         (!faults.is_empty()).then(|| Self {
@@ -33,6 +37,7 @@ impl Misbehaviour {
             seed: scenario.seed,
             faults,
             max_bytes,
+            listeners,
             did: Misbehaved::default(),
             tried_foreign_port: false,
         })
@@ -103,8 +108,8 @@ impl Misbehaviour {
         Ok(())
     }
 
-    /// Tries to publish on sensor `claims`'s own beacon service; iceoryx2 refuses, since that
-    /// sensor holds its one publisher slot.
+    /// Tries to publish on sensor `claims`'s own beacon service (opened with the run's own
+    /// limits); iceoryx2 refuses the port, since that sensor holds its one publisher slot.
     fn try_foreign_port(
         &mut self,
         claims: AgentId,
@@ -113,7 +118,7 @@ impl Misbehaviour {
         outbox: &[Envelope],
     ) {
         let name = names.beacon(claims);
-        match EnvelopePublisher::create(node, &name, &flock_ipc::beacon_limits(1)) {
+        match EnvelopePublisher::create(node, &name, &flock_ipc::beacon_limits(self.listeners)) {
             Err(e) => {
                 tracing::info!(service = %name, "publishing on another sensor's beacons was refused: {e}");
                 self.did.foreign_publisher_refused += 1;

@@ -129,7 +129,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, lead, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
     let mut faults = Schedule::new(&scenario.faults, scenario.seed).map(|s| InboxFaults::new(s, args.id));
-    let mut misbehaviour = Misbehaviour::new(&scenario, args.id, flock_ipc::MAX_ENVELOPE_BYTES);
+    let mut misbehaviour = Misbehaviour::new(&scenario, args.id, flock_ipc::MAX_ENVELOPE_BYTES, args.run.max_listeners);
     let ignore_sigterm = misbehaviour.as_ref().is_some_and(Misbehaviour::ignores_sigterm);
     install_signals(ignore_sigterm).map_err(|source| AgentError::Signals { source })?;
     if ignore_sigterm {

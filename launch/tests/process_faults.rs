@@ -34,8 +34,26 @@ fn with_faults(tmp: &TempDir, scenario: &str, name: &str, faults: &str) -> Strin
     path.display().to_string()
 }
 
-/// `flock run scenario --set sets... extra...` into `tmp`'s `run-<tag>` under the guard's run id;
-/// returns the run directory, the exit status and stderr.
+/// The command line of `flock run scenario --set sets... extra...` into `tmp`'s `run-<tag>`
+/// under the guard's run id, and that directory.
+fn run_args(
+    tmp: &TempDir,
+    guard: &RunGuard,
+    scenario: &str,
+    sets: &[String],
+    extra: &[&str],
+    tag: &str,
+) -> (String, Vec<String>) {
+    let dir = tmp.arg(&format!("run-{tag}"));
+    let mut run = args(&["run", scenario, "--quiet", "--out", &dir, "--run-id", guard.run()]);
+    for s in sets {
+        run.extend(args(&["--set", s]));
+    }
+    run.extend(args(extra));
+    (dir, run)
+}
+
+/// Runs [`run_args`]' `flock run`; returns the run directory, the exit status and stderr.
 fn flock_run(
     tmp: &TempDir,
     guard: &RunGuard,
@@ -44,12 +62,7 @@ fn flock_run(
     extra: &[&str],
     tag: &str,
 ) -> (String, ExitStatus, String) {
-    let dir = tmp.arg(&format!("run-{tag}"));
-    let mut run = args(&["run", scenario, "--quiet", "--out", &dir, "--run-id", guard.run()]);
-    for s in sets {
-        run.extend(args(&["--set", s]));
-    }
-    run.extend(args(extra));
+    let (dir, run) = run_args(tmp, guard, scenario, sets, extra, tag);
     let (status, err) = launch(&run, tmp.path(&format!("run-{tag}.err"))).wait(WATCHDOG);
     (dir, status, err)
 }
@@ -309,11 +322,7 @@ fn a_sensor_that_ignores_sigterm_is_named_and_the_interrupted_run_ends_cleanly()
     let stubborn = draws.below(n);
     let faults = format!("[[faults.processes]]\nsensor = {stubborn}\nkind = \"ignore-sigterm\"\n");
     let scenario = with_faults(&tmp, "scenarios/free-space.toml", "stubborn.toml", &faults);
-    let dir = tmp.arg("run-stubborn");
-    let mut run = args(&["run", &scenario, "--quiet", "--out", &dir, "--run-id", guard.run()]);
-    for s in &sets {
-        run.extend(args(&["--set", s]));
-    }
+    let (dir, run) = run_args(&tmp, &guard, &scenario, &sets, &[], "stubborn");
     let mut launched = launch(&run, tmp.path("run-stubborn.err"));
     launched.wait_for_text(&Path::new(&dir).join("trajectory.csv"), "\n300,");
     signal(launched.child.id(), nix::sys::signal::Signal::SIGINT);
