@@ -97,7 +97,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
         observation: ObservationSubscriber::create(
             &node,
             &names.observation(args.id),
-            &observation_limits(n, scenario.targets.len(), scenario.obstacles.len()),
+            &observation_limits(n, scenario.targets.len(), scenario.obstacles.len(), scenario.sensing),
         )?,
         control: ControlPublisher::create(&node, &names.control(args.id))?,
         beacon: EnvelopePublisher::create(

@@ -27,6 +27,23 @@ fn the_narrow_gap_runs_byte_identical_to_flock_sim() {
 }
 
 #[test]
+fn the_papers_ideal_sensing_runs_byte_identical_to_flock_sim() {
+    // Observations carry the neighbours' motion; past t = 1.4 s the sensors feel the discs.
+    let tmp = TempDir::new("mp-ideal");
+    let guard = RunGuard::new("ideal");
+    let sets = ["sensing=ideal", "duration=2.0"];
+    let (sim, run) = run_both(&tmp, &guard, "scenarios/narrow-gap.toml", &sets, "event");
+    assert_same_outputs(&sim, &run);
+    let trajectory = String::from_utf8(read(&run, "trajectory.csv")).expect("utf-8");
+    let shrunk = trajectory
+        .lines()
+        .skip(1)
+        .any(|l| l.split(',').nth(7).is_some_and(|d| d.parse::<f64>().is_ok_and(|d| d < 6.5)));
+    assert!(shrunk, "the run reached the obstacles (some d_i shrank)");
+    assert_nothing_left(&guard);
+}
+
+#[test]
 fn case_1_splits_byte_identical_to_flock_sim_over_shared_memory() {
     let tmp = TempDir::new("mp-case1");
     let guard = RunGuard::new("case1");

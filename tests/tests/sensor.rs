@@ -70,6 +70,7 @@ fn observation(obstacle: bool) -> Observation {
             Vec::new()
         },
         radio: Vec::new(),
+        sensed: Vec::new(),
         assignment: None,
     }
 }
@@ -139,4 +140,27 @@ fn shrinks_near_an_obstacle_and_shares_it_in_its_beacon() {
     let mut regular = SensorAgent::new(AgentId(0), config(ControllerKind::Regular));
     regular.step(&observation(true), &[], &mut out);
     assert_eq!(regular.spacing(), nominal);
+}
+
+#[test]
+fn under_ideal_sensing_the_alpha_term_uses_the_observed_motion_before_any_beacon() {
+    use flock_core::control::{alpha_term, navigation_term, AlphaShape};
+    use flock_proto::SensedNeighbour;
+    let cfg = config(ControllerKind::Regular);
+    let mut obs = observation(false);
+    let neighbours = [(Vec2::new(5.0, 0.0), Vec2::new(1.0, 0.0)), (Vec2::new(0.0, 6.5), Vec2::new(-2.0, 0.0))];
+    let beyond_range = (Vec2::new(9.0, 0.0), Vec2::zeros());
+    obs.radio = vec![AgentId(1), AgentId(2), AgentId(3)];
+    obs.sensed = [neighbours[0], neighbours[1], beyond_range].map(|(q, p)| SensedNeighbour { q, p }).to_vec();
+    let u = SensorAgent::new(AgentId(0), cfg.clone()).step(&obs, &[], &mut Vec::new()).u;
+
+    let shape = AlphaShape::nominal(&cfg.params);
+    let alpha = alpha_term(&obs.q, &obs.p, neighbours.into_iter(), &shape, cfg.gains.alpha);
+    let target = &obs.targets[0];
+    let navigation = navigation_term(&obs.q, &obs.p, &target.q, &target.p, cfg.gains.target, Navigation::Linear);
+    assert_eq!(u, alpha + navigation, "(20) over the sensed neighbours within r = 8.4, before any beacon");
+
+    obs.sensed.clear();
+    let blind = SensorAgent::new(AgentId(0), cfg).step(&obs, &[], &mut Vec::new()).u;
+    assert_eq!(blind, navigation, "under beacon sensing nothing is known of the neighbours yet");
 }

@@ -146,7 +146,7 @@ impl MultiProcessRuntime {
         let n = initial.len();
         let names = ServiceNames::new(run.clone());
         let node = run_node(WORLD_NODE_NAME, run)?;
-        let limits = observation_limits(n, scenario.targets.len(), scenario.obstacles.len());
+        let limits = observation_limits(n, scenario.targets.len(), scenario.obstacles.len(), scenario.sensing);
         let mut observations = Vec::with_capacity(n);
         let mut controls_in = Vec::with_capacity(n);
         for id in AgentId::all(n) {

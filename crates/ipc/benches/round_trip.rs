@@ -55,7 +55,7 @@ fn beacon(bencher: divan::Bencher) {
 fn observation(bencher: divan::Bencher) {
     let node = run_node("bench-observation", run()).expect("node");
     let name = names().observation(AgentId(2));
-    let limits = observation_limits(120, 2, 0);
+    let limits = observation_limits(120, 2, 0, flock_proto::Sensing::Beacon);
     let mut subscriber = ObservationSubscriber::create(&node, &name, &limits).expect("subscriber");
     let mut publisher = ObservationPublisher::create(&node, &name, &limits).expect("publisher");
     let obs = Observation {

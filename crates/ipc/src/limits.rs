@@ -2,6 +2,7 @@
 //! other limits than its creator's, so every process must derive them from the same numbers.
 
 use crate::message_port::PortLimits;
+use flock_proto::Sensing;
 
 /// Nodes a service of a run admits besides those of its ports: the launcher's, which makes
 /// and holds every service of the run ([`crate::RunServices`]).
@@ -15,9 +16,14 @@ pub const MAX_ENVELOPE_BYTES: usize = 2048;
 /// A sensor's observation service in a run of `n` sensors, `targets` targets and `obstacles`
 /// obstacles: the world publishes, the sensor subscribes. Four samples buffered (lock-step
 /// needs one; under real-time pace the sensor takes the newest). The size bound holds every
-/// observation: fixed fields, every target, every obstacle, and a radio list of all others.
-pub fn observation_limits(n: usize, targets: usize, obstacles: usize) -> PortLimits {
-    let max_message_bytes = 128 + 40 * targets + 40 * obstacles + 4 * n;
+/// observation: fixed fields, every target, every obstacle, and a radio list of all others
+/// (with their positions and velocities under [`Sensing::Ideal`]).
+pub fn observation_limits(n: usize, targets: usize, obstacles: usize, sensing: Sensing) -> PortLimits {
+    let per_neighbour = match sensing {
+        Sensing::Beacon => 4,
+        Sensing::Ideal => 4 + 32,
+    };
+    let max_message_bytes = 136 + 40 * targets + 40 * obstacles + per_neighbour * n;
     PortLimits { max_publishers: 1, max_subscribers: 1, max_nodes: 2 + LAUNCHER, buffer: 4, max_message_bytes }
 }
 
@@ -64,14 +70,21 @@ mod tests {
     #[test]
     fn the_observation_bound_holds_the_largest_observation() {
         use flock_core::obstacle::{Circle, Obstacle};
-        use flock_proto::{codec, Observation, SensedTarget};
+        use flock_proto::{codec, Observation, SensedNeighbour, SensedTarget};
         let (n, targets, obstacles) = (300, 3, 5);
-        let obs = Observation {
+        let mut obs = Observation {
             targets: vec![SensedTarget { id: TargetId(1), q: Default::default(), p: Default::default() }; targets],
             obstacles: vec![Obstacle::Circle(Circle { centre: Default::default(), radius: 1.0 }); obstacles],
             radio: AgentId::all(n - 1).collect(),
+            assignment: Some(TargetId(2)),
             ..Observation::default()
         };
-        assert!(codec::encoded_len(&obs) <= observation_limits(n, targets, obstacles).max_message_bytes);
+        assert!(
+            codec::encoded_len(&obs) <= observation_limits(n, targets, obstacles, Sensing::Beacon).max_message_bytes
+        );
+        obs.sensed = vec![SensedNeighbour::default(); n - 1];
+        assert!(
+            codec::encoded_len(&obs) <= observation_limits(n, targets, obstacles, Sensing::Ideal).max_message_bytes
+        );
     }
 }

@@ -29,6 +29,8 @@ pub struct RunShape {
     pub targets: usize,
     /// Obstacles of the scenario.
     pub obstacles: usize,
+    /// What observations carry of the neighbours (their size bound depends on it).
+    pub sensing: flock_proto::Sensing,
     /// Subscriber limit of every beacon service.
     pub max_listeners: usize,
     /// Whether the wait strategy uses the event services.
@@ -69,7 +71,7 @@ impl RunServices {
             .map_err(|e| PortError::Node { name: LAUNCHER_NODE_NAME.to_string(), source: Box::new(e) })?;
         let names = ServiceNames::new(run.clone());
         let n = shape.sensors;
-        let observation = observation_limits(n, shape.targets, shape.obstacles);
+        let observation = observation_limits(n, shape.targets, shape.obstacles, shape.sensing);
         let beacon = beacon_limits(shape.max_listeners);
         let (mut messages, mut controls, mut events) = (Vec::new(), Vec::new(), Vec::new());
         for id in AgentId::all(n) {

@@ -6,7 +6,7 @@ use crate::radio::Radio;
 use crate::target::{ScriptedTarget, TargetVelocity};
 use flock_core::obstacle::Obstacle;
 use flock_core::Vec2;
-use flock_proto::{AgentId, Control, Observation, PartitionMethod, SensedTarget, TargetId};
+use flock_proto::{AgentId, Control, Observation, PartitionMethod, SensedNeighbour, SensedTarget, Sensing, TargetId};
 use serde::{Deserialize, Serialize};
 
 /// Everything the world needs to know of the scenario.
@@ -30,6 +30,9 @@ pub struct WorldConfig {
     pub partition: PartitionMethod,
     /// Seed of the random-selection baseline's choices.
     pub seed: u64,
+    /// Whether observations carry the motion of the sensors in radio range.
+    #[serde(default)]
+    pub sensing: Sensing,
 }
 
 /// The braking gain of a dead sensor's body (1/s): it gets `u = −BRAKE_GAIN · p`, so its speed
@@ -225,6 +228,11 @@ impl World {
             self.radio.neighbours_of(&self.q[i], i, range, &mut obs.radio);
             if self.any_dead {
                 obs.radio.retain(|&j| live[j.index()]);
+            }
+            obs.sensed.clear();
+            if self.config.sensing == Sensing::Ideal {
+                let (q, p) = (&self.q, &self.p);
+                obs.sensed.extend(obs.radio.iter().map(|j| SensedNeighbour { q: q[j.index()], p: p[j.index()] }));
             }
             obs.tick = tick;
             obs.t = t;

@@ -5,7 +5,7 @@ use crate::config::{AcrossGroups, ControllerKind, GradientBump, PartitionMethod,
 use crate::consensus::local_average;
 use crate::envelope::{Body, Destination, Envelope};
 use crate::listening::ListeningSet;
-use crate::neighbours::NeighbourTable;
+use crate::neighbours::{Heard, NeighbourTable};
 use crate::observation::{Control, Observation};
 use crate::sggp::{Peer, Sggp, SggpInput, JOIN_MARGIN};
 use crate::traffic::TrafficCounters;
@@ -159,8 +159,7 @@ impl SensorAgent {
         let shape = Shapes::new(&cfg.params);
         let (q, p) = (obs.q, obs.p);
         let beta = beta_term(&q, &p, obs.obstacles.iter(), &shape.beta, cfg.gains.beta);
-        self.perceived.clear();
-        self.perceived.extend(perceive(&self.neighbours, cfg, obs));
+        perceive(&self.neighbours, cfg, obs, &mut self.perceived);
         let perceived = &self.perceived;
 
         let alpha_shape = match cfg.controller {
@@ -233,40 +232,61 @@ impl SensorAgent {
     }
 }
 
-/// Every neighbour held, its position predicted to the time of `obs` (when configured), with
-/// its squared distance from the sensor, by id.
-fn perceive<'a>(
-    table: &'a NeighbourTable,
-    config: &SensorConfig,
-    obs: &'a Observation,
-) -> impl Iterator<Item = Perceived> + 'a {
-    let extrapolate = config.extrapolate_beacons;
+/// This round's neighbours as the control law sees them, by id, into `out`, each with its
+/// squared distance from the sensor. Under beacon sensing (`obs.sensed` empty): every neighbour
+/// held, its position predicted to the time of `obs` (when configured). Under ideal sensing:
+/// every sensor in radio range at its current position and velocity, with the consensus
+/// values and group of its last beacon, or the nominal values and the initial group before
+/// one arrived (every sensor starts so).
+fn perceive(table: &NeighbourTable, config: &SensorConfig, obs: &Observation, out: &mut Vec<Perceived>) {
     let (round, timeout) = (obs.tick, config.beacon_timeout_rounds);
-    table.iter().filter(move |h| round.saturating_sub(h.heard_in) <= timeout).map(move |h| {
-        let b = &h.beacon;
-        let q = predicted(b, obs.t, extrapolate);
-        Perceived {
-            q,
-            p: Vec2::from(b.p),
-            dist2: (q - obs.q).norm_squared(),
-            spacing: AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r },
-            group: b.group,
-        }
-    })
+    let fresh = |h: &&Heard| round.saturating_sub(h.heard_in) <= timeout;
+    out.clear();
+    if obs.sensed.is_empty() {
+        out.extend(table.iter().filter(fresh).map(|h| {
+            let b = &h.beacon;
+            let q = predicted(b, obs.t, config.extrapolate_beacons);
+            Perceived {
+                q,
+                p: Vec2::from(b.p),
+                dist2: (q - obs.q).norm_squared(),
+                spacing: AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r },
+                group: b.group,
+            }
+        }));
+        return;
+    }
+    let nominal = AdaptiveSpacing::nominal(&config.params);
+    let mut held = table.iter().filter(fresh).peekable();
+    for (&id, sensed) in obs.radio.iter().zip(&obs.sensed) {
+        while held.next_if(|h| h.beacon.id < id).is_some() {}
+        let beacon = held.next_if(|h| h.beacon.id == id).map(|h| &h.beacon);
+        out.push(Perceived {
+            q: sensed.q,
+            p: sensed.p,
+            dist2: (sensed.q - obs.q).norm_squared(),
+            spacing: beacon.map_or(nominal, |b| AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r }),
+            group: beacon.map_or(config.group, |b| b.group),
+        });
+    }
 }
 
 /// This round's neighbours for the protocol: those heard within the presence window and still
-/// in radio range, by id, marked near when within the active range `range`.
+/// in radio range, by id, marked near when within the active range `range`; at their current
+/// positions under ideal sensing.
 fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs: &Observation, peers: &mut Vec<Peer>) {
     let presence = config.sggp.presence_rounds;
     peers.clear();
     let fresh = table.iter().filter(|h| obs.tick.saturating_sub(h.heard_in) <= presence);
     for h in fresh {
         let b = &h.beacon;
-        if obs.radio.binary_search(&b.id).is_err() {
+        let Ok(at) = obs.radio.binary_search(&b.id) else {
             continue;
-        }
-        let q = predicted(b, obs.t, config.extrapolate_beacons);
+        };
+        let q = match obs.sensed.get(at) {
+            Some(sensed) => sensed.q,
+            None => predicted(b, obs.t, config.extrapolate_beacons),
+        };
         let dist2 = (q - obs.q).norm_squared();
         let near = dist2 <= range * range;
         let touching = dist2 <= (range * (1.0 - JOIN_MARGIN)).powi(2);
@@ -309,21 +329,6 @@ struct Shapes {
 
 impl Shapes {
     fn new(params: &FlockingParams) -> Self {
-        Self {
-            alpha: AlphaShape {
-                spacing: params.d_alpha(),
-                gradient_range: params.r_alpha(),
-                adjacency_range: params.r_alpha(),
-                h: params.h_alpha,
-                epsilon: params.epsilon,
-                sigmoid: params.sigmoid(),
-            },
-            beta: BetaShape {
-                detection_range: params.r_prime,
-                d_beta: params.d_beta(),
-                h: params.h_beta,
-                epsilon: params.epsilon,
-            },
-        }
+        Self { alpha: AlphaShape::nominal(params), beta: BetaShape::of(params) }
     }
 }

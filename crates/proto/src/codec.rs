@@ -17,7 +17,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// Version of the wire format; bumped on any change of a message's shape or meaning.
-pub const WIRE_VERSION: u8 = 13;
+pub const WIRE_VERSION: u8 = 14;
 
 /// Size of a control on the wire: the fixed-size sample the multi-process runtime sends (tick,
 /// id, group, u, desired distance, active range, the SGGP status, the round's traffic); the
@@ -200,6 +200,7 @@ mod tests {
 
     fn observation() -> impl Strategy<Value = Observation> {
         use crate::observation::SensedTarget;
+        use crate::sensing::SensedNeighbour;
         use flock_core::obstacle::{Circle, Obstacle, Wall};
         use flock_core::Vec2;
         let target = (any::<u32>(), any::<[f64; 4]>()).prop_map(|(id, x)| SensedTarget {
@@ -219,8 +220,9 @@ mod tests {
             proptest::collection::vec(target, 0..4),
             proptest::collection::vec(obstacle, 0..4),
             proptest::collection::vec(any::<u32>(), 0..20),
+            any::<bool>(),
         )
-            .prop_map(|((id, tick, x), targets, obstacles, radio)| Observation {
+            .prop_map(|((id, tick, x), targets, obstacles, radio, ideal)| Observation {
                 id: AgentId(id),
                 tick,
                 t: x[0],
@@ -228,6 +230,13 @@ mod tests {
                 p: Vec2::new(x[3], x[4]),
                 targets,
                 obstacles,
+                sensed: match ideal {
+                    true => radio
+                        .iter()
+                        .map(|&j| SensedNeighbour { q: Vec2::new(x[0], f64::from(j)), p: Vec2::new(x[1], x[2]) })
+                        .collect(),
+                    false => Vec::new(),
+                },
                 radio: radio.into_iter().map(AgentId).collect(),
                 assignment: None,
             })

@@ -64,6 +64,7 @@ pub mod envelope;
 pub mod listening;
 pub mod neighbours;
 pub mod observation;
+pub mod sensing;
 pub mod sggp;
 pub mod traffic;
 
@@ -73,6 +74,7 @@ pub use config::{AcrossGroups, AdaptiveOptions, ControllerKind, GradientBump, Pa
 pub use envelope::{Body, Destination, Envelope};
 pub use listening::ListeningSet;
 pub use observation::{Control, Observation, SensedTarget};
+pub use sensing::{SensedNeighbour, Sensing};
 pub use sggp::{ProtocolMessage, SggpConfig, SggpStatus};
 pub use traffic::{MessageKind, TrafficCounters, TrafficTally};
 

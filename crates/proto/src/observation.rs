@@ -1,5 +1,6 @@
 //! What the world tells one sensor each round, and what the sensor answers.
 
+use crate::sensing::SensedNeighbour;
 use crate::sggp::SggpStatus;
 use crate::{AgentId, TargetId};
 use flock_core::obstacle::Obstacle;
@@ -19,7 +20,8 @@ pub struct SensedTarget {
 
 /// Everything sensor `id` may know in round `tick`: its own localisation, the targets it
 /// senses, the obstacles within its detection range `r'`, and the ids of the sensors within
-/// physical radio range (whose beacons it may receive). Nothing about other sensors' states.
+/// physical radio range (whose beacons it may receive). Nothing about other sensors' states,
+/// except their motion under [`crate::Sensing::Ideal`] ([`Observation::sensed`]).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Observation {
     /// The observing sensor.
@@ -38,6 +40,9 @@ pub struct Observation {
     pub obstacles: Vec<Obstacle<2>>,
     /// Sensors within physical radio range, by increasing id.
     pub radio: Vec<AgentId>,
+    /// Under [`crate::Sensing::Ideal`]: the current position and velocity of each sensor of
+    /// `radio`, in the same order. Empty under [`crate::Sensing::Beacon`].
+    pub sensed: Vec<SensedNeighbour>,
     /// Under the random-selection baseline only: the group the world assigns this sensor to
     /// in this round (`None` under SGGP, where the sensors decide themselves).
     pub assignment: Option<TargetId>,

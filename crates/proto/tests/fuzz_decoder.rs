@@ -74,7 +74,7 @@ fn mutate(draws: &mut Draws, input: &[u8], other: &[u8]) -> Vec<u8> {
 }
 
 /// A count with `came_by` written as a present empty list.
-const FOUND_NON_CANONICAL: &str = "0d0700000001000000090000000100000000000000760200000000000000000000010000000200000002000000000000000100800200000000000007004d00680000000200020000000000000007000000fdff01fbff02000009000000feff02faff0100010700000001000000000000000c00000001000000000000000f00000001000000000000000900000001010000000000000000";
+const FOUND_NON_CANONICAL: &str = "0e0700000001000000090000000100000000000000760200000000000000000000010000000200000002000000000000000100800200000000000007004d00680000000200020000000000000007000000fdff01fbff02000009000000feff02faff0100010700000001000000000000000c00000001000000000000000f00000001000000000000000900000001010000000000000000";
 
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
@@ -103,7 +103,7 @@ fn the_decoder_survives_mutated_messages() {
     // Every seed decodes (as its kind) and is canonical.
     for (bytes, (name, _)) in corpus.iter().zip(golden::ALL) {
         let decodes = match name {
-            "observation" => check::<Observation>(bytes, name),
+            "observation" | "ideal observation" => check::<Observation>(bytes, name),
             _ => check::<Envelope>(bytes, name),
         };
         assert!(decodes, "the golden {name} decodes");

@@ -1,6 +1,6 @@
 //! Golden byte vectors of every wire message: the exact bytes `codec::encode` writes for one
 //! fixed value of each (a beacon with and without an SGGP digest, a lingering one with a
-//! pocket and the groups' progress, `Count`, `Grow`, `Grown`, an observation), as written by the wire format version these vectors were taken with. A change
+//! pocket and the groups' progress, `Count`, `Grow`, `Grown`, an observation with and without the neighbours' motion), as written by the wire format version these vectors were taken with. A change
 //! of any message's shape or meaning changes them: bump `WIRE_VERSION` and take them again.
 //! Each vector also decodes back to its value.
 
@@ -9,7 +9,9 @@ use flock_proto::sggp::pocket::Pocket;
 use flock_proto::sggp::progress::Progress;
 use flock_proto::sggp::tally::{Key, Member, Side, Tally};
 use flock_proto::sggp::{Candidate, Count, Digest, Grow, Grown, Phase, ProtocolMessage, SessionId};
-use flock_proto::{codec, AgentId, Beacon, Body, Destination, Envelope, Observation, SensedTarget, TargetId};
+use flock_proto::{
+    codec, AgentId, Beacon, Body, Destination, Envelope, Observation, SensedNeighbour, SensedTarget, TargetId,
+};
 
 mod golden;
 use golden::*;
@@ -127,10 +129,15 @@ fn an_observation() {
         targets: vec![SensedTarget { id: TargetId(2), q: Vec2::new(85.0, 55.0), p: Vec2::new(35.0, -35.0) }],
         obstacles: vec![],
         radio: vec![AgentId(3), AgentId(9), AgentId(12)],
+        sensed: vec![],
         assignment: None,
     };
-    let mut bytes = Vec::new();
-    codec::encode(&obs, &mut bytes);
-    assert_eq!(hex(&bytes), OBSERVATION, "observation: the bytes on the wire changed");
-    assert_eq!(codec::decode::<Observation>(&bytes), Ok(obs));
+    let sensed = |x: f64| SensedNeighbour { q: Vec2::new(x, 1.5), p: Vec2::new(-0.5, 2.0) };
+    let ideal = Observation { sensed: vec![sensed(44.0), sensed(52.25), sensed(57.0)], ..obs.clone() };
+    for (name, obs, golden) in [("observation", obs, OBSERVATION), ("ideal observation", ideal, OBSERVATION_IDEAL)] {
+        let mut bytes = Vec::new();
+        codec::encode(&obs, &mut bytes);
+        assert_eq!(hex(&bytes), golden, "{name}: the bytes on the wire changed");
+        assert_eq!(codec::decode::<Observation>(&bytes), Ok(obs));
+    }
 }

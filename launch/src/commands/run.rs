@@ -81,6 +81,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         sensors: n,
         targets: scenario.targets.len(),
         obstacles: scenario.obstacles.len(),
+        sensing: scenario.sensing,
         max_listeners,
         events: wait.notifies(),
     };

@@ -2,7 +2,7 @@
 
 use crate::action::{phi_alpha, phi_alpha_bumped, Sigmoid};
 use crate::bump::bump;
-use crate::params::GainPair;
+use crate::params::{FlockingParams, GainPair};
 use crate::sigma::{sigma_gradient, sigma_norm};
 use crate::VecN;
 
@@ -21,6 +21,20 @@ pub struct AlphaShape {
     pub epsilon: f64,
     /// The sigmoid φ.
     pub sigmoid: Sigmoid,
+}
+
+impl AlphaShape {
+    /// The shape of the regular law (9): spacing `d_α`, both bumps over `r_α`.
+    pub fn nominal(params: &FlockingParams) -> Self {
+        Self {
+            spacing: params.d_alpha(),
+            gradient_range: params.r_alpha(),
+            adjacency_range: params.r_alpha(),
+            h: params.h_alpha,
+            epsilon: params.epsilon,
+            sigmoid: params.sigmoid(),
+        }
+    }
 }
 
 /// `c₁ Σ_j φ_α(‖q_j − q_i‖_σ) n_ij + c₂ Σ_j a_ij (p_j − p_i)` over the neighbours

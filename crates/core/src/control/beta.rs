@@ -3,7 +3,7 @@
 use crate::action::phi_beta;
 use crate::bump::bump;
 use crate::obstacle::Obstacle;
-use crate::params::GainPair;
+use crate::params::{FlockingParams, GainPair};
 use crate::sigma::{sigma_gradient, sigma_norm};
 use crate::VecN;
 
@@ -18,6 +18,13 @@ pub struct BetaShape {
     pub h: f64,
     /// ε of the σ-norm.
     pub epsilon: f64,
+}
+
+impl BetaShape {
+    /// The shape the parameters give: `r'`, `d_β = ‖r'‖_σ`, `h_β`.
+    pub fn of(params: &FlockingParams) -> Self {
+        Self { detection_range: params.r_prime, d_beta: params.d_beta(), h: params.h_beta, epsilon: params.epsilon }
+    }
 }
 
 /// The β term and what the adaptive law needs of it.

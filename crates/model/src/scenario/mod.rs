@@ -18,7 +18,7 @@ use crate::integrator::Integrator;
 use crate::target::{ScriptedTarget, TargetVelocity};
 use flock_core::control::Navigation;
 use flock_core::params::FlockingParams;
-use flock_proto::{AcrossGroups, AdaptiveOptions, ControllerKind, PartitionMethod};
+use flock_proto::{AcrossGroups, AdaptiveOptions, ControllerKind, PartitionMethod, Sensing};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -55,6 +55,10 @@ pub struct Scenario {
     /// over the one-round delay of a beacon); `false` uses beacon positions as sent.
     #[serde(default = "defaults::extrapolate_beacons")]
     pub extrapolate_beacons: bool,
+    /// How sensors learn their neighbours' motion: from beacons, or exactly as the paper's
+    /// equations assume (the world's observation carries it).
+    #[serde(default)]
+    pub sensing: Sensing,
     /// The sensors and their initial states.
     pub sensors: SensorsSpec,
     /// Flocking parameters.

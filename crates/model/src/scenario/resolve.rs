@@ -102,6 +102,7 @@ impl Scenario {
             detection_range: self.flocking.r_prime,
             partition: self.partition,
             seed: self.seed,
+            sensing: self.sensing,
         }
     }
 }
