@@ -261,13 +261,7 @@ fn write_stats(
     ports: &NeighbourPorts,
     misbehaviour: Option<&Misbehaviour>,
 ) -> Result<(), AgentError> {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    let peak_rss_kb: u64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.split_whitespace().next())
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0);
+    let peak_rss_kb = flock_ipc::peak_rss_kb();
     let (opened, opening) = ports.opened();
     let stats = crate::AgentStats {
         peak_rss_kb,

@@ -76,6 +76,10 @@ pub struct SimArgs {
     /// comes out as the uninterrupted run's (in process only).
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
+    /// Threads each round is shared among (default: one per 2 000 sensors, at most one per core;
+    /// in process only). The run directory does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
 }
 
 /// `flock run`.
@@ -129,43 +133,81 @@ pub enum StudyCommand {
     /// Section 5.1 / Fig. 9: regular vs adaptive flocking through a narrow gap, on the same
     /// random initial states.
     NarrowGap(NarrowGapArgs),
-    /// The runtimes' speed side by side: `flock sim` and `flock run` under each wait strategy
-    /// (and pace) for each number of sensors.
-    Ipc(IpcStudyArgs),
+    /// The runtimes' speed side by side for each number of sensors: `flock sim` on one thread
+    /// and on every core, `flock run` under each wait strategy, the NumPy baseline, and
+    /// optionally another build; agent-steps/s, sensor-ticks/s, CPU, start-up, memory.
+    Speed(SpeedStudyArgs),
     /// Table 1 (Section 5.2.1): Case 1 split by SGGP and by random selection on the same
     /// random initial states; D_tt, t_T, t_F per group and method.
     Table1(Table1Args),
     /// Case 1 under random fault schedules: safety violations, completion, sizes.
     Faults(FaultsArgs),
+    /// Message traffic against the network's size: a scenario scaled to each n (same density,
+    /// one split and one merge); messages and bytes per sensor and round by kind, per split and
+    /// per merge, with log-log figures and fitted growth exponents.
+    Traffic(TrafficStudyArgs),
 }
 
-/// `flock study ipc`.
+/// `flock study traffic`.
 #[derive(Debug, Args)]
-pub struct IpcStudyArgs {
-    /// Numbers of sensors (the scenario's box is scaled to keep its density).
-    #[arg(long, value_delimiter = ',', default_value = "50,120")]
-    pub sensors: Vec<usize>,
+pub struct TrafficStudyArgs {
+    /// Numbers of sensors.
+    #[arg(long, value_delimiter = ',', default_value = "50,120,500,2000,10000,100000")]
+    pub n: Vec<usize>,
+    /// in-process (the runtime in this process) or multi-process (each n a real `flock run`,
+    /// its traffic read back from the run's traffic.csv).
+    #[arg(long, default_value = "in-process", value_parser = ["in-process", "multi-process"])]
+    pub runtime: String,
+    /// The scenario to scale (it needs sensors.random_box, a target that appears after the
+    /// start and one that vanishes).
+    #[arg(long, default_value = "scenarios/traffic.toml")]
+    pub scenario: PathBuf,
+    /// Keep the run directories of the multi-process runs (by default only the tables are kept).
+    #[arg(long)]
+    pub keep_runs: bool,
+    /// What every study takes (`--set` applies before the scaling; `--jobs` caps the threads a
+    /// round of the in-process runtime is shared among).
+    #[command(flatten)]
+    pub options: StudyOptions,
+}
+
+/// `flock study speed`.
+#[derive(Debug, Args)]
+pub struct SpeedStudyArgs {
+    /// Numbers of sensors (the scenario scaled to each at its density, as the traffic study).
+    #[arg(long, value_delimiter = ',', default_value = "50,120,500")]
+    pub n: Vec<usize>,
+    /// Runtimes to time: in-process (`flock sim` on one thread and on every core) and
+    /// multi-process (`flock run` under each wait strategy).
+    #[arg(long, value_delimiter = ',', default_value = "in-process,multi-process", value_parser = ["in-process", "multi-process"])]
+    pub runtime: Vec<String>,
     /// Wait strategies of `flock run`.
     #[arg(long, value_delimiter = ',', default_value = "event,poll,spin-then-block", value_parser = flock_ipc::WaitStrategy::parse)]
     pub waits: Vec<flock_ipc::WaitStrategy>,
-    /// Paces of `flock run` (lockstep, realtime).
-    #[arg(long, value_delimiter = ',', default_value = "lockstep", value_parser = flock_ipc::Pace::parse)]
-    pub paces: Vec<flock_ipc::Pace>,
     /// Runs of each combination.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 1)]
     pub repeats: usize,
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 2.0)]
     pub duration: f64,
-    /// The scenario.
-    #[arg(long, default_value = "scenarios/free-space.toml")]
+    /// The scenario to scale.
+    #[arg(long, default_value = "scenarios/speed.toml")]
     pub scenario: PathBuf,
-    /// Output directory (default: a fresh `runs/ipc-study-<time>/`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    /// A folder with another build's `flock`, `flock-world` and `flock-agent` (e.g. of the
+    /// commit before a change): every run is repeated with it, right after, and the table
+    /// gives the ratio.
+    #[arg(long, value_name = "DIR")]
+    pub baseline: Option<PathBuf>,
+    /// The Python with NumPy that times `baselines/numpy/flock.py` on the same scenario under
+    /// `sensing = "ideal"` (`none`: do not).
+    #[arg(long, default_value = "python3")]
+    pub python: String,
     /// Keep every run's directory (by default only the tables are kept).
     #[arg(long)]
     pub keep_runs: bool,
+    /// Output directory (default: a fresh `runs/speed-study-<time>/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,

@@ -34,9 +34,10 @@ fn main() -> ExitCode {
         cli::Command::Validate(a) => commands::validate::run(a),
         cli::Command::Clean(a) => commands::clean::run(a),
         cli::Command::Study(cli::StudyCommand::NarrowGap(a)) => study::narrow_gap::run(a),
-        cli::Command::Study(cli::StudyCommand::Ipc(a)) => study::ipc::run(a),
+        cli::Command::Study(cli::StudyCommand::Speed(a)) => study::speed::run(a),
         cli::Command::Study(cli::StudyCommand::Table1(a)) => study::table1::run(a),
         cli::Command::Study(cli::StudyCommand::Faults(a)) => study::faults::run(a),
+        cli::Command::Study(cli::StudyCommand::Traffic(a)) => study::traffic::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

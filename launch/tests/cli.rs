@@ -280,7 +280,7 @@ fn files_of(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
 /// `summary.json` without the figures of the machine's speed.
 fn summary_without_timing(bytes: &[u8]) -> serde_json::Value {
     let mut summary: serde_json::Value = serde_json::from_slice(bytes).expect("summary.json");
-    for key in ["wall_seconds", "stepping_seconds", "agent_steps_per_second", "ticks_per_second"] {
+    for key in ["wall_seconds", "stepping_seconds", "agent_steps_per_second", "ticks_per_second", "peak_rss_kb"] {
         summary.as_object_mut().expect("an object").remove(key).expect("a timing figure");
     }
     summary

@@ -96,3 +96,55 @@ fn the_order_of_an_inbox_changes_nothing() {
         }
     }
 }
+
+/// Keeps a digest of everything a run produced, tick by tick: positions, velocities,
+/// controls and traffic of every sensor.
+#[derive(Default)]
+struct Digest(Vec<u64>);
+
+impl RunObserver for Digest {
+    fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for (q, p) in view.world.positions().iter().zip(view.world.velocities()) {
+            [q.x, q.y, p.x, p.y].map(f64::to_bits).hash(&mut h);
+        }
+        for c in view.controls {
+            [c.u.x, c.u.y, c.desired_distance, c.active_range].map(f64::to_bits).hash(&mut h);
+            c.group.hash(&mut h);
+        }
+        for t in view.traffic {
+            for kind in flock_proto::MessageKind::ALL {
+                (t.messages(kind), t.bytes(kind)).hash(&mut h);
+            }
+        }
+        self.0.push(h.finish());
+        Ok(())
+    }
+}
+
+#[test]
+fn the_number_of_threads_does_not_change_a_run() {
+    // Case 1 past its split: beacons, SGGP counts and growth between the threads' shares.
+    let scenario = shipped("case1-split.toml", &["duration=1.5"]);
+    let run = |threads: usize| {
+        let mut digest = Digest::default();
+        let mut snapshot = flock_sim::Snapshot::start(&scenario).expect("starts").with_threads(threads);
+        snapshot.run_until(scenario.steps() + 1, &mut digest, &mut |_| {}).expect("runs");
+        let summary = snapshot.finish(&scenario);
+        (digest.0, summary.messages_by_kind, summary.splits)
+    };
+    let one = run(1);
+    assert!(one.2.first().is_some_and(|s| s.protocol_messages > 0), "the split ran: {:?}", one.2);
+    for threads in [2, 3, 7] {
+        let other = run(threads);
+        assert_eq!(other.0.len(), one.0.len());
+        let first_difference = one.0.iter().zip(&other.0).position(|(a, b)| a != b);
+        assert_eq!(first_difference, None, "{threads} threads: the first tick that differs");
+        assert_eq!(
+            (other.1, other.2),
+            (one.1.clone(), one.2.clone()),
+            "{threads} threads: the summary's traffic and split"
+        );
+    }
+}

@@ -162,6 +162,7 @@ fn run(args: &WorldArgs) -> Result<(), WorldError> {
         false => flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?,
     };
     summary.multi_process = Some(runtime.report(since_launch));
+    summary.peak_rss_kb = Some(flock_ipc::peak_rss_kb());
     recorder.finish_files().map_err(outputs)?;
     flock_report::write_json(&args.out.join(HANDED_OVER_SUMMARY), &summary).map_err(outputs)?;
     tracing::info!(ticks_per_second = summary.ticks_per_second, deaths = summary.deaths.len(), "run finished");

@@ -82,6 +82,17 @@ pub fn error_chain(error: &dyn std::error::Error) -> String {
     text
 }
 
+/// This process's peak resident memory (`VmHWM` of /proc/self/status), kB; 0 if unknown.
+pub fn peak_rss_kb() -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

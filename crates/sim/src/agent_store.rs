@@ -39,6 +39,13 @@ impl AgentStore {
         &mut self.agents[self.slot[id.index()] as usize]
     }
 
+    /// The sensors of `ids` (each at most once), mutably, in that order.
+    pub fn in_order_mut(&mut self, ids: impl Iterator<Item = AgentId>) -> Vec<&mut SensorAgent> {
+        let mut by_slot: Vec<Option<&mut SensorAgent>> = self.agents.iter_mut().map(Some).collect();
+        let slot = &self.slot;
+        ids.filter_map(|id| by_slot.get_mut(slot[id.index()] as usize).and_then(Option::take)).collect()
+    }
+
     /// Every sensor, by increasing id.
     pub fn iter(&self) -> impl Iterator<Item = &SensorAgent> + '_ {
         self.slot.iter().map(|&s| &self.agents[s as usize])

@@ -52,11 +52,13 @@ pub struct Publishing<'b> {
 }
 
 impl Publishing<'_> {
-    /// Publishes `sender`'s outbox of this round (each sender once per round).
-    pub fn publish(&mut self, sender: AgentId, outbox: &[Envelope]) {
-        let start = self.envelopes.len() as u32;
-        self.envelopes.extend_from_slice(outbox);
-        self.from[sender.index()] = Span { start, len: outbox.len() as u32 };
+    /// Publishes `sender`'s outbox of this round (each sender once per round), moving its
+    /// envelopes into the bus.
+    pub fn publish(&mut self, sender: AgentId, outbox: impl Iterator<Item = Envelope>) {
+        let start = self.envelopes.len();
+        self.envelopes.extend(outbox);
+        let len = (self.envelopes.len() - start) as u32;
+        self.from[sender.index()] = Span { start: start as u32, len };
     }
 }
 
@@ -119,10 +121,11 @@ mod tests {
     fn delivers_next_round_only_from_radio_neighbours() {
         let mut bus = MessageBus::new(3);
         let (_, mut publishing) = bus.halves();
-        publishing.publish(AgentId(0), &[beacon_from(AgentId(0))]);
+        publishing.publish(AgentId(0), [beacon_from(AgentId(0))].into_iter());
         publishing.publish(
             AgentId(2),
-            &[beacon_from(AgentId(2)), Envelope { to: Destination::To(AgentId(0)), ..beacon_from(AgentId(2)) }],
+            [beacon_from(AgentId(2)), Envelope { to: Destination::To(AgentId(0)), ..beacon_from(AgentId(2)) }]
+                .into_iter(),
         );
         let both = [AgentId(0), AgentId(2)];
         assert!(heard(&mut bus, 1, &both).is_empty(), "nothing is delivered in the round it is sent");

@@ -26,7 +26,7 @@ pub use rounds::{partition_events, Death, RoundError, Rounds, RuntimeEvent, CRAS
 pub use run::{
     run, run_rounds, run_rounds_until_settled, tick_metrics, Discard, RunError, RunObserver, RunState, TickView,
 };
-pub use runtime::InProcessRuntime;
+pub use runtime::{threads_worth_it, InProcessRuntime, MIN_SENSORS_PER_THREAD};
 pub use sessions::{SessionKind, SessionSummary, SessionTracker};
 pub use snapshot::Snapshot;
 pub use summary::{

@@ -6,12 +6,81 @@ use crate::rounds::{Death, RoundError, Rounds, RuntimeEvent};
 use flock_model::faults::{FaultCounts, FaultLayer};
 use flock_model::initial::InitialState;
 use flock_model::{World, WorldConfig};
-use flock_proto::{codec, AgentId, Control, Envelope, MessageKind, SensorAgent, SensorConfig, TrafficTally};
+use flock_proto::{
+    codec, AgentId, Control, Envelope, MessageKind, Observation, SensorAgent, SensorConfig, TrafficTally,
+};
 use serde::{Deserialize, Serialize};
 
 /// Every this many rounds the sensors are stored anew in the world's spatial order (the order
 /// drifts slowly as sensors move; copying them costs about as much as one round).
 const RELOCATE_EVERY: u64 = 64;
+
+/// Below this many sensors per thread, sharing a round costs more than it saves on this kind of
+/// machine (measured: docs/performance.md): the threads are started anew each round, and a
+/// sensor's state moves to another core's cache with its share.
+pub const MIN_SENSORS_PER_THREAD: usize = 2000;
+
+/// The threads worth sharing a round of `sensors` sensors among, with `cores` cores.
+pub fn threads_worth_it(sensors: usize, cores: usize) -> usize {
+    (sensors / MIN_SENSORS_PER_THREAD).clamp(1, cores.max(1))
+}
+
+fn one_thread() -> usize {
+    1
+}
+
+/// What one sensor decided in a round.
+#[derive(Debug, Clone, Copy)]
+struct Stepped {
+    id: AgentId,
+    control: Control,
+    tally: TrafficTally,
+    /// The end of its envelopes in [`Decided::envelopes`] (they follow the sensor before's).
+    end: usize,
+}
+
+/// What the sensors of one share of a round decided, in the order they were stepped.
+#[derive(Debug, Clone, Default)]
+struct Decided {
+    sensors: Vec<Stepped>,
+    envelopes: Vec<Envelope>,
+}
+
+/// Steps every sensor of `agents` on its observation of `observations` (the same order), its
+/// inbox filled by `inbox_of`, into `out`: its control, what it sent, and the round's traffic.
+fn step_share<'e>(
+    observations: &'e [Observation],
+    agents: &mut [&mut SensorAgent],
+    mut inbox_of: impl FnMut(&'e Observation, &SensorAgent, &mut Vec<&'e Envelope>),
+    out: &mut Decided,
+) {
+    out.sensors.clear();
+    out.envelopes.clear();
+    let mut inbox: Vec<&'e Envelope> = Vec::new();
+    for (obs, agent) in observations.iter().zip(agents.iter_mut()) {
+        inbox.clear();
+        inbox_of(obs, agent, &mut inbox);
+        let start = out.envelopes.len();
+        let control = agent.step(obs, inbox.iter().copied(), &mut out.envelopes);
+        let sent = &out.envelopes[start..];
+        // What a sensor process admits from a port holds an honest sender to this budget;
+        // every in-process test run in debug checks that no sensor exceeds it.
+        debug_assert!(flock_proto::admission::within_budget(sent.iter()), "sensor {} exceeded its budget", agent.id());
+        let mut tally = TrafficTally::default();
+        tally.record(MessageKind::Observation, codec::encoded_len(obs));
+        for envelope in sent {
+            tally.record(envelope.kind(), codec::encoded_len(envelope));
+        }
+        tally.record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
+        out.sensors.push(Stepped { id: agent.id(), control, tally, end: out.envelopes.len() });
+    }
+}
+
+/// `f` as a filler of a sensor's inbox with envelopes as long-lived as the observations (a
+/// closure's lifetimes are inferred from here).
+fn inbox_filler<'e, F: FnMut(&'e Observation, &SensorAgent, &mut Vec<&'e Envelope>)>(f: F) -> F {
+    f
+}
 
 /// The world, every sensor and the bus between them.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -23,7 +92,12 @@ pub struct InProcessRuntime {
     controls: Vec<(AgentId, Control)>,
     by_id: Vec<Control>,
     traffic: Vec<TrafficTally>,
-    outbox: Vec<Envelope>,
+    /// Scratch: what each thread's share of a round decided.
+    #[serde(skip)]
+    decided: Vec<Decided>,
+    /// Threads a round is shared among ([`InProcessRuntime::with_threads`]).
+    #[serde(skip, default = "one_thread")]
+    threads: usize,
     config: std::sync::Arc<SensorConfig>,
     faults: Option<FaultLayer>,
     events: Vec<RuntimeEvent>,
@@ -42,7 +116,8 @@ impl InProcessRuntime {
             controls: Vec::with_capacity(n),
             by_id: vec![Control::default(); n],
             traffic: vec![TrafficTally::default(); n],
-            outbox: Vec::new(),
+            decided: Vec::new(),
+            threads: 1,
             config,
             faults: None,
             events: Vec::new(),
@@ -82,7 +157,10 @@ impl InProcessRuntime {
     /// Steps 1–2 of a round: every sensor reads what it received, computes its control and
     /// publishes its beacon. The world does not move yet. Sensors of one round are independent
     /// of each other, so stepping them in the order of the world's observations (spatial, for
-    /// memory locality) gives exactly the results of id order.
+    /// memory locality) gives exactly the results of id order. Without faults the round is
+    /// shared among [`InProcessRuntime::with_threads`] threads, each stepping a contiguous run
+    /// of the observations; what they decided is published in the observations' order, so the
+    /// results do not depend on the number of threads.
     pub fn sense_and_decide(&mut self) {
         self.controls.clear();
         if self.rounds.is_multiple_of(RELOCATE_EVERY) {
@@ -91,47 +169,68 @@ impl InProcessRuntime {
         self.rounds += 1;
         let tick = self.world.tick();
         self.apply_schedule(tick);
-        let Self { world, agents, bus, controls, by_id, traffic, outbox, faults, .. } = self;
+        let Self { world, agents, bus, controls, by_id, traffic, decided, faults, threads, .. } = self;
+        let observations = world.observations();
+        let mut stepped = agents.in_order_mut(observations.iter().map(|o| o.id));
+        debug_assert_eq!(stepped.len(), observations.len(), "one sensor per observation");
         // The inboxes point into the bus and the fault layer's round: nothing that arrives is
         // copied.
         let (delivering, mut publishing) = bus.halves();
-        let taken = faults.as_mut().map(|f| f.take_round(tick, delivering.all())).unwrap_or_default();
-        let mut inbox: Vec<&Envelope> = Vec::new();
-        for obs in world.observations() {
-            let agent = agents.get_mut(obs.id);
-            let id = agent.id();
-            inbox.clear();
-            let offered = delivering.offered(id, &obs.radio);
-            match faults {
-                None => inbox.extend(offered.map(|(_, e)| e)),
-                Some(faults) => {
+        let shares = match faults {
+            None => (*threads).min(observations.len()).max(1),
+            Some(_) => 1,
+        };
+        decided.resize_with(shares.max(decided.len()), Decided::default);
+        match faults {
+            None => {
+                // Copied into each thread: it holds only the delivering half of the bus.
+                let offered = inbox_filler(move |obs, agent, inbox| {
+                    inbox.extend(delivering.offered(agent.id(), &obs.radio).map(|(_, e)| e));
+                });
+                let size = observations.len().div_ceil(shares).max(1);
+                let mut work = observations.chunks(size).zip(stepped.chunks_mut(size)).zip(decided.iter_mut());
+                let first = work.next();
+                std::thread::scope(|scope| {
+                    for ((obs, agents), out) in work {
+                        scope.spawn(move || step_share(obs, agents, offered, out));
+                    }
+                    if let Some(((obs, agents), out)) = first {
+                        step_share(obs, agents, offered, out);
+                    }
+                });
+            }
+            Some(faults) => {
+                let taken = faults.take_round(tick, delivering.all());
+                let heard = inbox_filler(|obs, agent, inbox| {
                     // Faults act on what the sensor will hear, as a process's ports receive it.
                     let listening = agent.listening();
+                    let offered = delivering.offered(agent.id(), &obs.radio);
                     let heard = offered.filter(|(_, e)| listening.will_hear(&obs.radio, e.from, e.sent_round()));
-                    faults.pass(tick, id, heard, &taken, &mut inbox)
-                }
+                    faults.pass(tick, agent.id(), heard, &taken, inbox)
+                });
+                step_share(observations, &mut stepped, heard, &mut decided[0]);
+                faults.end_round(tick, taken);
             }
-            outbox.clear();
-            let control = agent.step(obs, inbox.iter().copied(), outbox);
-            // What a sensor process admits from a port holds an honest sender to this budget;
-            // every in-process test run in debug checks that no sensor exceeds it.
-            debug_assert!(flock_proto::admission::within_budget(outbox.iter()), "sensor {id} exceeded its budget");
-            publishing.publish(id, outbox);
-            controls.push((id, control));
-            by_id[id.index()] = control;
-            let tally = &mut traffic[id.index()];
-            *tally = TrafficTally::default();
-            tally.record(MessageKind::Observation, codec::encoded_len(obs));
-            for envelope in outbox.iter() {
-                tally.record(envelope.kind(), codec::encoded_len(envelope));
-            }
-            tally.record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
         }
-        drop(inbox);
-        if let Some(faults) = faults {
-            faults.end_round(tick, taken);
+        for share in &mut decided[..shares] {
+            let (mut start, mut sent) = (0, share.envelopes.drain(..));
+            for s in &share.sensors {
+                publishing.publish(s.id, sent.by_ref().take(s.end - start));
+                start = s.end;
+                controls.push((s.id, s.control));
+                by_id[s.id.index()] = s.control;
+                traffic[s.id.index()] = s.tally;
+            }
         }
         bus.end_round();
+    }
+
+    /// The same runtime sharing each round among `threads` threads (at least one, at most
+    /// one per sensor; never under faults, whose layer draws in the sensors' order).
+    /// [`threads_worth_it`] says how many pay off.
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.threads = threads.max(1);
+        self
     }
 
     /// Step 3 of a round: the world integrates the controls and moves to the next tick.

@@ -26,6 +26,13 @@ impl Snapshot {
         Ok(Self { state: RunState::new(scenario, initial.len()), runtime })
     }
 
+    /// The same run with each round shared among `threads` threads
+    /// ([`InProcessRuntime::with_threads`]; the results do not depend on it).
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.runtime = self.runtime.with_threads(threads);
+        self
+    }
+
     /// The world before the next tick.
     pub fn world(&self) -> &flock_model::World {
         self.runtime.world()

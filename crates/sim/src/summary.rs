@@ -76,6 +76,10 @@ pub struct RunSummary {
     /// fault study's forks; absent otherwise): the figures of motion stop there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settled_at: Option<u64>,
+    /// Peak resident memory of the process that ran the rounds (`flock sim`; the world
+    /// process under `flock run`), kB.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub peak_rss_kb: Option<u64>,
 }
 
 fn completed_by_default() -> bool {
@@ -366,6 +370,7 @@ impl SummaryBuilder {
             faults: None,
             multi_process: None,
             settled_at: None,
+            peak_rss_kb: None,
             completed: true,
             incomplete: None,
         }

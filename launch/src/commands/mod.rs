@@ -9,3 +9,8 @@ pub mod clean;
 pub mod run;
 pub mod sim;
 pub mod validate;
+
+/// The cores of this machine (1 if unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}

@@ -39,8 +39,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         );
         return Err(super::BadInput(format!("{}: {why}", sim.scenario.scenario.display())).into());
     }
-    if sim.save_at.is_some() || sim.resume.is_some() {
-        let why = "--save-at and --resume save and resume in-process runs only; use `flock sim`";
+    if sim.save_at.is_some() || sim.resume.is_some() || sim.threads.is_some() {
+        let why = "--save-at, --resume and --threads are for in-process runs only; use `flock sim`";
         return Err(super::BadInput(why.to_string()).into());
     }
     let wait = args.wait;

@@ -29,10 +29,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         None => RunRecorder::create(&dir, &scenario),
     };
     let mut recorder = opened.with_context(|| format!("opening outputs in {}", dir.display()))?;
+    let threads = args.threads.unwrap_or_else(|| flock_sim::threads_worth_it(scenario.sensors.count, super::cores()));
     let mut run = match resumed {
         Some(saved) => saved.run,
         None => Snapshot::start(&scenario)?,
-    };
+    }
+    .with_threads(threads);
     let bar = progress_bar(scenario.steps() + 1, args.quiet);
     bar.set_position(run.next_tick());
     let mut progress = |tick: u64| {
@@ -49,7 +51,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         tracing::info!(tick, path = %path.display(), "run saved");
     }
     run.run_until(scenario.steps() + 1, &mut recorder, &mut progress).with_context(failed)?;
-    let summary = run.finish(&scenario);
+    let mut summary = run.finish(&scenario);
+    summary.peak_rss_kb = Some(flock_ipc::peak_rss_kb());
     bar.finish_and_clear();
     recorder.finish(&summary).with_context(|| format!("writing outputs in {}", dir.display()))?;
     if !summary.completed {

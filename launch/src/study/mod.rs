@@ -3,12 +3,14 @@
 
 pub mod faults;
 mod faults_on_processes;
-pub mod ipc;
 pub mod narrow_gap;
 mod obstacles_passed;
+mod scaled;
 mod search;
+pub mod speed;
 mod split_metrics;
 pub mod table1;
+pub mod traffic;
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};

@@ -144,7 +144,14 @@ pub fn assert_same_outputs(sim: &str, run: &str) {
     // Every figure of the run itself is the same to the last bit (floats read back exactly).
     let of_the_run = |dir: &str| {
         let mut figures: serde_json::Value = serde_json::from_slice(&read(dir, "summary.json")).expect("summary");
-        let machine = ["runtime", "wall_seconds", "stepping_seconds", "agent_steps_per_second", "ticks_per_second"];
+        let machine = [
+            "runtime",
+            "wall_seconds",
+            "stepping_seconds",
+            "agent_steps_per_second",
+            "ticks_per_second",
+            "peak_rss_kb",
+        ];
         for key in machine.into_iter().chain(["multi_process"]) {
             figures.as_object_mut().expect("an object").remove(key);
         }

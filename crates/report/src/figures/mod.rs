@@ -2,10 +2,12 @@
 //! and time series of connectivity, velocity mismatch and tracking error (Figs. 8/9).
 
 mod font;
+pub mod scaling;
 pub mod series;
 pub mod snapshots;
 mod style;
 
+pub use scaling::{draw_scaling_figure, growth_exponent, ScalingLine, ScalingPanel};
 pub use series::{draw_groups_figure, draw_series_figure, GroupPoint, GroupSeries, LabelledSeries, SeriesPoint};
 pub use snapshots::{draw_snapshot_figure, neighbour_links, Frame, SceneData};
 

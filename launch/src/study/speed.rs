@@ -1,0 +1,440 @@
+//! `flock study speed`: the speed of the runtimes side by side. For each n it scales the
+//! scenario ([`super::scaled`]) and times, one run right after the other:
+//! - `flock sim` on one thread and on every core;
+//! - `flock run` under each wait strategy;
+//! - the NumPy baseline (`baselines/numpy/flock.py`) on the same scenario under
+//!   `sensing = "ideal"`;
+//! - with `--baseline DIR`, the same runs with another build's binaries.
+//!
+//! It writes `speed.csv`, `speed.md` and `speed.png`/`.svg`: agent-steps/s (sensor-ticks/s
+//! for `flock run`), CPU cores busy, start-up, and the peak resident memory of `flock sim`, of
+//! the world process and of a sensor process.
+
+use super::scaled::scaled;
+use crate::cli::SpeedStudyArgs;
+use anyhow::Context;
+use flock_model::scenario::load_in_process;
+use flock_proto::Sensing;
+use flock_report::figures::{draw_scaling_figure, ScalingLine, ScalingPanel};
+use flock_sim::RunSummary;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One measured run.
+#[derive(Debug, Clone)]
+struct Measured {
+    n: usize,
+    /// `this` or `baseline`.
+    build: &'static str,
+    /// `in-process`, `multi-process` or `numpy`.
+    runtime: &'static str,
+    /// Threads of `flock sim`, the wait strategy of `flock run`, or `vectorised`.
+    mode: String,
+    repeat: usize,
+    /// Sensor steps per second of the rounds alone (in process), or of the whole run
+    /// (`ticks/s · n` for `flock run`, the sensor-ticks/s).
+    agent_steps_per_second: f64,
+    ticks_per_second: Option<f64>,
+    cpu_cores_busy: Option<f64>,
+    launch_to_first_round_seconds: Option<f64>,
+    /// Peak resident memory of `flock sim`, or of the world process under `flock run` (kB).
+    main_rss_kb: Option<f64>,
+    /// The largest peak resident memory of a sensor process (kB).
+    sensor_rss_kb: Option<f64>,
+    deadline_misses: Option<f64>,
+}
+
+const COLUMNS: [&str; 12] = [
+    "n",
+    "build",
+    "runtime",
+    "mode",
+    "repeat",
+    "agent_steps_per_second",
+    "ticks_per_second",
+    "cpu_cores_busy",
+    "launch_to_first_round_seconds",
+    "main_peak_rss_kb",
+    "sensor_peak_rss_kb",
+    "deadline_misses",
+];
+
+/// The binaries of one build.
+struct Build {
+    name: &'static str,
+    flock: PathBuf,
+    /// Whether its `flock sim` takes `--threads`.
+    threads: bool,
+}
+
+/// Runs the study and prints where its table is.
+pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
+    let base = load_in_process(&args.scenario, &[])?;
+    let out = super::study_directory(args.out.as_deref(), "speed-study")?;
+    let mut builds = vec![Build {
+        name: "this",
+        flock: std::env::current_exe().context("locating the flock executable")?,
+        threads: true,
+    }];
+    if let Some(dir) = &args.baseline {
+        let flock = dir.join("flock");
+        anyhow::ensure!(flock.is_file(), "--baseline {}: no flock in it", dir.display());
+        let help = Command::new(&flock).args(["sim", "--help"]).output().context("asking the baseline's flock sim")?;
+        let threads = String::from_utf8_lossy(&help.stdout).contains("--threads");
+        builds.push(Build { name: "baseline", flock, threads });
+    }
+    let cores = crate::commands::cores();
+    // Relative to the repository's root, as the scenarios' defaults are.
+    let script = PathBuf::from("baselines/numpy/flock.py");
+    let mut rows = Vec::new();
+    for &n in &args.n {
+        let mut scenario = scaled(&base, n, &out.join(format!("initial-n{n}.csv")))?;
+        scenario.duration = args.duration;
+        let file = out.join(format!("scenario-n{n}.toml"));
+        flock_report::write_scenario(&file, &scenario).with_context(|| format!("writing {}", file.display()))?;
+        for repeat in 0..args.repeats {
+            for build in &builds {
+                if args.runtime.iter().any(|r| r == "in-process") {
+                    let mut threads = vec![1];
+                    if build.threads && cores > 1 {
+                        threads.push(cores);
+                    }
+                    for t in threads {
+                        let dir = out.join(format!("sim-n{n}-{}-{t}-{repeat}", build.name));
+                        let extra = if build.threads { vec!["--threads".to_string(), t.to_string()] } else { vec![] };
+                        let summary = launch(&build.flock, "sim", &file, &extra, &dir, args.keep_runs)?;
+                        let mode = if t == 1 { "1 thread".to_string() } else { format!("{t} threads") };
+                        rows.push(measured(n, build.name, "in-process", mode, repeat, &summary));
+                        report(&args, rows.last());
+                    }
+                }
+                if args.runtime.iter().any(|r| r == "multi-process") {
+                    for wait in args.waits.iter().map(|w| w.name()) {
+                        let dir = out.join(format!("run-n{n}-{}-{wait}-{repeat}", build.name));
+                        let extra = ["--wait".to_string(), wait.to_string()];
+                        let summary = launch(&build.flock, "run", &file, &extra, &dir, args.keep_runs)?;
+                        rows.push(measured(n, build.name, "multi-process", wait.to_string(), repeat, &summary));
+                        report(&args, rows.last());
+                    }
+                }
+            }
+            if args.python != "none" {
+                let ideal = out.join(format!("scenario-n{n}-ideal.toml"));
+                let mut paper = scenario.clone();
+                paper.sensing = Sensing::Ideal;
+                flock_report::write_scenario(&ideal, &paper).with_context(|| format!("writing {}", ideal.display()))?;
+                if let Some(rate) = numpy(&args.python, &script, &ideal, n, scenario.steps())? {
+                    rows.push(Measured {
+                        n,
+                        build: "this",
+                        runtime: "numpy",
+                        mode: "vectorised".into(),
+                        repeat,
+                        agent_steps_per_second: rate,
+                        ticks_per_second: Some(rate / n as f64),
+                        cpu_cores_busy: None,
+                        launch_to_first_round_seconds: None,
+                        main_rss_kb: None,
+                        sensor_rss_kb: None,
+                        deadline_misses: None,
+                    });
+                    report(&args, rows.last());
+                }
+            }
+        }
+        write_outputs(&out, &rows)?;
+    }
+    write_outputs(&out, &rows)?;
+    if !args.quiet {
+        println!("{}", std::fs::read_to_string(out.join("speed.md")).unwrap_or_default());
+        println!("study directory: {}", out.display());
+    }
+    Ok(())
+}
+
+fn report(args: &SpeedStudyArgs, row: Option<&Measured>) {
+    if let (false, Some(r)) = (args.quiet, row) {
+        eprintln!(
+            "n = {:6} {:8} {:13} {:16}: {:10.0} agent-steps/s{}",
+            r.n,
+            r.build,
+            r.runtime,
+            r.mode,
+            r.agent_steps_per_second,
+            r.cpu_cores_busy.map_or(String::new(), |c| format!(", {c:.2} cores busy"))
+        );
+    }
+}
+
+/// Agent-steps per second of the NumPy baseline on `scenario` (at most 200 steps; none above
+/// 3 000 sensors, whose n × n arrays would take gigabytes), or `None` without Python/NumPy.
+fn numpy(python: &str, script: &Path, scenario: &Path, n: usize, steps: u64) -> anyhow::Result<Option<f64>> {
+    if n > 3000 {
+        return Ok(None);
+    }
+    let steps = steps.clamp(1, 200).to_string();
+    let output = match Command::new(python).arg(script).arg(scenario).args(["--time", "--steps", &steps]).output() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("the NumPy baseline did not run ({python}: {e}); no NumPy rows");
+            return Ok(None);
+        }
+    };
+    if !output.status.success() {
+        eprintln!("the NumPy baseline did not run: {}", String::from_utf8_lossy(&output.stderr).trim());
+        return Ok(None);
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    Ok(Some(text.trim().parse().with_context(|| format!("the NumPy baseline printed {text:?}"))?))
+}
+
+/// Runs `flock <command>` on the scenario file (recording only tick 0) and returns its summary.
+fn launch(
+    flock: &Path,
+    command: &str,
+    scenario: &Path,
+    extra: &[String],
+    dir: &Path,
+    keep: bool,
+) -> anyhow::Result<RunSummary> {
+    let mut cmd = Command::new(flock);
+    cmd.arg(command).arg(scenario).args(["--quiet", "--record-every", "1000000", "--out"]).arg(dir).args(extra);
+    let output = cmd.output().with_context(|| format!("starting {} {command}", flock.display()))?;
+    anyhow::ensure!(
+        output.status.success(),
+        "{} {command} {} failed ({}): {}",
+        flock.display(),
+        extra.join(" "),
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let summary = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    if !keep {
+        std::fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;
+    }
+    Ok(summary)
+}
+
+fn measured(
+    n: usize,
+    build: &'static str,
+    runtime: &'static str,
+    mode: String,
+    repeat: usize,
+    s: &RunSummary,
+) -> Measured {
+    let mp = s.multi_process.as_ref();
+    let launch = mp.and_then(|m| m.launch.as_ref());
+    let rate = match runtime {
+        "in-process" => s.agent_steps_per_second,
+        _ => s.ticks_per_second * n as f64,
+    };
+    Measured {
+        n,
+        build,
+        runtime,
+        mode,
+        repeat,
+        agent_steps_per_second: rate,
+        ticks_per_second: Some(s.ticks_per_second),
+        cpu_cores_busy: launch.map(|l| l.cpu_cores_busy),
+        launch_to_first_round_seconds: mp.and_then(|m| m.launch_to_first_round_seconds),
+        main_rss_kb: s.peak_rss_kb.map(|k| k as f64),
+        sensor_rss_kb: launch.map(|l| l.agents.peak_rss_kb_max as f64),
+        deadline_misses: mp.map(|m| m.deadline_misses_total as f64),
+    }
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x:.3}"))
+}
+
+fn csv(rows: &[Measured]) -> String {
+    let mut text = COLUMNS.join(",") + "\n";
+    for r in rows {
+        let cells = [
+            r.n.to_string(),
+            r.build.to_string(),
+            r.runtime.to_string(),
+            r.mode.clone(),
+            r.repeat.to_string(),
+            format!("{:.3}", r.agent_steps_per_second),
+            cell(r.ticks_per_second),
+            cell(r.cpu_cores_busy),
+            cell(r.launch_to_first_round_seconds),
+            cell(r.main_rss_kb),
+            cell(r.sensor_rss_kb),
+            cell(r.deadline_misses),
+        ];
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+/// The median of the values (the lower middle of an even count); `None` if there are none.
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    (!v.is_empty()).then(|| v[(v.len() - 1) / 2])
+}
+
+/// The median of `f` over the rows of one n, build, runtime and mode.
+fn of(
+    rows: &[Measured],
+    n: usize,
+    build: &str,
+    runtime: &str,
+    mode: &str,
+    f: fn(&Measured) -> Option<f64>,
+) -> Option<f64> {
+    median(
+        rows.iter()
+            .filter(|r| (r.n, r.build, r.runtime, r.mode.as_str()) == (n, build, runtime, mode))
+            .filter_map(f)
+            .collect(),
+    )
+}
+
+fn rate(r: &Measured) -> Option<f64> {
+    Some(r.agent_steps_per_second)
+}
+
+fn modes(rows: &[Measured]) -> Vec<(&'static str, String)> {
+    let mut keys: Vec<(&'static str, String)> = Vec::new();
+    for r in rows.iter().filter(|r| r.runtime != "numpy") {
+        if !keys.contains(&(r.runtime, r.mode.clone())) {
+            keys.push((r.runtime, r.mode.clone()));
+        }
+    }
+    keys
+}
+
+fn ns(rows: &[Measured]) -> Vec<usize> {
+    let mut ns: Vec<usize> = rows.iter().map(|r| r.n).collect();
+    ns.dedup();
+    ns
+}
+
+fn markdown(rows: &[Measured]) -> String {
+    let fmt = |v: Option<f64>, digits: usize| v.map_or("–".to_string(), |x| format!("{x:.digits$}"));
+    let mut t = String::from(
+        "Agent-steps/s: sensor steps per second of the rounds (`flock sim`: `agent_steps_per_second`, the rounds without metrics and recording; `flock run`: `ticks_per_second` × n, the sensor-ticks/s of the whole run). Medians over the repeats.\n\n",
+    );
+    t.push_str("| n | runtime | mode | agent-steps/s | baseline build | ratio | × NumPy | CPU cores busy | launch to round 0 (s) | main RSS (MB) | sensor RSS (MB) |\n");
+    t.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for n in ns(rows) {
+        let numpy = of(rows, n, "this", "numpy", "vectorised", rate);
+        for (runtime, mode) in modes(rows) {
+            let this = of(rows, n, "this", runtime, &mode, rate);
+            let Some(this) = this else { continue };
+            let baseline = of(rows, n, "baseline", runtime, &mode, rate);
+            let mb =
+                |f: fn(&Measured) -> Option<f64>| fmt(of(rows, n, "this", runtime, &mode, f).map(|k| k / 1024.0), 1);
+            let _ = writeln!(
+                t,
+                "| {n} | {runtime} | {mode} | {this:.0} | {} | {} | {} | {} | {} | {} | {} |",
+                fmt(baseline, 0),
+                fmt(baseline.map(|b| this / b), 2),
+                fmt(numpy.map(|p| this / p), 1),
+                fmt(of(rows, n, "this", runtime, &mode, |r| r.cpu_cores_busy), 2),
+                fmt(of(rows, n, "this", runtime, &mode, |r| r.launch_to_first_round_seconds), 2),
+                mb(|r| r.main_rss_kb),
+                mb(|r| r.sensor_rss_kb),
+            );
+        }
+        if let Some(p) = numpy {
+            let _ =
+                writeln!(t, "| {n} | NumPy baseline | vectorised, `sensing = \"ideal\"` | {p:.0} | | | 1.0 | | | | |");
+        }
+    }
+    let _ = writeln!(
+        t,
+        "\n{} runs. Every figure comes from the runs' summary.json (NumPy: its own timing of its steps).",
+        rows.len()
+    );
+    t
+}
+
+fn panels(rows: &[Measured]) -> Vec<ScalingPanel> {
+    let line = |label: String,
+                build: &'static str,
+                runtime: &'static str,
+                mode: String,
+                f: fn(&Measured) -> Option<f64>| ScalingLine {
+        label,
+        points: ns(rows).into_iter().filter_map(|n| Some((n as f64, of(rows, n, build, runtime, &mode, f)?))).collect(),
+    };
+    let mut speed = Vec::new();
+    let mut memory = Vec::new();
+    for (runtime, mode) in modes(rows) {
+        speed.push(line(format!("{runtime}, {mode}"), "this", runtime, mode.clone(), rate));
+        if rows.iter().any(|r| r.build == "baseline" && r.runtime == runtime && r.mode == mode) {
+            speed.push(line(format!("baseline build: {runtime}, {mode}"), "baseline", runtime, mode.clone(), rate));
+        }
+        let whose = if runtime == "in-process" { "flock sim" } else { "world process" };
+        memory.push(line(format!("{whose} ({mode})"), "this", runtime, mode.clone(), |r| {
+            r.main_rss_kb.map(|k| k / 1024.0)
+        }));
+        if runtime == "multi-process" {
+            memory.push(line(format!("a sensor process ({mode})"), "this", runtime, mode, |r| {
+                r.sensor_rss_kb.map(|k| k / 1024.0)
+            }));
+        }
+    }
+    speed.push(line("NumPy baseline".into(), "this", "numpy", "vectorised".into(), rate));
+    vec![
+        ScalingPanel { axis: "agent-steps/s (sensor-ticks/s)".into(), lines: speed },
+        ScalingPanel { axis: "peak resident memory (MB)".into(), lines: memory },
+    ]
+}
+
+fn write_outputs(out: &Path, rows: &[Measured]) -> anyhow::Result<()> {
+    std::fs::write(out.join("speed.csv"), csv(rows)).context("writing speed.csv")?;
+    std::fs::write(out.join("speed.md"), markdown(rows)).context("writing speed.md")?;
+    if !rows.is_empty() {
+        draw_scaling_figure(out, "speed", "speed of the runtimes against n", &panels(rows))
+            .context("drawing speed.png")?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(n: usize, build: &'static str, runtime: &'static str, mode: &str, rate: f64) -> Measured {
+        Measured {
+            n,
+            build,
+            runtime,
+            mode: mode.into(),
+            repeat: 0,
+            agent_steps_per_second: rate,
+            ticks_per_second: None,
+            cpu_cores_busy: None,
+            launch_to_first_round_seconds: None,
+            main_rss_kb: Some(2048.0),
+            sensor_rss_kb: None,
+            deadline_misses: None,
+        }
+    }
+
+    #[test]
+    fn the_table_gives_medians_and_the_ratios_to_the_baselines() {
+        let rows = vec![
+            row(120, "this", "in-process", "1 thread", 3.0e6),
+            row(120, "this", "in-process", "1 thread", 1.0e6),
+            row(120, "this", "in-process", "1 thread", 2.0e6),
+            row(120, "baseline", "in-process", "1 thread", 1.0e6),
+            row(120, "this", "numpy", "vectorised", 2.0e4),
+        ];
+        let table = markdown(&rows);
+        let line = table.lines().find(|l| l.starts_with("| 120 | in-process")).expect("a line");
+        assert!(line.contains("| 2000000 | 1000000 | 2.00 | 100.0 |"), "{line}");
+        assert!(line.contains("| 2.0 |"), "2 MB of flock sim: {line}");
+        assert!(table.contains("| 120 | NumPy baseline |"), "{table}");
+    }
+}
