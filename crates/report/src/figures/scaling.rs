@@ -81,6 +81,9 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, panels: 
             }
         };
         let ((x0, x1), (y0, y1)) = (range(|p| p.0), range(|p| p.1));
+        // Room above the data for the legend, which sits in the upper left: a tenth of a
+        // decade per line of it more than the largest value.
+        let (y0, y1) = (y0, y1 * 10f64.powf(0.15 * panel.lines.len() as f64 + 0.3));
         let mut chart = ChartBuilder::on(area)
             .margin(14)
             .x_label_area_size(44)
