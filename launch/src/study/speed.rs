@@ -143,9 +143,9 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                 }
             }
         }
+        // Written after every n, so a long study leaves its table so far.
         write_outputs(&out, &rows)?;
     }
-    write_outputs(&out, &rows)?;
     if !args.quiet {
         println!("{}", std::fs::read_to_string(out.join("speed.md")).unwrap_or_default());
         println!("study directory: {}", out.display());
