@@ -7,10 +7,10 @@
 
 use flock_core::Vec2;
 use flock_ipc::{
-    beacon_limits, observation_limits, run_node, ControlPublisher, ControlSample, ControlSubscriber, EnvelopePublisher,
-    EnvelopeSubscriber, EventLimits, InboxFaultSample, ObservationPublisher, ObservationSubscriber, RunId,
-    ServiceNames, WakeListener, WakeNotifier,
+    beacon_limits, observation_limits, run_node, ControlPublisher, ControlSample, ControlSubscriber, EventLimits,
+    InboxFaultSample, MessagePublisher, MessageSubscriber, PortLimits, RunId, ServiceNames, WakeListener, WakeNotifier,
 };
+use flock_proto::codec::WireMessage;
 use flock_proto::{AgentId, Beacon, Body, Control, Destination, Envelope, Observation, TargetId, TrafficTally};
 use flock_testkit::RunGuard;
 use std::sync::OnceLock;
@@ -34,30 +34,34 @@ fn names() -> ServiceNames {
     ServiceNames::new(run().clone())
 }
 
+/// `message` sent on `service` and received, as one benchmark.
+fn send_and_receive<T: WireMessage>(
+    bencher: divan::Bencher,
+    node: &str,
+    service: &str,
+    limits: &PortLimits,
+    message: &T,
+) {
+    let node = run_node(node, run()).expect("node");
+    let mut subscriber = MessageSubscriber::<T>::create(&node, service, limits).expect("subscriber");
+    let mut publisher = MessagePublisher::<T>::create(&node, service, limits).expect("publisher");
+    bencher.bench_local(|| {
+        publisher.send(message).expect("send");
+        divan::black_box(subscriber.receive().expect("receive").is_some())
+    });
+}
+
 /// A beacon sent and received.
 #[divan::bench]
 fn beacon(bencher: divan::Bencher) {
-    let node = run_node("bench-beacon", run()).expect("node");
-    let name = names().beacon(AgentId(1));
-    let limits = beacon_limits(32);
-    let mut subscriber = EnvelopeSubscriber::create(&node, &name, &limits).expect("subscriber");
-    let mut publisher = EnvelopePublisher::create(&node, &name, &limits).expect("publisher");
     let envelope =
         Envelope { from: AgentId(1), to: Destination::Broadcast, body: Body::Beacon(Beacon::resting(AgentId(1), 7)) };
-    bencher.bench_local(|| {
-        publisher.send(&envelope).expect("send");
-        divan::black_box(subscriber.receive().expect("receive").is_some())
-    });
+    send_and_receive(bencher, "bench-beacon", &names().beacon(AgentId(1)), &beacon_limits(32), &envelope);
 }
 
 /// An observation with 8 sensors in radio range and one target, sent and received.
 #[divan::bench]
 fn observation(bencher: divan::Bencher) {
-    let node = run_node("bench-observation", run()).expect("node");
-    let name = names().observation(AgentId(2));
-    let limits = observation_limits(120, 2, 0, flock_proto::Sensing::Beacon);
-    let mut subscriber = ObservationSubscriber::create(&node, &name, &limits).expect("subscriber");
-    let mut publisher = ObservationPublisher::create(&node, &name, &limits).expect("publisher");
     let obs = Observation {
         id: AgentId(2),
         tick: 7,
@@ -66,10 +70,8 @@ fn observation(bencher: divan::Bencher) {
         radio: (3..11).map(AgentId).collect(),
         ..Observation::default()
     };
-    bencher.bench_local(|| {
-        publisher.send(&obs).expect("send");
-        divan::black_box(subscriber.receive().expect("receive").is_some())
-    });
+    let limits = observation_limits(120, 2, 0, flock_proto::Sensing::Beacon);
+    send_and_receive(bencher, "bench-observation", &names().observation(AgentId(2)), &limits, &obs);
 }
 
 /// A control sample (fixed size, zero-copy) sent and received.

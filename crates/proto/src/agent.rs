@@ -246,13 +246,7 @@ fn perceive(table: &NeighbourTable, config: &SensorConfig, obs: &Observation, ou
         out.extend(table.iter().filter(fresh).map(|h| {
             let b = &h.beacon;
             let q = predicted(b, obs.t, config.extrapolate_beacons);
-            Perceived {
-                q,
-                p: Vec2::from(b.p),
-                dist2: (q - obs.q).norm_squared(),
-                spacing: AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r },
-                group: b.group,
-            }
+            Perceived { q, p: Vec2::from(b.p), dist2: (q - obs.q).norm_squared(), spacing: b.spacing(), group: b.group }
         }));
         return;
     }
@@ -265,7 +259,7 @@ fn perceive(table: &NeighbourTable, config: &SensorConfig, obs: &Observation, ou
             q: sensed.q,
             p: sensed.p,
             dist2: (sensed.q - obs.q).norm_squared(),
-            spacing: beacon.map_or(nominal, |b| AdaptiveSpacing { d_alpha: b.d_alpha, r_alpha: b.r_alpha, r: b.r }),
+            spacing: beacon.map_or(nominal, Beacon::spacing),
             group: beacon.map_or(config.group, |b| b.group),
         });
     }

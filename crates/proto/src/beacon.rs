@@ -35,6 +35,11 @@ pub struct Beacon {
 }
 
 impl Beacon {
+    /// The sender's consensus values `(d_j^α, r_j^α, r_j)`.
+    pub fn spacing(&self) -> flock_core::control::AdaptiveSpacing {
+        flock_core::control::AdaptiveSpacing { d_alpha: self.d_alpha, r_alpha: self.r_alpha, r: self.r }
+    }
+
     /// The beacon of sensor `id` in `round` at rest at the origin, with unit spacings, group 0
     /// and no session: a plain value for tests and examples.
     pub fn resting(id: AgentId, round: u64) -> Self {

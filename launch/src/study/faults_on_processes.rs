@@ -7,7 +7,6 @@
 use super::faults::{row, Campaign, Row};
 use anyhow::Context;
 use flock_model::scenario::Scenario;
-use flock_sim::RunSummary;
 use std::path::Path;
 use std::process::Command;
 
@@ -20,24 +19,11 @@ pub(super) fn run(campaign: &Campaign, index: u64, scenario: &Scenario, dir: &Pa
     let out = dir.join("run");
     let flock = std::env::current_exe().context("locating the flock executable")?;
     let run_id = format!("fs{}-{index}", std::process::id());
-    let output = Command::new(flock)
-        .arg("run")
-        .arg(&file)
-        .args(["--quiet", "--stop-when-settled", "--run-id", &run_id, "--out"])
-        .arg(&out)
-        .output()
-        .context("starting flock run")?;
+    let mut command = Command::new(flock);
+    command.arg("run").arg(&file).args(["--quiet", "--stop-when-settled", "--run-id", &run_id, "--out"]).arg(&out);
     // 0: done; 3: done, but a sensor nobody scheduled died (its row says what followed).
-    anyhow::ensure!(
-        matches!(output.status.code(), Some(0 | 3)),
-        "flock run of schedule {index} ({}) failed ({}): {}",
-        file.display(),
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let path = out.join("summary.json");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let summary: RunSummary = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let what = format!("flock run of schedule {index} ({})", file.display());
+    let summary = super::run_for_summary(command, &what, &out, &[3])?;
     let row = row(index, scenario, &summary, campaign.seed_sensor);
     if row.violations() == 0 && row.completed {
         std::fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;

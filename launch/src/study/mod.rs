@@ -13,7 +13,9 @@ pub mod table1;
 pub mod traffic;
 
 use anyhow::Context;
+use flock_sim::RunSummary;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// The study's output directory: `out`, or a fresh `runs/<name>-<unix seconds>/`.
 fn study_directory(out: Option<&Path>, name: &str) -> anyhow::Result<PathBuf> {
@@ -29,10 +31,22 @@ fn study_directory(out: Option<&Path>, name: &str) -> anyhow::Result<PathBuf> {
     Ok(dir)
 }
 
+/// Runs `command` (a `flock sim` or `flock run` writing the run directory `dir`) and returns
+/// that run's `summary.json`. An exit status other than 0 and those in `also_ok` is an error
+/// naming `what` and carrying the process's stderr.
+fn run_for_summary(mut command: Command, what: &str, dir: &Path, also_ok: &[i32]) -> anyhow::Result<RunSummary> {
+    let output = command.output().with_context(|| format!("starting {what}"))?;
+    let ok = output.status.success() || output.status.code().is_some_and(|c| also_ok.contains(&c));
+    anyhow::ensure!(ok, "{what} failed ({}): {}", output.status, String::from_utf8_lossy(&output.stderr));
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
 /// `f` of every job, spread over `workers` threads (default: one per core), in the jobs'
 /// order: the results do not depend on the number of threads.
 fn parallel<J: Sync, R: Send>(jobs: &[J], workers: Option<usize>, f: impl Fn(&J) -> R + Sync) -> Vec<R> {
-    let workers = workers.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let workers = workers.unwrap_or_else(crate::commands::cores).max(1);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<std::sync::Mutex<Option<R>>> = jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
     std::thread::scope(|scope| {

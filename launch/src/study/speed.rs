@@ -200,18 +200,8 @@ fn launch(
 ) -> anyhow::Result<RunSummary> {
     let mut cmd = Command::new(flock);
     cmd.arg(command).arg(scenario).args(["--quiet", "--record-every", "1000000", "--out"]).arg(dir).args(extra);
-    let output = cmd.output().with_context(|| format!("starting {} {command}", flock.display()))?;
-    anyhow::ensure!(
-        output.status.success(),
-        "{} {command} {} failed ({}): {}",
-        flock.display(),
-        extra.join(" "),
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let summary = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let what = format!("{} {command} {}", flock.display(), extra.join(" "));
+    let summary = super::run_for_summary(cmd, &what, dir, &[])?;
     if !keep {
         std::fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;
     }

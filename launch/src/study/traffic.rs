@@ -3,7 +3,7 @@
 //! one runtime and records, for every kind of message, the messages and bytes each sensor
 //! sent or received in each round (mean, 99th percentile, largest), and per split and per merge
 //! the protocol messages, their bytes, the rounds, and the donor's hop diameter. Writes
-//! `traffic.csv`, `traffic.md` and two log-log figures with the fitted growth exponents.
+//! `traffic.csv`, `traffic.md` and a log-log figure with the fitted growth exponents.
 
 use super::scaled::scaled;
 use crate::cli::TrafficStudyArgs;
@@ -196,24 +196,10 @@ fn progress_line(row: &Row) -> String {
 /// Runs the scenario `file` with `flock run` into `dir` and reads its per-sensor traffic back from
 /// `traffic.csv` (the same rows `flock sim` writes).
 fn multi_process(flock: &Path, file: &Path, dir: &Path, keep: bool) -> anyhow::Result<(PerSensorRound, RunSummary)> {
-    let output = Command::new(flock)
-        .arg("run")
-        .arg(file)
-        .args(["--quiet", "--out"])
-        .arg(dir)
-        .output()
-        .context("starting flock run")?;
-    anyhow::ensure!(
-        output.status.success(),
-        "flock run {} failed ({}): {}",
-        file.display(),
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let mut command = Command::new(flock);
+    command.arg("run").arg(file).args(["--quiet", "--out"]).arg(dir);
+    let summary = super::run_for_summary(command, &format!("flock run {}", file.display()), dir, &[])?;
     let traffic = read_traffic(&dir.join("traffic.csv"))?;
-    let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let summary: RunSummary = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
     if !keep {
         std::fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;
     }
