@@ -126,6 +126,7 @@ pub const EXIT_SIGNALLED_BASE: u8 = 128;
 
 /// Runs the sensor process; the exit status says how it ended.
 pub fn main() -> ExitCode {
+    flock_ipc::close_inherited_files();
     let args = AgentArgs::parse();
     flock_ipc::init_logging();
     match process::run(&args) {

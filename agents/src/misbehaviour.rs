@@ -16,28 +16,24 @@ pub struct Misbehaviour {
     id: AgentId,
     seed: u64,
     faults: Vec<ProcessFaultSpec>,
-    /// The largest sample its beacon port takes.
-    max_bytes: usize,
     /// The subscriber limit of every beacon service of the run (a service opens only with its
     /// creator's limits).
-    listeners: usize,
+    limits: flock_ipc::PortLimits,
     did: Misbehaved,
     tried_foreign_port: bool,
 }
 
 impl Misbehaviour {
     /// The process faults sensor `id`'s process commits in `scenario` (every kind but `hang`),
-    /// on a beacon port that takes samples of at most `max_bytes`, in a run whose beacon
-    /// services take `listeners` subscribers; `None` if it has none.
-    pub fn new(scenario: &Scenario, id: AgentId, max_bytes: usize, listeners: usize) -> Option<Self> {
+    /// in a run whose beacon services have limits `limits`; `None` if it has none.
+    pub fn new(scenario: &Scenario, id: AgentId, limits: flock_ipc::PortLimits) -> Option<Self> {
         let faults: Vec<ProcessFaultSpec> =
             scenario.faults.of_process(id).filter(|f| f.kind != ProcessFaultKind::Hang).copied().collect();
         (!faults.is_empty()).then(|| Self {
             id,
             seed: scenario.seed,
             faults,
-            max_bytes,
-            listeners,
+            limits,
             did: Misbehaved::default(),
             tried_foreign_port: false,
         })
@@ -73,12 +69,14 @@ impl Misbehaviour {
             let mut d = self.draws(round, 1);
             for k in 0..f.per_round() {
                 // The first sample is as large as the port allows; the others of random sizes.
-                let len = if k == 0 { self.max_bytes } else { 1 + d.below(self.max_bytes as u64) as usize };
+                let max = self.limits.max_message_bytes;
+                let len = if k == 0 { max } else { 1 + d.below(max as u64) as usize };
                 let bytes: Vec<u8> = (0..len).map(|_| d.next_u64() as u8).collect();
                 beacon.send_bytes(&bytes)?;
                 self.did.garbage_samples += 1;
             }
-            let oversized = vec![0xA5u8; self.max_bytes + 1 + d.below(3 * self.max_bytes as u64) as usize];
+            let max = self.limits.max_message_bytes;
+            let oversized = vec![0xA5u8; max + 1 + d.below(3 * max as u64) as usize];
             match beacon.send_bytes(&oversized) {
                 Ok(_) => tracing::error!(bytes = oversized.len(), "an oversized sample was sent"),
                 Err(_) => self.did.oversized_refused += 1,
@@ -118,7 +116,7 @@ impl Misbehaviour {
         outbox: &[Envelope],
     ) {
         let name = names.beacon(claims);
-        match EnvelopePublisher::create(node, &name, &flock_ipc::beacon_limits(self.listeners)) {
+        match EnvelopePublisher::create(node, &name, &self.limits) {
             Err(e) => {
                 tracing::info!(service = %name, "publishing on another sensor's beacons was refused: {e}");
                 self.did.foreign_publisher_refused += 1;

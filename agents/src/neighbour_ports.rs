@@ -3,7 +3,7 @@
 //! [`Admission`], with a record of every change (`logs/agent-<id>.ports.csv`:
 //! `tick,change,sender`).
 
-use flock_ipc::{beacon_limits, EnvelopeSubscriber, PortError, ServiceNames};
+use flock_ipc::{EnvelopeSubscriber, PortError, PortLimits, ServiceNames};
 use flock_proto::admission::Admission;
 use flock_proto::{AgentId, Envelope, ListeningSet};
 use iceoryx2::prelude::*;
@@ -13,9 +13,9 @@ use std::io::Write;
 /// Open beacon subscriptions, by sender.
 pub struct NeighbourPorts {
     names: ServiceNames,
-    listeners: usize,
+    /// The limits of every beacon service of the run (a service opens only with its creator's).
+    limits: PortLimits,
     /// Samples a beacon port buffers: the most read from one port in a round.
-    buffer: usize,
     ports: BTreeMap<AgentId, EnvelopeSubscriber>,
     /// Envelopes received early (sent in the current round or later), kept for later rounds.
     early: Vec<Envelope>,
@@ -28,14 +28,13 @@ pub struct NeighbourPorts {
 }
 
 impl NeighbourPorts {
-    /// No subscriptions yet, on beacon services of at most `listeners` subscribers, admitting
-    /// messages up to `lead` rounds ahead ([`Admission::new`]); changes are recorded to
-    /// `record` if given.
-    pub fn new(names: ServiceNames, listeners: usize, lead: u64, record: Option<std::fs::File>) -> Self {
+    /// No subscriptions yet, on beacon services of limits `limits` ([`flock_ipc::beacon_limits`]),
+    /// admitting messages up to `lead` rounds ahead ([`Admission::new`]); changes are recorded
+    /// to `record` if given.
+    pub fn new(names: ServiceNames, limits: PortLimits, lead: u64, record: Option<std::fs::File>) -> Self {
         Self {
             names,
-            listeners,
-            buffer: beacon_limits(listeners).buffer,
+            limits,
             ports: BTreeMap::new(),
             early: Vec::new(),
             record: record.map(std::io::BufWriter::new),
@@ -70,7 +69,7 @@ impl NeighbourPorts {
             let Some(port) = self.ports.get_mut(&sender) else { continue };
             // At most a buffer's worth a round: a sender that floods its port while this sensor
             // reads it cannot keep it reading.
-            for _ in 0..self.buffer {
+            for _ in 0..self.limits.buffer {
                 let Some((envelope, _)) = port.receive()? else { break };
                 if self.admission.admit(sender, &envelope, tick, oldest).is_err() {
                     continue;
@@ -101,16 +100,15 @@ impl NeighbourPorts {
         for &sender in listening.opened() {
             let started = std::time::Instant::now();
             let name = self.names.beacon(sender);
-            let port =
-                EnvelopeSubscriber::create(node, &name, &beacon_limits(self.listeners)).map_err(|e| match e {
-                    // Outsiders hold slots: raising the limit is not the way out.
-                    PortError::Taken { .. } => e,
-                    e => PortError::TooManyListeners {
-                        name: name.clone(),
-                        listeners: self.listeners,
-                        source: Box::new(e),
-                    },
-                })?;
+            let port = EnvelopeSubscriber::create(node, &name, &self.limits).map_err(|e| match e {
+                // Outsiders hold slots: raising the limit is not the way out.
+                PortError::Taken { .. } => e,
+                e => PortError::TooManyListeners {
+                    name: name.clone(),
+                    listeners: self.limits.max_subscribers,
+                    source: Box::new(e),
+                },
+            })?;
             self.ports.insert(sender, port);
             self.opening += started.elapsed();
             self.opened += 1;

@@ -21,9 +21,14 @@ static SIGNALLED: AtomicUsize = AtomicUsize::new(0);
 /// A SIGTERM a process that ignores it receives: noted, and never read.
 static IGNORED: AtomicUsize = AtomicUsize::new(0);
 
-/// How often a waiting sensor checks that the world and the launcher are still there, and
-/// repeats its greeting before the first observation.
-const CHECK_EVERY: Duration = Duration::from_millis(50);
+/// How often a waiting sensor of a run of `n` sensors checks that the world and the launcher
+/// are still there (reading `/proc`), and repeats its greeting before the first observation:
+/// every 0.4 ms × n, at least every 50 ms and at most every second, so that all the sensors
+/// of a run together look about 2 500 times a second at any n (at 2 000 sensors every 50 ms
+/// they took more of the machine than the run itself while it started and ended).
+fn check_every(n: usize) -> Duration {
+    Duration::from_micros(400 * n as u64).clamp(Duration::from_millis(50), Duration::from_secs(1))
+}
 
 /// How the process ended without error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -93,6 +98,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let names = ServiceNames::new(run.clone());
     let wait = args.run.wait;
     let node = run_node(&agent_node_name(args.id), &run)?;
+    let beacon_limits = flock_ipc::beacon_limits(args.run.max_listeners, n);
     let mut ports = Ports {
         observation: ObservationSubscriber::create(
             &node,
@@ -100,11 +106,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
             &observation_limits(n, scenario.targets.len(), scenario.obstacles.len(), scenario.sensing),
         )?,
         control: ControlPublisher::create(&node, &names.control(args.id))?,
-        beacon: EnvelopePublisher::create(
-            &node,
-            &names.beacon(args.id),
-            &flock_ipc::beacon_limits(args.run.max_listeners),
-        )?,
+        beacon: EnvelopePublisher::create(&node, &names.beacon(args.id), &beacon_limits)?,
         tick: if wait.notifies() {
             Some(WakeListener::create(&node, &names.tick_event(), &EventLimits::tick(n))?)
         } else {
@@ -126,10 +128,10 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
         Pace::Lockstep => flock_proto::admission::LOCKSTEP_LEAD,
         Pace::Realtime => flock_proto::admission::REALTIME_LEAD,
     };
-    let mut neighbours = NeighbourPorts::new(names, args.run.max_listeners, lead, record);
+    let mut neighbours = NeighbourPorts::new(names, beacon_limits, lead, record);
     let mut agent = SensorAgent::new(args.id, Arc::new(scenario.sensor_config()));
     let mut faults = Schedule::new(&scenario.faults, scenario.seed).map(|s| InboxFaults::new(s, args.id));
-    let mut misbehaviour = Misbehaviour::new(&scenario, args.id, flock_ipc::MAX_ENVELOPE_BYTES, args.run.max_listeners);
+    let mut misbehaviour = Misbehaviour::new(&scenario, args.id, beacon_limits);
     let ignore_sigterm = misbehaviour.as_ref().is_some_and(Misbehaviour::ignores_sigterm);
     install_signals(ignore_sigterm).map_err(|source| AgentError::Signals { source })?;
     if ignore_sigterm {
@@ -150,10 +152,11 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
     let (mut inbox, mut outbox) = (Vec::new(), Vec::new());
     let mut greeting = true;
     // Greet (and look around) at once.
-    let mut checked = Instant::now() - CHECK_EVERY;
+    let every = check_every(n);
+    let mut checked = Instant::now() - every;
     tracing::info!(id = %args.id, sensors = n, wait = wait.name(), "sensor ready");
     loop {
-        let obs = match next_observation(&mut ports, wait, args.id, &mut greeting, &mut checked, &gone)? {
+        let obs = match next_observation(&mut ports, wait, args.id, &mut greeting, (&mut checked, every), &gone)? {
             Ok(obs) => obs,
             Err(ending) => return end(ending, &agent, &mut neighbours, &misbehaviour),
         };
@@ -217,7 +220,7 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
                 rejected = neighbours.admission().total().total(),
                 "last tick answered"
             );
-            linger(&ports, &gone);
+            linger(&ports, every, &gone);
             return end(Ending::Finished, &agent, &mut neighbours, &misbehaviour);
         }
     }
@@ -227,9 +230,12 @@ pub fn run(args: &AgentArgs) -> Result<Ending, AgentError> {
 /// observation service lost its publisher) or is gone, or a signal asks the process to end:
 /// iceoryx2 drops what a publisher sent when the publisher goes before its subscriber read it,
 /// so a sensor that ended at once could take its last control with it.
-fn linger(ports: &Ports, gone: &dyn Fn() -> bool) {
-    while ports.observation.has_publisher() && !gone() && signalled().is_none() {
-        std::thread::sleep(CHECK_EVERY / 5);
+/// It looks at its observation service every `every / 5` and at `/proc` every `every`.
+fn linger(ports: &Ports, every: Duration, gone: &dyn Fn() -> bool) {
+    let mut looked = 0u64;
+    while ports.observation.has_publisher() && signalled().is_none() && !(looked.is_multiple_of(5) && gone()) {
+        std::thread::sleep(every / 5);
+        looked += 1;
     }
 }
 
@@ -284,8 +290,8 @@ fn write_error(path: &std::path::Path, source: std::io::Error) -> AgentError {
     AgentError::Write { path: path.to_path_buf(), source }
 }
 
-/// Waits for the next observation (the newest, if several are waiting). Every [`CHECK_EVERY`]
-/// of wall clock (`checked`: the last time, kept across rounds, so a busy sensor looks too) it
+/// Waits for the next observation (the newest, if several are waiting). Every `every` of wall
+/// clock ([`check_every`]; `checked`: the last time, kept across rounds, so a busy sensor looks too) it
 /// checks that the world and the launcher are still there, and before the first observation
 /// it repeats its greeting, so the world learns that this sensor's ports are open whenever it
 /// starts listening. After the first observation, a service without publisher means the world
@@ -296,7 +302,7 @@ fn next_observation(
     wait: WaitStrategy,
     id: AgentId,
     greeting: &mut bool,
-    checked: &mut Instant,
+    (checked, every): (&mut Instant, Duration),
     gone: &dyn Fn() -> bool,
 ) -> Result<Result<Observation, Ending>, AgentError> {
     let started = Instant::now();
@@ -304,7 +310,7 @@ fn next_observation(
         if let Some(signal) = signalled() {
             return Ok(Err(Ending::Signalled(signal)));
         }
-        if checked.elapsed() >= CHECK_EVERY {
+        if checked.elapsed() >= every {
             if gone() {
                 return Ok(Err(Ending::WorldGone));
             }
@@ -326,7 +332,7 @@ fn next_observation(
         }
         match (wait.next_step(started), &ports.tick) {
             (Step::Block, Some(listener)) => {
-                listener.wait(CHECK_EVERY, |_| {})?;
+                listener.wait(every, |_| {})?;
             }
             _ => std::thread::yield_now(),
         }

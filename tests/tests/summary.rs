@@ -37,6 +37,7 @@ fn a_summary_reads_back_into_the_same_report() {
         deadline_misses_total: 2,
         deadline_misses: [("17".to_string(), 2)].into(),
         controls_rejected: [("7".to_string(), ControlRejects { nonsense: 3, excess: 40, ..Default::default() })].into(),
+        controls_from_unknown_ports: 2,
         slowest_answers: vec![AnswerTimes { sensor: AgentId(7), mean_ms: 4.5, max_ms: 150.25, max_at_tick: 90 }],
         answer_ms_median: 0.5,
         detection_ms: [("9".to_string(), 5012.5)].into(),

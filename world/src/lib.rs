@@ -123,6 +123,7 @@ impl WorldArgs {
 
 /// Runs the world process; the exit status says how it ended.
 pub fn main() -> ExitCode {
+    flock_ipc::close_inherited_files();
     let args = WorldArgs::parse();
     flock_ipc::init_logging();
     match run(&args) {

@@ -6,9 +6,9 @@
 use crate::WorldError;
 use flock_ipc::BadControl;
 use flock_ipc::{
-    agent_node_name, alive_node_names, observation_limits, reclaim_dead_nodes, run_node, ControlSubscriber,
-    EventLimits, ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy, WakeListener, WakeNotifier,
-    HELLO_TICK, WORLD_NODE_NAME,
+    agent_node_name, alive_node_names, control_block, control_blocks, observation_limits, reclaim_dead_nodes, run_node,
+    ControlSender, ControlSubscriber, EventLimits, ObservationPublisher, Pace, RunId, ServiceNames, Step, WaitStrategy,
+    WakeListener, WakeNotifier, HELLO_TICK, WORLD_NODE_NAME,
 };
 use flock_model::faults::{FaultCounts, Schedule};
 use flock_model::initial::InitialState;
@@ -89,7 +89,10 @@ pub struct MultiProcessRuntime {
     /// Each sensor's observation publisher; dropped when the sensor is declared dead, which
     /// tells a process that is still there (it was stopped or hung, and wakes) to exit.
     observations: Vec<Option<ObservationPublisher>>,
+    /// The control services, one per block of sensors ([`flock_ipc::CONTROL_BLOCK`]).
     controls_in: Vec<ControlSubscriber>,
+    /// Control samples from ports that greeted as no sensor ([`ControlSender::Unknown`]).
+    controls_from_unknown_ports: u64,
     tick_event: Option<WakeNotifier>,
     done_event: Option<WakeListener>,
     controls: Vec<Control>,
@@ -148,11 +151,12 @@ impl MultiProcessRuntime {
         let node = run_node(WORLD_NODE_NAME, run)?;
         let limits = observation_limits(n, scenario.targets.len(), scenario.obstacles.len(), scenario.sensing);
         let mut observations = Vec::with_capacity(n);
-        let mut controls_in = Vec::with_capacity(n);
         for id in AgentId::all(n) {
             observations.push(Some(ObservationPublisher::create(&node, &names.observation(id), &limits)?));
-            controls_in.push(ControlSubscriber::create(&node, &names.control(id))?);
         }
+        let controls_in = (0..control_blocks(n))
+            .map(|block| ControlSubscriber::create(&node, &names.control_block(block), block))
+            .collect::<Result<Vec<_>, _>>()?;
         let (tick_event, done_event) = if options.wait.notifies() {
             (
                 Some(WakeNotifier::create(&node, &names.tick_event(), &EventLimits::tick(n))?),
@@ -168,6 +172,7 @@ impl MultiProcessRuntime {
             _node: node,
             observations,
             controls_in,
+            controls_from_unknown_ports: 0,
             tick_event,
             done_event,
             controls: vec![Control::default(); n],
@@ -201,16 +206,20 @@ impl MultiProcessRuntime {
     /// Waits until every sensor has greeted (its ports are open), at most `timeout`; the error
     /// names the sensors still silent.
     pub fn await_greetings(&mut self, timeout: Duration) -> Result<(), WorldError> {
-        let n = self.controls_in.len();
+        let n = self.controls.len();
         let mut greeted = vec![false; n];
         let mut left = n;
         let until = Instant::now() + timeout;
         while left > 0 {
-            for (id, port) in self.controls_in.iter().enumerate() {
-                while let Some(sample) = port.receive()? {
-                    if sample.tick == HELLO_TICK && !greeted[id] {
-                        greeted[id] = true;
-                        left -= 1;
+            for port in &mut self.controls_in {
+                while let Some((sender, sample)) = port.receive()? {
+                    match sender {
+                        ControlSender::Sensor(id) if sample.tick == HELLO_TICK && !greeted[id.index()] => {
+                            greeted[id.index()] = true;
+                            left -= 1;
+                        }
+                        ControlSender::Sensor(_) => {}
+                        ControlSender::Unknown => self.controls_from_unknown_ports += 1,
                     }
                 }
             }
@@ -272,6 +281,7 @@ impl MultiProcessRuntime {
             deadline_misses_total: self.deadline_misses.iter().sum(),
             deadline_misses,
             controls_rejected,
+            controls_from_unknown_ports: self.controls_from_unknown_ports,
             slowest_answers: slowest,
             answer_ms_median,
             detection_ms: self.detection_ms.clone(),
@@ -300,67 +310,86 @@ impl MultiProcessRuntime {
         Ok(())
     }
 
-    /// Takes what sensor `id` sent: the control of `tick` counts; in real time a late one only
-    /// replaces its newest control; greetings are skipped. Every other sample is rejected and
-    /// counted ([`ControlRejects`]): one that is no control of this sensor
-    /// ([`flock_ipc::ControlSample::check`]), a further control of a tick already answered or
-    /// past, one of a tick to come.
-    fn take_controls(&mut self, id: AgentId, tick: u64) -> Result<(), RoundError> {
-        let i = id.index();
-        // At most a buffer's worth at a time: a sensor flooding its port cannot keep the world
-        // reading it.
-        for _ in 0..flock_ipc::CONTROL_BUFFER {
-            let Some(sample) = self.controls_in[i].receive().map_err(round_error)? else { break };
-            let rejects = &mut self.control_rejects[i];
-            match sample.check(id) {
-                Err(BadControl::OtherSender) => rejects.other_sender += 1,
-                Err(BadControl::Nonsense) => rejects.nonsense += 1,
-                Ok(()) if sample.tick == HELLO_TICK => {}
-                Ok(()) if sample.tick > tick => rejects.from_the_future += 1,
-                Ok(()) if self.answered[i] => rejects.excess += 1,
-                Ok(()) if sample.tick < tick => match self.options.pace {
-                    Pace::Realtime => self.controls[i] = sample.control(),
-                    Pace::Lockstep => rejects.excess += 1,
-                },
-                Ok(()) => {
-                    self.controls[i] = sample.control();
-                    self.answered[i] = true;
-                    self.silent_deadlines[i] = 0;
-                    self.late_ticks[i] = 0;
-                    self.traffic[i].add(&sample.sent());
-                    self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
-                    self.settled[i] = sample.settled();
-                    let f = sample.faults;
-                    let (lost, duplicated, delayed, partitioned) =
-                        (f.lost as u64, f.duplicated as u64, f.delayed as u64, f.partitioned as u64);
-                    self.fault_counts.add_messages(&FaultCounts {
-                        lost,
-                        duplicated,
-                        delayed,
-                        partitioned,
-                        ..FaultCounts::default()
-                    });
-                    self.answers[i].add(self.published.elapsed().as_secs_f64() * 1e3, tick);
-                }
+    /// Reads what the sensors of control block `block` sent, at most a buffer's worth per
+    /// sensor (a sensor flooding its port cannot keep the world reading), and takes each
+    /// sample of a live sensor ([`MultiProcessRuntime::take`]). A dead sensor's late samples
+    /// are no business of this round.
+    fn take_block(&mut self, block: usize, tick: u64) -> Result<(), RoundError> {
+        for _ in 0..flock_ipc::CONTROL_BLOCK * flock_ipc::CONTROL_BUFFER {
+            let Some((sender, sample)) = self.controls_in[block].receive().map_err(round_error)? else { break };
+            match sender {
+                ControlSender::Sensor(id) if self.world.is_live(id) => self.take(id, sample, tick),
+                ControlSender::Sensor(_) => {}
+                ControlSender::Unknown => self.controls_from_unknown_ports += 1,
             }
         }
         Ok(())
     }
 
+    /// Takes `sample`, sent from sensor `id`'s port: the control of `tick` counts; in real
+    /// time a late one only replaces its newest control; greetings are skipped. Every other
+    /// sample is rejected and counted ([`ControlRejects`]): one that is no control of this
+    /// sensor ([`flock_ipc::ControlSample::check`]), a further control of a tick already
+    /// answered or past, one of a tick to come.
+    fn take(&mut self, id: AgentId, sample: flock_ipc::ControlSample, tick: u64) {
+        let i = id.index();
+        let rejects = &mut self.control_rejects[i];
+        match sample.check(id) {
+            Err(BadControl::OtherSender) => rejects.other_sender += 1,
+            Err(BadControl::Nonsense) => rejects.nonsense += 1,
+            Ok(()) if sample.tick == HELLO_TICK => {}
+            Ok(()) if sample.tick > tick => rejects.from_the_future += 1,
+            Ok(()) if self.answered[i] => rejects.excess += 1,
+            Ok(()) if sample.tick < tick => match self.options.pace {
+                Pace::Realtime => self.controls[i] = sample.control(),
+                Pace::Lockstep => rejects.excess += 1,
+            },
+            Ok(()) => {
+                self.controls[i] = sample.control();
+                self.answered[i] = true;
+                self.silent_deadlines[i] = 0;
+                self.late_ticks[i] = 0;
+                self.traffic[i].add(&sample.sent());
+                self.traffic[i].record(MessageKind::Control, codec::CONTROL_WIRE_BYTES);
+                self.settled[i] = sample.settled();
+                let f = sample.faults;
+                let (lost, duplicated, delayed, partitioned) =
+                    (f.lost as u64, f.duplicated as u64, f.delayed as u64, f.partitioned as u64);
+                self.fault_counts.add_messages(&FaultCounts {
+                    lost,
+                    duplicated,
+                    delayed,
+                    partitioned,
+                    ..FaultCounts::default()
+                });
+                self.answers[i].add(self.published.elapsed().as_secs_f64() * 1e3, tick);
+            }
+        }
+    }
+
     fn poll(&mut self, ids: Option<&[AgentId]>, tick: u64) -> Result<(), RoundError> {
         match ids {
             Some(ids) => {
-                // Only the live: a sensor declared dead that wakes later may still send (its
-                // late control is no answer, and reading it is no business of this round).
+                // The blocks of the live sensors still to answer that woke the world (a sensor
+                // declared dead that wakes later may still send: no business of this round).
+                let mut last = None;
                 for &id in ids {
-                    if id.index() < self.answered.len() && !self.answered[id.index()] && self.world.is_live(id) {
-                        self.take_controls(id, tick)?;
+                    let waited_for = id.index() < self.answered.len() && !self.answered[id.index()];
+                    if waited_for && self.world.is_live(id) && last != Some(control_block(id)) {
+                        last = Some(control_block(id));
+                        self.take_block(control_block(id), tick)?;
                     }
                 }
             }
             None => {
+                // `missing` is in the order of ids, so each block is read once.
+                let mut last = None;
                 for k in 0..self.missing.len() {
-                    self.take_controls(self.missing[k], tick)?;
+                    let block = control_block(self.missing[k]);
+                    if last != Some(block) {
+                        last = Some(block);
+                        self.take_block(block, tick)?;
+                    }
                 }
             }
         }
@@ -533,7 +562,7 @@ impl MultiProcessRuntime {
         }
         for id in restarts {
             if !self.world.is_live(id) {
-                self.await_greeting(id)?;
+                self.await_greeting(id, tick)?;
                 let publisher =
                     ObservationPublisher::create(&self._node, &self.names.observation(id), &self.observation_limits)
                         .map_err(round_error)?;
@@ -552,13 +581,20 @@ impl MultiProcessRuntime {
         Ok(())
     }
 
-    /// Waits for the greeting of sensor `id`'s fresh process, at most [`RESTART_TIMEOUT`].
-    fn await_greeting(&mut self, id: AgentId) -> Result<(), RoundError> {
+    /// Waits for the greeting of sensor `id`'s fresh process, at most [`RESTART_TIMEOUT`],
+    /// from whichever port (its old process's port is gone). What the block's other sensors
+    /// send meanwhile is taken as in round `tick`.
+    fn await_greeting(&mut self, id: AgentId, tick: u64) -> Result<(), RoundError> {
         let until = Instant::now() + RESTART_TIMEOUT;
+        let block = control_block(id);
+        self.controls_in[block].forget(id);
         loop {
-            while let Some(sample) = self.controls_in[id.index()].receive().map_err(round_error)? {
-                if sample.tick == HELLO_TICK {
-                    return Ok(());
+            while let Some((sender, sample)) = self.controls_in[block].receive().map_err(round_error)? {
+                match sender {
+                    ControlSender::Sensor(from) if from == id && sample.tick == HELLO_TICK => return Ok(()),
+                    ControlSender::Sensor(from) if self.world.is_live(from) => self.take(from, sample, tick),
+                    ControlSender::Sensor(_) => {}
+                    ControlSender::Unknown => self.controls_from_unknown_ports += 1,
                 }
             }
             if std::os::unix::process::parent_id() != self.parent {

@@ -7,8 +7,9 @@
 
 use flock_core::Vec2;
 use flock_ipc::{
-    beacon_limits, observation_limits, run_node, ControlPublisher, ControlSample, ControlSubscriber, EventLimits,
-    InboxFaultSample, MessagePublisher, MessageSubscriber, PortLimits, RunId, ServiceNames, WakeListener, WakeNotifier,
+    beacon_limits, control_block, observation_limits, run_node, ControlPublisher, ControlSample, ControlSubscriber,
+    EventLimits, InboxFaultSample, MessagePublisher, MessageSubscriber, PortLimits, RunId, ServiceNames, WakeListener,
+    WakeNotifier,
 };
 use flock_proto::codec::WireMessage;
 use flock_proto::{AgentId, Beacon, Body, Control, Destination, Envelope, Observation, TargetId, TrafficTally};
@@ -56,7 +57,7 @@ fn send_and_receive<T: WireMessage>(
 fn beacon(bencher: divan::Bencher) {
     let envelope =
         Envelope { from: AgentId(1), to: Destination::Broadcast, body: Body::Beacon(Beacon::resting(AgentId(1), 7)) };
-    send_and_receive(bencher, "bench-beacon", &names().beacon(AgentId(1)), &beacon_limits(32), &envelope);
+    send_and_receive(bencher, "bench-beacon", &names().beacon(AgentId(1)), &beacon_limits(32, 120), &envelope);
 }
 
 /// An observation with 8 sensors in radio range and one target, sent and received.
@@ -79,7 +80,7 @@ fn observation(bencher: divan::Bencher) {
 fn control(bencher: divan::Bencher) {
     let node = run_node("bench-control", run()).expect("node");
     let name = names().control(AgentId(3));
-    let subscriber = ControlSubscriber::create(&node, &name).expect("subscriber");
+    let mut subscriber = ControlSubscriber::create(&node, &name, control_block(AgentId(3))).expect("subscriber");
     let publisher = ControlPublisher::create(&node, &name).expect("publisher");
     let sample = ControlSample::new(
         7,

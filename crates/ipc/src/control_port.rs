@@ -267,14 +267,32 @@ pub enum BadControl {
 pub(crate) type Factory =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, ControlSample, ()>;
 
-/// The control service `name`.
+/// Sensors that share one control service: sensors `b·CONTROL_BLOCK ..` publish on block `b`'s
+/// service, and the world is its one subscriber. Per sensor the world then holds two file
+/// descriptors for its controls (the connection and the sensor's segment) instead of five with
+/// a service per sensor, which lets one world serve 2 000 sensor processes within the 20 000
+/// descriptors a process may hold. Small enough that reading a block, which looks at each of
+/// its publishers, stays cheap.
+pub const CONTROL_BLOCK: usize = 16;
+
+/// The control block of sensor `id` ([`CONTROL_BLOCK`]).
+pub fn control_block(id: AgentId) -> usize {
+    id.index() / CONTROL_BLOCK
+}
+
+/// The control blocks of a run of `n` sensors.
+pub fn control_blocks(n: usize) -> usize {
+    n.div_ceil(CONTROL_BLOCK)
+}
+
+/// The control service `name` (of one block).
 pub(crate) fn open(node: &Node<ipc::Service>, name: &str, making: Making) -> Result<Factory, PortError> {
     let builder = node
         .service_builder(&service_name(name)?)
         .publish_subscribe::<ControlSample>()
-        .max_publishers(1)
+        .max_publishers(CONTROL_BLOCK)
         .max_subscribers(1)
-        .max_nodes(2 + crate::limits::LAUNCHER)
+        .max_nodes(CONTROL_BLOCK + 1 + crate::limits::LAUNCHER)
         .subscriber_max_buffer_size(CONTROL_BUFFER)
         .subscriber_max_borrowed_samples(1)
         .history_size(0);
@@ -284,10 +302,11 @@ pub(crate) fn open(node: &Node<ipc::Service>, name: &str, making: Making) -> Res
     }
 }
 
-/// Samples a control subscriber buffers (lock-step needs one; a greeting may still wait).
+/// Samples a control subscriber buffers per sensor (lock-step needs one; a greeting may still
+/// wait).
 pub const CONTROL_BUFFER: usize = 4;
 
-/// A sensor's end of its control service.
+/// A sensor's end of its block's control service.
 #[derive(Debug)]
 pub struct ControlPublisher {
     name: String,
@@ -295,13 +314,13 @@ pub struct ControlPublisher {
 }
 
 impl ControlPublisher {
-    /// The publisher on service `name`.
+    /// A publisher on service `name` (the sensor's block, [`crate::ServiceNames::control`]).
     pub fn create(node: &Node<ipc::Service>, name: &str) -> Result<Self, PortError> {
         let service = open(node, name, Making::OpenOrCreate)?;
         let publisher = service
             .publisher_builder()
             .create()
-            .map_err(|e| refused(name, "publisher", 1, attached(&service, "publisher"), e))?;
+            .map_err(|e| refused(name, "publisher", CONTROL_BLOCK, attached(&service, "publisher"), e))?;
         Ok(Self { name: name.to_string(), publisher })
     }
 
@@ -311,28 +330,64 @@ impl ControlPublisher {
     }
 }
 
-/// The world's end of one sensor's control service.
+/// Who sent a control sample, as the world's end of a block knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControlSender {
+    /// The port that greeted as this sensor of the block.
+    Sensor(AgentId),
+    /// A port that has not greeted as a sensor of the block (or greeted as one whose port
+    /// greeted first): its samples are no sensor's.
+    Unknown,
+}
+
+/// The world's end of one block's control service. A sample's port is known from iceoryx2
+/// (the sample's origin, which the publisher cannot choose); each port is bound to the
+/// sensor it greeted as ([`ControlSample::hello`]), once: a second port greeting as a bound
+/// sensor stays [`ControlSender::Unknown`], and only [`ControlSubscriber::forget`] (a sensor about
+/// to restart in a fresh process) frees the sensor for a new port.
 #[derive(Debug)]
 pub struct ControlSubscriber {
     name: String,
     subscriber: Subscriber<ipc::Service, ControlSample, ()>,
+    block: usize,
+    /// Port (its origin id) and the sensor it greeted as.
+    owners: Vec<(u128, AgentId)>,
 }
 
 impl ControlSubscriber {
-    /// The subscriber on service `name`.
-    pub fn create(node: &Node<ipc::Service>, name: &str) -> Result<Self, PortError> {
+    /// The subscriber of block `block`'s service `name`.
+    pub fn create(node: &Node<ipc::Service>, name: &str, block: usize) -> Result<Self, PortError> {
         let service = open(node, name, Making::OpenOrCreate)?;
         let subscriber = service
             .subscriber_builder()
             .create()
             .map_err(|e| refused(name, "subscriber", 1, attached(&service, "subscriber"), e))?;
-        Ok(Self { name: name.to_string(), subscriber })
+        Ok(Self { name: name.to_string(), subscriber, block, owners: Vec::with_capacity(CONTROL_BLOCK) })
     }
 
-    /// The next sample waiting, if any.
-    pub fn receive(&self) -> Result<Option<ControlSample>, PortError> {
-        let sample = self.subscriber.receive().map_err(|e| transfer_error(&self.name, e))?;
-        Ok(sample.map(|s| *s.payload()))
+    /// The next sample waiting, if any, with its sender. A greeting from a port not yet bound
+    /// binds it to the sensor it names if that sensor is of this block and has no port yet.
+    pub fn receive(&mut self) -> Result<Option<(ControlSender, ControlSample)>, PortError> {
+        let Some(sample) = self.subscriber.receive().map_err(|e| transfer_error(&self.name, e))? else {
+            return Ok(None);
+        };
+        let (origin, payload) = (sample.origin().value(), *sample.payload());
+        drop(sample);
+        if let Some(&(_, id)) = self.owners.iter().find(|(port, _)| *port == origin) {
+            return Ok(Some((ControlSender::Sensor(id), payload)));
+        }
+        let claimed = AgentId(payload.id);
+        let free = !self.owners.iter().any(|&(_, id)| id == claimed);
+        if payload.tick == HELLO_TICK && control_block(claimed) == self.block && free {
+            self.owners.push((origin, claimed));
+            return Ok(Some((ControlSender::Sensor(claimed), payload)));
+        }
+        Ok(Some((ControlSender::Unknown, payload)))
+    }
+
+    /// Unbinds sensor `id`'s port: its next greeting, from whichever port, binds anew.
+    pub fn forget(&mut self, id: AgentId) {
+        self.owners.retain(|&(_, owner)| owner != id);
     }
 }
 

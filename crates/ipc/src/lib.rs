@@ -22,10 +22,10 @@ pub mod wake;
 pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
 pub use config::{prepare_root, root_path, run_config, run_node, RootError, RunId, RunIdError};
 pub use control_port::{
-    BadControl, ControlPublisher, ControlSample, ControlSubscriber, InboxFaultSample, CONTROL_BUFFER, HELLO_TICK,
-    MAX_CONTROL,
+    control_block, control_blocks, BadControl, ControlPublisher, ControlSample, ControlSender, ControlSubscriber,
+    InboxFaultSample, CONTROL_BLOCK, CONTROL_BUFFER, HELLO_TICK, MAX_CONTROL,
 };
-pub use limits::{beacon_limits, listener_limit, observation_limits, MAX_ENVELOPE_BYTES};
+pub use limits::{beacon_limits, envelope_bytes, listener_limit, observation_limits, MIN_ENVELOPE_BYTES};
 pub use liveness::{
     agent_node_name, alive_node_names, node_process, process_alive, process_stopped, processes_of_run,
     reclaim_dead_nodes, reclaim_node, WORLD_NODE_NAME,
@@ -36,7 +36,7 @@ pub use message_port::{
 };
 pub use names::ServiceNames;
 pub use pace::Pace;
-pub use process::{error_chain, init_logging, peak_rss_kb, RunArgs};
+pub use process::{close_inherited_files, error_chain, init_logging, peak_rss_kb, RunArgs};
 pub use run_lock::{remove_stale_locks, RunLock, RunLockError};
 pub use services::{Outsider, RunServices, RunShape, LAUNCHER_NODE_NAME};
 pub use wait::{Step, WaitStrategy};

@@ -24,9 +24,15 @@ impl ServiceNames {
         self.name("observation", id)
     }
 
-    /// Where sensor `id` publishes its controls (only the world subscribes).
+    /// Where sensor `id` publishes its controls: the service of its control block
+    /// ([`crate::CONTROL_BLOCK`]; only the world subscribes).
     pub fn control(&self, id: AgentId) -> String {
-        self.name("control", id)
+        self.control_block(crate::control_block(id))
+    }
+
+    /// The control service of block `block`.
+    pub fn control_block(&self, block: usize) -> String {
+        format!("flock/{}/control/{block}", self.run.as_str())
     }
 
     /// The event with which the world wakes every sensor when a tick's observations are out.
@@ -55,6 +61,7 @@ mod tests {
         let names = ServiceNames::new(RunId::new("r1").expect("valid"));
         assert_eq!(names.beacon(AgentId(7)), "flock/r1/beacon/7");
         assert_eq!(names.observation(AgentId(0)), "flock/r1/observation/0");
-        assert_eq!(names.control(AgentId(3)), "flock/r1/control/3");
+        assert_eq!(names.control(AgentId(3)), "flock/r1/control/0");
+        assert_eq!(names.control(AgentId(35)), "flock/r1/control/2");
     }
 }

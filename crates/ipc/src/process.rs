@@ -69,6 +69,22 @@ pub fn init_logging() {
     tracing_subscriber::fmt().with_max_level(level).with_writer(std::io::stderr).with_ansi(false).init();
 }
 
+/// Closes every file descriptor above stderr that this process inherited. iceoryx2 opens a
+/// service's static configuration file without close-on-exec, so every process the launcher
+/// starts would otherwise hold one descriptor per service of the run (three per sensor) for
+/// nothing; at 2 000 sensors that is 6 000 of each process's 20 000. Called first thing in
+/// `main`, before the process opens anything of its own. It closes every number below the
+/// size of the descriptor table (`FDSize` in `/proc/self/status`): a failed close of a free
+/// number costs far less than listing `/proc/self/fd`, which makes an inode per descriptor.
+pub fn close_inherited_files() {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let size: i32 =
+        status.lines().find_map(|l| l.strip_prefix("FDSize:")).and_then(|v| v.trim().parse().ok()).unwrap_or(0);
+    for fd in 3..size {
+        let _ = nix::unistd::close(fd);
+    }
+}
+
 /// `error` and every error below it (its sources), `: `-separated: what a process prints when
 /// it stops with an error.
 pub fn error_chain(error: &dyn std::error::Error) -> String {

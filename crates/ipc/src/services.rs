@@ -72,14 +72,16 @@ impl RunServices {
         let names = ServiceNames::new(run.clone());
         let n = shape.sensors;
         let observation = observation_limits(n, shape.targets, shape.obstacles, shape.sensing);
-        let beacon = beacon_limits(shape.max_listeners);
+        let beacon = beacon_limits(shape.max_listeners, n);
         let (mut messages, mut controls, mut events) = (Vec::new(), Vec::new(), Vec::new());
         for id in AgentId::all(n) {
             for (name, limits) in [(names.observation(id), &observation), (names.beacon(id), &beacon)] {
                 let service = message_port::open(&node, &name, limits, Making::Create)?;
                 messages.push((name, service));
             }
-            let name = names.control(id);
+        }
+        for block in 0..control_port::control_blocks(n) {
+            let name = names.control_block(block);
             controls.push((name.clone(), control_port::open(&node, &name, Making::Create)?));
         }
         if shape.events {
@@ -99,26 +101,33 @@ impl RunServices {
     }
 
     /// Every process attached to a service of the run that is neither this process (the
-    /// launcher) nor one of its children, by pid.
+    /// launcher) nor one of its children, by pid. Each pid is looked up in `/proc` once
+    /// (every sensor is attached to dozens of services).
     pub fn outsiders(&self) -> Vec<Outsider> {
-        let this = std::process::id();
-        let mut found = Vec::new();
-        let mut note = |pids: Vec<u32>, kind: &'static str, service: &str| {
-            let pids = outsiders(pids, this);
-            found.extend(pids.into_iter().map(|pid| Outsider { pid, kind, service: service.to_string() }));
-        };
+        let mut ports: Vec<(Vec<u32>, &'static str, &str)> = Vec::new();
         for (name, service) in &self.messages {
-            note(message_port::attached(service, "publisher"), "publisher", name);
-            note(message_port::attached(service, "subscriber"), "subscriber", name);
+            ports.push((message_port::attached(service, "publisher"), "publisher", name));
+            ports.push((message_port::attached(service, "subscriber"), "subscriber", name));
         }
         for (name, service) in &self.controls {
-            note(message_port::attached(service, "publisher"), "publisher", name);
-            note(message_port::attached(service, "subscriber"), "subscriber", name);
+            ports.push((message_port::attached(service, "publisher"), "publisher", name));
+            ports.push((message_port::attached(service, "subscriber"), "subscriber", name));
         }
         for (name, service) in &self.events {
-            note(wake::attached(service, "notifier"), "notifier", name);
-            note(wake::attached(service, "listener"), "listener", name);
+            ports.push((wake::attached(service, "notifier"), "notifier", name));
+            ports.push((wake::attached(service, "listener"), "listener", name));
         }
+        let attached: Vec<(u32, &'static str, &str)> = (ports.into_iter())
+            .flat_map(|(pids, kind, service)| pids.into_iter().map(move |pid| (pid, kind, service)))
+            .collect();
+        let mut pids: Vec<u32> = attached.iter().map(|&(pid, _, _)| pid).collect();
+        pids.sort_unstable();
+        pids.dedup();
+        let foreign = outsiders(pids, std::process::id());
+        let mut found: Vec<Outsider> = (attached.into_iter())
+            .filter(|(pid, _, _)| foreign.binary_search(pid).is_ok())
+            .map(|(pid, kind, service)| Outsider { pid, kind, service: service.to_string() })
+            .collect();
         found.sort();
         found.dedup();
         found

@@ -107,6 +107,11 @@ pub struct MultiProcessReport {
     /// Control samples the world rejected, per sensor port (only sensors with a rejection).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub controls_rejected: BTreeMap<String, ControlRejects>,
+    /// Control samples from ports that greeted as no sensor (or as a sensor another port
+    /// greeted as first): sensors share a control service per block, and the world knows
+    /// each port by its greeting.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub controls_from_unknown_ports: u64,
     /// The sensors slowest to answer (by their longest answer, at most five): from the
     /// publication of an observation to the arrival of its control.
     #[serde(default)]
@@ -403,4 +408,9 @@ pub struct RunIdentity {
     pub controller: String,
     /// Runtime.
     pub runtime: String,
+}
+
+/// Whether a count is zero (a field left out of the summary then).
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }

@@ -312,9 +312,13 @@ fn agent_figures(all: &[(flock_proto::AgentId, AgentStats)]) -> AgentFigures {
     }
 }
 
-/// Open files the world process holds per sensor (its ports on the sensor's services:
-/// measured 627 at 40 sensors), and besides them.
-const WORLD_FILES_PER_SENSOR: u64 = 16;
+/// Open files the world process holds per sensor: nine of its own (five for the observation
+/// publisher, two for the control, two for the `tick` event) and three per control block of
+/// [`flock_ipc::CONTROL_BLOCK`] sensors (measured 4 615 at 500 sensors); and besides them.
+fn world_files(n: usize) -> u64 {
+    let n = n as u64;
+    9 * n + 3 * n.div_ceil(flock_ipc::CONTROL_BLOCK as u64) + WORLD_FILES_BESIDES
+}
 const WORLD_FILES_BESIDES: u64 = 256;
 
 /// Makes sure the processes may open the files a run of `n` sensors needs (the world holds the
@@ -322,12 +326,12 @@ const WORLD_FILES_BESIDES: u64 = 256;
 /// refuses the run with the numbers and the way out if not.
 fn ensure_file_descriptors(n: usize) -> anyhow::Result<()> {
     use nix::sys::resource::{getrlimit, setrlimit, Resource};
-    let needed = WORLD_FILES_PER_SENSOR * n as u64 + WORLD_FILES_BESIDES;
+    let needed = world_files(n);
     let (soft, hard) = getrlimit(Resource::RLIMIT_NOFILE)?;
     if needed > hard {
-        let most = hard.saturating_sub(WORLD_FILES_BESIDES) / WORLD_FILES_PER_SENSOR;
+        let most = (1..=n).rev().find(|&m| world_files(m) <= hard).unwrap_or(0);
         return Err(super::BadInput(format!(
-            "flock run of {n} sensors needs about {needed} open files in its world process ({WORLD_FILES_PER_SENSOR} per sensor), but this machine allows {hard} (`ulimit -Hn`): raise the hard limit, run at most {most} sensors, or use `flock sim`"
+            "flock run of {n} sensors needs about {needed} open files in its world process (9 per sensor and 3 per block of {} sensors), but this machine allows {hard} (`ulimit -Hn`): raise the hard limit, run at most {most} sensors, or use `flock sim`", flock_ipc::CONTROL_BLOCK
         ))
         .into());
     }
