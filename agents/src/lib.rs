@@ -129,6 +129,10 @@ pub fn main() -> ExitCode {
     flock_ipc::close_inherited_files();
     let args = AgentArgs::parse();
     flock_ipc::init_logging();
+    if args.run.await_services && !flock_ipc::wait_for_the_services() {
+        tracing::error!(id = %args.id, "the launcher did not make the run's services; exiting");
+        return ExitCode::FAILURE;
+    }
     match process::run(&args) {
         Ok(process::Ending::Finished) => ExitCode::SUCCESS,
         Ok(process::Ending::WorldGone) => {
@@ -169,6 +173,7 @@ mod tests {
             wait: WaitStrategy::Poll,
             pace: Pace::Lockstep,
             max_listeners: 32,
+            await_services: true,
         };
         let full = AgentArgs {
             run: run.clone(),

@@ -51,6 +51,10 @@ pub struct Spawn {
     pub args: Vec<String>,
     /// Its log file (stdout and stderr).
     pub log: PathBuf,
+    /// Its stdin: the read end of the launcher's go pipe for the processes started before the
+    /// run's services exist ([`flock_ipc::wait_for_the_services`]); none (`/dev/null`) for a
+    /// restarted sensor.
+    pub go: Option<std::sync::Arc<std::io::PipeReader>>,
 }
 
 /// A process that ended before it should have.
@@ -136,9 +140,13 @@ impl Supervisor {
         let log =
             std::fs::File::create(&spawn.log).map_err(|e| anyhow::anyhow!("creating {}: {e}", spawn.log.display()))?;
         let err = log.try_clone().map_err(|e| anyhow::anyhow!("{}: {e}", spawn.log.display()))?;
+        let stdin = match &spawn.go {
+            Some(pipe) => Stdio::from(pipe.try_clone().map_err(|e| anyhow::anyhow!("the go pipe: {e}"))?),
+            None => Stdio::null(),
+        };
         let child: Child = Command::new(&spawn.program)
             .args(&spawn.args)
-            .stdin(Stdio::null())
+            .stdin(stdin)
             .stdout(log)
             .stderr(err)
             .kill_on_drop(true)
@@ -178,13 +186,18 @@ impl Supervisor {
         }
     }
 
-    /// Kills the processes of `sensors` (declared dead by the world, which has ended) that are
-    /// still there; returns those it killed.
+    /// Kills the processes of `sensors` (each death the world declared, which has ended) that
+    /// are still there; returns those it killed. A sensor restarted after a death has a fresh
+    /// process that was not declared dead: only a sensor with as many deaths as processes has
+    /// its last process killed.
     fn kill_the_declared_dead(&self, sensors: &[flock_proto::AgentId]) -> Vec<flock_proto::AgentId> {
         let mut killed = Vec::new();
-        for &(role, pid) in &self.children {
+        let count = |id| self.children.iter().filter(|(role, _)| *role == Role::Agent(id)).count();
+        for (k, &(role, pid)) in self.children.iter().enumerate() {
             let Role::Agent(id) = role else { continue };
-            if sensors.contains(&id) && pid > 0 && flock_ipc::process_alive(pid) {
+            let last = !self.children[k + 1..].iter().any(|(later, _)| *later == role);
+            let deaths = sensors.iter().filter(|&&s| s == id).count();
+            if last && deaths >= count(id) && pid > 0 && flock_ipc::process_alive(pid) {
                 eprintln!("flock run: sensor {id} was declared dead but its process {pid} is still there; killing it");
                 let _ = kill(Pid::from_raw(pid as i32), Signal::SIGKILL);
                 killed.push(id);

@@ -126,6 +126,10 @@ pub fn main() -> ExitCode {
     flock_ipc::close_inherited_files();
     let args = WorldArgs::parse();
     flock_ipc::init_logging();
+    if args.run.await_services && !flock_ipc::wait_for_the_services() {
+        tracing::error!("the launcher did not make the run's services; exiting");
+        return ExitCode::FAILURE;
+    }
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -183,6 +187,7 @@ mod tests {
             wait: WaitStrategy::SpinThenBlock,
             pace: Pace::Realtime,
             max_listeners: 77,
+            await_services: false,
         }
     }
 

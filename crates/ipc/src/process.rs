@@ -28,6 +28,10 @@ pub struct RunArgs {
     /// beacon service; `flock run` derives it from the initial states).
     #[arg(long, default_value_t = 32)]
     pub max_listeners: usize,
+    /// Wait, before touching anything of iceoryx2, for the launcher's go on stdin
+    /// ([`wait_for_the_services`]): the processes of a run start before its services exist.
+    #[arg(long)]
+    pub await_services: bool,
 }
 
 impl RunArgs {
@@ -52,6 +56,9 @@ impl RunArgs {
         ];
         for o in &self.overrides {
             args.extend(["--set".to_string(), o.clone()]);
+        }
+        if self.await_services {
+            args.push("--await-services".to_string());
         }
         args
     }
@@ -82,6 +89,25 @@ pub fn close_inherited_files() {
         status.lines().find_map(|l| l.strip_prefix("FDSize:")).and_then(|v| v.trim().parse().ok()).unwrap_or(0);
     for fd in 3..size {
         let _ = nix::unistd::close(fd);
+    }
+}
+
+/// Blocks until the launcher has made the run's services. The launcher starts its processes
+/// first, while it holds few file descriptors (a process inherits its parent's descriptor
+/// table, and copying and closing one of 10 000 descriptors for each of 2 000 processes took
+/// most of the start-up), with a pipe as their stdin; once the services exist it writes one
+/// byte per process. `false` when the pipe ends without the byte: the launcher failed to make
+/// them, and the process is to end without opening anything.
+pub fn wait_for_the_services() -> bool {
+    // One byte straight from the descriptor: `std::io::stdin()` buffers, and one process's
+    // buffered read would take every process's byte.
+    let mut go = [0u8; 1];
+    loop {
+        match nix::unistd::read(std::io::stdin(), &mut go) {
+            Ok(read) => return read == 1,
+            Err(nix::errno::Errno::EINTR) => continue,
+            Err(_) => return false,
+        }
     }
 }
 

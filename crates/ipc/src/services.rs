@@ -1,4 +1,6 @@
-//! Every service of a run, made by its launcher before any other process of the run starts.
+//! Every service of a run, made by its launcher before any other process of the run opens
+//! anything of iceoryx2 (they are started first, and wait for the launcher's go:
+//! [`crate::wait_for_the_services`]).
 //!
 //! Made with iceoryx2's `create` (which fails if the service exists), with exactly the limits
 //! the world and the sensors open them with: a process that made one of the run's services
@@ -137,7 +139,7 @@ impl RunServices {
 /// Takes every permission of group and others off the run's files in `/dev/shm`: iceoryx2
 /// makes its node-counter segment (`…global_mgmt`) writable by every user, and any user could
 /// then keep the run's processes from making their nodes. Called right after the run's first
-/// node is made, before any other process of the run starts.
+/// node is made, before any other process of the run opens anything of iceoryx2.
 fn close_to_others(run: &RunId) -> std::io::Result<()> {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
     let prefix = format!("flock_{}_", run.as_str());

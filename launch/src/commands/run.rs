@@ -85,9 +85,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         max_listeners,
         events: wait.notifies(),
     };
-    let services = RunServices::create(&run_id, &shape)
-        .with_context(|| format!("making the services of run {} (another process made one first?)", run_id.as_str()))?;
-    tracing::info!(services = services.count(), "services made");
     let shared = flock_ipc::RunArgs {
         run: run_id.as_str().to_string(),
         scenario: sim.scenario.scenario.clone(),
@@ -95,7 +92,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         wait,
         pace: args.pace,
         max_listeners,
+        await_services: true,
     };
+    // The processes start first, each blocked on this pipe as its stdin, while the launcher
+    // holds few file descriptors (each process inherits the launcher's table); then the
+    // launcher makes the services and writes one byte per process.
+    let (go, mut go_writer) = std::io::pipe().context("making the go pipe")?;
+    let go = std::sync::Arc::new(go);
     tracing::info!(dir = %dir.display(), run = run_id.as_str(), sensors = n, "multi-process run starts");
     let started = Instant::now();
     let launched_at_us =
@@ -113,8 +116,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             stop_when_settled: args.stop_when_settled,
         };
         let log = logs.join("world.log");
-        let world_pid =
-            supervisor.start(&Spawn { role: Role::World, program: world_bin, args: world_args.to_args(), log })?;
+        let world =
+            Spawn { role: Role::World, program: world_bin, args: world_args.to_args(), log, go: Some(go.clone()) };
+        let world_pid = supervisor.start(&world)?;
         // A sensor process: the first of sensor `id` (`life` 0), or the fresh one of its
         // `life`-th restart, with logs of its own.
         let agent = |id: flock_proto::AgentId, life: usize| {
@@ -123,18 +127,28 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 k => format!("agent-{id}.restart-{k}"),
             };
             let agent_args = flock_agent::AgentArgs {
-                run: shared.clone(),
+                run: flock_ipc::RunArgs { await_services: life == 0, ..shared.clone() },
                 id,
                 world_pid: Some(world_pid),
                 ports_record: Some(logs.join(format!("{name}.ports.csv"))),
                 stats: Some(logs.join(format!("{name}.json"))),
             };
             let log = logs.join(format!("{name}.log"));
-            Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log }
+            let go = (life == 0).then(|| go.clone());
+            Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log, go }
         };
         for id in flock_proto::AgentId::all(n) {
             supervisor.start(&agent(id, 0))?;
         }
+        // Every process of the run is waiting: make the services, then let them go (a failure
+        // closes the pipe with no byte in it, and they end without opening anything).
+        let services = RunServices::create(&run_id, &shape).with_context(|| {
+            format!("making the services of run {} (another process made one first?)", run_id.as_str())
+        })?;
+        tracing::info!(services = services.count(), "services made");
+        use std::io::Write;
+        go_writer.write_all(&vec![1u8; n + 1]).context("letting the run's processes go")?;
+        drop(go_writer);
         // The fault schedule's crashes, in order of round: the end of each is expected, and a
         // restart starts a fresh process as soon as the old one has ended.
         let mut crashes = scenario.faults.crashes.clone();
@@ -149,9 +163,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             Ok(Some(summary)) => summary.deaths.iter().map(|d| d.sensor).collect(),
             _ => Vec::new(),
         };
-        supervisor.supervise(&|| services.outsiders(), &|id| reclaim_sensor(&run_id, id), &declared_dead).await
+        let outcome =
+            supervisor.supervise(&|| services.outsiders(), &|id| reclaim_sensor(&run_id, id), &declared_dead).await;
+        drop(services);
+        outcome
     });
-    drop(services);
     let removed = remove_run_files(&run_id).context("removing the run's shared-memory files")?;
     drop(lock);
     tracing::info!(removed, "run files removed");
