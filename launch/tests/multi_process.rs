@@ -203,6 +203,39 @@ fn a_killed_sensor_is_declared_dead_brakes_and_the_run_completes() {
     }
 }
 
+/// Open file descriptors of process `pid`.
+fn descriptors(pid: u32) -> usize {
+    std::fs::read_dir(format!("/proc/{pid}/fd")).expect("/proc/<pid>/fd").count()
+}
+
+/// The file descriptors bound how many sensors one world serves (a process may hold 20 000 here):
+/// the world holds 9 per sensor and 3 per control block, and a sensor holds none of the
+/// launcher's (which has about 5 per sensor), whatever n.
+#[test]
+fn the_world_holds_nine_descriptors_per_sensor_and_a_sensor_inherits_none() {
+    let tmp = TempDir::new("mp-fds");
+    let guard = RunGuard::new("fds");
+    let dir = tmp.arg("run");
+    let n = 64;
+    let run = free_space_run(&dir, guard.run(), n, 30.0, &[]);
+    let mut launched = launch(&run, tmp.path("run.err"));
+    launched.wait_for_text(&Path::new(&dir).join("trajectory.csv"), "\n20,");
+    let (world, sensor) = (descriptors(world_pid(guard.run())), descriptors(agent_pid(guard.run(), 0)));
+    nix::sys::signal::kill(nix::unistd::Pid::from_raw(launched.child.id() as i32), nix::sys::signal::Signal::SIGINT)
+        .expect("SIGINT");
+    let (status, err) = launched.wait(WATCHDOG);
+    assert_eq!(status.code(), Some(130), "{err}");
+    let n = n as usize;
+    let blocks = n.div_ceil(flock_ipc::CONTROL_BLOCK);
+    // Besides the ports: its logs, outputs, node files, the standard streams.
+    let besides = 48;
+    eprintln!("descriptors: world {world}, sensor 0 {sensor}, {n} sensors");
+    assert!(world <= 9 * n + 3 * blocks + besides, "the world holds {world} descriptors for {n} sensors");
+    assert!(world >= 7 * n, "the world holds {world} descriptors: fewer than its ports need?");
+    assert!(sensor < 3 * n, "sensor 0 holds {sensor} descriptors: inherited ones?");
+    assert_nothing_left(&guard);
+}
+
 #[test]
 fn killing_the_world_makes_every_sensor_exit_within_a_second() {
     let tmp = TempDir::new("mp-world");
