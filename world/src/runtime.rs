@@ -91,8 +91,6 @@ pub struct MultiProcessRuntime {
     observations: Vec<Option<ObservationPublisher>>,
     /// The control services, one per block of sensors ([`flock_ipc::CONTROL_BLOCK`]).
     controls_in: Vec<ControlSubscriber>,
-    /// Control samples from ports that greeted as no sensor ([`ControlSender::Unknown`]).
-    controls_from_unknown_ports: u64,
     tick_event: Option<WakeNotifier>,
     done_event: Option<WakeListener>,
     controls: Vec<Control>,
@@ -172,7 +170,6 @@ impl MultiProcessRuntime {
             _node: node,
             observations,
             controls_in,
-            controls_from_unknown_ports: 0,
             tick_event,
             done_event,
             controls: vec![Control::default(); n],
@@ -218,8 +215,7 @@ impl MultiProcessRuntime {
                             greeted[id.index()] = true;
                             left -= 1;
                         }
-                        ControlSender::Sensor(_) => {}
-                        ControlSender::Unknown => self.controls_from_unknown_ports += 1,
+                        ControlSender::Sensor(_) | ControlSender::Unknown => {}
                     }
                 }
             }
@@ -281,7 +277,7 @@ impl MultiProcessRuntime {
             deadline_misses_total: self.deadline_misses.iter().sum(),
             deadline_misses,
             controls_rejected,
-            controls_from_unknown_ports: self.controls_from_unknown_ports,
+            controls_from_unknown_ports: self.controls_in.iter().map(ControlSubscriber::from_unknown_ports).sum(),
             slowest_answers: slowest,
             answer_ms_median,
             detection_ms: self.detection_ms.clone(),
@@ -319,8 +315,7 @@ impl MultiProcessRuntime {
             let Some((sender, sample)) = self.controls_in[block].receive().map_err(round_error)? else { break };
             match sender {
                 ControlSender::Sensor(id) if self.world.is_live(id) => self.take(id, sample, tick),
-                ControlSender::Sensor(_) => {}
-                ControlSender::Unknown => self.controls_from_unknown_ports += 1,
+                ControlSender::Sensor(_) | ControlSender::Unknown => {}
             }
         }
         Ok(())
@@ -593,8 +588,7 @@ impl MultiProcessRuntime {
                 match sender {
                     ControlSender::Sensor(from) if from == id && sample.tick == HELLO_TICK => return Ok(()),
                     ControlSender::Sensor(from) if self.world.is_live(from) => self.take(from, sample, tick),
-                    ControlSender::Sensor(_) => {}
-                    ControlSender::Unknown => self.controls_from_unknown_ports += 1,
+                    ControlSender::Sensor(_) | ControlSender::Unknown => {}
                 }
             }
             if std::os::unix::process::parent_id() != self.parent {

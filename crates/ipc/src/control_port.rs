@@ -352,6 +352,8 @@ pub struct ControlSubscriber {
     block: usize,
     /// Port (its origin id) and the sensor it greeted as.
     owners: Vec<(u128, AgentId)>,
+    /// Samples received from ports bound to no sensor.
+    from_unknown_ports: u64,
 }
 
 impl ControlSubscriber {
@@ -362,11 +364,13 @@ impl ControlSubscriber {
             .subscriber_builder()
             .create()
             .map_err(|e| refused(name, "subscriber", 1, attached(&service, "subscriber"), e))?;
-        Ok(Self { name: name.to_string(), subscriber, block, owners: Vec::with_capacity(CONTROL_BLOCK) })
+        let owners = Vec::with_capacity(CONTROL_BLOCK);
+        Ok(Self { name: name.to_string(), subscriber, block, owners, from_unknown_ports: 0 })
     }
 
     /// The next sample waiting, if any, with its sender. A greeting from a port not yet bound
-    /// binds it to the sensor it names if that sensor is of this block and has no port yet.
+    /// binds it to the sensor it names if that sensor is of this block and has no port yet;
+    /// samples of ports bound to no sensor are counted ([`ControlSubscriber::from_unknown_ports`]).
     pub fn receive(&mut self) -> Result<Option<(ControlSender, ControlSample)>, PortError> {
         let Some(sample) = self.subscriber.receive().map_err(|e| transfer_error(&self.name, e))? else {
             return Ok(None);
@@ -382,7 +386,13 @@ impl ControlSubscriber {
             self.owners.push((origin, claimed));
             return Ok(Some((ControlSender::Sensor(claimed), payload)));
         }
+        self.from_unknown_ports += 1;
         Ok(Some((ControlSender::Unknown, payload)))
+    }
+
+    /// Samples received so far from ports bound to no sensor.
+    pub fn from_unknown_ports(&self) -> u64 {
+        self.from_unknown_ports
     }
 
     /// Unbinds sensor `id`'s port: its next greeting, from whichever port, binds anew.

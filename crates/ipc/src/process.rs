@@ -77,10 +77,10 @@ pub fn init_logging() {
 }
 
 /// Closes every file descriptor above stderr that this process inherited. iceoryx2 opens a
-/// service's static configuration file without close-on-exec, so every process the launcher
-/// starts would otherwise hold one descriptor per service of the run (three per sensor) for
-/// nothing; at 2 000 sensors that is 6 000 of each process's 20 000. Called first thing in
-/// `main`, before the process opens anything of its own. It closes every number below the
+/// service's static configuration file without close-on-exec, so a process the launcher
+/// starts once the services exist (a restarted sensor's) would otherwise hold one descriptor
+/// per service of the run (about two per sensor) for nothing. Called first thing in `main`,
+/// before the process opens anything of its own. It closes every number below the
 /// size of the descriptor table (`FDSize` in `/proc/self/status`): a failed close of a free
 /// number costs far less than listing `/proc/self/fd`, which makes an inode per descriptor.
 pub fn close_inherited_files() {

@@ -60,6 +60,7 @@ fn a_port_speaks_only_for_the_sensor_it_greeted_as_first() {
     assert_eq!(sent_by(&fresh, &mut world, ControlSample::hello(AgentId(3))), ControlSender::Sensor(AgentId(3)));
     assert_eq!(sent_by(&three, &mut world, control(1, 3)), ControlSender::Unknown);
     assert_eq!(sent_by(&fresh, &mut world, control(1, 3)), ControlSender::Sensor(AgentId(3)));
+    assert_eq!(world.from_unknown_ports(), 5, "every sample of no sensor is counted");
 }
 
 #[test]
