@@ -148,6 +148,25 @@ pub enum StudyCommand {
     Traffic(TrafficStudyArgs),
 }
 
+/// The runtime a study runs its cases on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StudyRuntime {
+    /// In this process (the runtime of `flock sim`).
+    InProcess,
+    /// Real processes (each case a `flock run`).
+    MultiProcess,
+}
+
+impl StudyRuntime {
+    /// Its name on the command line and in the studies' tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            StudyRuntime::InProcess => "in-process",
+            StudyRuntime::MultiProcess => "multi-process",
+        }
+    }
+}
+
 /// `flock study traffic`.
 #[derive(Debug, Args)]
 pub struct TrafficStudyArgs {
@@ -156,8 +175,8 @@ pub struct TrafficStudyArgs {
     pub n: Vec<usize>,
     /// in-process (the runtime in this process) or multi-process (each n a real `flock run`,
     /// its traffic read back from the run's traffic.csv).
-    #[arg(long, default_value = "in-process", value_parser = ["in-process", "multi-process"])]
-    pub runtime: String,
+    #[arg(long, value_enum, default_value = "in-process")]
+    pub runtime: StudyRuntime,
     /// The scenario to scale (it needs sensors.random_box, a target that appears after the
     /// start and one that vanishes).
     #[arg(long, default_value = "scenarios/traffic.toml")]
@@ -179,8 +198,8 @@ pub struct SpeedStudyArgs {
     pub n: Vec<usize>,
     /// Runtimes to time: in-process (`flock sim` on one thread and on every core) and
     /// multi-process (`flock run` under each wait strategy).
-    #[arg(long, value_delimiter = ',', default_value = "in-process,multi-process", value_parser = ["in-process", "multi-process"])]
-    pub runtime: Vec<String>,
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "in-process,multi-process")]
+    pub runtime: Vec<StudyRuntime>,
     /// Wait strategies of `flock run`.
     #[arg(long, value_delimiter = ',', default_value = "event,poll,spin-then-block", value_parser = flock_ipc::WaitStrategy::parse)]
     pub waits: Vec<flock_ipc::WaitStrategy>,
@@ -270,8 +289,8 @@ pub struct FaultsArgs {
     /// in-process (forks of one run, many at once) or multi-process (each schedule a real
     /// `flock run`, one after the other; the run directory of a schedule that broke an
     /// invariant or did not complete is kept in `processes/`).
-    #[arg(long, default_value = "in-process", value_parser = ["in-process", "multi-process"])]
-    pub runtime: String,
+    #[arg(long, value_enum, default_value = "in-process")]
+    pub runtime: StudyRuntime,
     /// What every study takes.
     #[command(flatten)]
     pub options: StudyOptions,

@@ -4,7 +4,7 @@
 //! (`--only SEED` runs that one schedule again and keeps its run directory), and the scenario of
 //! every schedule that broke an invariant or did not complete is written to `failures/`.
 
-use crate::cli::FaultsArgs;
+use crate::cli::{FaultsArgs, StudyRuntime};
 use anyhow::Context;
 pub(super) use flock_core::draws::Draws;
 use flock_model::scenario::{load_in_process, CrashSpec, FaultsSpec, Scenario};
@@ -153,8 +153,8 @@ impl Campaign {
 pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     let campaign = Campaign::new(&args.scenario, &args.options.overrides)?;
     let out = super::study_directory(args.options.out.as_deref(), "faults-study")?;
-    if args.search || (args.only.is_some() && args.runtime != "in-process") {
-        if args.runtime != "in-process" {
+    if args.search || (args.only.is_some() && args.runtime != StudyRuntime::InProcess) {
+        if args.runtime != StudyRuntime::InProcess {
             let why = "--search and --only run in process only; drop --runtime multi-process";
             return Err(crate::commands::BadInput(why.to_string()).into());
         }
@@ -179,7 +179,7 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     }
     let seeds: Vec<(u64, u64)> = (0..args.schedules).map(|i| (i, schedule_seed(args.seed, i))).collect();
     let started = std::time::Instant::now();
-    let on_processes = args.runtime == "multi-process";
+    let on_processes = args.runtime == StudyRuntime::MultiProcess;
     // Each `flock run` takes every core: one schedule at a time.
     let jobs = if on_processes { Some(1) } else { args.options.jobs };
     let results = super::parallel(&seeds, jobs, |&(index, seed)| {

@@ -11,7 +11,7 @@
 //! the world process and of a sensor process.
 
 use super::scaled::scaled;
-use crate::cli::SpeedStudyArgs;
+use crate::cli::{SpeedStudyArgs, StudyRuntime};
 use anyhow::Context;
 use flock_model::scenario::load_in_process;
 use flock_proto::Sensing;
@@ -95,7 +95,7 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
         flock_report::write_scenario(&file, &scenario).with_context(|| format!("writing {}", file.display()))?;
         for repeat in 0..args.repeats {
             for build in &builds {
-                if args.runtime.iter().any(|r| r == "in-process") {
+                if args.runtime.contains(&StudyRuntime::InProcess) {
                     let mut threads = vec![1];
                     if build.threads && cores > 1 {
                         threads.push(cores);
@@ -105,16 +105,23 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                         let extra = if build.threads { vec!["--threads".to_string(), t.to_string()] } else { vec![] };
                         let summary = launch(&build.flock, "sim", &file, &extra, &dir, args.keep_runs)?;
                         let mode = if t == 1 { "1 thread".to_string() } else { format!("{t} threads") };
-                        rows.push(measured(n, build.name, "in-process", mode, repeat, &summary));
+                        rows.push(measured(n, build.name, StudyRuntime::InProcess.name(), mode, repeat, &summary));
                         report(&args, rows.last());
                     }
                 }
-                if args.runtime.iter().any(|r| r == "multi-process") {
+                if args.runtime.contains(&StudyRuntime::MultiProcess) {
                     for wait in args.waits.iter().map(|w| w.name()) {
                         let dir = out.join(format!("run-n{n}-{}-{wait}-{repeat}", build.name));
                         let extra = ["--wait".to_string(), wait.to_string()];
                         let summary = launch(&build.flock, "run", &file, &extra, &dir, args.keep_runs)?;
-                        rows.push(measured(n, build.name, "multi-process", wait.to_string(), repeat, &summary));
+                        rows.push(measured(
+                            n,
+                            build.name,
+                            StudyRuntime::MultiProcess.name(),
+                            wait.to_string(),
+                            repeat,
+                            &summary,
+                        ));
                         report(&args, rows.last());
                     }
                 }

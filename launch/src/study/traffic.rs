@@ -6,7 +6,7 @@
 //! `traffic.csv`, `traffic.md` and a log-log figure with the fitted growth exponents.
 
 use super::scaled::scaled;
-use crate::cli::TrafficStudyArgs;
+use crate::cli::{StudyRuntime, TrafficStudyArgs};
 use anyhow::Context;
 use flock_model::scenario::load_in_process;
 use flock_proto::{MessageKind, TrafficTally};
@@ -140,8 +140,8 @@ pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
         let file = out.join(format!("scenario-n{n}.toml"));
         flock_report::write_scenario(&file, &scenario).with_context(|| format!("writing {}", file.display()))?;
         let started = std::time::Instant::now();
-        let (traffic, summary) = match args.runtime.as_str() {
-            "in-process" => {
+        let (traffic, summary) = match args.runtime {
+            StudyRuntime::InProcess => {
                 let mut traffic = PerSensorRound::default();
                 let steps = scenario.steps();
                 let quiet = args.options.quiet;
@@ -156,11 +156,11 @@ pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
                 run.run_until(steps + 1, &mut traffic, &mut progress)?;
                 (traffic, run.finish(&scenario))
             }
-            _ => multi_process(&flock, &file, &out.join(format!("run-n{n}")), args.keep_runs)?,
+            StudyRuntime::MultiProcess => multi_process(&flock, &file, &out.join(format!("run-n{n}")), args.keep_runs)?,
         };
         let row = Row {
             n,
-            runtime: args.runtime.clone(),
+            runtime: args.runtime.name().to_string(),
             traffic,
             split: summary.splits.first().cloned(),
             merge: summary.merges.first().cloned(),
