@@ -24,8 +24,6 @@ pub struct SensorAgent {
     id: AgentId,
     config: Arc<SensorConfig>,
     sggp: Sggp,
-    /// Scratch: this round's neighbours as the protocol sees them.
-    peers: Vec<Peer>,
     /// Scratch: this round's neighbours as the control law sees them ([`perceive`]).
     #[serde(skip)]
     perceived: Vec<Perceived>,
@@ -45,7 +43,6 @@ impl SensorAgent {
         Self {
             id,
             sggp: Sggp::new(id, config.group, config.sggp),
-            peers: Vec::new(),
             perceived: Vec::new(),
             round: 0,
             neighbours: NeighbourTable::default(),
@@ -123,13 +120,13 @@ impl SensorAgent {
             (_, Some(group)) => self.sggp.assign(group),
             (PartitionMethod::Sggp, None) => {
                 let start = outbox.len();
-                collect_peers(&self.neighbours, cfg, self.spacing.r, obs, &mut self.peers);
+                let peers = collect_peers(&self.neighbours, cfg, self.spacing.r, obs);
                 let input = SggpInput {
                     round: self.round,
                     q: obs.q,
                     range: self.spacing.r,
                     targets: &obs.targets,
-                    peers: &self.peers,
+                    peers: &peers,
                 };
                 let messages = heard().filter_map(|e| match &e.body {
                     Body::Protocol(m) => Some((e.from, m)),
@@ -267,16 +264,19 @@ fn perceive(table: &NeighbourTable, config: &SensorConfig, obs: &Observation, ou
 
 /// This round's neighbours for the protocol: those heard within the presence window and still
 /// in radio range, by id, marked near when within the active range `range`; at their current
-/// positions under ideal sensing.
-fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs: &Observation, peers: &mut Vec<Peer>) {
+/// positions under ideal sensing. Both the table and `obs.radio` are sorted by id, so one
+/// forward pass matches them.
+fn collect_peers<'t>(table: &'t NeighbourTable, config: &SensorConfig, range: f64, obs: &Observation) -> Vec<Peer<'t>> {
     let presence = config.sggp.presence_rounds;
-    peers.clear();
+    let mut peers = Vec::with_capacity(table.len());
     let fresh = table.iter().filter(|h| obs.tick.saturating_sub(h.heard_in) <= presence);
+    let mut at = 0;
     for h in fresh {
         let b = &h.beacon;
-        let Ok(at) = obs.radio.binary_search(&b.id) else {
+        at += obs.radio[at..].partition_point(|&id| id < b.id);
+        if obs.radio.get(at) != Some(&b.id) {
             continue;
-        };
+        }
         let q = match obs.sensed.get(at) {
             Some(sensed) => sensed.q,
             None => predicted(b, obs.t, config.extrapolate_beacons),
@@ -284,8 +284,17 @@ fn collect_peers(table: &NeighbourTable, config: &SensorConfig, range: f64, obs:
         let dist2 = (q - obs.q).norm_squared();
         let near = dist2 <= range * range;
         let touching = dist2 <= (range * (1.0 - JOIN_MARGIN)).powi(2);
-        peers.push(Peer { id: b.id, q, group: b.group, digest: b.sggp, progress: b.progress, near, touching });
+        peers.push(Peer {
+            id: b.id,
+            q,
+            group: b.group,
+            digest: b.sggp.as_ref(),
+            progress: b.progress.as_ref(),
+            near,
+            touching,
+        });
     }
+    peers
 }
 
 /// Where the sender of `b` is at time `t`: its position as sent, or predicted over the delay

@@ -502,8 +502,8 @@ impl Harness {
                 id: b.id,
                 q: Vec2::new(b.q[0], b.q[1]),
                 group: b.group,
-                digest: b.sggp,
-                progress: b.progress,
+                digest: b.sggp.as_ref(),
+                progress: b.progress.as_ref(),
                 near: true,
                 touching: true,
             })

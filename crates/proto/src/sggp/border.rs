@@ -49,7 +49,7 @@ pub fn candidacy(me: AgentId, q: Vec2, targets: &[SensedTarget], receiver: Targe
 mod tests {
     use super::*;
 
-    fn peer(id: u32, x: f64, y: f64) -> Peer {
+    fn peer(id: u32, x: f64, y: f64) -> Peer<'static> {
         Peer {
             id: AgentId(id),
             q: Vec2::new(x, y),

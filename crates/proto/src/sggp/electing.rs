@@ -31,9 +31,9 @@ impl Sggp {
         // 27 before the news of the win reached them: 65/72 against 69/69).
         let group = self.group;
         let over = |p: &Peer| {
-            p.digest.is_some_and(|d| {
+            p.digest().is_some_and(|d| {
                 d.phase == Phase::Done
-                    && ((of_session(&d) && !d.ran_out)
+                    && ((of_session(d) && !d.ran_out)
                         || (p.group == group && d.session.donor == group && d.session.is_newer_than(&id)))
             })
         };
@@ -58,8 +58,8 @@ impl Sggp {
                 || (d.session.is_merge() && plan(&d.session, n).is_some_and(|p| p.remainder == Some(group)))
         };
         let left_behind = group == id.donor
-            && !mates().any(|d| of_session(&d) || (id.is_newer_than(&d.session) && (of_group(&d) || into_group(&d))))
-            && mates().any(|d| of_group(&d) && d.session.is_newer_than(&id))
+            && !mates().any(|d| of_session(d) || (id.is_newer_than(&d.session) && (of_group(d) || into_group(d))))
+            && mates().any(|d| of_group(d) && d.session.is_newer_than(&id))
             && self.progress.reached(group, key_of(&id));
         // A later part of this merge under way next to it: this part is over (a part begins
         // only once the one before it is done), and the sensor missed its end (it came into
@@ -72,7 +72,8 @@ impl Sggp {
             session.end();
             return;
         }
-        let newest_attempt = input.peers.iter().filter_map(|p| p.digest).filter(of_session).map(|d| d.attempt).max();
+        let newest_attempt =
+            input.peers.iter().filter_map(|p| p.digest()).filter(|d| of_session(d)).map(|d| d.attempt).max();
         if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
             self.begin_attempt(session, a, input);
         } else {
@@ -86,13 +87,13 @@ impl Sggp {
         // told so (`presence_rounds` into the session), in none, has none of this session to
         // come: it joined the donor after this session's change, with that change behind it.
         let early = self.timers.since(Timer::Attempt, input.round).is_none_or(|r| r < self.config.presence_rounds);
-        let takes_part = |d: Option<Digest>| d.map_or(early, |d| of_session(&d) || id.is_newer_than(&d.session));
+        let takes_part = |d: Option<&Digest>| d.map_or(early, |d| of_session(d) || id.is_newer_than(&d.session));
         let domain: Vec<&Peer> = input
             .peers
             .iter()
             .filter(|p| {
-                (p.group == id.donor && takes_part(p.digest))
-                    || (p.group == id.receiver && p.digest.is_some_and(|d| of_session(&d)))
+                (p.group == id.donor && takes_part(p.digest()))
+                    || (p.group == id.receiver && p.digest().is_some_and(of_session))
             })
             .collect();
         self.learn_win(session, &domain, input.round);
@@ -112,7 +113,7 @@ impl Sggp {
             let n = self.config.network_size;
             let sees =
                 input.peers.iter().any(|p| brings(&id, group, p, &self.history, input.targets, &self.progress, n));
-            let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest.as_ref());
+            let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest());
             session.owed = owed_hops(sees, &id, mates);
             // While it hears of such a session, the election's clock stands still, up to the
             // round by which the changes before this one are over: its attempts are for
@@ -159,7 +160,7 @@ impl Sggp {
         }
         let (id, attempt) = (session.id, session.attempt);
         let learns = input.peers.iter().any(|p| {
-            p.digest.is_some_and(|d| {
+            p.digest().is_some_and(|d| {
                 d.session == id && (p.group == id.receiver || (d.attempt < attempt && d.phase == Phase::Growing))
             })
         });
@@ -265,8 +266,8 @@ impl Sggp {
             return;
         }
         let father = session.election.father();
-        let digest = father.and_then(|f| domain.iter().find(|p| p.id == f)).and_then(|p| p.digest);
-        let waiting = session.election.count_unacknowledged(self.me, digest.as_ref().filter(|d| d.session == id));
+        let digest = father.and_then(|f| domain.iter().find(|p| p.id == f)).and_then(|p| p.digest());
+        let waiting = session.election.count_unacknowledged(self.me, digest.filter(|d| d.session == id));
         let retry = self.config.retry_rounds;
         if waiting.is_some_and(|waiting| self.timers.resend_due(Timer::Count, round, retry, waiting, true)) {
             self.timers.arm(Timer::Count, round);

@@ -129,8 +129,8 @@ pub fn near_digests<'p>(peers: &[&'p Peer], session: SessionId, attempt: u16) ->
 }
 
 /// `peer`'s digest of `session`'s `attempt`, with its id, if it tells one.
-fn attempt_digest(peer: &Peer, session: SessionId, attempt: u16) -> Option<(AgentId, &Digest)> {
-    peer.digest.as_ref().filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
+fn attempt_digest<'b>(peer: &Peer<'b>, session: SessionId, attempt: u16) -> Option<(AgentId, &'b Digest)> {
+    peer.digest().filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
 }
 
 /// Whether `id` is among the attempt's `links` (sorted by id).
@@ -172,7 +172,7 @@ struct View<'p> {
     session: SessionId,
     attempt: u16,
     /// Every neighbour heard (its id is present).
-    peers: &'p [&'p Peer],
+    peers: &'p [&'p Peer<'p>],
     /// The attempt's links ([`Election::links`]): the near neighbours.
     links: &'p [AgentId],
     /// Their digests of the attempt, by sender.
@@ -184,7 +184,7 @@ struct View<'p> {
 impl<'p> View<'p> {
     /// The view of `peers`, its digests kept in `buffer` (emptied first).
     fn of(
-        peers: &'p [&'p Peer],
+        peers: &'p [&'p Peer<'p>],
         (session, attempt): (SessionId, u16),
         links: &'p [AgentId],
         buffer: &'p mut Vec<(AgentId, &'p Digest)>,
@@ -203,8 +203,8 @@ impl<'p> View<'p> {
     }
 
     /// The digest of the attempt that `peer` tells, if any.
-    fn digest_of(&self, peer: &Peer) -> Option<Digest> {
-        peer.digest.filter(|d| d.session == self.session && d.attempt == self.attempt)
+    fn digest_of<'q>(&self, peer: &'q Peer) -> Option<&'q Digest> {
+        peer.digest().filter(|d| d.session == self.session && d.attempt == self.attempt)
     }
 
     /// Whether `id` is heard at all (in radio range): tree edges hold while it is.
@@ -461,7 +461,7 @@ impl Election {
             let digest = view.digest_of(peer);
             if !view.is_near(peer) {
                 if let Some(d) = digest.filter(|d| d.father == Some(me) && d.best == Some(best)) {
-                    if !self.holds(peer.id, &d) || d.anchor != Some(anchor) {
+                    if !self.holds(peer.id, d) || d.anchor != Some(anchor) {
                         return None;
                     }
                     sons.push(peer.id);
@@ -473,7 +473,7 @@ impl Election {
                 return None;
             }
             if d.father == Some(me) {
-                if !self.holds(peer.id, &d) {
+                if !self.holds(peer.id, d) {
                     return None;
                 }
                 sons.push(peer.id);
@@ -731,7 +731,8 @@ mod tests {
     const SEED: Candidate = Candidate { distance: 10.0, id: AgentId(5) };
     const ANCHOR: Candidate = Candidate { distance: 90.0, id: AgentId(104) };
 
-    fn peer(id: AgentId, father: AgentId, generation: u16, seq: u16, near: bool) -> Peer {
+    /// A peer in the attempt (its digest lives as long as the test process: a few bytes).
+    fn peer(id: AgentId, father: AgentId, generation: u16, seq: u16, near: bool) -> Peer<'static> {
         let digest = Digest {
             session: SESSION,
             attempt: 0,
@@ -747,7 +748,15 @@ mod tests {
             pocket: None,
             owed: NOT_OWED,
         };
-        Peer { id, q: Vec2::zeros(), group: TargetId(0), digest: Some(digest), progress: None, near, touching: near }
+        Peer {
+            id,
+            q: Vec2::zeros(),
+            group: TargetId(0),
+            digest: Some(Box::leak(Box::new(digest))),
+            progress: None,
+            near,
+            touching: near,
+        }
     }
 
     /// The thresholds of a split of 120 sensors keeping 60, in `round`, nothing owed.

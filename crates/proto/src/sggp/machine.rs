@@ -36,7 +36,7 @@ pub struct SggpInput<'a> {
     pub targets: &'a [SensedTarget],
     /// The neighbours it hears (in radio range, heard lately), by id; [`Peer::near`] marks
     /// those within its active range, its neighbours in the paper's sense.
-    pub peers: &'a [Peer],
+    pub peers: &'a [Peer<'a>],
 }
 
 /// One sensor's SGGP state.
@@ -303,30 +303,33 @@ impl Sggp {
         self.won = None;
         for peer in input.peers {
             // Most rounds a neighbour knows what this sensor knows: nothing to merge.
-            let Some(theirs) = peer.progress.filter(|p| *p != self.progress) else { continue };
-            let news: Vec<(TargetId, SessionKey)> = self.progress.news_in(&theirs).collect();
+            let Some(theirs) = peer.progress().filter(|p| **p != self.progress) else { continue };
+            let news: Vec<(TargetId, SessionKey)> = self.progress.news_in(theirs).collect();
             for (group, key) in news {
                 self.learn_progress(group, key, input.round);
             }
         }
-        let ids: Vec<TargetId> = input.targets.iter().map(|t| t.id).collect();
         for t in input.targets {
             match self.seen.iter_mut().find(|s| s.id == t.id) {
                 Some(s) => *s = *t,
                 None => self.seen.push(*t),
             }
         }
-        match self.targets.replace(ids.clone()) {
-            None if input.round > 0 => {
-                self.adopt_group = true;
-                self.knows_from = Some((input.round + 1, 0));
+        let ids = || input.targets.iter().map(|t| t.id);
+        // Most rounds the targets are those of the round before.
+        let unchanged = self.targets.as_deref().is_some_and(|before| before.iter().copied().eq(ids()));
+        if !unchanged {
+            match self.targets.replace(ids().collect()) {
+                None if input.round > 0 => {
+                    self.adopt_group = true;
+                    self.knows_from = Some((input.round + 1, 0));
+                }
+                None => {}
+                Some(before) => {
+                    let (before, after) = (TargetSet::of(before), TargetSet::of(ids()));
+                    self.history.extend(changes(input.round, before, after));
+                }
             }
-            None => {}
-            Some(before) if before != ids => {
-                let (before, after) = (TargetSet::of(before), TargetSet::of(ids));
-                self.history.extend(changes(input.round, before, after));
-            }
-            Some(_) => {}
         }
         if self.adopt_group {
             self.adopt(input);
@@ -619,7 +622,7 @@ impl Sggp {
     /// before still named it); it waits a round for them to move on.
     fn adopt(&mut self, input: &SggpInput<'_>) {
         let tracked = |group: TargetId| input.targets.is_empty() || input.targets.iter().any(|t| t.id == group);
-        let group_of = |p: &Peer| match p.digest {
+        let group_of = |p: &Peer| match p.digest() {
             Some(d) if d.session.receiver == p.group => d.session.donor,
             _ => p.group,
         };
@@ -700,7 +703,7 @@ impl Sggp {
     pub(super) fn alone_among_joined(&self, session: &Session, input: &SggpInput<'_>) -> bool {
         let id = session.id;
         let joined =
-            |p: &Peer| p.group == id.receiver && p.digest.is_some_and(|d| d.session == id && d.phase != Phase::Done);
+            |p: &Peer| p.group == id.receiver && p.digest().is_some_and(|d| d.session == id && d.phase != Phase::Done);
         !id.is_merge()
             && self.group == id.donor
             && !input.peers.iter().any(|p| p.group == self.group)
@@ -768,7 +771,7 @@ impl Sggp {
     /// The digests its neighbours of its group tell of the group's sessions of changes from
     /// before this sensor came into it (none if it was in the group from the start or since a
     /// restart).
-    fn sessions_before_it_came_in<'i>(&self, input: &'i SggpInput<'_>) -> impl Iterator<Item = Digest> + 'i {
+    fn sessions_before_it_came_in<'i>(&self, input: &'i SggpInput<'_>) -> impl Iterator<Item = &'i Digest> + 'i {
         let (group, came_in) = (self.group, self.came_in_at());
         mates_digests(input.peers, group)
             .filter(move |d| d.session.donor == group && came_in.is_some_and(|c| d.session.change_key() < c))
@@ -799,7 +802,7 @@ impl Sggp {
         let newest = input
             .peers
             .iter()
-            .filter_map(|p| p.digest)
+            .filter_map(|p| p.digest())
             .filter(|d| d.session.donor == self.group && current.is_none_or(|c| d.session.is_newer_than(&c)))
             .map(|d| d.session)
             // One of a change from before it came into the group it only passes on.
@@ -817,7 +820,7 @@ impl Sggp {
             // A neighbour still in this session, or in an earlier one of the same donor (it
             // joined the group late): telling it that this one is done brings it forward.
             let behind = input.peers.iter().any(|p| {
-                p.digest.is_some_and(|d| {
+                p.digest().is_some_and(|d| {
                     (d.session == finished.id && d.phase != Phase::Done)
                         || (p.group == finished.id.donor && finished.id.is_newer_than(&d.session))
                 })
@@ -835,8 +838,12 @@ impl Sggp {
 }
 
 /// Whether one of `peers` is growing in `attempt` of `session`: the seed of that attempt won.
-pub(super) fn growing_in<'p>(session: SessionId, attempt: u16, mut peers: impl Iterator<Item = &'p Peer>) -> bool {
-    peers.any(|p| p.digest.is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
+pub(super) fn growing_in<'p, 'b: 'p>(
+    session: SessionId,
+    attempt: u16,
+    mut peers: impl Iterator<Item = &'p Peer<'b>>,
+) -> bool {
+    peers.any(|p| p.digest().is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
 }
 
 /// The last grown part of the sessions that begin with `first` (a merge's parts follow one
@@ -850,6 +857,6 @@ fn last_part(first: SessionId, n: usize) -> SessionId {
 }
 
 /// The digests that the neighbours in `group` among `peers` tell (a sensor's *mates*).
-pub(super) fn mates_digests(peers: &[Peer], group: TargetId) -> impl Iterator<Item = Digest> + '_ {
-    peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest)
+pub(super) fn mates_digests<'a>(peers: &'a [Peer<'a>], group: TargetId) -> impl Iterator<Item = &'a Digest> + 'a {
+    peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest())
 }

@@ -69,9 +69,11 @@ use crate::{AgentId, TargetId};
 use flock_core::Vec2;
 use serde::{Deserialize, Serialize};
 
-/// A neighbour as the protocol sees it: from its newest beacon.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Peer {
+/// A neighbour as the protocol sees it: from its newest beacon, whose digest and progress it
+/// borrows (a sensor hears about thirty neighbours a round; copying them cost a tenth of its
+/// step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peer<'b> {
     /// Its id.
     pub id: AgentId,
     /// Its position (predicted to the own observation time, like the control law's).
@@ -79,16 +81,28 @@ pub struct Peer {
     /// Its group.
     pub group: TargetId,
     /// Its digest of a session, if it is in one.
-    pub digest: Option<Digest>,
+    pub digest: Option<&'b Digest>,
     /// How far it knows the groups have come through their sessions ([`progress`]), if it
     /// knows anything.
-    pub progress: Option<progress::Progress>,
+    pub progress: Option<&'b progress::Progress>,
     /// Whether it is within the sensor's active range (a neighbour in the paper's sense); the
     /// others are heard but only keep the tree's edges and carry counts.
     pub near: bool,
     /// Whether the link to it is sure enough to join a group by: near, and within the active
     /// range less [`JOIN_MARGIN`], since positions come from beacons a few rounds old.
     pub touching: bool,
+}
+
+impl<'b> Peer<'b> {
+    /// Its digest of a session, if it is in one.
+    pub fn digest(&self) -> Option<&'b Digest> {
+        self.digest
+    }
+
+    /// How far it knows the groups have come, if it knows anything.
+    pub fn progress(&self) -> Option<&'b progress::Progress> {
+        self.progress
+    }
 }
 
 /// A sensor joins a group only by a neighbour that lies this fraction within its active range

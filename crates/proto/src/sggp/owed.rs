@@ -50,7 +50,7 @@ pub fn brings(
         return false;
     }
     let earlier = |s: &SessionId| s.change_key() < id.change_key();
-    if let Some(d) = peer.digest {
+    if let Some(d) = peer.digest() {
         let s = d.session;
         if !s.is_merge() && s.receiver == group && s.donor == peer.group && earlier(&s) && d.phase != Phase::Done {
             return true;
@@ -68,7 +68,7 @@ pub fn brings(
         return false;
     }
     let of_merge = |d: &Digest| d.session.donor == change.target && d.session.change_key() == change.key();
-    match peer.digest.filter(of_merge) {
+    match peer.digest().filter(|d| of_merge(d)) {
         // Parts run in order; the last entry of `parts` is the remainder, which every sensor
         // still in the vanished group joins after the last grown part.
         Some(d) => {
@@ -163,12 +163,13 @@ mod tests {
         SessionId { epoch, step: 0, part, donor: TargetId(donor), receiver: TargetId(receiver), before: set(before) }
     }
 
-    fn peer(group: u32, digest: Option<Digest>) -> Peer {
+    /// A peer of `group` (its digest lives as long as the test process: a few bytes).
+    fn peer(group: u32, digest: Option<Digest>) -> Peer<'static> {
         Peer {
             id: AgentId(5),
             q: Vec2::zeros(),
             group: TargetId(group),
-            digest,
+            digest: digest.map(|d| &*Box::leak(Box::new(d))),
             progress: None,
             near: true,
             touching: true,
