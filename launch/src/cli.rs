@@ -76,7 +76,7 @@ pub struct SimArgs {
     /// comes out as the uninterrupted run's (in process only).
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
-    /// Threads each round is shared among (default: one per 2 000 sensors, at most one per core;
+    /// Threads each round is shared among (default: one per 250 sensors, at most one per core;
     /// in process only). The run directory does not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,

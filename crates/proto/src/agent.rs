@@ -102,15 +102,22 @@ impl SensorAgent {
     /// depends on the contents of `inbox`, not on its order.
     pub fn step<'e, I>(&mut self, obs: &Observation, inbox: I, outbox: &mut Vec<Envelope>) -> Control
     where
-        I: IntoIterator<Item = &'e Envelope> + Clone,
+        I: IntoIterator<Item = &'e Envelope>,
     {
         self.round = obs.tick;
         self.listening.update(obs.tick, &obs.radio, self.config.port_linger_rounds);
         let (me, listening) = (self.id, &self.listening);
-        let heard = || inbox.clone().into_iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
-        let beacons = heard().filter_map(|e| match &e.body {
+        let heard = inbox.into_iter().filter(|e| e.is_for(me) && listening.hears(e.from, e.sent_round()));
+        // One pass over what was heard: the beacons go into the table, the protocol's
+        // messages (few, and only during sessions) aside in the order heard.
+        let mut messages = Vec::new();
+        let beacons = heard.filter_map(|e| match &e.body {
             Body::Beacon(beacon) if beacon.id == e.from => Some(beacon),
-            _ => None,
+            Body::Beacon(_) => None,
+            Body::Protocol(m) => {
+                messages.push((e.from, m));
+                None
+            }
         });
         self.neighbours.hear_all(beacons, self.round);
         let cfg = &*self.config;
@@ -128,11 +135,7 @@ impl SensorAgent {
                     targets: &obs.targets,
                     peers: &peers,
                 };
-                let messages = heard().filter_map(|e| match &e.body {
-                    Body::Protocol(m) => Some((e.from, m)),
-                    Body::Beacon(_) => None,
-                });
-                self.sggp.step(&input, messages, outbox);
+                self.sggp.step(&input, messages.into_iter(), outbox);
                 for envelope in &outbox[start..] {
                     self.traffic.record(envelope.kind());
                 }

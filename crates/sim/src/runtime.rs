@@ -16,9 +16,19 @@ use serde::{Deserialize, Serialize};
 const RELOCATE_EVERY: u64 = 64;
 
 /// Below this many sensors per thread, sharing a round costs more than it saves on this kind of
-/// machine (measured: docs/performance.md): the threads are started anew each round, and a
-/// sensor's state moves to another core's cache with its share.
-pub const MIN_SENSORS_PER_THREAD: usize = 2000;
+/// machine (measured: docs/performance.md): waking the other threads and handing them their
+/// share costs tens of microseconds a round.
+pub const MIN_SENSORS_PER_THREAD: usize = 250;
+
+/// A round is cut into this many pieces per thread. The threads take pieces one at a time, so
+/// one that starts late (woken from sleep) or runs slower takes fewer.
+const PIECES_PER_THREAD: usize = 4;
+
+/// How long the pool's threads wait awake for the next round before they go to sleep. Waking
+/// a sleeping thread costs tens of microseconds on this kind of machine (a virtual core that
+/// halted), as much as a whole round of a few hundred sensors. A thread waiting awake yields
+/// its core to any other thread that wants it.
+const AWAKE_BETWEEN_ROUNDS: std::time::Duration = std::time::Duration::from_millis(2);
 
 /// The threads worth sharing a round of `sensors` sensors among, with `cores` cores.
 pub fn threads_worth_it(sensors: usize, cores: usize) -> usize {
@@ -76,6 +86,23 @@ fn step_share<'e>(
     }
 }
 
+/// Gives each of the `threads − 1` threads of `pool` a wait, awake, until the next round is
+/// shared (`rounds` moves on) or [`AWAKE_BETWEEN_ROUNDS`] has passed, so that the next round
+/// finds them awake.
+fn wait_awake(pool: &rayon::ThreadPool, threads: usize, rounds: &std::sync::Arc<std::sync::atomic::AtomicU64>) {
+    use std::sync::atomic::Ordering;
+    let round = rounds.load(Ordering::Acquire);
+    for _ in 1..threads {
+        let rounds = rounds.clone();
+        pool.spawn(move || {
+            let since = std::time::Instant::now();
+            while rounds.load(Ordering::Acquire) == round && since.elapsed() < AWAKE_BETWEEN_ROUNDS {
+                std::thread::yield_now();
+            }
+        });
+    }
+}
+
 /// `f` as a filler of a sensor's inbox with envelopes as long-lived as the observations (a
 /// closure's lifetimes are inferred from here).
 fn inbox_filler<'e, F: FnMut(&'e Observation, &SensorAgent, &mut Vec<&'e Envelope>)>(f: F) -> F {
@@ -98,6 +125,12 @@ pub struct InProcessRuntime {
     /// Threads a round is shared among ([`InProcessRuntime::with_threads`]).
     #[serde(skip, default = "one_thread")]
     threads: usize,
+    /// The threads beside the caller's, alive for the whole run (`None`: one thread).
+    #[serde(skip)]
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// Rounds shared with the pool so far: its threads wait awake until this moves on.
+    #[serde(skip)]
+    pool_rounds: std::sync::Arc<std::sync::atomic::AtomicU64>,
     config: std::sync::Arc<SensorConfig>,
     faults: Option<FaultLayer>,
     events: Vec<RuntimeEvent>,
@@ -118,6 +151,8 @@ impl InProcessRuntime {
             traffic: vec![TrafficTally::default(); n],
             decided: Vec::new(),
             threads: 1,
+            pool: None,
+            pool_rounds: Default::default(),
             config,
             faults: None,
             events: Vec::new(),
@@ -159,8 +194,8 @@ impl InProcessRuntime {
     /// of each other, so stepping them in the order of the world's observations (spatial, for
     /// memory locality) gives exactly the results of id order. Without faults the round is
     /// shared among [`InProcessRuntime::with_threads`] threads, each stepping a contiguous run
-    /// of the observations; what they decided is published in the observations' order, so the
-    /// results do not depend on the number of threads.
+    /// of the observations at a time; what they decided is published in the observations'
+    /// order, so the results do not depend on the number of threads.
     pub fn sense_and_decide(&mut self) {
         self.controls.clear();
         if self.rounds.is_multiple_of(RELOCATE_EVERY) {
@@ -169,35 +204,49 @@ impl InProcessRuntime {
         self.rounds += 1;
         let tick = self.world.tick();
         self.apply_schedule(tick);
-        let Self { world, agents, bus, controls, by_id, traffic, decided, faults, threads, .. } = self;
+        let Self { world, agents, bus, controls, by_id, traffic, decided, faults, threads, pool, pool_rounds, .. } =
+            self;
         let observations = world.observations();
         let mut stepped = agents.in_order_mut(observations.iter().map(|o| o.id));
         debug_assert_eq!(stepped.len(), observations.len(), "one sensor per observation");
         // The inboxes point into the bus and the fault layer's round: nothing that arrives is
         // copied.
         let (delivering, mut publishing) = bus.halves();
-        let shares = match faults {
-            None => (*threads).min(observations.len()).max(1),
-            Some(_) => 1,
+        let pool = pool.as_deref().filter(|_| faults.is_none());
+        let pieces = match pool {
+            Some(_) => (*threads * PIECES_PER_THREAD).min(observations.len()).max(1),
+            None => 1,
         };
-        decided.resize_with(shares.max(decided.len()), Decided::default);
+        decided.resize_with(pieces.max(decided.len()), Decided::default);
         match faults {
             None => {
                 // Copied into each thread: it holds only the delivering half of the bus.
                 let offered = inbox_filler(move |obs, agent, inbox| {
                     inbox.extend(delivering.offered(agent.id(), &obs.radio).map(|(_, e)| e));
                 });
-                let size = observations.len().div_ceil(shares).max(1);
-                let mut work = observations.chunks(size).zip(stepped.chunks_mut(size)).zip(decided.iter_mut());
-                let first = work.next();
-                std::thread::scope(|scope| {
-                    for ((obs, agents), out) in work {
-                        scope.spawn(move || step_share(obs, agents, offered, out));
+                let size = observations.len().div_ceil(pieces).max(1);
+                let work = observations.chunks(size).zip(stepped.chunks_mut(size)).zip(decided.iter_mut());
+                let work = std::sync::Mutex::new(work);
+                // Steps pieces until none is left (a panic of another thread is reported by
+                // the pool's scope, not here).
+                let take_pieces = || loop {
+                    let piece = work.lock().unwrap_or_else(std::sync::PoisonError::into_inner).next();
+                    let Some(((obs, agents), out)) = piece else { break };
+                    step_share(obs, agents, offered, out);
+                };
+                match pool {
+                    Some(pool) => {
+                        pool.in_place_scope(|scope| {
+                            for _ in 1..*threads {
+                                scope.spawn(|_| take_pieces());
+                            }
+                            pool_rounds.fetch_add(1, std::sync::atomic::Ordering::Release);
+                            take_pieces();
+                        });
+                        wait_awake(pool, *threads, pool_rounds);
                     }
-                    if let Some(((obs, agents), out)) = first {
-                        step_share(obs, agents, offered, out);
-                    }
-                });
+                    None => take_pieces(),
+                }
             }
             Some(faults) => {
                 let taken = faults.take_round(tick, delivering.all());
@@ -212,7 +261,7 @@ impl InProcessRuntime {
                 faults.end_round(tick, taken);
             }
         }
-        for share in &mut decided[..shares] {
+        for share in &mut decided[..pieces] {
             let (mut start, mut sent) = (0, share.envelopes.drain(..));
             for s in &share.sensors {
                 publishing.publish(s.id, sent.by_ref().take(s.end - start));
@@ -225,11 +274,22 @@ impl InProcessRuntime {
         bus.end_round();
     }
 
-    /// The same runtime sharing each round among `threads` threads (at least one, at most
-    /// one per sensor; never under faults, whose layer draws in the sensors' order).
-    /// [`threads_worth_it`] says how many pay off.
+    /// The same runtime sharing each round among `threads` threads: the caller's and
+    /// `threads − 1` started here, which live as long as the runtime (never under faults,
+    /// whose layer draws in the sensors' order). [`threads_worth_it`] says how many pay off.
+    /// If the system refuses to start threads, the rounds run on the caller's alone.
     pub fn with_threads(mut self, threads: usize) -> Self {
-        self.threads = threads.max(1);
+        let pool = (threads > 1)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads - 1)
+                    .thread_name(|k| format!("flock-round-{}", k + 1))
+                    .build()
+                    .ok()
+            })
+            .flatten();
+        self.threads = if pool.is_some() { threads } else { 1 };
+        self.pool = pool.map(std::sync::Arc::new);
         self
     }
 
