@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 const RELOCATE_EVERY: u64 = 64;
 
 /// Below this many sensors per thread, sharing a round costs more than it saves on this kind of
-/// machine (measured: docs/performance.md): waking the other threads and handing them their
-/// share costs tens of microseconds a round.
+/// machine (measured: docs/performance.md): handing out the pieces of a round, and the other
+/// core's cache misses on the sensors it takes, cost about what a round of 120 sensors does.
 pub const MIN_SENSORS_PER_THREAD: usize = 250;
 
 /// A round is cut into this many pieces per thread. The threads take pieces one at a time, so
@@ -33,10 +33,6 @@ const AWAKE_BETWEEN_ROUNDS: std::time::Duration = std::time::Duration::from_mill
 /// The threads worth sharing a round of `sensors` sensors among, with `cores` cores.
 pub fn threads_worth_it(sensors: usize, cores: usize) -> usize {
     (sensors / MIN_SENSORS_PER_THREAD).clamp(1, cores.max(1))
-}
-
-fn one_thread() -> usize {
-    1
 }
 
 /// What one sensor decided in a round.
@@ -86,13 +82,12 @@ fn step_share<'e>(
     }
 }
 
-/// Gives each of the `threads − 1` threads of `pool` a wait, awake, until the next round is
-/// shared (`rounds` moves on) or [`AWAKE_BETWEEN_ROUNDS`] has passed, so that the next round
-/// finds them awake.
-fn wait_awake(pool: &rayon::ThreadPool, threads: usize, rounds: &std::sync::Arc<std::sync::atomic::AtomicU64>) {
+/// Gives each thread of `pool` a wait, awake, until the next round is shared (`rounds` moves
+/// on) or [`AWAKE_BETWEEN_ROUNDS`] has passed, so that the next round finds them awake.
+fn wait_awake(pool: &rayon::ThreadPool, rounds: &std::sync::Arc<std::sync::atomic::AtomicU64>) {
     use std::sync::atomic::Ordering;
     let round = rounds.load(Ordering::Acquire);
-    for _ in 1..threads {
+    for _ in 0..pool.current_num_threads() {
         let rounds = rounds.clone();
         pool.spawn(move || {
             let since = std::time::Instant::now();
@@ -122,10 +117,8 @@ pub struct InProcessRuntime {
     /// Scratch: what each thread's share of a round decided.
     #[serde(skip)]
     decided: Vec<Decided>,
-    /// Threads a round is shared among ([`InProcessRuntime::with_threads`]).
-    #[serde(skip, default = "one_thread")]
-    threads: usize,
-    /// The threads beside the caller's, alive for the whole run (`None`: one thread).
+    /// The threads beside the caller's that a round is shared with, alive for the whole run
+    /// (`None`: the caller's alone; [`InProcessRuntime::with_threads`]).
     #[serde(skip)]
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Rounds shared with the pool so far: its threads wait awake until this moves on.
@@ -150,7 +143,6 @@ impl InProcessRuntime {
             by_id: vec![Control::default(); n],
             traffic: vec![TrafficTally::default(); n],
             decided: Vec::new(),
-            threads: 1,
             pool: None,
             pool_rounds: Default::default(),
             config,
@@ -204,8 +196,7 @@ impl InProcessRuntime {
         self.rounds += 1;
         let tick = self.world.tick();
         self.apply_schedule(tick);
-        let Self { world, agents, bus, controls, by_id, traffic, decided, faults, threads, pool, pool_rounds, .. } =
-            self;
+        let Self { world, agents, bus, controls, by_id, traffic, decided, faults, pool, pool_rounds, .. } = self;
         let observations = world.observations();
         let mut stepped = agents.in_order_mut(observations.iter().map(|o| o.id));
         debug_assert_eq!(stepped.len(), observations.len(), "one sensor per observation");
@@ -214,7 +205,7 @@ impl InProcessRuntime {
         let (delivering, mut publishing) = bus.halves();
         let pool = pool.as_deref().filter(|_| faults.is_none());
         let pieces = match pool {
-            Some(_) => (*threads * PIECES_PER_THREAD).min(observations.len()).max(1),
+            Some(pool) => ((pool.current_num_threads() + 1) * PIECES_PER_THREAD).min(observations.len()).max(1),
             None => 1,
         };
         decided.resize_with(pieces.max(decided.len()), Decided::default);
@@ -237,13 +228,13 @@ impl InProcessRuntime {
                 match pool {
                     Some(pool) => {
                         pool.in_place_scope(|scope| {
-                            for _ in 1..*threads {
+                            for _ in 0..pool.current_num_threads() {
                                 scope.spawn(|_| take_pieces());
                             }
                             pool_rounds.fetch_add(1, std::sync::atomic::Ordering::Release);
                             take_pieces();
                         });
-                        wait_awake(pool, *threads, pool_rounds);
+                        wait_awake(pool, pool_rounds);
                     }
                     None => take_pieces(),
                 }
@@ -288,7 +279,6 @@ impl InProcessRuntime {
                     .ok()
             })
             .flatten();
-        self.threads = if pool.is_some() { threads } else { 1 };
         self.pool = pool.map(std::sync::Arc::new);
         self
     }

@@ -31,7 +31,7 @@ impl Sggp {
         // 27 before the news of the win reached them: 65/72 against 69/69).
         let group = self.group;
         let over = |p: &Peer| {
-            p.digest().is_some_and(|d| {
+            p.digest.is_some_and(|d| {
                 d.phase == Phase::Done
                     && ((of_session(d) && !d.ran_out)
                         || (p.group == group && d.session.donor == group && d.session.is_newer_than(&id)))
@@ -73,7 +73,7 @@ impl Sggp {
             return;
         }
         let newest_attempt =
-            input.peers.iter().filter_map(|p| p.digest()).filter(|d| of_session(d)).map(|d| d.attempt).max();
+            input.peers.iter().filter_map(|p| p.digest).filter(|d| of_session(d)).map(|d| d.attempt).max();
         if let Some(a) = newest_attempt.filter(|&a| a > session.attempt) {
             self.begin_attempt(session, a, input);
         } else {
@@ -92,8 +92,8 @@ impl Sggp {
             .peers
             .iter()
             .filter(|p| {
-                (p.group == id.donor && takes_part(p.digest()))
-                    || (p.group == id.receiver && p.digest().is_some_and(of_session))
+                (p.group == id.donor && takes_part(p.digest))
+                    || (p.group == id.receiver && p.digest.is_some_and(of_session))
             })
             .collect();
         self.learn_win(session, &domain, input.round);
@@ -113,7 +113,7 @@ impl Sggp {
             let n = self.config.network_size;
             let sees =
                 input.peers.iter().any(|p| brings(&id, group, p, &self.history, input.targets, &self.progress, n));
-            let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest());
+            let mates = input.peers.iter().filter(|p| p.group == group).filter_map(|p| p.digest);
             session.owed = owed_hops(sees, &id, mates);
             // While it hears of such a session, the election's clock stands still, up to the
             // round by which the changes before this one are over: its attempts are for
@@ -160,7 +160,7 @@ impl Sggp {
         }
         let (id, attempt) = (session.id, session.attempt);
         let learns = input.peers.iter().any(|p| {
-            p.digest().is_some_and(|d| {
+            p.digest.is_some_and(|d| {
                 d.session == id && (p.group == id.receiver || (d.attempt < attempt && d.phase == Phase::Growing))
             })
         });
@@ -266,7 +266,7 @@ impl Sggp {
             return;
         }
         let father = session.election.father();
-        let digest = father.and_then(|f| domain.iter().find(|p| p.id == f)).and_then(|p| p.digest());
+        let digest = father.and_then(|f| domain.iter().find(|p| p.id == f)).and_then(|p| p.digest);
         let waiting = session.election.count_unacknowledged(self.me, digest.filter(|d| d.session == id));
         let retry = self.config.retry_rounds;
         if waiting.is_some_and(|waiting| self.timers.resend_due(Timer::Count, round, retry, waiting, true)) {

@@ -130,7 +130,7 @@ pub fn near_digests<'p>(peers: &[&'p Peer], session: SessionId, attempt: u16) ->
 
 /// `peer`'s digest of `session`'s `attempt`, with its id, if it tells one.
 fn attempt_digest<'b>(peer: &Peer<'b>, session: SessionId, attempt: u16) -> Option<(AgentId, &'b Digest)> {
-    peer.digest().filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
+    peer.digest.filter(|d| d.session == session && d.attempt == attempt).map(|d| (peer.id, d))
 }
 
 /// Whether `id` is among the attempt's `links` (sorted by id).
@@ -204,7 +204,7 @@ impl<'p> View<'p> {
 
     /// The digest of the attempt that `peer` tells, if any.
     fn digest_of<'q>(&self, peer: &'q Peer) -> Option<&'q Digest> {
-        peer.digest().filter(|d| d.session == self.session && d.attempt == self.attempt)
+        peer.digest.filter(|d| d.session == self.session && d.attempt == self.attempt)
     }
 
     /// Whether `id` is heard at all (in radio range): tree edges hold while it is.

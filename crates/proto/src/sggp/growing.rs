@@ -128,7 +128,7 @@ impl Sggp {
         let sons: Vec<AgentId> = session
             .election
             .counted()
-            .filter(|c| domain.iter().any(|p| p.id == *c && p.digest().is_some_and(names_me)))
+            .filter(|c| domain.iter().any(|p| p.id == *c && p.digest.is_some_and(names_me)))
             .collect();
         // A relay joined in an earlier attempt: it is not on this attempt's list.
         let relay = session.passing()
@@ -216,7 +216,7 @@ impl Sggp {
         } else {
             let son_waiting = growth.message.sons.iter().any(|s| {
                 !growth.grown.contains(s)
-                    && domain.iter().find(|p| p.id == *s).and_then(|p| p.digest()).is_none_or(|d| {
+                    && domain.iter().find(|p| p.id == *s).and_then(|p| p.digest).is_none_or(|d| {
                         d.session != id || d.attempt != attempt || d.phase == Phase::Electing || d.father != Some(me)
                     })
             });
@@ -254,13 +254,13 @@ impl Sggp {
         let of_attempt = |d: &Digest| d.session == id && d.attempt == attempt;
         let reports = |f: AgentId| match input.peers.iter().find(|p| p.id == f) {
             None => true,
-            Some(p) => p.digest().is_some_and(|d| {
+            Some(p) => p.digest.is_some_and(|d| {
                 of_attempt(d) && d.phase == Phase::Growing && (d.father.is_some() || d.best.is_some_and(|b| b.id == f))
             }),
         };
         let elsewhere = |s: &AgentId| match input.peers.iter().find(|p| p.id == *s) {
             None => true,
-            Some(p) => p.digest().is_some_and(|d| {
+            Some(p) => p.digest.is_some_and(|d| {
                 of_attempt(d) && d.phase != Phase::Electing && d.father.is_some_and(|f| f != me && reports(f))
             }),
         };
@@ -270,7 +270,7 @@ impl Sggp {
     /// Reports `Grown` to `father` (again while its digest does not acknowledge it).
     fn report(&mut self, session: &Session, father: AgentId, round: u64, domain: &[&Peer]) {
         let (id, attempt) = (session.id, session.attempt);
-        let father_digest = domain.iter().find(|p| p.id == father).and_then(|p| p.digest());
+        let father_digest = domain.iter().find(|p| p.id == father).and_then(|p| p.digest);
         let of_attempt = |d: &Digest| d.session == id && d.attempt == attempt;
         let acknowledged = father_digest.is_some_and(|d| of_attempt(d) && d.heard & heard_bit(self.me) != 0);
         // The acknowledgement is a bit per id modulo 64, which another son's report may have
@@ -300,7 +300,7 @@ pub(super) fn admitted_in_donor(peer: &Peer, grow: &Grow) -> bool {
 /// not reported to it.
 fn unreported_adopter(peer: &Peer, growth: &Growth, attempt: u16, me: AgentId) -> bool {
     !growth.grown.contains(&peer.id)
-        && peer.digest().is_some_and(|d| {
+        && peer.digest.is_some_and(|d| {
             d.session == growth.message.session
                 && d.attempt == attempt
                 && d.phase == Phase::Growing
@@ -311,5 +311,5 @@ fn unreported_adopter(peer: &Peer, growth: &Growth, attempt: u16, me: AgentId) -
 /// Whether `peer` is admitted by `grow` and still in the donor, telling of the session in
 /// `attempt` or an earlier one: it has yet to hear its admission, or to touch the receiver.
 fn admitted_waiting(peer: &Peer, grow: &Grow, attempt: u16) -> bool {
-    admitted_in_donor(peer, grow) && peer.digest().is_some_and(|d| d.session == grow.session && d.attempt <= attempt)
+    admitted_in_donor(peer, grow) && peer.digest.is_some_and(|d| d.session == grow.session && d.attempt <= attempt)
 }

@@ -113,11 +113,11 @@ impl Sggp {
             // later, or the donor's main part gone on to its next change. It links the pocket
             // to more of the donor than the session's sensors tell (104 sensors: three went
             // over from a pocket that newcomers linked to the rest, 23/29 against 26/26).
-            let open = of_donor().any(|p| p.digest().is_none_or(|d| d.session != id));
-            let heard = of_donor().filter_map(|p| p.digest().filter(|d| d.session == id).and_then(|d| d.pocket));
+            let open = of_donor().any(|p| p.digest.is_none_or(|d| d.session != id));
+            let heard = of_donor().filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket));
             // A donor neighbour still in the session tells no pocket yet: this one is not
             // whole, and the round is not judged.
-            let whole = of_donor().all(|p| p.digest().is_none_or(|d| d.session != id || d.pocket.is_some()));
+            let whole = of_donor().all(|p| p.digest.is_none_or(|d| d.session != id || d.pocket.is_some()));
             (Pocket::around(self.me, touching, open, heard), whole)
         });
         finished.in_pocket = match pocket {
@@ -203,7 +203,7 @@ fn beside_the_donor(finished: &Finished, input: &SggpInput<'_>) -> Option<bool> 
         .peers
         .iter()
         .filter(|p| p.near && p.group == id.donor)
-        .filter_map(|p| p.digest().filter(|d| d.session == id).and_then(|d| d.pocket))
+        .filter_map(|p| p.digest.filter(|d| d.session == id).and_then(|d| d.pocket))
         .peekable();
     told.peek()?;
     Some(told.any(|p| !cut_off(&p, finished)))

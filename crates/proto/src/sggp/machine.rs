@@ -303,7 +303,7 @@ impl Sggp {
         self.won = None;
         for peer in input.peers {
             // Most rounds a neighbour knows what this sensor knows: nothing to merge.
-            let Some(theirs) = peer.progress().filter(|p| **p != self.progress) else { continue };
+            let Some(theirs) = peer.progress.filter(|p| **p != self.progress) else { continue };
             let news: Vec<(TargetId, SessionKey)> = self.progress.news_in(theirs).collect();
             for (group, key) in news {
                 self.learn_progress(group, key, input.round);
@@ -622,7 +622,7 @@ impl Sggp {
     /// before still named it); it waits a round for them to move on.
     fn adopt(&mut self, input: &SggpInput<'_>) {
         let tracked = |group: TargetId| input.targets.is_empty() || input.targets.iter().any(|t| t.id == group);
-        let group_of = |p: &Peer| match p.digest() {
+        let group_of = |p: &Peer| match p.digest {
             Some(d) if d.session.receiver == p.group => d.session.donor,
             _ => p.group,
         };
@@ -703,7 +703,7 @@ impl Sggp {
     pub(super) fn alone_among_joined(&self, session: &Session, input: &SggpInput<'_>) -> bool {
         let id = session.id;
         let joined =
-            |p: &Peer| p.group == id.receiver && p.digest().is_some_and(|d| d.session == id && d.phase != Phase::Done);
+            |p: &Peer| p.group == id.receiver && p.digest.is_some_and(|d| d.session == id && d.phase != Phase::Done);
         !id.is_merge()
             && self.group == id.donor
             && !input.peers.iter().any(|p| p.group == self.group)
@@ -802,7 +802,7 @@ impl Sggp {
         let newest = input
             .peers
             .iter()
-            .filter_map(|p| p.digest())
+            .filter_map(|p| p.digest)
             .filter(|d| d.session.donor == self.group && current.is_none_or(|c| d.session.is_newer_than(&c)))
             .map(|d| d.session)
             // One of a change from before it came into the group it only passes on.
@@ -820,7 +820,7 @@ impl Sggp {
             // A neighbour still in this session, or in an earlier one of the same donor (it
             // joined the group late): telling it that this one is done brings it forward.
             let behind = input.peers.iter().any(|p| {
-                p.digest().is_some_and(|d| {
+                p.digest.is_some_and(|d| {
                     (d.session == finished.id && d.phase != Phase::Done)
                         || (p.group == finished.id.donor && finished.id.is_newer_than(&d.session))
                 })
@@ -843,7 +843,7 @@ pub(super) fn growing_in<'p, 'b: 'p>(
     attempt: u16,
     mut peers: impl Iterator<Item = &'p Peer<'b>>,
 ) -> bool {
-    peers.any(|p| p.digest().is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
+    peers.any(|p| p.digest.is_some_and(|d| d.session == session && d.attempt == attempt && d.phase == Phase::Growing))
 }
 
 /// The last grown part of the sessions that begin with `first` (a merge's parts follow one
@@ -858,5 +858,5 @@ fn last_part(first: SessionId, n: usize) -> SessionId {
 
 /// The digests that the neighbours in `group` among `peers` tell (a sensor's *mates*).
 pub(super) fn mates_digests<'a>(peers: &'a [Peer<'a>], group: TargetId) -> impl Iterator<Item = &'a Digest> + 'a {
-    peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest())
+    peers.iter().filter(move |p| p.group == group).filter_map(|p| p.digest)
 }

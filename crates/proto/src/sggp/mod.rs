@@ -93,18 +93,6 @@ pub struct Peer<'b> {
     pub touching: bool,
 }
 
-impl<'b> Peer<'b> {
-    /// Its digest of a session, if it is in one.
-    pub fn digest(&self) -> Option<&'b Digest> {
-        self.digest
-    }
-
-    /// How far it knows the groups have come, if it knows anything.
-    pub fn progress(&self) -> Option<&'b progress::Progress> {
-        self.progress
-    }
-}
-
 /// A sensor joins a group only by a neighbour that lies this fraction within its active range
 /// ([`Peer::touching`]), so that it truly is in range of the group it joins.
 pub const JOIN_MARGIN: f64 = 0.02;

@@ -50,7 +50,7 @@ pub fn brings(
         return false;
     }
     let earlier = |s: &SessionId| s.change_key() < id.change_key();
-    if let Some(d) = peer.digest() {
+    if let Some(d) = peer.digest {
         let s = d.session;
         if !s.is_merge() && s.receiver == group && s.donor == peer.group && earlier(&s) && d.phase != Phase::Done {
             return true;
@@ -68,7 +68,7 @@ pub fn brings(
         return false;
     }
     let of_merge = |d: &Digest| d.session.donor == change.target && d.session.change_key() == change.key();
-    match peer.digest().filter(|d| of_merge(d)) {
+    match peer.digest.filter(|d| of_merge(d)) {
         // Parts run in order; the last entry of `parts` is the remainder, which every sensor
         // still in the vanished group joins after the last grown part.
         Some(d) => {
