@@ -226,7 +226,7 @@ fn the_world_holds_nine_descriptors_per_sensor_and_a_sensor_inherits_none() {
     let (status, err) = launched.wait(WATCHDOG);
     assert_eq!(status.code(), Some(130), "{err}");
     let n = n as usize;
-    let blocks = n.div_ceil(flock_ipc::CONTROL_BLOCK);
+    let blocks = flock_ipc::control_blocks(n);
     // Besides the ports: its logs, outputs, node files, the standard streams.
     let besides = 48;
     eprintln!("descriptors: world {world}, sensor 0 {sensor}, {n} sensors");

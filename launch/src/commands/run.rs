@@ -332,8 +332,7 @@ fn agent_figures(all: &[(flock_proto::AgentId, AgentStats)]) -> AgentFigures {
 /// publisher, two for the control, two for the `tick` event) and three per control block of
 /// [`flock_ipc::CONTROL_BLOCK`] sensors (measured 4 615 at 500 sensors); and besides them.
 fn world_files(n: usize) -> u64 {
-    let n = n as u64;
-    9 * n + 3 * n.div_ceil(flock_ipc::CONTROL_BLOCK as u64) + WORLD_FILES_BESIDES
+    9 * n as u64 + 3 * flock_ipc::control_blocks(n) as u64 + WORLD_FILES_BESIDES
 }
 const WORLD_FILES_BESIDES: u64 = 256;
 
