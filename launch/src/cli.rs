@@ -24,6 +24,16 @@ pub enum Command {
     Validate(ValidateArgs),
     /// Remove the shared-memory files of runs that have no process left.
     Clean(CleanArgs),
+    /// Draw the figures and replay of a finished run again from its files (e.g. at other
+    /// snapshot times), into the run directory or `--out`.
+    Plot(PlotArgs),
+    /// Compare two run directories: their key figures side by side, and whether their
+    /// trajectories, metrics, traffic and events are identical.
+    Compare(CompareArgs),
+    /// Print the completion script of a shell (bash, zsh, fish, elvish, powershell) on stdout.
+    Completions(CompletionsArgs),
+    /// Print flock's manual page on stdout, or write one per command into `--out`.
+    Man(ManArgs),
     /// Run one of the paper's studies.
     #[command(subcommand)]
     Study(StudyCommand),
@@ -59,15 +69,23 @@ pub struct SimArgs {
     /// The scenario.
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Run directory (default: a fresh `runs/<scenario>-<time>/`).
+    /// Run directory (default: a fresh `runs/<scenario>-<time>/`). One that holds files is
+    /// refused, unless `--force`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Empty the `--out` folder first if it holds an earlier run (only a folder flock wrote).
+    #[arg(long)]
+    pub force: bool,
     /// Record every K-th tick in trajectory.csv and metrics.csv (overrides output.record_every).
     #[arg(long, value_name = "K")]
     pub record_every: Option<u64>,
-    /// No progress bar and no summary on stdout.
-    #[arg(long)]
+    /// No progress bar and nothing on stdout.
+    #[arg(long, conflicts_with = "json")]
     pub quiet: bool,
+    /// Print only the run's summary (summary.json) on stdout, for scripts (`| jq`); no
+    /// progress bar.
+    #[arg(long)]
+    pub json: bool,
     /// Save the whole run before the tick at this time (s) to `snapshot.bin` in the run
     /// directory, and go on (in process only).
     #[arg(long, value_name = "SECONDS")]
@@ -117,6 +135,47 @@ pub struct CleanArgs {
     /// Only list what would be removed.
     #[arg(long)]
     pub dry_run: bool,
+}
+
+/// `flock plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The run directory (of `flock sim` or `flock run`).
+    pub run: PathBuf,
+    /// Times (s) of the snapshots, e.g. `--snapshots 0,1.8,3.5` (default: those of the run).
+    #[arg(long, value_delimiter = ',', value_name = "SECONDS")]
+    pub snapshots: Option<Vec<f64>>,
+    /// Where to write the figures (default: into the run directory, replacing its figures).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `flock compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The first run directory.
+    pub a: PathBuf,
+    /// The second run directory.
+    pub b: PathBuf,
+    /// Print the comparison as JSON on stdout (for scripts).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `flock completions`.
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
+}
+
+/// `flock man`.
+#[derive(Debug, Args)]
+pub struct ManArgs {
+    /// Write `flock.1` and a page per command (`flock-sim.1`, ...) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// `flock validate`.
@@ -178,9 +237,9 @@ pub struct TrafficStudyArgs {
     #[arg(long, value_enum, default_value = "in-process")]
     pub runtime: StudyRuntime,
     /// The scenario to scale (it needs sensors.random_box, a target that appears after the
-    /// start and one that vanishes).
-    #[arg(long, default_value = "scenarios/traffic.toml")]
-    pub scenario: PathBuf,
+    /// start and one that vanishes) [default: the shipped scenarios/traffic.toml].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Keep the run directories of the multi-process runs (by default only the tables are kept).
     #[arg(long)]
     pub keep_runs: bool,
@@ -209,9 +268,9 @@ pub struct SpeedStudyArgs {
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 2.0)]
     pub duration: f64,
-    /// The scenario to scale.
-    #[arg(long, default_value = "scenarios/speed.toml")]
-    pub scenario: PathBuf,
+    /// The scenario to scale [default: the shipped scenarios/speed.toml].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// A folder with another build's `flock`, `flock-world` and `flock-agent` (e.g. of the
     /// commit before a change): every run is repeated with it, right after, and the table
     /// gives the ratio.
@@ -224,9 +283,13 @@ pub struct SpeedStudyArgs {
     /// Keep every run's directory (by default only the tables are kept).
     #[arg(long)]
     pub keep_runs: bool,
-    /// Output directory (default: a fresh `runs/speed-study-<time>/`).
+    /// Output directory (default: a fresh `runs/speed-study-<time>/`). One that holds files
+    /// is refused, unless `--force`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Empty the `--out` folder first if it holds an earlier study (only a folder flock wrote).
+    #[arg(long)]
+    pub force: bool,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
@@ -238,9 +301,9 @@ pub struct NarrowGapArgs {
     /// Number of random initial states (trial i uses seed + i).
     #[arg(long, default_value_t = 10)]
     pub trials: u64,
-    /// The scenario to study.
-    #[arg(long, default_value = "scenarios/narrow-gap.toml")]
-    pub scenario: PathBuf,
+    /// The scenario to study [default: the shipped scenarios/narrow-gap.toml].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// What every study takes.
     #[command(flatten)]
     pub options: StudyOptions,
@@ -252,9 +315,9 @@ pub struct Table1Args {
     /// Random initial states (run i uses the scenario's seed + i), each with both methods.
     #[arg(long, default_value_t = 50)]
     pub runs: u64,
-    /// The scenario to study.
-    #[arg(long, default_value = "scenarios/case1-split.toml")]
-    pub scenario: PathBuf,
+    /// The scenario to study [default: the shipped scenarios/case1-split.toml].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// What every study takes.
     #[command(flatten)]
     pub options: StudyOptions,
@@ -273,9 +336,10 @@ pub struct FaultsArgs {
     /// directory: a failing schedule replays from its seed alone.
     #[arg(long)]
     pub only: Option<u64>,
-    /// The scenario (its split is the one studied).
-    #[arg(long, default_value = "scenarios/case1-split.toml")]
-    pub scenario: PathBuf,
+    /// The scenario (its split is the one studied) [default: the shipped
+    /// scenarios/case1-split.toml].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Hunt for the worst schedules instead (an evolutionary search from `--seed`): invariant
     /// violations, splits that never complete, sizes off the shares, the most rounds.
     #[arg(long)]
@@ -299,9 +363,13 @@ pub struct FaultsArgs {
 /// The options every study of many in-process runs takes.
 #[derive(Debug, Args)]
 pub struct StudyOptions {
-    /// Output directory (default: a fresh `runs/<study>-<time>/`).
+    /// Output directory (default: a fresh `runs/<study>-<time>/`). One that holds files is
+    /// refused, unless `--force`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Empty the `--out` folder first if it holds an earlier study (only a folder flock wrote).
+    #[arg(long)]
+    pub force: bool,
     /// Override a field of the scenario in every run; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,

@@ -7,8 +7,8 @@ use flock_testkit::{shipped, TempDir};
 use std::path::Path;
 
 fn record(scenario: &flock_model::scenario::Scenario, dir: &Path) -> flock_sim::RunSummary {
-    let dir = create_run_directory(Some(dir), scenario).expect("run dir");
-    let mut recorder = RunRecorder::create(&dir, scenario).expect("recorder");
+    let dir = create_run_directory(Some(dir), scenario, &[], false).expect("run dir");
+    let mut recorder = RunRecorder::create(&dir, scenario, &[]).expect("recorder");
     let summary = flock_sim::run(scenario, &mut recorder, &mut |_| {}).expect("run");
     recorder.finish(&summary).expect("outputs");
     summary

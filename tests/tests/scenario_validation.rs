@@ -43,7 +43,9 @@ fn assert_names(message: &str, parts: &[&str]) {
     for part in parts {
         assert!(message.contains(part), "`{message}` does not mention `{part}`");
     }
-    assert!(message.starts_with("bad.toml"), "`{message}` does not name the file");
+    for line in message.lines() {
+        assert!(line.starts_with("bad.toml") || line.contains("(on bad.toml)"), "`{line}` does not name the file");
+    }
 }
 
 #[test]
@@ -225,4 +227,77 @@ fn initial_state_csv_errors_name_file_line_and_column() {
         assert!(message.contains(name) && message.contains(expect), "{name}: `{message}`");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Mistakes on distinct fields of [`VALID`], each with what its error line must say: a typo'd
+/// field, a wrong type, an unknown value of an enum, a missing required field, a broken rule.
+const MISTAKES: [(&str, &str, &str); 10] = [
+    ("colour = 3\n", "", "colour = 3: unknown field `colour`"),
+    ("controller = \"adaptve\"\n", "", "controller = \"adaptve\": unknown variant `adaptve`"),
+    ("dt = \"fast\"\n", "", "dt = \"fast\": invalid type: string \"fast\", expected f64"),
+    ("", "d = 7.0", "flocking.d: is required and missing"),
+    ("", "count = 5", "sensors.count: is required and missing"),
+    ("", "k = 1.2", "flocking.k: is required and missing"),
+    ("", "duration = 0.1", "duration: is required and missing"),
+    ("", "c1_alpha = 30.0", "gains.c1_alpha: is required and missing"),
+    ("", "radius = 5.0", "obstacles[0]"),
+    ("beacon_timeout_rounds = -3\n", "", "beacon_timeout_rounds = -3"),
+];
+
+/// [`VALID`] with the mistakes whose bit is set in `chosen`: lines put at the top, lines taken out.
+fn with_mistakes(chosen: u32) -> String {
+    let mut text = VALID.to_string();
+    let mut top = String::new();
+    for (k, (added, removed, _)) in MISTAKES.iter().enumerate() {
+        if chosen & (1 << k) != 0 {
+            top.push_str(added);
+            if !removed.is_empty() {
+                text = text.replacen(&format!("{removed}\n"), "", 1);
+            }
+        }
+    }
+    format!("{top}{text}")
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// Whatever mistakes a file makes, one load reports every one of them, one per line.
+    #[test]
+    fn every_mistake_of_a_file_is_reported_in_one_pass(chosen in 1u32..(1 << MISTAKES.len())) {
+        let message = match load(&with_mistakes(chosen), &[]) {
+            Ok(_) => panic!("mistakes {chosen:#b} were accepted"),
+            Err(e) => e.to_string(),
+        };
+        for (k, (_, _, says)) in MISTAKES.iter().enumerate() {
+            if chosen & (1 << k) != 0 {
+                proptest::prop_assert!(
+                    message.lines().any(|line| line.starts_with("bad.toml: ") && line.contains(says)),
+                    "mistake {k} (`{says}`) not reported in\n{message}"
+                );
+            }
+        }
+        proptest::prop_assert_eq!(message.lines().count(), chosen.count_ones() as usize, "{}", message);
+    }
+}
+
+#[test]
+fn set_errors_are_named_as_such_beside_the_files() {
+    let text = with_mistakes(0b11);
+    let overrides = ["flocking.dd=3", "dt=-1", "no-equals-sign", "targets.0.appear=[1]"];
+    let message = match load(&text, &overrides) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    let expected = [
+        "bad.toml: colour = 3: unknown field",
+        "bad.toml: controller = \"adaptve\": unknown variant",
+        "--set flocking.dd=3 (on bad.toml): flocking.dd = 3: unknown field `dd`",
+        "--set dt=-1 (on bad.toml): dt = -1: must be",
+        "--set no-equals-sign (on bad.toml): expected key=value",
+        "--set targets.0.appear=[1] (on bad.toml): targets[0].appear = [1]: invalid type",
+    ];
+    for part in expected {
+        assert!(message.lines().any(|line| line.starts_with(part)), "no line starts with `{part}` in\n{message}");
+    }
+    assert_eq!(message.lines().count(), expected.len(), "{message}");
 }

@@ -151,6 +151,7 @@ fn run(args: &WorldArgs) -> Result<(), WorldError> {
         deadline: Duration::from_millis(args.deadline_ms.max(1)),
         missed_deadlines: args.missed_deadlines.max(1),
         max_listeners: args.run.max_listeners,
+        progress_dir: Some(args.out.clone()),
     };
     let mut runtime = runtime::MultiProcessRuntime::new(&args.run.run_id()?, &scenario, &initial, options)?;
     tracing::info!(sensors = initial.len(), wait = args.run.wait.name(), pace = args.run.pace.name(), "world ready");
@@ -161,7 +162,7 @@ fn run(args: &WorldArgs) -> Result<(), WorldError> {
     });
     tracing::info!(seconds = runtime.startup_seconds(), since_launch, "every sensor greeted; run starts");
     let outputs = |source| WorldError::Outputs { dir: args.out.clone(), source };
-    let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario).map_err(outputs)?;
+    let mut recorder = flock_report::RunRecorder::create(&args.out, &scenario, &args.run.overrides).map_err(outputs)?;
     let mut summary = match args.stop_when_settled {
         true => flock_sim::run_rounds_until_settled(&scenario, &mut runtime, "multi-process", &mut recorder)?,
         false => flock_sim::run_rounds(&scenario, &mut runtime, "multi-process", &mut recorder, &mut |_| {})?,

@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 /// How the world waits and when it gives up on a sensor.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Options {
     /// Wait strategy (shared with the sensors).
     pub wait: WaitStrategy,
@@ -33,6 +33,8 @@ pub struct Options {
     pub missed_deadlines: u32,
     /// Subscriber limit of the beacon services (reported only; the sensors use it).
     pub max_listeners: usize,
+    /// The run directory the world tells its progress in ([`flock_ipc::RunProgress`]), if any.
+    pub progress_dir: Option<std::path::PathBuf>,
 }
 
 /// How long into a round the world first looks whether the processes of the sensors still
@@ -129,6 +131,12 @@ pub struct MultiProcessRuntime {
     parent: u32,
     startup: Duration,
     clock: Option<Instant>,
+    /// Real-time pace: how far the last tick ended after its due time.
+    behind: Duration,
+    /// Ticks the run has in all (for its progress).
+    total_ticks: u64,
+    /// When the progress was last told.
+    progress_told: Option<Instant>,
 }
 
 fn round_error(e: impl std::error::Error + Send + Sync + 'static) -> RoundError {
@@ -197,6 +205,9 @@ impl MultiProcessRuntime {
             parent: std::os::unix::process::parent_id(),
             startup: Duration::ZERO,
             clock: None,
+            behind: Duration::ZERO,
+            total_ticks: scenario.steps() + 1,
+            progress_told: None,
         })
     }
 
@@ -466,7 +477,9 @@ impl MultiProcessRuntime {
             }
             self.wait_once(started, due, tick)?;
         }
-        if let Some(left) = due.checked_duration_since(Instant::now()) {
+        let now = Instant::now();
+        self.behind = now.saturating_duration_since(due);
+        if let Some(left) = due.checked_duration_since(now) {
             std::thread::sleep(left);
         }
         let ticks_per_deadline = (self.options.deadline.as_secs_f64() / self.world.config().dt).max(1.0) as u32;
@@ -638,6 +651,30 @@ impl MultiProcessRuntime {
     }
 }
 
+impl MultiProcessRuntime {
+    /// Replaces the progress file after `tick`, at most every [`flock_ipc::PROGRESS_EVERY`]
+    /// (and at the last tick). A failure to write it costs the launcher's bar, not the run.
+    fn tell_progress(&mut self, tick: u64) {
+        let Some(dir) = &self.options.progress_dir else { return };
+        let last = tick + 1 == self.total_ticks;
+        if !last && self.progress_told.is_some_and(|t| t.elapsed() < flock_ipc::PROGRESS_EVERY) {
+            return;
+        }
+        self.progress_told = Some(Instant::now());
+        let n = self.controls.len();
+        let progress = flock_ipc::RunProgress {
+            ticks: tick + 1,
+            total: self.total_ticks,
+            deaths: (0..n).filter(|&i| !self.world.is_live(AgentId::of_index(i))).count() as u64,
+            late_controls: self.deadline_misses.iter().sum(),
+            behind_us: self.behind.as_micros() as u64,
+        };
+        if let Err(e) = progress.write(dir) {
+            tracing::debug!("telling the progress: {e}");
+        }
+    }
+}
+
 impl Rounds for MultiProcessRuntime {
     fn sense_and_decide(&mut self) -> Result<(), RoundError> {
         let tick = self.world.tick();
@@ -652,6 +689,7 @@ impl Rounds for MultiProcessRuntime {
             Pace::Realtime => self.wait_realtime(tick)?,
         }
         self.await_the_crashed()?;
+        self.tell_progress(tick);
         self.applied.clear();
         for obs in self.world.observations() {
             self.applied.push((obs.id, self.controls[obs.id.index()]));

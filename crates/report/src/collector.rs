@@ -53,23 +53,45 @@ impl SeriesCollector {
     pub fn final_target_velocity(&self) -> Option<Vec2> {
         self.final_target_velocity
     }
+
+    /// Keeps `point`, the sample of tick `tick`, if that tick is sampled.
+    pub fn keep(&mut self, tick: u64, point: SeriesPoint) {
+        if self.samples(tick) {
+            self.points.push(point);
+        }
+    }
+
+    /// Keeps the state of the last tick: the positions and the first target's velocity.
+    pub fn keep_final(&mut self, positions: Vec<Vec2>, target_velocity: Option<Vec2>) {
+        self.final_positions = positions;
+        self.final_target_velocity = target_velocity;
+    }
+
+    /// Whether `tick` is the run's last.
+    pub fn is_last(&self, tick: u64) -> bool {
+        tick == self.last_tick
+    }
+}
+
+/// The whole network's time-series sample of a tick.
+pub fn series_point(view: &TickView<'_>) -> SeriesPoint {
+    let m = view.metrics;
+    SeriesPoint {
+        t: view.t,
+        connectivity: m.connectivity,
+        velocity_mismatch: m.velocity_mismatch,
+        tracking_error: worst_tracking_error(m).unwrap_or(f64::NAN),
+        mean_neighbour_distance: m.mean_neighbour_distance.unwrap_or(f64::NAN),
+    }
 }
 
 impl RunObserver for SeriesCollector {
     fn on_tick(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
         if self.samples(view.tick) {
-            let m = view.metrics;
-            self.points.push(SeriesPoint {
-                t: view.t,
-                connectivity: m.connectivity,
-                velocity_mismatch: m.velocity_mismatch,
-                tracking_error: worst_tracking_error(m).unwrap_or(f64::NAN),
-                mean_neighbour_distance: m.mean_neighbour_distance.unwrap_or(f64::NAN),
-            });
+            self.keep(view.tick, series_point(view));
         }
-        if view.tick == self.last_tick {
-            self.final_positions = view.world.positions().to_vec();
-            self.final_target_velocity = view.world.active_targets().first().map(|x| x.p);
+        if self.is_last(view.tick) {
+            self.keep_final(view.world.positions().to_vec(), view.world.active_targets().first().map(|x| x.p));
         }
         Ok(())
     }

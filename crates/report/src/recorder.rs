@@ -1,12 +1,9 @@
 //! `RunRecorder`: the observer that writes a run directory while the run goes on.
 
-use crate::collector::SeriesCollector;
+use crate::collector::{series_point, SeriesCollector};
 use crate::csv::CsvLine;
-use crate::figures::{
-    draw_groups_figure, draw_series_figure, draw_snapshot_figure, Frame, GroupPoint, GroupSeries, LabelledSeries,
-    SceneData,
-};
-use crate::replay::{frame_interval, write_replay, ReplayFrame};
+use crate::figure_data::{FigureData, GroupAtTick, TickFigures};
+use crate::figures::Frame;
 use crate::run_dir::write_json;
 use flock_core::Vec2;
 use flock_model::scenario::Scenario;
@@ -17,9 +14,6 @@ use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// At most this many samples per time series kept for the figures.
-const MAX_SERIES_POINTS: u64 = 4000;
 
 /// The files a recorder writes tick by tick.
 const FILES: [&str; 4] = ["trajectory.csv", "metrics.csv", "traffic.csv", "events.jsonl"];
@@ -102,17 +96,8 @@ impl Write for RoundFile {
 /// What a recorder keeps between ticks besides its files.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Kept {
-    title: String,
     record_every: u64,
-    snapshot_ticks: Vec<u64>,
-    group_ids: Vec<TargetId>,
-    /// Every group's samples for the groups figure, by target id.
-    groups: Vec<GroupSeries>,
-    series: SeriesCollector,
-    replay_every: u64,
-    last_tick: u64,
-    replay: Vec<ReplayFrame>,
-    scene: SceneData,
+    figures: FigureData,
 }
 
 /// A recorder saved between two ticks: what it keeps and the bytes of its files so far
@@ -124,35 +109,17 @@ pub struct SavedRecorder {
 }
 
 impl RunRecorder {
-    /// Opens the output files in `dir` (which must exist) for `scenario`.
-    pub fn create(dir: &Path, scenario: &Scenario) -> std::io::Result<Self> {
+    /// Opens the output files in `dir` (which must exist) for `scenario`, made with `overrides`
+    /// (`key=value` as `--set` takes them; they title the figures).
+    pub fn create(dir: &Path, scenario: &Scenario, overrides: &[String]) -> std::io::Result<Self> {
         let open = |name: &str| File::create(dir.join(name));
-        let steps = scenario.steps();
-        let snapshot_ticks: Vec<u64> = if scenario.output.snapshots.is_empty() {
-            (0..5).map(|k| steps * k / 4).collect()
-        } else {
-            scenario.output.snapshots.iter().map(|t| ((t / scenario.dt).round() as u64).min(steps)).collect()
-        };
-        let mut group_ids: Vec<TargetId> = scenario.targets.iter().map(|t| t.id).collect();
-        group_ids.sort_unstable();
-        let kept = Kept {
-            title: format!("{} ({:?}, seed {})", scenario.name, scenario.controller, scenario.seed).to_lowercase(),
-            record_every: scenario.output.record_every,
-            snapshot_ticks,
-            series: SeriesCollector::new(steps, MAX_SERIES_POINTS),
-            replay_every: frame_interval(steps, scenario.sensors.count),
-            last_tick: steps,
-            replay: Vec::new(),
-            scene: SceneData { obstacles: scenario.obstacles(), ..SceneData::default() },
-            group_ids,
-            groups: Vec::new(),
-        };
+        let kept = Kept { record_every: scenario.output.record_every, figures: FigureData::new(scenario, overrides) };
         let mut recorder = Self::with_files(dir, open, kept)?;
         writeln!(recorder.trajectory, "tick,t,id,qx,qy,px,py,d_i,r_i,group")?;
         let mut header = String::from(
             "tick,t,connectivity,components,alive,velocity_mismatch,mean_neighbour_distance,neighbour_distance_variance,edges,min_pair_distance,min_obstacle_clearance",
         );
-        for g in &recorder.kept.group_ids {
+        for g in recorder.kept.figures.group_ids() {
             for col in ["size", "alive", "connectivity", "velocity_mismatch", "tracking_error", "edge_length_variance"]
             {
                 header.push_str(&format!(",g{g}_{col}"));
@@ -250,7 +217,7 @@ impl RunRecorder {
         line.cell(m.velocity_mismatch);
         line.opt(m.mean_neighbour_distance).cell(m.neighbour_distance_variance).cell(m.edges);
         line.opt(m.min_pair_distance).opt(m.min_obstacle_clearance);
-        for g in &self.kept.group_ids {
+        for g in self.kept.figures.group_ids() {
             match m.groups.iter().find(|x| x.target == *g) {
                 Some(x) => {
                     line.cell(x.size).cell(x.alive).cell(x.connectivity).cell(x.velocity_mismatch);
@@ -265,49 +232,32 @@ impl RunRecorder {
     }
 
     fn keep_for_figures(&mut self, view: &TickView<'_>) -> std::io::Result<()> {
-        self.kept.series.on_tick(view)?;
-        if self.kept.series.samples(view.tick) {
-            for g in view.metrics.groups.iter().filter(|g| g.size > 0) {
-                let point = GroupPoint {
-                    t: view.t,
-                    alive: g.alive as f64,
-                    tracking_error: g.tracking_error.unwrap_or(f64::NAN),
-                    connectivity: g.connectivity,
-                };
-                match self.kept.groups.iter_mut().find(|s| s.target == g.target) {
-                    Some(series) => series.points.push(point),
-                    None => self.kept.groups.push(GroupSeries { target: g.target, points: vec![point] }),
-                }
-            }
-        }
+        let groups: Vec<GroupAtTick> = (view.metrics.groups.iter())
+            .map(|g| GroupAtTick {
+                target: g.target,
+                size: g.size,
+                alive: g.alive,
+                connectivity: g.connectivity,
+                tracking_error: g.tracking_error,
+            })
+            .collect();
         let targets: Vec<(TargetId, Vec2)> = view.world.active_targets().iter().map(|x| (x.id, x.q)).collect();
-        for &(id, q) in &targets {
-            match self.kept.scene.target_paths.iter_mut().find(|(t, _)| *t == id) {
-                Some((_, path)) => {
-                    if self.kept.series.samples(view.tick) {
-                        path.push(q)
-                    }
-                }
-                None => self.kept.scene.target_paths.push((id, vec![q])),
-            }
-        }
-        let snapshot = self.kept.snapshot_ticks.contains(&view.tick);
-        let replayed = view.tick.is_multiple_of(self.kept.replay_every) || view.tick == self.kept.last_tick;
-        if snapshot || replayed {
-            let frame = Frame {
-                t: view.t,
-                q: view.world.positions().to_vec(),
-                range: view.controls.iter().map(|c| c.active_range).collect(),
-                group: view.controls.iter().map(|c| c.group).collect(),
-                targets,
-            };
-            if replayed {
-                self.kept.replay.push(ReplayFrame { frame: frame.clone(), connectivity: view.metrics.connectivity });
-            }
-            if snapshot {
-                self.kept.scene.frames.push(frame);
-            }
-        }
+        let at = TickFigures {
+            tick: view.tick,
+            t: view.t,
+            point: series_point(view),
+            groups: &groups,
+            targets: &targets,
+            target_velocity: view.world.active_targets().first().map(|x| x.p),
+        };
+        let frame = self.kept.figures.wants_frame(view.tick).then(|| Frame {
+            t: view.t,
+            q: view.world.positions().to_vec(),
+            range: view.controls.iter().map(|c| c.active_range).collect(),
+            group: view.controls.iter().map(|c| c.group).collect(),
+            targets: targets.clone(),
+        });
+        self.kept.figures.keep(&at, frame);
         Ok(())
     }
 
@@ -325,19 +275,12 @@ impl RunRecorder {
     /// multi-process run, whose launcher adds its own figures to the summary.
     pub fn finish_files(mut self) -> std::io::Result<()> {
         self.flush()?;
-        draw_snapshot_figure(&self.dir, "snapshots", &self.kept.title, &self.kept.scene)?;
-        write_replay(&self.dir, &self.kept.title, &self.kept.scene, &self.kept.replay)?;
-        if self.kept.group_ids.len() > 1 {
-            self.kept.groups.sort_by_key(|g| g.target);
-            draw_groups_figure(&self.dir, "groups", &self.kept.title, &self.kept.groups)?;
-        }
-        let series = [LabelledSeries { label: String::new(), points: self.kept.series.into_points() }];
-        draw_series_figure(&self.dir, "timeseries", &self.kept.title, &series)
+        self.kept.figures.draw(&self.dir)
     }
 
     /// The sampled time series and final state.
     pub fn series(&self) -> &SeriesCollector {
-        &self.kept.series
+        self.kept.figures.series()
     }
 }
 

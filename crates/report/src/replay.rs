@@ -4,7 +4,7 @@
 use crate::figures::snapshots::neighbour_links;
 use crate::figures::{Frame, SceneData};
 use flock_core::obstacle::Obstacle;
-use flock_core::Vec2;
+use flock_core::{TargetId, Vec2};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,7 +30,21 @@ pub fn frame_interval(steps: u64, sensors: usize) -> u64 {
 pub struct ReplayFrame {
     /// The network.
     pub frame: Frame,
-    /// C(t).
+    /// C(t) of the whole network.
+    pub connectivity: f64,
+    /// Every group with sensors then.
+    #[serde(default)]
+    pub groups: Vec<ReplayGroup>,
+}
+
+/// A group in a frame of the replay.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReplayGroup {
+    /// The target it tracks.
+    pub target: TargetId,
+    /// Its living sensors.
+    pub alive: usize,
+    /// C(t) of the graph of its living sensors.
     pub connectivity: f64,
 }
 
@@ -47,23 +61,32 @@ pub fn write_replay(dir: &Path, title: &str, scene: &SceneData, frames: &[Replay
         }
         Obstacle::Circle(_) => None,
     });
-    let paths = scene.target_paths.iter().map(|(_, path)| format!("[{}]", points(path.iter())));
+    let paths =
+        scene.target_paths.iter().map(|(id, path)| format!("{{\"target\":{id},\"points\":[{}]}}", points(path.iter())));
     let frames = frames.iter().map(|f| {
         let frame = &f.frame;
         let links = neighbour_links(&frame.q, &frame.range);
+        let targets = frame.targets.iter().map(|(id, q)| format!("{{\"target\":{id},\"q\":[{:.2},{:.2}]}}", q.x, q.y));
+        let groups = f
+            .groups
+            .iter()
+            .map(|g| format!("{{\"target\":{},\"alive\":{},\"c\":{}}}", g.target, g.alive, g.connectivity));
         format!(
-            "{{\"t\":{},\"c\":{},\"q\":[{}],\"group\":[{}],\"targets\":[{}],\"links\":[{}]}}",
+            "{{\"t\":{},\"c\":{},\"q\":[{}],\"group\":[{}],\"targets\":[{}],\"groups\":[{}],\"links\":[{}]}}",
             frame.t,
             f.connectivity,
             points(frame.q.iter()),
             joined(frame.group.iter()),
-            points(frame.targets.iter().map(|(_, p)| p)),
+            joined(targets),
+            joined(groups),
             joined(links.iter().map(|(i, j)| format!("[{i},{j}]"))),
         )
     });
+    let palette = crate::figures::palette_hex();
     let json = format!(
-        "{{\"title\":{},\"obstacles\":[{}],\"walls\":[{}],\"target_paths\":[{}],\"frames\":[{}]}}",
+        "{{\"title\":{},\"palette\":{},\"obstacles\":[{}],\"walls\":[{}],\"target_paths\":[{}],\"frames\":[{}]}}",
         serde_json::to_string(title).map_err(std::io::Error::other)?,
+        serde_json::to_string(&palette).map_err(std::io::Error::other)?,
         joined(circles),
         joined(walls),
         joined(paths),
@@ -95,7 +118,6 @@ fn joined<T: std::fmt::Display>(items: impl Iterator<Item = T>) -> String {
 mod tests {
     use super::*;
     use flock_core::obstacle::Circle;
-    use flock_proto::TargetId;
 
     #[test]
     fn embeds_valid_json_with_every_frame() {
@@ -113,9 +135,13 @@ mod tests {
             target_paths: vec![(TargetId(0), vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 2.0)])],
             frames: Vec::new(),
         };
+        let groups = vec![
+            ReplayGroup { target: TargetId(0), alive: 2, connectivity: 1.0 },
+            ReplayGroup { target: TargetId(1), alive: 1, connectivity: 1.0 },
+        ];
         let frames = [
-            ReplayFrame { frame: frame(0.0), connectivity: 0.5 },
-            ReplayFrame { frame: frame(0.1), connectivity: 0.5 },
+            ReplayFrame { frame: frame(0.0), connectivity: 0.5, groups: groups.clone() },
+            ReplayFrame { frame: frame(0.1), connectivity: 0.5, groups },
         ];
         write_replay(&dir, "a </script> title", &scene, &frames).expect("write");
         let html = std::fs::read_to_string(dir.join("replay.html")).expect("read");
@@ -127,6 +153,14 @@ mod tests {
         assert_eq!(data["frames"][1]["links"], serde_json::json!([[0, 1]]));
         assert_eq!(data["frames"][0]["group"], serde_json::json!([0, 0, 1]));
         assert_eq!(data["obstacles"][0]["r"], 2.0);
+        let group = &data["frames"][0]["groups"][1];
+        assert_eq!(
+            (group["target"].as_u64(), group["alive"].as_u64(), group["c"].as_f64()),
+            (Some(1), Some(1), Some(1.0))
+        );
+        assert_eq!(data["frames"][0]["targets"][0], serde_json::json!({"target": 0, "q": [1.0, 2.0]}));
+        assert_eq!(data["target_paths"][0]["target"], 0);
+        assert_eq!(data["palette"][1], "#d62728");
         assert_eq!(data["title"], "a </script> title");
     }
 

@@ -18,6 +18,10 @@ pub struct SavedRun {
     pub run: Snapshot,
     /// The recorder and its files so far.
     pub recorder: SavedRecorder,
+    /// The `--set` overrides the run was made with (the resumed run directory's
+    /// `scenario.toml` names them, as the uninterrupted one's does).
+    #[serde(default)]
+    pub overrides: Vec<String>,
 }
 
 /// Why a saved run could not be read.

@@ -437,10 +437,7 @@ fn live_of(world: &World, n: usize) -> Vec<bool> {
 }
 
 fn controller_name(scenario: &Scenario) -> String {
-    match scenario.controller {
-        flock_proto::ControllerKind::Regular => "regular".into(),
-        flock_proto::ControllerKind::Adaptive => "adaptive".into(),
-    }
+    flock_model::scenario::spelled(&scenario.controller)
 }
 
 /// The metrics of the current tick from ground truth and the active range and group each

@@ -6,6 +6,10 @@
 pub struct BadInput(pub String);
 
 pub mod clean;
+pub mod compare;
+pub mod finished;
+pub mod manual;
+pub mod plot;
 pub mod run;
 pub mod sim;
 pub mod validate;
@@ -13,4 +17,13 @@ pub mod validate;
 /// The cores of this machine (1 if unknown).
 pub fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// `1 sensor`, `2 sensors`.
+pub fn plural(count: usize, noun: &str) -> String {
+    if count == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{count} {noun}s")
+    }
 }

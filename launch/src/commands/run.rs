@@ -67,7 +67,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
-    let dir = create_run_directory(sim.out.as_deref(), &scenario).context("creating the run directory")?;
+    let dir = create_run_directory(sim.out.as_deref(), &scenario, &overrides, sim.force)
+        .context("creating the run directory")?;
     mark_incomplete(&dir).with_context(|| format!("writing in {}", dir.display()))?;
     let logs = dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
@@ -101,6 +102,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let go = std::sync::Arc::new(go);
     tracing::info!(dir = %dir.display(), run = run_id.as_str(), sensors = n, "multi-process run starts");
     let started = Instant::now();
+    // What processes before the run used (a build that `exec`ed this launcher, say) is not the run's.
+    let cpu_before = children_cpu_seconds();
     let launched_at_us =
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_micros());
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
@@ -163,8 +166,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             Ok(Some(summary)) => summary.deaths.iter().map(|d| d.sensor).collect(),
             _ => Vec::new(),
         };
+        let report = super::finished::Report::of(sim.quiet, sim.json);
+        let watcher = tokio::spawn(watch_progress(dir.clone(), report.shows_progress(), args.pace));
         let outcome =
             supervisor.supervise(&|| services.outsiders(), &|id| reclaim_sensor(&run_id, id), &declared_dead).await;
+        watcher.abort();
+        let _ = watcher.await;
+        flock_ipc::RunProgress::remove(&dir);
         drop(services);
         outcome
     });
@@ -173,16 +181,23 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     tracing::info!(removed, "run files removed");
     let outcome = outcome?;
     let wall = started.elapsed().as_secs_f64();
-    finish(&dir, &outcome, wall, n, sim.quiet)
+    let cpu = children_cpu_seconds() - cpu_before;
+    finish(&dir, &outcome, wall, cpu, n, super::finished::Report::of(sim.quiet, sim.json))
 }
 
 /// Writes `summary.json` once, from the world's summary of the run and what only the launcher
-/// measures (the CPU of every process, the sensors' own figures, outsiders), and reports how
-/// the run ended.
-fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> anyhow::Result<()> {
+/// measures (`cpu`: the CPU seconds of the run's processes; the sensors' own figures,
+/// outsiders), and reports how the run ended.
+fn finish(
+    dir: &Path,
+    outcome: &Outcome,
+    wall: f64,
+    cpu: f64,
+    n: usize,
+    report: super::finished::Report,
+) -> anyhow::Result<()> {
     let summary = match handed_over_summary(dir)? {
         Some(mut summary) => {
-            let cpu = children_cpu_seconds();
             let stats = agent_stats(&dir.join("logs"), n);
             let rejected = crate::suspects::reject_report(&stats);
             if let Some(mp) = summary.multi_process.clone() {
@@ -237,22 +252,57 @@ fn finish(dir: &Path, outcome: &Outcome, wall: f64, n: usize, quiet: bool) -> an
             );
         }
     };
-    if !quiet {
-        println!("run directory: {}", dir.display());
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    }
+    report.print(dir, &summary)?;
     if !outcome.outsiders.is_empty() {
         let who: Vec<String> = outcome.outsiders.iter().map(|o| o.to_string()).collect();
         anyhow::bail!("the run completed, but processes outside it attached to its services: {}", who.join("; "));
     }
     let dead = dead_sensors(outcome, &summary);
     if !dead.is_empty() {
-        return Err(SensorsDied(format!("{} died: {}", plural(dead.len(), "sensor"), dead.join("; "))).into());
+        return Err(SensorsDied(format!("{} died: {}", super::plural(dead.len(), "sensor"), dead.join("; "))).into());
     }
     if outcome.killed > 0 {
         anyhow::bail!("{} processes did not exit after the run and were killed", outcome.killed);
     }
     Ok(())
+}
+
+/// Draws the run's progress bar from the world's progress file (ticks, ticks/s, deaths, late
+/// controls) until aborted, and under real-time pace warns (at most every 5 s) when ticks end
+/// after their due time: the run then goes slower than real time.
+async fn watch_progress(dir: PathBuf, show: bool, pace: flock_ipc::Pace) {
+    let bar = super::sim::progress_bar(0, !show);
+    let _clear = ClearOnDrop(bar.clone());
+    let mut warned: Option<Instant> = None;
+    let mut late_then = 0;
+    loop {
+        tokio::time::sleep(flock_ipc::PROGRESS_EVERY).await;
+        let Some(p) = flock_ipc::RunProgress::read(&dir) else { continue };
+        bar.set_length(p.total);
+        bar.set_position(p.ticks);
+        bar.set_message(format!("{}, {} late", super::plural(p.deaths as usize, "death"), p.late_controls));
+        let behind = std::time::Duration::from_micros(p.behind_us);
+        let late = p.late_controls > late_then || behind > std::time::Duration::from_millis(10);
+        if pace == flock_ipc::Pace::Realtime && late && warned.is_none_or(|t| t.elapsed().as_secs() >= 5) {
+            warned = Some(Instant::now());
+            late_then = p.late_controls;
+            bar.suspend(|| {
+                eprintln!(
+                    "flock run: warning: real-time pace is not kept: tick {} of {} ended {:.0} ms after its due time, {} controls late so far",
+                    p.ticks, p.total, behind.as_secs_f64() * 1e3, p.late_controls
+                )
+            });
+        }
+    }
+}
+
+/// Clears a progress bar when the task drawing it ends (an abort drops it).
+struct ClearOnDrop(indicatif::ProgressBar);
+
+impl Drop for ClearOnDrop {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
 }
 
 /// Removes what sensor `id`'s ended process of run `run` left in shared memory, so that its
@@ -366,7 +416,8 @@ fn densest_neighbourhood(
     world.observations().iter().map(|o| o.radio.len()).max().unwrap_or(0)
 }
 
-/// CPU time (user + system) of every child process that has ended.
+/// CPU time (user + system) of every child process that has ended (and of every process
+/// this one replaced by `exec`, and their children).
 fn children_cpu_seconds() -> f64 {
     use nix::sys::resource::{getrusage, UsageWho};
     match getrusage(UsageWho::RUSAGE_CHILDREN) {
@@ -397,13 +448,4 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
         path.display()
     );
     Ok(path)
-}
-
-/// `1 sensor`, `2 sensors`.
-fn plural(count: usize, noun: &str) -> String {
-    if count == 1 {
-        format!("1 {noun}")
-    } else {
-        format!("{count} {noun}s")
-    }
 }

@@ -20,13 +20,16 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     flock_model::initial::initial_states(&scenario)?;
     let save_at = args.save_at.map(|t| save_tick(&scenario, t)).transpose()?;
     let resumed = args.resume.as_deref().map(|path| resume(path, &scenario)).transpose()?;
-    let dir = create_run_directory(args.out.as_deref(), &scenario).context("creating the run directory")?;
+    // A resumed run's directory names the overrides of the run it goes on with.
+    let made_with = resumed.as_ref().map_or(&overrides, |saved| &saved.overrides);
+    let dir = create_run_directory(args.out.as_deref(), &scenario, made_with, args.force)
+        .context("creating the run directory")?;
     // Ctrl-C and SIGTERM end the run after its current tick, every file ending at that tick.
     flock_sim::interrupt::install().context("installing the handler of SIGINT and SIGTERM")?;
     tracing::info!(dir = %dir.display(), sensors = scenario.sensors.count, steps = scenario.steps(), "run starts");
     let opened = match &resumed {
         Some(saved) => RunRecorder::resume(&dir, &saved.recorder),
-        None => RunRecorder::create(&dir, &scenario),
+        None => RunRecorder::create(&dir, &scenario, &overrides),
     };
     let mut recorder = opened.with_context(|| format!("opening outputs in {}", dir.display()))?;
     let threads = args.threads.unwrap_or_else(|| flock_sim::threads_worth_it(scenario.sensors.count, super::cores()));
@@ -35,7 +38,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
         None => Snapshot::start(&scenario)?,
     }
     .with_threads(threads);
-    let bar = progress_bar(scenario.steps() + 1, args.quiet);
+    let report = super::finished::Report::of(args.quiet, args.json);
+    let bar = progress_bar(scenario.steps() + 1, !report.shows_progress());
     bar.set_position(run.next_tick());
     let mut progress = |tick: u64| {
         if tick.is_multiple_of(64) {
@@ -45,7 +49,12 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     let failed = || format!("run {}", dir.display());
     if let Some(tick) = save_at.filter(|&tick| tick >= run.next_tick()) {
         run.run_until(tick, &mut recorder, &mut progress).with_context(failed)?;
-        let saved = SavedRun { scenario: scenario_text(&scenario)?, run: run.clone(), recorder: recorder.save()? };
+        let saved = SavedRun {
+            scenario: scenario_text(&scenario)?,
+            run: run.clone(),
+            recorder: recorder.save()?,
+            overrides: overrides.clone(),
+        };
         let path = dir.join("snapshot.bin");
         saved.write(&path).with_context(|| format!("writing {}", path.display()))?;
         tracing::info!(tick, path = %path.display(), "run saved");
@@ -58,11 +67,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     if !summary.completed {
         return Err(super::run::Interrupted(dir.display().to_string()).into());
     }
-    if !args.quiet {
-        println!("run directory: {}", dir.display());
-        println!("{}", serde_json::to_string_pretty(&summary)?);
-    }
-    Ok(())
+    report.print(&dir, &summary)
 }
 
 /// The tick `--save-at SECONDS` saves before: the first at or after that time.
@@ -90,8 +95,11 @@ pub fn progress_bar(len: u64, quiet: bool) -> ProgressBar {
         return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
     }
     let bar = ProgressBar::new(len);
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} ticks ({per_sec}, eta {eta})") {
-        bar.set_style(style);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} ticks ({rate} ticks/s, {eta} left) {msg}") {
+        let rate = |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.0}", state.per_sec());
+        };
+        bar.set_style(style.with_key("rate", rate));
     }
     bar
 }

@@ -9,14 +9,14 @@ pub fn run(args: ValidateArgs) -> anyhow::Result<()> {
     let scenario = load(path, &args.scenario.all_overrides())?;
     flock_model::initial::initial_states(&scenario)?;
     println!(
-        "{}: valid: {} sensors, {} ticks of {} s, {} target(s), {} obstacle(s), controller {:?}",
+        "{}: valid: {} sensors, {} ticks of {} s, {} target(s), {} obstacle(s), controller {}",
         path.display(),
         scenario.sensors.count,
         scenario.steps(),
         scenario.dt,
         scenario.targets.len(),
         scenario.obstacles.len(),
-        scenario.controller
+        flock_model::scenario::spelled(&scenario.controller)
     );
     Ok(())
 }

@@ -119,7 +119,8 @@ impl Campaign {
         all.extend(overrides.iter().cloned());
         let base = load_in_process(scenario, &all)?;
         let Some(&(split, _)) = base.target_events().first() else {
-            anyhow::bail!("{}: no target appears after the start, so nothing splits", scenario.display());
+            let why = "no target appears after the start, so nothing splits";
+            return Err(crate::commands::BadInput(format!("{}: targets: {why}", scenario.display())).into());
         };
         let last_event = base.target_events().last().map_or(0, |&(tick, _)| tick);
         let mut before_split = Snapshot::start(&base)?;
@@ -151,8 +152,9 @@ impl Campaign {
 
 /// Runs the study.
 pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
-    let campaign = Campaign::new(&args.scenario, &args.options.overrides)?;
-    let out = super::study_directory(args.options.out.as_deref(), "faults-study")?;
+    let scenario = crate::installed::scenario_or_shipped(&args.scenario, "scenarios/case1-split.toml")?;
+    let campaign = Campaign::new(&scenario, &args.options.overrides)?;
+    let out = super::study_directory(args.options.out.as_deref(), "faults-study", args.options.force)?;
     if args.search || (args.only.is_some() && args.runtime != StudyRuntime::InProcess) {
         if args.runtime != StudyRuntime::InProcess {
             let why = "--search and --only run in process only; drop --runtime multi-process";
@@ -164,8 +166,8 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     let n = base.sensors.count;
     if let Some(only) = args.only {
         let scenario = campaign.scenario(schedule(only, n, split, seed_sensor));
-        let dir = create_run_directory(Some(&out.join(format!("schedule-{only}"))), &scenario)?;
-        let mut recorder = RunRecorder::create(&dir, &scenario)?;
+        let dir = create_run_directory(Some(&out.join(format!("schedule-{only}"))), &scenario, &[], false)?;
+        let mut recorder = RunRecorder::create(&dir, &scenario, &[])?;
         let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {})?;
         recorder.finish(&summary)?;
         // The whole run is in the directory; the row is the study's (which also says when
@@ -182,6 +184,9 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
     let on_processes = args.runtime == StudyRuntime::MultiProcess;
     // Each `flock run` takes every core: one schedule at a time.
     let jobs = if on_processes { Some(1) } else { args.options.jobs };
+    // A line per real run; in process, a line per 100 schedules.
+    let progress = super::progress::StudyProgress::new(seeds.len(), args.options.quiet)
+        .printing_every(if on_processes { 1 } else { 100 });
     let results = super::parallel(&seeds, jobs, |&(index, seed)| {
         let scenario = campaign.scenario(schedule(seed, n, split, seed_sensor));
         let r = match on_processes {
@@ -191,9 +196,7 @@ pub fn run(args: FaultsArgs) -> anyhow::Result<()> {
             }
             false => campaign.run(index, &scenario)?,
         };
-        if !args.options.quiet && (index + 1) % 100 == 0 {
-            eprintln!("{} schedules run", index + 1);
-        }
+        progress.finished(format_args!("schedule {index} (fault seed {seed})"));
         if r.violations() > 0 || !r.completed {
             write_failure(&out, &format!("schedule-{seed}"), &scenario)?;
         }

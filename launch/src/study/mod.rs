@@ -5,6 +5,7 @@ pub mod faults;
 mod faults_on_processes;
 pub mod narrow_gap;
 mod obstacles_passed;
+mod progress;
 mod scaled;
 mod search;
 pub mod speed;
@@ -17,8 +18,9 @@ use flock_sim::RunSummary;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The study's output directory: `out`, or a fresh `runs/<name>-<unix seconds>/`.
-fn study_directory(out: Option<&Path>, name: &str) -> anyhow::Result<PathBuf> {
+/// The study's output directory: `out` (refused if it holds files, unless `force`), or a fresh
+/// `runs/<name>-<unix seconds>/`.
+fn study_directory(out: Option<&Path>, name: &str, force: bool) -> anyhow::Result<PathBuf> {
     let dir = match out {
         Some(d) => d.to_path_buf(),
         None => {
@@ -27,7 +29,7 @@ fn study_directory(out: Option<&Path>, name: &str) -> anyhow::Result<PathBuf> {
             PathBuf::from("runs").join(format!("{name}-{stamp}"))
         }
     };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    flock_report::prepare_output_directory(&dir, force)?;
     Ok(dir)
 }
 

@@ -3,6 +3,7 @@
 //! the Fig. 9 averages, and full run directories of trial 0 for both laws.
 
 use super::obstacles_passed::sensors_past;
+use super::progress::shown;
 use crate::cli::NarrowGapArgs;
 use anyhow::Context;
 use flock_model::scenario::{load_in_process, Scenario};
@@ -32,20 +33,22 @@ const CONTROLLERS: [&str; 2] = ["regular", "adaptive"];
 /// Runs the study: every trial of both laws, spread over `--jobs` threads; the outputs do not
 /// depend on the number of threads.
 pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
-    let base = load_in_process(&args.scenario, &args.options.overrides)?;
-    let out = super::study_directory(args.options.out.as_deref(), "narrow-gap-study")?;
+    let path = crate::installed::scenario_or_shipped(&args.scenario, "scenarios/narrow-gap.toml")?;
+    let base = load_in_process(&path, &args.options.overrides)?;
+    let out = super::study_directory(args.options.out.as_deref(), "narrow-gap-study", args.options.force)?;
     let jobs: Vec<(&str, u64)> =
         CONTROLLERS.iter().flat_map(|&c| (0..args.trials).map(move |trial| (c, trial))).collect();
+    let progress = super::progress::StudyProgress::new(jobs.len(), args.options.quiet);
     let results = super::parallel(&jobs, args.options.jobs, |&(controller, trial)| {
-        let result = run_trial(&args, &base, &out, controller, trial);
-        if let (Ok((row, _)), false) = (&result, args.options.quiet) {
-            eprintln!(
-                "trial {trial:2} {controller:8}: passed_gap={} min C after formation={:?} final error={:.2?} final mean distance={:.2?}",
-                row.passed_gap,
-                row.summary.min_connectivity_after_formation,
-                row.summary.final_tracking_error,
-                row.summary.final_mean_neighbour_distance
-            );
+        let result = run_trial(&args, &path, &base, &out, controller, trial);
+        if let Ok((row, _)) = &result {
+            progress.finished(format_args!(
+                "trial {trial:2} {controller:8}: passed the gap: {}, min C after formation {}, final tracking error {}, final mean distance {}",
+                if row.passed_gap { "yes" } else { "no" },
+                shown(row.summary.min_connectivity_after_formation, 3),
+                shown(row.summary.final_tracking_error, 2),
+                shown(row.summary.final_mean_neighbour_distance, 2)
+            ));
         }
         result
     });
@@ -77,13 +80,20 @@ pub fn run(args: NarrowGapArgs) -> anyhow::Result<()> {
 type TrialResult = anyhow::Result<(TrialRow, SeriesCollector)>;
 
 /// One trial of one law; trial 0 is written out as a full run directory.
-fn run_trial(args: &NarrowGapArgs, base: &Scenario, out: &Path, controller: &str, trial: u64) -> TrialResult {
+fn run_trial(
+    args: &NarrowGapArgs,
+    path: &Path,
+    base: &Scenario,
+    out: &Path,
+    controller: &str,
+    trial: u64,
+) -> TrialResult {
     let mut overrides = args.options.overrides.clone();
     overrides.push(format!("controller={controller}"));
     overrides.push(format!("seed={}", base.seed + trial));
-    let scenario = load_in_process(&args.scenario, &overrides)?;
+    let scenario = load_in_process(path, &overrides)?;
     let (summary, series) = if trial == 0 {
-        run_recorded(&scenario, &out.join(format!("trial-0-{controller}")))?
+        run_recorded(&scenario, &overrides, &out.join(format!("trial-0-{controller}")))?
     } else {
         run_in_memory(&scenario)?
     };
@@ -97,9 +107,13 @@ fn label(controller: &str) -> String {
     }
 }
 
-fn run_recorded(scenario: &Scenario, dir: &Path) -> anyhow::Result<(RunSummary, SeriesCollector)> {
-    let dir = create_run_directory(Some(dir), scenario)?;
-    let mut recorder = RunRecorder::create(&dir, scenario)?;
+fn run_recorded(
+    scenario: &Scenario,
+    overrides: &[String],
+    dir: &Path,
+) -> anyhow::Result<(RunSummary, SeriesCollector)> {
+    let dir = create_run_directory(Some(dir), scenario, overrides, false)?;
+    let mut recorder = RunRecorder::create(&dir, scenario, overrides)?;
     let summary = flock_sim::run(scenario, &mut recorder, &mut |_| {})?;
     let series = recorder.series().clone();
     recorder.finish(&summary)?;

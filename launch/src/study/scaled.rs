@@ -20,7 +20,8 @@ use std::path::Path;
 /// `base` with `n` sensors, its initial states written to `states` (a CSV the scenario names).
 pub fn scaled(base: &Scenario, n: usize, states: &Path) -> anyhow::Result<Scenario> {
     let Some(area) = base.sensors.random_box else {
-        anyhow::bail!("the scaling studies need a scenario with sensors.random_box (its area sets the density)");
+        let why = "the scaling studies need sensors.random_box (its area sets the density), not initial_state";
+        return Err(crate::commands::BadInput(format!("{}: sensors: {why}", base.name)).into());
     };
     let n0 = base.sensors.count.max(1);
     let s = (n as f64 / n0 as f64).sqrt();

@@ -70,8 +70,8 @@ struct Build {
 
 /// Runs the study and prints where its table is.
 pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
-    let base = load_in_process(&args.scenario, &[])?;
-    let out = super::study_directory(args.out.as_deref(), "speed-study")?;
+    let path = crate::installed::scenario_or_shipped(&args.scenario, "scenarios/speed.toml")?;
+    let base = load_in_process(&path, &[])?;
     let mut builds = vec![Build {
         name: "this",
         flock: std::env::current_exe().context("locating the flock executable")?,
@@ -79,14 +79,26 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
     }];
     if let Some(dir) = &args.baseline {
         let flock = dir.join("flock");
-        anyhow::ensure!(flock.is_file(), "--baseline {}: no flock in it", dir.display());
+        if !flock.is_file() {
+            return Err(crate::commands::BadInput(format!("--baseline {}: no flock in it", dir.display())).into());
+        }
         let help = Command::new(&flock).args(["sim", "--help"]).output().context("asking the baseline's flock sim")?;
         let threads = String::from_utf8_lossy(&help.stdout).contains("--threads");
         builds.push(Build { name: "baseline", flock, threads });
     }
+    let out = super::study_directory(args.out.as_deref(), "speed-study", args.force)?;
     let cores = crate::commands::cores();
-    // Relative to the repository's root, as the scenarios' defaults are.
-    let script = PathBuf::from("baselines/numpy/flock.py");
+    let script = match args.python.as_str() {
+        "none" => None,
+        _ => Some(crate::installed::shipped("baselines/numpy/flock.py")?),
+    };
+    let per_build = |b: &Build| {
+        let in_process = if b.threads && cores > 1 { 2 } else { 1 };
+        let in_process = if args.runtime.contains(&StudyRuntime::InProcess) { in_process } else { 0 };
+        in_process + if args.runtime.contains(&StudyRuntime::MultiProcess) { args.waits.len() } else { 0 }
+    };
+    let per_repeat = builds.iter().map(per_build).sum::<usize>() + usize::from(args.python != "none");
+    let progress = super::progress::StudyProgress::new(args.n.len() * args.repeats * per_repeat, args.quiet);
     let mut rows = Vec::new();
     for &n in &args.n {
         let mut scenario = scaled(&base, n, &out.join(format!("initial-n{n}.csv")))?;
@@ -106,7 +118,7 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                         let summary = launch(&build.flock, "sim", &file, &extra, &dir, args.keep_runs)?;
                         let mode = if t == 1 { "1 thread".to_string() } else { format!("{t} threads") };
                         rows.push(measured(n, build.name, StudyRuntime::InProcess.name(), mode, repeat, &summary));
-                        report(&args, rows.last());
+                        report(&progress, rows.last());
                     }
                 }
                 if args.runtime.contains(&StudyRuntime::MultiProcess) {
@@ -122,16 +134,16 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                             repeat,
                             &summary,
                         ));
-                        report(&args, rows.last());
+                        report(&progress, rows.last());
                     }
                 }
             }
-            if args.python != "none" {
+            if let Some(script) = &script {
                 let ideal = out.join(format!("scenario-n{n}-ideal.toml"));
                 let mut paper = scenario.clone();
                 paper.sensing = Sensing::Ideal;
                 flock_report::write_scenario(&ideal, &paper).with_context(|| format!("writing {}", ideal.display()))?;
-                if let Some(rate) = numpy(&args.python, &script, &ideal, n, scenario.steps())? {
+                if let Some(rate) = numpy(&args.python, script, &ideal, n, scenario.steps())? {
                     rows.push(Measured {
                         n,
                         build: "this",
@@ -146,7 +158,7 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                         sensor_rss_kb: None,
                         deadline_misses: None,
                     });
-                    report(&args, rows.last());
+                    report(&progress, rows.last());
                 }
             }
         }
@@ -160,9 +172,9 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn report(args: &SpeedStudyArgs, row: Option<&Measured>) {
-    if let (false, Some(r)) = (args.quiet, row) {
-        eprintln!(
+fn report(progress: &super::progress::StudyProgress, row: Option<&Measured>) {
+    if let Some(r) = row {
+        progress.finished(format_args!(
             "n = {:6} {:8} {:13} {:16}: {:10.0} agent-steps/s{}",
             r.n,
             r.build,
@@ -170,7 +182,7 @@ fn report(args: &SpeedStudyArgs, row: Option<&Measured>) {
             r.mode,
             r.agent_steps_per_second,
             r.cpu_cores_busy.map_or(String::new(), |c| format!(", {c:.2} cores busy"))
-        );
+        ));
     }
 }
 

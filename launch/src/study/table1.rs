@@ -25,19 +25,33 @@ struct Row {
 
 /// Runs the study.
 pub fn run(args: Table1Args) -> anyhow::Result<()> {
-    let base = load_in_process(&args.scenario, &args.options.overrides)?;
-    let out = super::study_directory(args.options.out.as_deref(), "table1-study")?;
+    let path = crate::installed::scenario_or_shipped(&args.scenario, "scenarios/case1-split.toml")?;
+    let base = load_in_process(&path, &args.options.overrides)?;
+    if base.target_events().is_empty() {
+        let why = "no target appears after the start, so nothing splits";
+        return Err(crate::commands::BadInput(format!("{}: targets: {why}", path.display())).into());
+    }
+    let out = super::study_directory(args.options.out.as_deref(), "table1-study", args.options.force)?;
     let jobs: Vec<(&'static str, u64)> = (0..args.runs).flat_map(|r| METHODS.iter().map(move |&m| (m, r))).collect();
+    let progress = super::progress::StudyProgress::new(jobs.len(), args.options.quiet);
     let results = super::parallel(&jobs, args.options.jobs, |&(method, run)| {
-        let rows = run_one(&args.scenario, &args.options.overrides, &base, method, run);
-        if let (Ok(rows), false) = (&rows, args.options.quiet) {
-            for r in rows {
-                let f = &r.figures;
-                eprintln!(
-                    "run {run:2} {method:4} group {}: size {} D_tt {:.0} t_T {:?} t_F {:?}",
-                    f.target, f.size, f.travelled, f.tracking_time, f.formation_time
-                );
-            }
+        let rows = run_one(&path, &args.options.overrides, &base, method, run);
+        if let Ok(rows) = &rows {
+            let groups: Vec<String> = rows
+                .iter()
+                .map(|r| {
+                    let f = &r.figures;
+                    format!(
+                        "group {}: size {}, D_tt {:.0}, t_T {}, t_F {}",
+                        f.target,
+                        f.size,
+                        f.travelled,
+                        super::progress::shown(f.tracking_time, 3),
+                        super::progress::shown(f.formation_time, 3)
+                    )
+                })
+                .collect();
+            progress.finished(format_args!("run {run:2} {method:4}: {}", groups.join("; ")));
         }
         rows
     });
@@ -65,7 +79,8 @@ fn run_one(
     overrides.push(format!("seed={}", base.seed + run));
     let scenario = load_in_process(path, &overrides)?;
     let Some(&(split, _)) = scenario.target_events().first() else {
-        anyhow::bail!("{}: no target appears after the start, so nothing splits", path.display());
+        let why = "no target appears after the start, so nothing splits";
+        return Err(crate::commands::BadInput(format!("{}: targets: {why}", path.display())).into());
     };
     let mut recorder = SplitRecorder::new(split, scenario.dt);
     let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {})?;

@@ -7,6 +7,7 @@
 
 use super::scaled::scaled;
 use crate::cli::{StudyRuntime, TrafficStudyArgs};
+use crate::commands::BadInput;
 use anyhow::Context;
 use flock_model::scenario::load_in_process;
 use flock_proto::{MessageKind, TrafficTally};
@@ -126,14 +127,15 @@ struct Row {
 
 /// Runs the study.
 pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
-    let base = load_in_process(&args.scenario, &args.options.overrides)?;
-    anyhow::ensure!(
-        base.target_events().len() >= 2,
-        "{}: the traffic study needs a scenario with a split and a merge (a target that appears after the start, then one that vanishes)",
-        args.scenario.display()
-    );
-    let out = super::study_directory(args.options.out.as_deref(), "traffic-study")?;
+    let path = crate::installed::scenario_or_shipped(&args.scenario, "scenarios/traffic.toml")?;
+    let base = load_in_process(&path, &args.options.overrides)?;
+    if base.target_events().len() < 2 {
+        let why = "the traffic study needs a scenario with a split and a merge (a target that appears after the start, then one that vanishes)";
+        return Err(BadInput(format!("{}: targets: {why}", path.display())).into());
+    }
+    let out = super::study_directory(args.options.out.as_deref(), "traffic-study", args.options.force)?;
     let flock = std::env::current_exe().context("locating the flock executable")?;
+    let progress = super::progress::StudyProgress::new(args.n.len(), args.options.quiet);
     let mut rows = Vec::new();
     for &n in &args.n {
         let scenario = scaled(&base, n, &out.join(format!("initial-n{n}.csv")))?;
@@ -167,9 +169,7 @@ pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
             violations: summary.invariant_violations.len(),
             wall_seconds: started.elapsed().as_secs_f64(),
         };
-        if !args.options.quiet {
-            eprintln!("{}", progress_line(&row));
-        }
+        progress.finished(progress_line(&row));
         rows.push(row);
         // Written after every n, so a long study leaves its table so far.
         write_outputs(&out, &rows, &base.name)?;
@@ -428,7 +428,7 @@ mod tests {
         flock_sim::run(&scenario, &mut observed, &mut |_| {}).expect("runs");
         let dir = tmp.path("run");
         std::fs::create_dir_all(&dir).expect("a folder");
-        let mut recorder = flock_report::RunRecorder::create(&dir, &scenario).expect("a run directory");
+        let mut recorder = flock_report::RunRecorder::create(&dir, &scenario, &[]).expect("a run directory");
         let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {}).expect("runs");
         recorder.finish(&summary).expect("written");
         let read = read_traffic(&dir.join("traffic.csv")).expect("reads");

@@ -1,5 +1,6 @@
 //! Reading a scenario file, applying `--set` overrides, checking it.
 
+use super::collect::{deserialize_all, within};
 use super::error::{ScenarioError, ValidationError};
 use super::overrides::apply_override;
 use super::validate::validate;
@@ -62,22 +63,37 @@ pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
     Ok(text)
 }
 
-/// Parses and validates scenario text; `path` names it in errors.
+/// Parses and validates scenario text; `path` names it in errors. Every error is reported at
+/// once (a TOML syntax error aside), each naming the `--set` it came from if one did.
 pub fn from_toml_str(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-    let parse_error = |e: toml::de::Error| ScenarioError::Parse { path: path.to_path_buf(), message: e.to_string() };
-    let mut table: toml::Table = text.parse().map_err(parse_error)?;
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| ScenarioError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
+    let mut errors = Vec::new();
+    let mut applied = Vec::new();
     for assignment in overrides {
-        apply_override(&mut table, assignment).map_err(|reason| ScenarioError::Override {
-            path: path.to_path_buf(),
-            assignment: assignment.clone(),
-            reason,
-        })?;
+        match apply_override(&mut table, assignment) {
+            Ok(()) => applied.push(assignment),
+            Err(reason) => errors
+                .push(ValidationError { origin: Some(assignment.clone()), ..ValidationError::new("", "", reason) }),
+        }
     }
-    let scenario: Scenario = table.try_into().map_err(parse_error)?;
-    let errors = validate(&scenario);
-    if errors.is_empty() {
-        Ok(scenario)
-    } else {
-        Err(ScenarioError::Invalid { path: path.to_path_buf(), errors })
+    let collected = deserialize_all(table);
+    errors.extend(collected.errors);
+    if let Some(scenario) = &collected.scenario {
+        // A rule broken at (or around) a field taken out or stood in for is the stand-in's.
+        let stood_in =
+            |e: &ValidationError| collected.touched.iter().any(|t| within(&e.field, t) || within(t, &e.field));
+        errors.extend(validate(scenario).into_iter().filter(|e| !stood_in(e)));
+    }
+    for e in errors.iter_mut().filter(|e| e.origin.is_none()) {
+        let key = |a: &str| a.split_once('=').map_or("", |(key, _)| key.trim()).to_string();
+        if let Some(assignment) = applied.iter().find(|a| within(&e.field, &key(a))) {
+            e.origin = Some(assignment.to_string());
+        }
+    }
+    match collected.scenario {
+        Some(scenario) if errors.is_empty() => Ok(scenario),
+        _ => Err(ScenarioError::Invalid { path: path.to_path_buf(), errors }),
     }
 }

@@ -1,6 +1,7 @@
 //! Scenario files (TOML): everything a run needs, with documented defaults
 //! (docs/scenario.md). Load with [`load`]; every error names the file, the field and the value.
 
+mod collect;
 mod error;
 mod faults;
 mod load;
@@ -21,6 +22,16 @@ use flock_core::params::FlockingParams;
 use flock_proto::{AcrossGroups, AdaptiveOptions, ControllerKind, PartitionMethod, Sensing};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
+
+/// A value as a scenario file spells it (`"adaptive"`, `"spin-then-block"`, `"rs"`): its
+/// serde name, not its Rust name. Values that are not a plain string print as TOML.
+pub fn spelled(value: &impl Serialize) -> String {
+    match toml::Value::try_from(value) {
+        Ok(toml::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => String::from("?"),
+    }
+}
 
 /// A whole run description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -10,6 +10,7 @@ mod style;
 pub use scaling::{draw_scaling_figure, growth_exponent, ScalingLine, ScalingPanel};
 pub use series::{draw_groups_figure, draw_series_figure, GroupPoint, GroupSeries, LabelledSeries, SeriesPoint};
 pub use snapshots::{draw_snapshot_figure, neighbour_links, Frame, SceneData};
+pub use style::{group_colour, palette_hex};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -2,10 +2,11 @@
 //! of every group's tracking error and size (Figs. 12(b), 12(c) and 13).
 
 use super::render_both;
-use super::style::{colour, LABEL_SIZE};
+use super::style::{colour, group_colour, LABEL_SIZE};
 use flock_core::TargetId;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -69,22 +70,24 @@ enum Scale {
     Fit,
 }
 
+/// The panels of the time-series figure: what each shows (and in what unit), its metric, its scale.
 const PANELS: [(&str, Metric<SeriesPoint>, Scale); 4] = [
-    ("velocity mismatch", |p| p.velocity_mismatch, Scale::FromZero),
-    ("connectivity C(t)", |p| p.connectivity, Scale::Unit),
-    ("tracking error |q̄ − q_mt|", |p| p.tracking_error, Scale::FromZero),
-    ("mean neighbour distance", |p| p.mean_neighbour_distance, Scale::Fit),
+    ("velocity mismatch (units²/s²)", |p| p.velocity_mismatch, Scale::FromZero),
+    ("C(t), whole network", |p| p.connectivity, Scale::Unit),
+    ("tracking error, largest over groups (units)", |p| p.tracking_error, Scale::FromZero),
+    ("mean neighbour distance (units)", |p| p.mean_neighbour_distance, Scale::Fit),
 ];
 
 const GROUP_PANELS: [(&str, Metric<GroupPoint>, Scale); 3] = [
-    ("tracking error of the group", |p| p.tracking_error, Scale::FromZero),
+    ("tracking error of the group (units)", |p| p.tracking_error, Scale::FromZero),
     ("living sensors in the group", |p| p.alive, Scale::FromZero),
-    ("connectivity of the group", |p| p.connectivity, Scale::Unit),
+    ("C(t) of the group", |p| p.connectivity, Scale::Unit),
 ];
 
 /// Writes `<stem>.png` and `<stem>.svg`: one panel per metric over time, one line per series.
 pub fn draw_series_figure(dir: &Path, stem: &str, title: &str, series: &[LabelledSeries]) -> std::io::Result<()> {
-    let lines: Vec<(String, &[SeriesPoint])> = series.iter().map(|s| (s.label.clone(), s.points.as_slice())).collect();
+    let lines: Vec<Line<'_, SeriesPoint>> =
+        series.iter().enumerate().map(|(i, s)| (s.label.clone(), colour(i), s.points.as_slice())).collect();
     render_both(
         dir,
         stem,
@@ -98,8 +101,10 @@ pub fn draw_series_figure(dir: &Path, stem: &str, title: &str, series: &[Labelle
 /// Writes `<stem>.png` and `<stem>.svg`: each group's tracking error, size and connectivity
 /// over time, one line per group (the paper's Figs. 12(b), 12(c) and 13(b), 13(c) together).
 pub fn draw_groups_figure(dir: &Path, stem: &str, title: &str, groups: &[GroupSeries]) -> std::io::Result<()> {
-    let lines: Vec<(String, &[GroupPoint])> =
-        groups.iter().map(|g| (format!("group {}", g.target), g.points.as_slice())).collect();
+    let lines: Vec<Line<'_, GroupPoint>> = groups
+        .iter()
+        .map(|g| (format!("group of target {}", g.target), group_colour(g.target), g.points.as_slice()))
+        .collect();
     render_both(
         dir,
         stem,
@@ -110,19 +115,40 @@ pub fn draw_groups_figure(dir: &Path, stem: &str, title: &str, groups: &[GroupSe
     )
 }
 
+/// A line of a figure: its legend text, its colour, its samples.
+type Line<'a, P> = (String, RGBColor, &'a [P]);
+
+/// Height of the legend strip above the panels (px).
+const LEGEND_HEIGHT: u32 = 34;
+
 fn draw<DB: DrawingBackend, P>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-    series: &[(String, &[P])],
+    series: &[Line<'_, P>],
     panel_list: &[(&str, Metric<P>, Scale)],
     time: fn(&P) -> f64,
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let labelled = series.iter().any(|s| !s.0.is_empty());
+    let root = if labelled {
+        // The legend in a strip of its own, so that it covers no data.
+        let (strip, rest) = root.split_vertically(LEGEND_HEIGHT);
+        let font = ("sans-serif", LABEL_SIZE).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+        let (mut x, y) = (100, LEGEND_HEIGHT as i32 / 2);
+        for (label, c, _) in series {
+            strip.draw(&PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))).map_err(err)?;
+            strip.draw(&Text::new(label.clone(), (x + 30, y), font.clone())).map_err(err)?;
+            x += 30 + label.chars().count() as i32 * LABEL_SIZE as i32 * 55 / 100 + 40;
+        }
+        rest
+    } else {
+        root
+    };
     let panels = root.split_evenly((panel_list.len(), 1));
-    let t_max = series.iter().flat_map(|s| s.1.last()).map(time).fold(0.0, f64::max).max(1e-9);
+    let t_max = series.iter().flat_map(|s| s.2.last()).map(time).fold(0.0, f64::max).max(1e-9);
     for (area, &(name, metric, scale)) in panels.iter().zip(panel_list) {
-        let values = series.iter().flat_map(|s| s.1.iter().map(metric)).filter(|v| v.is_finite());
+        let values = series.iter().flat_map(|s| s.2.iter().map(metric)).filter(|v| v.is_finite());
         let (min, max) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
         let (min, max) = if min <= max { (min, max) } else { (0.0, 1.0) };
         let (lo, hi) = match scale {
@@ -132,37 +158,18 @@ fn draw<DB: DrawingBackend, P>(
         };
         let mut chart = ChartBuilder::on(area)
             .margin(12)
+            .caption(name, ("sans-serif", LABEL_SIZE + 1))
             .x_label_area_size(40)
-            .y_label_area_size(85)
+            .y_label_area_size(70)
             .build_cartesian_2d(0.0..t_max, lo..hi)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("t (s)")
-            .y_desc(name)
-            .label_style(("sans-serif", LABEL_SIZE))
-            .draw()
-            .map_err(err)?;
-        for (i, s) in series.iter().enumerate() {
-            let c = colour(i);
+        chart.configure_mesh().x_desc("t (s)").label_style(("sans-serif", LABEL_SIZE)).draw().map_err(err)?;
+        for (_, c, points) in series {
             let line = LineSeries::new(
-                s.1.iter().filter(|p| metric(p).is_finite()).map(|p| (time(p), metric(p))),
+                points.iter().filter(|p| metric(p).is_finite()).map(|p| (time(p), metric(p))),
                 c.stroke_width(2),
             );
-            chart
-                .draw_series(line)
-                .map_err(err)?
-                .label(s.0.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        }
-        if series.len() > 1 || !series.iter().all(|s| s.0.is_empty()) {
-            chart
-                .configure_series_labels()
-                .border_style(BLACK)
-                .background_style(WHITE.mix(0.8))
-                .label_font(("sans-serif", LABEL_SIZE))
-                .draw()
-                .map_err(err)?;
+            chart.draw_series(line).map_err(err)?;
         }
     }
     Ok(())

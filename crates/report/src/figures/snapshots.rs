@@ -2,12 +2,13 @@
 //! an overview with every instant, and a close-up of each instant below it.
 
 use super::render_both;
-use super::style::{colour, EDGE, LABEL_SIZE, OBSTACLE, TARGET};
+use super::style::{group_colour, EDGE, LABEL_SIZE, LENGTH_UNIT, OBSTACLE, TARGET_OUTLINE};
 use flock_core::grid::SpatialGrid;
 use flock_core::obstacle::{Obstacle, Wall};
 use flock_core::{TargetId, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -114,6 +115,8 @@ fn fit(b: Bounds, margin: f64, aspect: f64) -> Bounds {
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, scene: &SceneData) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     let root = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    let (strip, root) = root.split_vertically(LEGEND_HEIGHT);
+    legend(&strip, scene)?;
     let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 / 2);
     let everything = scene
         .frames
@@ -128,7 +131,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, scene: &
         return Ok(());
     };
     let (w, h) = top.dim_in_pixel();
-    panel(&top, scene, &scene.frames, fit(all, 10.0, (w as f64 - 80.0) / (h as f64 - 60.0)), "overview")?;
+    let caption = "overview: the network at each instant of the close-ups below";
+    panel(&top, scene, &scene.frames, fit(all, 10.0, (w as f64 - 100.0) / (h as f64 - 80.0)), caption)?;
     if scene.frames.is_empty() {
         return Ok(());
     }
@@ -138,7 +142,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, scene: &
             continue;
         };
         let (w, h) = cell.dim_in_pixel();
-        let view = fit(b, 8.0, (w as f64 - 80.0) / (h as f64 - 60.0));
+        let view = fit(b, 8.0, (w as f64 - 100.0) / (h as f64 - 80.0));
         panel(cell, scene, std::slice::from_ref(frame), view, &format!("t = {:.2} s", frame.t))?;
     }
     Ok(())
@@ -155,8 +159,8 @@ fn panel<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", LABEL_SIZE + 2))
         .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(50)
+        .x_label_area_size(45)
+        .y_label_area_size(65)
         .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
         .map_err(err)?;
     chart
@@ -164,7 +168,10 @@ fn panel<DB: DrawingBackend>(
         .disable_mesh()
         .x_labels(5)
         .y_labels(6)
+        .x_desc(format!("x ({LENGTH_UNIT})"))
+        .y_desc("y")
         .label_style(("sans-serif", LABEL_SIZE - 4))
+        .axis_desc_style(("sans-serif", LABEL_SIZE - 2))
         .draw()
         .map_err(err)?;
     // Plotters clamps shapes outside the view onto its border: draw only what is visible.
@@ -193,9 +200,9 @@ fn panel<DB: DrawingBackend>(
             }
         }
     }
-    for (_, path) in &scene.target_paths {
+    for (id, path) in &scene.target_paths {
         let shown = path.iter().filter(|p| visible(p, 0.0)).map(|p| (p.x, p.y));
-        chart.draw_series(LineSeries::new(shown, TARGET.stroke_width(1))).map_err(err)?;
+        chart.draw_series(LineSeries::new(shown, group_colour(*id).mix(0.6).stroke_width(1))).map_err(err)?;
     }
     for frame in frames {
         let links = neighbour_links(&frame.q, &frame.range);
@@ -206,16 +213,63 @@ fn panel<DB: DrawingBackend>(
         chart.draw_series(links.iter().map(segment)).map_err(err)?;
         chart
             .draw_series(
-                frame
-                    .q
-                    .iter()
-                    .zip(&frame.group)
-                    .map(|(q, &g)| Circle::new((q.x, q.y), 3, colour(g.0 as usize).filled())),
+                frame.q.iter().zip(&frame.group).map(|(q, &g)| Circle::new((q.x, q.y), 3, group_colour(g).filled())),
             )
             .map_err(err)?;
+        // A target outside the view is not drawn (plotters would put it on the border).
+        let targets: Vec<&(TargetId, Vec2)> = frame.targets.iter().filter(|(_, q)| visible(q, 0.0)).collect();
         chart
-            .draw_series(frame.targets.iter().map(|(_, q)| Cross::new((q.x, q.y), 7, TARGET.stroke_width(3))))
+            .draw_series(targets.iter().map(|(_, q)| Cross::new((q.x, q.y), 8, TARGET_OUTLINE.stroke_width(5))))
             .map_err(err)?;
+        chart
+            .draw_series(targets.iter().map(|(id, q)| Cross::new((q.x, q.y), 7, group_colour(*id).stroke_width(3))))
+            .map_err(err)?;
+    }
+    if frames.len() > 1 {
+        // Which cluster is which instant: its time above it.
+        for frame in frames {
+            let Some((b_lo, b_hi)) = bounds_of(frame.q.iter().copied()) else { continue };
+            let at = ((b_lo.x + b_hi.x) / 2.0, b_hi.y);
+            let label = Text::new(
+                format!("t = {:.2} s", frame.t),
+                at,
+                ("sans-serif", LABEL_SIZE - 2).into_font().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Bottom)),
+            );
+            chart.draw_series(std::iter::once(label)).map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// Height of the legend strip between the title and the panels (px).
+const LEGEND_HEIGHT: u32 = 36;
+
+/// The legend, in a strip of its own above the panels so that it covers no data: a dot per
+/// group in its colour, the targets' crosses, the links, the obstacles.
+fn legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scene: &SceneData) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let mut groups: Vec<TargetId> = scene.frames.iter().flat_map(|f| f.group.iter().copied()).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let font = ("sans-serif", LABEL_SIZE - 2).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    let y = LEGEND_HEIGHT as i32 / 2;
+    let mut x = 60;
+    let entry = |x: &mut i32, text: String| -> Result<(), String> {
+        area.draw(&Text::new(text.clone(), (*x + 14, y), font.clone())).map_err(err)?;
+        *x += 14 + (text.chars().count() as i32) * (LABEL_SIZE as i32 - 2) * 55 / 100 + 30;
+        Ok(())
+    };
+    for g in groups {
+        area.draw(&Circle::new((x, y), 5, group_colour(g).filled())).map_err(err)?;
+        entry(&mut x, format!("group of target {g}"))?;
+    }
+    area.draw(&Cross::new((x, y), 7, TARGET_OUTLINE.stroke_width(3))).map_err(err)?;
+    entry(&mut x, "target (its group's colour), with its path".to_string())?;
+    area.draw(&PathElement::new(vec![(x - 8, y), (x + 8, y)], EDGE.stroke_width(2))).map_err(err)?;
+    entry(&mut x, "neighbours in range".to_string())?;
+    if !scene.obstacles.is_empty() {
+        area.draw(&Rectangle::new([(x - 7, y - 7), (x + 7, y + 7)], OBSTACLE.filled())).map_err(err)?;
+        entry(&mut x, "obstacle".to_string())?;
     }
     Ok(())
 }

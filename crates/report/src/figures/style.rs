@@ -19,8 +19,8 @@ pub const PALETTE: [RGBColor; 10] = [
 /// Obstacle fill.
 pub const OBSTACLE: RGBColor = RGBColor(150, 150, 150);
 
-/// Target path.
-pub const TARGET: RGBColor = RGBColor(200, 30, 30);
+/// Outline of a target's cross (drawn in its group's colour).
+pub const TARGET_OUTLINE: RGBColor = RGBColor(0, 0, 0);
 
 /// Neighbour links.
 pub const EDGE: RGBColor = RGBColor(120, 160, 220);
@@ -32,3 +32,17 @@ pub const LABEL_SIZE: u32 = 18;
 pub fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
+
+/// The colour of the group tracking `target` and of the target itself, the same in every
+/// figure and in `replay.html` ([`PALETTE_HEX`]).
+pub fn group_colour(target: flock_core::TargetId) -> RGBColor {
+    PALETTE[target.0 as usize % PALETTE.len()]
+}
+
+/// [`PALETTE`] as CSS colours, for `replay.html`.
+pub fn palette_hex() -> Vec<String> {
+    PALETTE.iter().map(|c| format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)).collect()
+}
+
+/// Lengths in figures: the paper gives positions and distances in no named unit.
+pub const LENGTH_UNIT: &str = "units of length";
