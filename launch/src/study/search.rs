@@ -161,7 +161,12 @@ pub fn run(campaign: &Campaign, args: &FaultsArgs, out: &Path) -> anyhow::Result
         if !args.options.quiet {
             let worst = found.iter().map(|f| f.score).fold(0.0, f64::max);
             let broken = found.iter().filter(|f| broke(&f.row)).count();
-            eprintln!("generation {generation}: worst score {worst:.0}, {broken} broke something");
+            let (elapsed, budget) = (started.elapsed().as_secs_f64(), args.minutes * 60.0);
+            eprintln!(
+                "[generation {generation}, {}, {} left] worst score {worst:.0}, {broken} broke something",
+                super::progress::seconds(elapsed),
+                super::progress::seconds(budget - elapsed)
+            );
         }
         all.extend(found);
     }
