@@ -13,6 +13,7 @@ pub mod grid;
 pub mod ids;
 pub mod metrics;
 pub mod obstacle;
+pub mod obstacles_passed;
 pub mod params;
 pub mod sigma;
 pub mod vector;

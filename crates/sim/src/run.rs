@@ -405,6 +405,7 @@ impl RunState {
         };
         let timing = Timing { wall_seconds: self.wall.as_secs_f64(), stepping_seconds: self.stepping.as_secs_f64() };
         let mut summary = self.builder.finish(identity, &self.traffic, timing);
+        summary.sensors_past_obstacles = sensors_past_obstacles(runtime.world());
         summary.deaths = self.died;
         let (splits, merges) = self.sessions.finish();
         summary.splits = splits;
@@ -434,6 +435,16 @@ fn target_ids(world: &World) -> Vec<TargetId> {
 /// Whether each of the `n` sensors lives, by id.
 fn live_of(world: &World, n: usize) -> Vec<bool> {
     (0..n).map(|i| world.is_live(AgentId::of_index(i))).collect()
+}
+
+/// How many sensors have passed the circular obstacles at the end ([`RunSummary::sensors_past_obstacles`]).
+fn sensors_past_obstacles(world: &flock_model::World) -> Option<usize> {
+    let obstacles = &world.config().obstacles;
+    if !obstacles.iter().any(|o| matches!(o, flock_core::obstacle::Obstacle::Circle(_))) {
+        return None;
+    }
+    let direction = world.active_targets().first().map_or(flock_core::Vec2::new(1.0, 0.0), |x| x.p);
+    Some(flock_core::obstacles_passed::sensors_past(world.positions(), obstacles, direction))
 }
 
 fn controller_name(scenario: &Scenario) -> String {

@@ -31,6 +31,11 @@ pub struct RunSummary {
     pub min_obstacle_clearance: Option<f64>,
     /// Mean edge length at the last tick.
     pub final_mean_neighbour_distance: Option<f64>,
+    /// Sensors beyond the far edge of every circular obstacle, along the first target's
+    /// direction of travel, at the end (all of them: the network passed); `null` without
+    /// circular obstacles.
+    #[serde(default)]
+    pub sensors_past_obstacles: Option<usize>,
     /// Every group at the last tick, by target id.
     pub groups: Vec<GroupSummary>,
     /// Messages the runtime carried: observations, envelopes between sensors, controls.
@@ -348,6 +353,7 @@ impl SummaryBuilder {
             min_pair_distance: self.min_pair,
             min_obstacle_clearance: self.min_clearance,
             final_mean_neighbour_distance: last.mean_neighbour_distance,
+            sensors_past_obstacles: None,
             groups: last
                 .groups
                 .iter()

@@ -72,8 +72,13 @@ pub fn human(dir: &Path, s: &RunSummary) -> String {
         let _ = writeln!(text, "    (C counts the whole network; each group's own connectivity is below)");
     }
     if let Some(c) = s.min_obstacle_clearance {
-        let passage = if c < 0.0 { "a sensor entered an obstacle" } else { "no sensor entered an obstacle" };
-        let _ = writeln!(text, "  obstacles: {passage} (closest clearance {c:.2})");
+        let entered = if c < 0.0 { "a sensor entered an obstacle" } else { "no sensor entered an obstacle" };
+        let past = match s.sensors_past_obstacles {
+            Some(k) if k == r.sensors => "every sensor passed them, ".to_string(),
+            Some(k) => format!("{k} of {} sensors passed them, ", r.sensors),
+            None => String::new(),
+        };
+        let _ = writeln!(text, "  obstacles: {past}{entered} (closest clearance {c:.2})");
     }
     for g in &s.groups {
         let tracking = g.tracking_error.map_or("target absent".to_string(), |e| format!("tracking error {e:.2}"));

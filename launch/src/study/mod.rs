@@ -4,7 +4,6 @@
 pub mod faults;
 mod faults_on_processes;
 pub mod narrow_gap;
-mod obstacles_passed;
 mod progress;
 mod scaled;
 mod search;

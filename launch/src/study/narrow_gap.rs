@@ -2,10 +2,10 @@
 //! initial states (paper section 5.1, Figs. 6–9). Writes `narrow-gap.csv`, `narrow-gap.md`,
 //! the Fig. 9 averages, and full run directories of trial 0 for both laws.
 
-use super::obstacles_passed::sensors_past;
 use super::progress::shown;
 use crate::cli::NarrowGapArgs;
 use anyhow::Context;
+use flock_core::obstacles_passed::sensors_past;
 use flock_model::scenario::{load_in_process, Scenario};
 use flock_report::figures::{draw_series_figure, LabelledSeries, SeriesPoint};
 use flock_report::{create_run_directory, RunRecorder, SeriesCollector};

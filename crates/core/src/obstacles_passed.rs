@@ -1,8 +1,8 @@
 //! Whether a sensor has passed the obstacles: it lies beyond the far edge of every circular
 //! obstacle along the target's direction of travel.
 
-use flock_core::obstacle::Obstacle;
-use flock_core::Vec2;
+use crate::obstacle::Obstacle;
+use crate::Vec2;
 
 /// Number of `positions` beyond every circle of `obstacles` along `direction` (any non-zero
 /// vector). Walls have no far edge and are ignored.
@@ -23,7 +23,7 @@ pub fn sensors_past(positions: &[Vec2], obstacles: &[Obstacle<2>], direction: Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use flock_core::obstacle::Circle;
+    use crate::obstacle::Circle;
 
     #[test]
     fn counts_sensors_beyond_the_far_edge() {
