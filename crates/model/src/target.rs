@@ -1,6 +1,7 @@
 //! Scripted moving targets: a path in time, an appearance and a disappearance time.
 
 use flock_core::{TargetId, Vec2};
+use flock_proto::SensedTarget;
 use serde::{Deserialize, Serialize};
 
 /// A target's trajectory as a function of the run's time `t`.
@@ -119,6 +120,18 @@ impl ScriptedTarget {
         };
         (q, p)
     }
+}
+
+/// The targets of `targets` present at time `t`, by id, as the sensors sense them (velocity
+/// by `mode` over ticks of `dt`), into `out`: the world's targets, and those `flock plot`
+/// reads a run back with.
+pub fn targets_present(targets: &[ScriptedTarget], t: f64, dt: f64, mode: TargetVelocity, out: &mut Vec<SensedTarget>) {
+    out.clear();
+    out.extend(targets.iter().filter(|x| x.is_active(t)).map(|x| {
+        let (q, p) = x.state(t, dt, mode);
+        SensedTarget { id: x.id, q, p }
+    }));
+    out.sort_by_key(|x| x.id);
 }
 
 #[cfg(test)]

@@ -157,14 +157,8 @@ impl World {
 
     /// Recomputes the targets present at the current time into `self.targets`.
     fn update_targets(&mut self) {
-        let t = self.time();
-        let (dt, mode) = (self.config.dt, self.config.target_velocity);
-        self.targets.clear();
-        self.targets.extend(self.config.targets.iter().filter(|x| x.is_active(t)).map(|x| {
-            let (q, p) = x.state(t, dt, mode);
-            SensedTarget { id: x.id, q, p }
-        }));
-        self.targets.sort_by_key(|x| x.id);
+        let (t, dt, mode) = (self.time(), self.config.dt, self.config.target_velocity);
+        crate::target::targets_present(&self.config.targets, t, dt, mode, &mut self.targets);
     }
 
     /// Applies each live sensor's control for one tick, advances time, and prepares the next

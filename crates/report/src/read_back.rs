@@ -5,7 +5,7 @@
 use crate::figure_data::{FigureData, GroupAtTick, TickFigures};
 use crate::figures::{Frame, SeriesPoint};
 use flock_core::Vec2;
-use flock_model::scenario::Scenario;
+use flock_model::target::targets_present;
 use flock_proto::TargetId;
 use std::collections::HashMap;
 use std::io::BufRead;
@@ -78,36 +78,23 @@ pub fn read_back(dir: &Path, snapshots: Option<&[f64]>) -> Result<ReadBack, Read
     let metrics = read_metrics(&dir.join("metrics.csv"), figures.group_ids())?;
     let wanted: Vec<u64> = metrics.iter().map(|m| m.tick).filter(|&k| figures.wants_frame(k)).collect();
     let mut frames = read_frames(&dir.join("trajectory.csv"), &wanted, scenario.sensors.count)?;
+    let mut present = Vec::new();
     for m in &metrics {
-        let targets = targets_at(&scenario, m.t);
+        targets_present(&scenario.targets, m.t, scenario.dt, scenario.target_velocity, &mut present);
+        let targets: Vec<(TargetId, Vec2)> = present.iter().map(|x| (x.id, x.q)).collect();
         let at = TickFigures {
             tick: m.tick,
             t: m.t,
             point: m.point,
             groups: &m.groups,
             targets: &targets,
-            target_velocity: first_target_velocity(&scenario, m.t),
+            target_velocity: present.first().map(|x| x.p),
         };
         let frame =
             frames.remove(&m.tick).map(|(q, range, group)| Frame { t: m.t, q, range, group, targets: targets.clone() });
         figures.keep(&at, frame);
     }
     Ok(ReadBack { figures, notes })
-}
-
-/// The targets present at time `t`, by id, as the world places them.
-fn targets_at(scenario: &Scenario, t: f64) -> Vec<(TargetId, Vec2)> {
-    let mut targets: Vec<(TargetId, Vec2)> =
-        scenario.targets.iter().filter(|x| x.is_active(t)).map(|x| (x.id, x.path.position(t))).collect();
-    targets.sort_by_key(|(id, _)| *id);
-    targets
-}
-
-/// The velocity of the first target (by id) present at time `t`.
-fn first_target_velocity(scenario: &Scenario, t: f64) -> Option<Vec2> {
-    let mut present: Vec<_> = scenario.targets.iter().filter(|x| x.is_active(t)).collect();
-    present.sort_by_key(|x| x.id);
-    present.first().map(|x| x.state(t, scenario.dt, scenario.target_velocity).1)
 }
 
 /// A row of `metrics.csv`.

@@ -34,8 +34,9 @@ const OVERRIDE_LINE: &str = "# --set ";
 /// The overrides named in the header of a run directory's `scenario.toml` text.
 pub fn header_overrides(text: &str) -> Vec<String> {
     text.lines()
-        .map_while(|l| l.strip_prefix('#'))
-        .filter_map(|l| format!("#{l}").strip_prefix(OVERRIDE_LINE).map(str::to_string))
+        .take_while(|l| l.starts_with('#'))
+        .filter_map(|l| l.strip_prefix(OVERRIDE_LINE))
+        .map(str::to_string)
         .collect()
 }
 

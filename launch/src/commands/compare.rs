@@ -55,7 +55,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&comparison)?);
         return Ok(());
     }
-    let width = comparison.figures.iter().map(|f| f.a.len()).max().unwrap_or(0).max(comparison.a.len().min(40));
+    let width = comparison.figures.iter().map(|f| f.a.len()).max().unwrap_or(0);
     println!("{:34} {:width$}  B", "", "A");
     for f in &comparison.figures {
         let mark = if f.a == f.b { " " } else { "≠" };
