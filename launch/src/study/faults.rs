@@ -118,10 +118,7 @@ impl Campaign {
         let mut all = vec!["duration=7".to_string()];
         all.extend(overrides.iter().cloned());
         let base = load_in_process(scenario, &all)?;
-        let Some(&(split, _)) = base.target_events().first() else {
-            let why = "no target appears after the start, so nothing splits";
-            return Err(crate::commands::BadInput(format!("{}: targets: {why}", scenario.display())).into());
-        };
+        let split = super::first_split(&base, scenario)?;
         let last_event = base.target_events().last().map_or(0, |&(tick, _)| tick);
         let mut before_split = Snapshot::start(&base)?;
         before_split.run_until(split, &mut Discard, &mut |_| {})?;

@@ -17,6 +17,15 @@ use flock_sim::RunSummary;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// The tick of the scenario's first target event, the split these studies look at; bad input
+/// naming `path` if there is none.
+fn first_split(scenario: &flock_model::scenario::Scenario, path: &Path) -> Result<u64, crate::commands::BadInput> {
+    scenario.target_events().first().map(|&(tick, _)| tick).ok_or_else(|| {
+        let why = "no target appears after the start, so nothing splits";
+        crate::commands::BadInput(format!("{}: targets: {why}", path.display()))
+    })
+}
+
 /// The study's output directory: `out` (refused if it holds files, unless `force`), or a fresh
 /// `runs/<name>-<unix seconds>/`.
 fn study_directory(out: Option<&Path>, name: &str, force: bool) -> anyhow::Result<PathBuf> {

@@ -27,10 +27,7 @@ struct Row {
 pub fn run(args: Table1Args) -> anyhow::Result<()> {
     let path = crate::installed::scenario_or_shipped(&args.scenario, "scenarios/case1-split.toml")?;
     let base = load_in_process(&path, &args.options.overrides)?;
-    if base.target_events().is_empty() {
-        let why = "no target appears after the start, so nothing splits";
-        return Err(crate::commands::BadInput(format!("{}: targets: {why}", path.display())).into());
-    }
+    super::first_split(&base, &path)?;
     let out = super::study_directory(args.options.out.as_deref(), "table1-study", args.options.force)?;
     let jobs: Vec<(&'static str, u64)> = (0..args.runs).flat_map(|r| METHODS.iter().map(move |&m| (m, r))).collect();
     let progress = super::progress::StudyProgress::new(jobs.len(), args.options.quiet);
@@ -78,10 +75,7 @@ fn run_one(
     overrides.push(format!("partition={method}"));
     overrides.push(format!("seed={}", base.seed + run));
     let scenario = load_in_process(path, &overrides)?;
-    let Some(&(split, _)) = scenario.target_events().first() else {
-        let why = "no target appears after the start, so nothing splits";
-        return Err(crate::commands::BadInput(format!("{}: targets: {why}", path.display())).into());
-    };
+    let split = super::first_split(&scenario, path)?;
     let mut recorder = SplitRecorder::new(split, scenario.dt);
     let summary = flock_sim::run(&scenario, &mut recorder, &mut |_| {})?;
     let (theta_t, theta_f) = (scenario.metrics.tracking_threshold, scenario.metrics.formation_variance_threshold);
