@@ -22,6 +22,9 @@ pub enum Command {
     Run(RunArgs),
     /// Check a scenario file; exit status 2 with every error if it is invalid.
     Validate(ValidateArgs),
+    /// Wait for runs over several hosts and take part in each: start this host's gateway and
+    /// sensors when the world's host offers a run, end them and clean up when it ends.
+    Host(HostArgs),
     /// Remove the shared-memory files of runs that have no process left.
     Clean(CleanArgs),
     /// Draw the figures and replay of a finished run again from its files (e.g. at other
@@ -127,6 +130,31 @@ pub struct RunArgs {
     /// change group any more), as the fault study does; the files end at that tick.
     #[arg(long)]
     pub stop_when_settled: bool,
+    /// Run the sensors on several hosts: the hosts file names them (this one, the world's,
+    /// first), the endpoint this host listens on, the run's secret and which sensors each runs
+    /// (docs/multi-host.md). Every other host must be waiting in `flock host`.
+    #[arg(long, value_name = "HOSTS.toml")]
+    pub hosts: Option<PathBuf>,
+}
+
+/// `flock host`.
+#[derive(Debug, Args)]
+pub struct HostArgs {
+    /// The world's host's endpoint, as its hosts file's `listen`, e.g. tcp/192.168.1.10:7447.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: String,
+    /// This host's name in the hosts file.
+    #[arg(long)]
+    pub name: String,
+    /// The run's secret file (`user:password`, mode 600), a copy of the world's host's.
+    #[arg(long)]
+    pub secret: PathBuf,
+    /// Where each run's logs go, in a folder per run (default: /tmp/flock-host-<name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Serve this many runs, then exit (default: serve until interrupted).
+    #[arg(long)]
+    pub runs: Option<u64>,
 }
 
 /// `flock clean`.

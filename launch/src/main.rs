@@ -46,6 +46,7 @@ fn main() -> ExitCode {
         cli::Command::Sim(a) => commands::sim::run(a),
         cli::Command::Run(a) => commands::run::run(a),
         cli::Command::Validate(a) => commands::validate::run(a),
+        cli::Command::Host(a) => commands::host::run(a),
         cli::Command::Clean(a) => commands::clean::run(a),
         cli::Command::Plot(a) => commands::plot::run(a),
         cli::Command::Compare(a) => commands::compare::run(a),

@@ -29,6 +29,8 @@ pub enum Role {
     World,
     /// Sensor `id`.
     Agent(flock_proto::AgentId),
+    /// The host's gateway of a run over several hosts.
+    Gateway,
 }
 
 impl std::fmt::Display for Role {
@@ -36,6 +38,7 @@ impl std::fmt::Display for Role {
         match self {
             Role::World => write!(f, "the world"),
             Role::Agent(id) => write!(f, "sensor {id}"),
+            Role::Gateway => write!(f, "the host's gateway"),
         }
     }
 }
@@ -55,6 +58,40 @@ pub struct Spawn {
     /// run's services exist ([`flock_ipc::wait_for_the_services`]); none (`/dev/null`) for a
     /// restarted sensor.
     pub go: Option<std::sync::Arc<std::io::PipeReader>>,
+}
+
+impl Spawn {
+    /// Sensor `id`'s process of the run `shared` describes: the first (`life` 0, waiting on
+    /// `go` for the services) or the fresh one of its `life`-th restart, with its logs and
+    /// figures in `logs`, taking `world_pid` as the world's.
+    pub fn agent(
+        program: &Path,
+        shared: &flock_ipc::RunArgs,
+        logs: &Path,
+        world_pid: u32,
+        id: flock_proto::AgentId,
+        life: usize,
+        go: &std::sync::Arc<std::io::PipeReader>,
+    ) -> Self {
+        let name = match life {
+            0 => format!("agent-{id}"),
+            k => format!("agent-{id}.restart-{k}"),
+        };
+        let agent_args = flock_agent::AgentArgs {
+            run: flock_ipc::RunArgs { await_services: life == 0, ..shared.clone() },
+            id,
+            world_pid: Some(world_pid),
+            ports_record: Some(logs.join(format!("{name}.ports.csv"))),
+            stats: Some(logs.join(format!("{name}.json"))),
+        };
+        Spawn {
+            role: Role::Agent(id),
+            program: program.to_path_buf(),
+            args: agent_args.to_args(),
+            log: logs.join(format!("{name}.log")),
+            go: (life == 0).then(|| go.clone()),
+        }
+    }
 }
 
 /// A process that ended before it should have.
@@ -116,6 +153,9 @@ pub struct Supervisor {
     started_marker: PathBuf,
     /// When the launcher first sent SIGTERM to every process.
     terminated_at: Option<Instant>,
+    /// The process whose end ends the run: the world, or on a host other than the world's
+    /// its gateway (which is the world to its sensors).
+    lead: Role,
 }
 
 impl Supervisor {
@@ -123,6 +163,11 @@ impl Supervisor {
     /// (its `trajectory.csv`): a sensor that dies before it exists can never join, so the run
     /// is stopped at once instead of the world waiting for the greeting until its timeout.
     pub fn new(started_marker: PathBuf) -> Self {
+        Self::led_by(Role::World, started_marker)
+    }
+
+    /// As [`Supervisor::new`], with `lead` the process whose end ends the run.
+    pub fn led_by(lead: Role, started_marker: PathBuf) -> Self {
         let (sender, exits) = mpsc::unbounded_channel();
         Self {
             children: Vec::new(),
@@ -132,6 +177,7 @@ impl Supervisor {
             running: 0,
             started_marker,
             terminated_at: None,
+            lead,
         }
     }
 
@@ -236,7 +282,7 @@ impl Supervisor {
                     self.running -= 1;
                     let status = status.map_err(|e| anyhow::anyhow!("waiting for {role}: {e}"))?;
                     match role {
-                        Role::World => {
+                        lead if lead == self.lead => {
                             world_running = false;
                             if status.success() {
                                 outcome.world_finished = true;
@@ -264,9 +310,10 @@ impl Supervisor {
                             eprintln!("flock run: sensor {id} did not end on SIGTERM: {how}, {ms} ms after it");
                             outcome.ignored_sigterm.push((id, format!("sensor {id}: {how}, {ms} ms after SIGTERM")));
                         }
-                        Role::Agent(_) => {
+                        Role::Agent(_) | Role::Gateway | Role::World => {
                             // A sensor exits 0 after the last tick, and non-zero once the
-                            // world is gone; anything else while the world runs is a death.
+                            // world is gone; anything else while the world runs is a death
+                            // (a gateway's too: its host's sensors are lost with it).
                             if !status.success() && world_running && !outcome.interrupted && !stopping {
                                 let f = failure(role, status, &log);
                                 eprintln!("flock run: {f}");

@@ -6,8 +6,8 @@ use flock_model::faults::Misbehaved;
 use flock_proto::admission::Rejected;
 use flock_proto::AgentId;
 use flock_sim::{
-    AgentFigures, AnswerTimes, ControlRejects, HangRecord, LaunchReport, MultiProcessReport, RejectReport, RunObserver,
-    RunSummary, Suspect, TickView,
+    AgentFigures, AnswerTimes, ControlRejects, CrossingRecord, HangRecord, HostRecord, HostsReport, LaunchReport,
+    MultiProcessReport, RejectReport, RunObserver, RunSummary, Suspect, TickView,
 };
 use flock_testkit::shipped;
 
@@ -70,6 +70,27 @@ fn a_summary_reads_back_into_the_same_report() {
             .into(),
             ignored_sigterm: vec!["sensor 3: exit status 3, 120 ms after SIGTERM".into()],
             declared_dead_killed: vec![AgentId(9)],
+            hosts: Some(HostsReport {
+                hosts: vec![HostRecord { name: "a".into(), sensors: 60 }, HostRecord { name: "b".into(), sensors: 60 }],
+                lost: [("b".to_string(), 800)].into(),
+                unreported: vec!["b".into()],
+                crossings: vec![CrossingRecord {
+                    from: "b".into(),
+                    to: "a".into(),
+                    kind: "beacon".into(),
+                    messages: 9,
+                    bytes: 855,
+                }],
+                crossing_messages: 9,
+                crossing_bytes: 855,
+                frames: vec![CrossingRecord {
+                    from: "b".into(),
+                    to: "a".into(),
+                    kind: "frame".into(),
+                    messages: 3,
+                    bytes: 1000,
+                }],
+            }),
         }),
     });
     let text = serde_json::to_string_pretty(&summary).expect("serializes");

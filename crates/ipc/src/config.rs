@@ -34,10 +34,19 @@ impl RunId {
 
 /// iceoryx2's folder of node and service entries for the runs of this user (in memory):
 /// `/dev/shm/flock-iceoryx2-<uid>/`, mode 0700 ([`prepare_root`]), so that no other user can
-/// read or change a run's entries.
+/// read or change a run's entries. [`ROOT_VARIABLE`] names another folder: the "hosts" of a
+/// run over several hosts simulated on one machine each use their own, so that nothing of
+/// iceoryx2 is shared between them.
 pub fn root_path() -> String {
-    format!("/dev/shm/flock-iceoryx2-{}/", current_uid())
+    match std::env::var(ROOT_VARIABLE) {
+        Ok(dir) if dir.starts_with('/') => format!("{}/", dir.trim_end_matches('/')),
+        _ => format!("/dev/shm/flock-iceoryx2-{}/", current_uid()),
+    }
 }
+
+/// The environment variable that names another iceoryx2 folder than the user's default (an
+/// absolute path; any other value is ignored). Every process of a host inherits it.
+pub const ROOT_VARIABLE: &str = "FLOCK_IPC_ROOT";
 
 /// The user this process runs as (the owner of `/proc/self`).
 pub(crate) fn current_uid() -> u32 {

@@ -13,7 +13,7 @@ pub const HELLO_TICK: u64 = u64::MAX;
 /// One sensor's control of one tick as it travels: the control, the tick it answers, and what
 /// the sensor sent in that round besides (the world cannot see beacons; it records them from
 /// here in `traffic.csv`).
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 pub struct ControlSample {
     /// The tick of the observation this control answers ([`HELLO_TICK`] for the greeting).
@@ -40,7 +40,7 @@ pub struct ControlSample {
 }
 
 /// One round's message fault counts of one inbox ([`ControlSample::faults`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 pub struct InboxFaultSample {
     /// Messages lost.
@@ -54,7 +54,7 @@ pub struct InboxFaultSample {
 }
 
 /// [`SggpStatus`] as plain fixed-size data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 pub struct StatusSample {
     /// The session's epoch.

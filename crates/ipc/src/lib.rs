@@ -21,7 +21,7 @@ pub mod wait;
 pub mod wake;
 
 pub use cleanup::{remove_empty_node_folders, remove_run_files, runs_with_files};
-pub use config::{prepare_root, root_path, run_config, run_node, RootError, RunId, RunIdError};
+pub use config::{prepare_root, root_path, run_config, run_node, RootError, RunId, RunIdError, ROOT_VARIABLE};
 pub use control_port::{
     control_block, control_blocks, BadControl, ControlPublisher, ControlSample, ControlSender, ControlSubscriber,
     InboxFaultSample, CONTROL_BLOCK, CONTROL_BUFFER, HELLO_TICK, MAX_CONTROL,

@@ -327,6 +327,13 @@ impl<T: WireMessage> MessageSubscriber<T> {
         }
     }
 
+    /// The next sample's bytes as they arrived, decoded or not, handed to `take`: what a host
+    /// gateway relays to another host unchanged. `None` if nothing is waiting.
+    pub fn receive_bytes<R>(&mut self, take: impl FnOnce(&[u8]) -> R) -> Result<Option<R>, PortError> {
+        let sample = self.subscriber.receive().map_err(|e| transfer_error(&self.name, e))?;
+        Ok(sample.map(|sample| take(sample.payload())))
+    }
+
     /// Appends every message received since the last call to `out`, in arrival order; returns
     /// how many.
     pub fn receive_all(&mut self, out: &mut Vec<T>) -> Result<usize, PortError> {

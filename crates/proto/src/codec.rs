@@ -52,6 +52,12 @@ pub enum DecodeError {
         /// The version byte found.
         found: u8,
     },
+    /// The frame was written by another version of the gateways' frames.
+    #[error("frame version {found}, expected {FRAME_VERSION}")]
+    FrameVersion {
+        /// The version byte found.
+        found: u8,
+    },
     /// The bytes do not form a message of the expected type.
     #[error("malformed message: {0}")]
     Malformed(String),
@@ -80,12 +86,37 @@ pub fn decode<T: WireMessage>(bytes: &[u8]) -> Result<T, DecodeError> {
     if version != WIRE_VERSION {
         return Err(DecodeError::Version { found: version });
     }
-    let (message, used): (T, usize) =
+    decode_whole(body)
+}
+
+/// The value in `body`, which must hold exactly one.
+fn decode_whole<T: DeserializeOwned>(body: &[u8]) -> Result<T, DecodeError> {
+    let (value, used): (T, usize) =
         bincode::serde::decode_from_slice(body, config()).map_err(|e| DecodeError::Malformed(e.to_string()))?;
     match body.len() - used {
-        0 => Ok(message),
+        0 => Ok(value),
         left => Err(DecodeError::TrailingBytes(left)),
     }
+}
+
+/// Version of the frames host gateways exchange ([`encode_frame`]).
+pub const FRAME_VERSION: u8 = 1;
+
+/// Appends the wire form of `frame`, a message between the host gateways of a run over
+/// several hosts (their types live with the gateway), to `out`: [`FRAME_VERSION`], then the
+/// frame in the same bincode configuration as the wire messages.
+pub fn encode_frame<T: Serialize>(frame: &T, out: &mut Vec<u8>) {
+    out.push(FRAME_VERSION);
+    let _ = bincode::serde::encode_into_std_write(frame, out, config());
+}
+
+/// The frame in `bytes`, which must hold exactly one, of [`FRAME_VERSION`].
+pub fn decode_frame<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, DecodeError> {
+    let (&version, body) = bytes.split_first().ok_or(DecodeError::Empty)?;
+    if version != FRAME_VERSION {
+        return Err(DecodeError::FrameVersion { found: version });
+    }
+    decode_whole(body)
 }
 
 /// First bytes of a snapshot file, then [`SNAPSHOT_VERSION`].

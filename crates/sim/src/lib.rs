@@ -30,6 +30,6 @@ pub use runtime::{threads_worth_it, InProcessRuntime, MIN_SENSORS_PER_THREAD};
 pub use sessions::{SessionKind, SessionSummary, SessionTracker};
 pub use snapshot::Snapshot;
 pub use summary::{
-    AgentFigures, AnswerTimes, ControlRejects, DeathRecord, GroupSummary, HangRecord, LaunchReport, MultiProcessReport,
-    RejectReport, RunSummary, SummaryBuilder, Suspect,
+    AgentFigures, AnswerTimes, ControlRejects, CrossingRecord, DeathRecord, GroupSummary, HangRecord, HostRecord,
+    HostsReport, LaunchReport, MultiProcessReport, RejectReport, RunSummary, SummaryBuilder, Suspect,
 };

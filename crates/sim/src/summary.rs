@@ -212,6 +212,56 @@ pub struct LaunchReport {
     /// KIND on SERVICE`); a run with any exits with status 1.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub outsiders: Vec<String>,
+    /// A run over several hosts (`flock run --hosts`): the hosts and what crossed between them
+    /// (absent on one host).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hosts: Option<HostsReport>,
+}
+
+/// The hosts of a run over several hosts, and what crossed their borders.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct HostsReport {
+    /// Each host, the world's first, with how many sensors it ran.
+    pub hosts: Vec<HostRecord>,
+    /// Hosts lost during the run (their gateway gone), with the round it was noticed in.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub lost: BTreeMap<String, u64>,
+    /// Hosts that sent no account of their crossings at the end (lost ones among them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unreported: Vec<String>,
+    /// Messages that crossed from one host to another, by host pair and kind (each counted
+    /// once per receiving host, at its own bytes, as `traffic.csv` counts them).
+    pub crossings: Vec<CrossingRecord>,
+    /// Every crossing message.
+    pub crossing_messages: u64,
+    /// Their bytes.
+    pub crossing_bytes: u64,
+    /// The zenoh frames that carried them, by host pair (bytes with the frames' own).
+    pub frames: Vec<CrossingRecord>,
+}
+
+/// One host of a run over several hosts.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HostRecord {
+    /// Its name.
+    pub name: String,
+    /// Sensors it ran.
+    pub sensors: usize,
+}
+
+/// Messages of one kind (or frames, `kind` = "frame") from one host to another.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CrossingRecord {
+    /// The sending host.
+    pub from: String,
+    /// The receiving host.
+    pub to: String,
+    /// The kind of message.
+    pub kind: String,
+    /// Messages.
+    pub messages: u64,
+    /// Bytes.
+    pub bytes: u64,
 }
 
 /// The sensor processes' figures, from what each wrote at its end.

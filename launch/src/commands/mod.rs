@@ -8,11 +8,13 @@ pub struct BadInput(pub String);
 pub mod clean;
 pub mod compare;
 pub mod finished;
+pub mod host;
 pub mod manual;
 pub mod plot;
 pub mod run;
 pub mod sim;
 pub mod validate;
+pub mod world_host;
 
 /// The cores of this machine (1 if unknown).
 pub fn cores() -> usize {

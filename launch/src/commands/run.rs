@@ -58,8 +58,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             return Err(super::BadInput(why).into());
         }
     }
+    let world_host = match &args.hosts {
+        Some(path) => Some(super::world_host::WorldHost::prepare(path, &scenario, &initial, run_id.as_str(), &args)?),
+        None => None,
+    };
+    // The sensors this host runs: all of them, or its share of a run over several hosts.
+    let own: Vec<flock_proto::AgentId> = match &world_host {
+        Some(host) => host.own_sensors(),
+        None => flock_proto::AgentId::all(n).collect(),
+    };
     ensure_file_descriptors(n)?;
     let (world_bin, agent_bin) = (sibling("flock-world")?, sibling("flock-agent")?);
+    let gateway_bin = match &world_host {
+        Some(_) => Some(sibling("flock-gateway")?),
+        None => None,
+    };
     let lock = match RunLock::acquire(&run_id) {
         Ok(lock) => lock,
         Err(e @ (RunLockError::InUse { .. } | RunLockError::LiveNodes { .. })) => {
@@ -122,26 +135,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         let world =
             Spawn { role: Role::World, program: world_bin, args: world_args.to_args(), log, go: Some(go.clone()) };
         let world_pid = supervisor.start(&world)?;
-        // A sensor process: the first of sensor `id` (`life` 0), or the fresh one of its
-        // `life`-th restart, with logs of its own.
-        let agent = |id: flock_proto::AgentId, life: usize| {
-            let name = match life {
-                0 => format!("agent-{id}"),
-                k => format!("agent-{id}.restart-{k}"),
-            };
-            let agent_args = flock_agent::AgentArgs {
-                run: flock_ipc::RunArgs { await_services: life == 0, ..shared.clone() },
-                id,
-                world_pid: Some(world_pid),
-                ports_record: Some(logs.join(format!("{name}.ports.csv"))),
-                stats: Some(logs.join(format!("{name}.json"))),
-            };
-            let log = logs.join(format!("{name}.log"));
-            let go = (life == 0).then(|| go.clone());
-            Spawn { role: Role::Agent(id), program: agent_bin.clone(), args: agent_args.to_args(), log, go }
-        };
-        for id in flock_proto::AgentId::all(n) {
+        let agent = |id, life| Spawn::agent(&agent_bin, &shared, &logs, world_pid, id, life, &go);
+        let mut processes = 1;
+        if let (Some(host), Some(program)) = (&world_host, &gateway_bin) {
+            supervisor.start(&host.gateway(program, &shared, &logs, world_pid, &go)?)?;
+            processes += 1;
+        }
+        for &id in &own {
             supervisor.start(&agent(id, 0))?;
+            processes += 1;
         }
         // Every process of the run is waiting: make the services, then let them go (a failure
         // closes the pipe with no byte in it, and they end without opening anything).
@@ -150,7 +152,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         })?;
         tracing::info!(services = services.count(), "services made");
         use std::io::Write;
-        go_writer.write_all(&vec![1u8; n + 1]).context("letting the run's processes go")?;
+        go_writer.write_all(&vec![1u8; processes]).context("letting the run's processes go")?;
         drop(go_writer);
         // The fault schedule's crashes, in order of round: the end of each is expected, and a
         // restart starts a fresh process as soon as the old one has ended.
@@ -182,7 +184,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let outcome = outcome?;
     let wall = started.elapsed().as_secs_f64();
     let cpu = children_cpu_seconds() - cpu_before;
-    finish(&dir, &outcome, wall, cpu, n, super::finished::Report::of(sim.quiet, sim.json))
+    let report = super::finished::Report::of(sim.quiet, sim.json);
+    finish(&dir, &outcome, (wall, cpu), n, world_host.as_ref(), report)
 }
 
 /// Writes `summary.json` once, from the world's summary of the run and what only the launcher
@@ -191,11 +194,18 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 fn finish(
     dir: &Path,
     outcome: &Outcome,
-    wall: f64,
-    cpu: f64,
+    (wall, cpu): (f64, f64),
     n: usize,
+    world_host: Option<&super::world_host::WorldHost>,
     report: super::finished::Report,
 ) -> anyhow::Result<()> {
+    let hosts = world_host.map(|host| host.report(&dir.join("logs")));
+    if let Some(hosts) = &hosts {
+        super::world_host::write_crossings(dir, hosts)?;
+        for (host, round) in &hosts.lost {
+            eprintln!("flock run: host {host} was lost in round {round}: its sensors were declared dead");
+        }
+    }
     let summary = match handed_over_summary(dir)? {
         Some(mut summary) => {
             let stats = agent_stats(&dir.join("logs"), n);
@@ -219,6 +229,7 @@ fn finish(
                     misbehaved,
                     ignored_sigterm: outcome.ignored_sigterm.iter().map(|(_, how)| how.clone()).collect(),
                     declared_dead_killed: outcome.declared_dead_killed.clone(),
+                    hosts: hosts.clone(),
                 };
                 if let Some(mp) = summary.multi_process.as_mut() {
                     mp.launch = Some(launch);
@@ -418,7 +429,7 @@ fn densest_neighbourhood(
 
 /// CPU time (user + system) of every child process that has ended (and of every process
 /// this one replaced by `exec`, and their children).
-fn children_cpu_seconds() -> f64 {
+pub(crate) fn children_cpu_seconds() -> f64 {
     use nix::sys::resource::{getrusage, UsageWho};
     match getrusage(UsageWho::RUSAGE_CHILDREN) {
         Ok(usage) => {
@@ -436,7 +447,7 @@ fn default_run_id() -> String {
 }
 
 /// The program `name` next to this executable (`FLOCK_BIN_DIR` overrides the folder).
-fn sibling(name: &str) -> anyhow::Result<PathBuf> {
+pub(crate) fn sibling(name: &str) -> anyhow::Result<PathBuf> {
     let dir = match std::env::var_os("FLOCK_BIN_DIR") {
         Some(dir) => PathBuf::from(dir),
         None => std::env::current_exe()?.parent().map(Path::to_path_buf).unwrap_or_default(),
