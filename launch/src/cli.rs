@@ -271,6 +271,14 @@ pub struct TrafficStudyArgs {
     /// Keep the run directories of the multi-process runs (by default only the tables are kept).
     #[arg(long)]
     pub keep_runs: bool,
+    /// Multi-process: run every n over the hosts of this hosts file (`flock run --hosts`; each
+    /// other host waiting in `flock host`), and report what crossed between hosts.
+    #[arg(long, value_name = "HOSTS.toml", conflicts_with = "simulated_hosts")]
+    pub hosts: Option<PathBuf>,
+    /// Multi-process: run every n over this many hosts simulated on this machine (each other
+    /// one a `flock host` with its own iceoryx2 folder), sensors shared by position.
+    #[arg(long, value_name = "K")]
+    pub simulated_hosts: Option<usize>,
     /// What every study takes (`--set` applies before the scaling; `--jobs` caps the threads a
     /// round of the in-process runtime is shared among).
     #[command(flatten)]
@@ -296,6 +304,14 @@ pub struct SpeedStudyArgs {
     /// Simulated seconds of each run.
     #[arg(long, default_value_t = 2.0)]
     pub duration: f64,
+    /// Numbers of hosts of the `flock run` runs: 1 is one machine; k > 1 simulates k hosts on
+    /// this one (k − 1 `flock host` processes with their own iceoryx2 folders, bridged by
+    /// zenoh over loopback), and the table says what a message crossing hosts costs.
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub hosts: Vec<usize>,
+    /// How the simulated hosts share the sensors (a hosts file's `assign`).
+    #[arg(long, default_value = "by-position", value_parser = ["by-position", "round-robin"])]
+    pub assign: String,
     /// The scenario to scale [default: the shipped scenarios/speed.toml].
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,

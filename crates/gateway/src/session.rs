@@ -190,6 +190,39 @@ pub fn waiting_host(name: &str) -> String {
 mod tests {
     use super::*;
 
+    /// A secret file in `dir` with `line`, readable by its owner only.
+    fn secret_file(dir: &flock_testkit::TempDir, name: &str, line: &str) -> Secret {
+        use std::os::unix::fs::PermissionsExt;
+        let path = dir.path(name);
+        std::fs::write(&path, line).expect("write");
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+        Secret::read(&path).expect("valid")
+    }
+
+    /// A port of loopback nobody listens on (the race with another process is harmless here).
+    fn free_port() -> u16 {
+        std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("a port")
+    }
+
+    /// A session without the run's user and password is refused by the world's host's router;
+    /// with them it is admitted.
+    #[test]
+    fn the_router_refuses_a_session_without_the_run_secret() {
+        let dir = flock_testkit::TempDir::new("secret");
+        let run = secret_file(&dir, "run", "flock:the-runs-own-password-0123\n");
+        let wrong = secret_file(&dir, "wrong", "flock:not-the-runs-password-4567\n");
+        let stranger = secret_file(&dir, "stranger", "mallory:the-runs-own-password-0123\n");
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+        let router = open(router_config(&endpoint, &run).expect("config")).expect("the router listens");
+        for refused in [&wrong, &stranger] {
+            let attempt = open(client_config(&endpoint, refused).expect("config"));
+            assert!(attempt.is_err(), "{} was admitted", refused.path.display());
+        }
+        let admitted = open(client_config(&endpoint, &run).expect("config")).expect("the run's secret is admitted");
+        let _ = admitted.close().wait();
+        let _ = router.close().wait();
+    }
+
     #[test]
     fn endpoints_are_tcp_with_a_port() {
         assert!(check_endpoint("tcp/127.0.0.1:7447").is_ok());

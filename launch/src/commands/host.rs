@@ -81,7 +81,16 @@ async fn wait_for_offer(endpoint: &str, name: &HostName, secret: &Secret) -> any
     let token = session.liveliness().declare_token(&key).await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
     eprintln!("flock host {name}: connected to {endpoint}; waiting for a run");
     loop {
-        let query = queryable.recv_async().await.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?;
+        let query = tokio::select! {
+            query = queryable.recv_async() => query.map_err(|e| anyhow::anyhow!("zenoh: {e}"))?,
+            _ = lost_the_router(&session) => {
+                eprintln!("flock host {name}: the world's host at {endpoint} went away; connecting again");
+                drop(token);
+                drop(queryable);
+                let _ = session.close().await;
+                return Box::pin(wait_for_offer(endpoint, name, secret)).await;
+            }
+        };
         let bytes = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
         let (reply, offer) = match Offer::decode(&bytes) {
             Ok(offer) => match check(&offer, name) {
@@ -95,6 +104,20 @@ async fn wait_for_offer(endpoint: &str, name: &HostName, secret: &Secret) -> any
             drop(token);
             drop(queryable);
             return Ok((offer, session));
+        }
+    }
+}
+
+/// Returns once `session` has been without its router for a second (the world's host ended
+/// a run it did not offer this host, or went away).
+async fn lost_the_router(session: &zenoh::Session) {
+    let mut without = 0;
+    loop {
+        tokio::time::sleep(Duration::from_millis(250)).await;
+        let connected = session.info().routers_zid().await.next().is_some();
+        without = if connected { 0 } else { without + 1 };
+        if without >= 4 {
+            return;
         }
     }
 }

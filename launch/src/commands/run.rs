@@ -251,6 +251,14 @@ fn finish(
         Some(summary) if outcome.world_finished => summary,
         _ => {
             // Each failure was reported, with its log, when it happened.
+            // A gateway that gave up (a host never connected, or refused) says why last.
+            let why = (outcome.failures.iter())
+                .filter(|f| f.role == Role::Gateway)
+                .find_map(|f| f.tail.lines().rev().find_map(|l| l.split_once(" ERROR ").map(|(_, e)| e.to_string())));
+            if let Some(why) = why {
+                let why = why.split_once(": ").map_or(why.as_str(), |(_, e)| e).to_string();
+                anyhow::bail!("the run over several hosts did not start: {why}; {} is incomplete", dir.display());
+            }
             let who: Vec<String> = outcome.failures.iter().map(|f| f.role.to_string()).collect();
             let ending = match outcome.orphans_exited_within {
                 Some(t) => format!("every sensor exited by itself {} ms after the world", t.as_millis()),
@@ -268,9 +276,11 @@ fn finish(
         let who: Vec<String> = outcome.outsiders.iter().map(|o| o.to_string()).collect();
         anyhow::bail!("the run completed, but processes outside it attached to its services: {}", who.join("; "));
     }
-    let dead = dead_sensors(outcome, &summary);
-    if !dead.is_empty() {
-        return Err(SensorsDied(format!("{} died: {}", super::plural(dead.len(), "sensor"), dead.join("; "))).into());
+    let lost = hosts.as_ref().map(|h| h.lost.clone()).unwrap_or_default();
+    let dead = dead_sensors(outcome, &summary, world_host.filter(|_| !lost.is_empty()).map(|h| (&h.plan, &lost)));
+    if !dead.0.is_empty() {
+        let (named, count) = dead;
+        return Err(SensorsDied(format!("{} died: {}", super::plural(count, "sensor"), named.join("; "))).into());
     }
     if outcome.killed > 0 {
         anyhow::bail!("{} processes did not exit after the run and were killed", outcome.killed);
@@ -343,7 +353,14 @@ fn handed_over_summary(dir: &Path) -> anyhow::Result<Option<RunSummary>> {
 /// Every sensor that died, once each, with how: its process's end as the launcher saw it and
 /// the world's declaration (`deaths` of the summary: a process gone, or one silent for too many
 /// deadlines, which then exits by itself when it wakes).
-fn dead_sensors(outcome: &Outcome, summary: &RunSummary) -> Vec<String> {
+///
+/// The sensors of a host lost in a run over several hosts (`lost`: its name and round) are
+/// named once, together, as that host's.
+fn dead_sensors(
+    outcome: &Outcome,
+    summary: &RunSummary,
+    lost: Option<(&flock_gateway::Plan, &std::collections::BTreeMap<String, u64>)>,
+) -> (Vec<String>, usize) {
     let mut how: std::collections::BTreeMap<u32, Vec<String>> = std::collections::BTreeMap::new();
     for f in &outcome.failures {
         if let Role::Agent(id) = f.role {
@@ -353,7 +370,16 @@ fn dead_sensors(outcome: &Outcome, summary: &RunSummary) -> Vec<String> {
     for d in summary.deaths.iter().filter(|d| d.reason != flock_sim::CRASHED) {
         how.entry(d.sensor.0).or_default().push(format!("declared dead at tick {}: {}", d.tick, d.reason));
     }
-    how.into_iter().map(|(id, how)| format!("sensor {id} ({})", how.join(", "))).collect()
+    let (mut named, count) = (Vec::new(), how.len());
+    if let Some((plan, lost)) = lost {
+        for (host, round) in lost {
+            let Some(h) = plan.host_named(host) else { continue };
+            let sensors: Vec<u32> = plan.sensors_of(h).map(|id| id.0).filter(|id| how.remove(id).is_some()).collect();
+            named.push(format!("the {} of host {host}, lost in round {round}", super::plural(sensors.len(), "sensor")));
+        }
+    }
+    named.extend(how.into_iter().map(|(id, how)| format!("sensor {id} ({})", how.join(", "))));
+    (named, count)
 }
 
 /// The figures every sensor process wrote at its end (`agent-<id>.json`, and

@@ -7,6 +7,7 @@ pub mod narrow_gap;
 mod progress;
 mod scaled;
 mod search;
+mod simulated_hosts;
 pub mod speed;
 mod split_metrics;
 pub mod table1;

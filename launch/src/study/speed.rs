@@ -43,9 +43,13 @@ struct Measured {
     /// The largest peak resident memory of a sensor process (kB).
     sensor_rss_kb: Option<f64>,
     deadline_misses: Option<f64>,
+    /// Hosts of a `flock run` (1 on one machine).
+    hosts: usize,
+    /// Messages that crossed between hosts per round.
+    crossings_per_round: Option<f64>,
 }
 
-const COLUMNS: [&str; 12] = [
+const COLUMNS: [&str; 14] = [
     "n",
     "build",
     "runtime",
@@ -58,6 +62,8 @@ const COLUMNS: [&str; 12] = [
     "main_peak_rss_kb",
     "sensor_peak_rss_kb",
     "deadline_misses",
+    "hosts",
+    "crossings_per_round",
 ];
 
 /// The binaries of one build.
@@ -92,10 +98,27 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
         "none" => None,
         _ => Some(crate::installed::shipped("baselines/numpy/flock.py")?),
     };
+    if args.hosts.contains(&0) {
+        return Err(crate::commands::BadInput("--hosts: every number of hosts is at least 1".into()).into());
+    }
+    // The hosts simulated for each number of hosts above 1; they serve every run of it.
+    let mut simulated = std::collections::BTreeMap::new();
+    if args.runtime.contains(&StudyRuntime::MultiProcess) {
+        for &k in args.hosts.iter().filter(|&&k| k > 1) {
+            let hosts = super::simulated_hosts::SimulatedHosts::start(
+                &builds[0].flock,
+                k,
+                &args.assign,
+                &out.join(format!("hosts-{k}")),
+            )?;
+            simulated.insert(k, hosts);
+        }
+    }
     let per_build = |b: &Build| {
         let in_process = if b.threads && cores > 1 { 2 } else { 1 };
         let in_process = if args.runtime.contains(&StudyRuntime::InProcess) { in_process } else { 0 };
-        in_process + if args.runtime.contains(&StudyRuntime::MultiProcess) { args.waits.len() } else { 0 }
+        let hosts = if b.name == "this" { args.hosts.len() } else { 1 };
+        in_process + if args.runtime.contains(&StudyRuntime::MultiProcess) { args.waits.len() * hosts } else { 0 }
     };
     let per_repeat = builds.iter().map(per_build).sum::<usize>() + usize::from(args.python != "none");
     let progress = super::progress::StudyProgress::new(args.n.len() * args.repeats * per_repeat, args.quiet);
@@ -123,18 +146,21 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                 }
                 if args.runtime.contains(&StudyRuntime::MultiProcess) {
                     for wait in args.waits.iter().map(|w| w.name()) {
-                        let dir = out.join(format!("run-n{n}-{}-{wait}-{repeat}", build.name));
-                        let extra = ["--wait".to_string(), wait.to_string()];
-                        let summary = launch(&build.flock, "run", &file, &extra, &dir, args.keep_runs)?;
-                        rows.push(measured(
-                            n,
-                            build.name,
-                            StudyRuntime::MultiProcess.name(),
-                            wait.to_string(),
-                            repeat,
-                            &summary,
-                        ));
-                        report(&progress, rows.last());
+                        // One machine and the simulated hosts one right after the other.
+                        let counts = if build.name == "this" { args.hosts.clone() } else { vec![1] };
+                        for k in counts {
+                            let dir = out.join(format!("run-n{n}-{}-{wait}-h{k}-{repeat}", build.name));
+                            let mut extra = vec!["--wait".to_string(), wait.to_string()];
+                            let mut mode = wait.to_string();
+                            if let Some(hosts) = simulated.get(&k) {
+                                extra.extend(["--hosts".to_string(), hosts.file.display().to_string()]);
+                                mode = format!("{wait}, {k} hosts");
+                            }
+                            let summary = launch(&build.flock, "run", &file, &extra, &dir, args.keep_runs)?;
+                            let runtime = StudyRuntime::MultiProcess.name();
+                            rows.push(measured(n, build.name, runtime, mode, repeat, &summary));
+                            report(&progress, rows.last());
+                        }
                     }
                 }
             }
@@ -157,6 +183,8 @@ pub fn run(args: SpeedStudyArgs) -> anyhow::Result<()> {
                         main_rss_kb: None,
                         sensor_rss_kb: None,
                         deadline_misses: None,
+                        hosts: 1,
+                        crossings_per_round: None,
                     });
                     report(&progress, rows.last());
                 }
@@ -254,6 +282,9 @@ fn measured(
         main_rss_kb: s.peak_rss_kb.map(|k| k as f64),
         sensor_rss_kb: launch.map(|l| l.agents.peak_rss_kb_max as f64),
         deadline_misses: mp.map(|m| m.deadline_misses_total as f64),
+        hosts: launch.and_then(|l| l.hosts.as_ref()).map_or(1, |h| h.hosts.len()),
+        crossings_per_round: (launch.and_then(|l| l.hosts.as_ref()))
+            .map(|h| h.crossing_messages as f64 / (s.run.steps + 1) as f64),
     }
 }
 
@@ -277,6 +308,8 @@ fn csv(rows: &[Measured]) -> String {
             cell(r.main_rss_kb),
             cell(r.sensor_rss_kb),
             cell(r.deadline_misses),
+            r.hosts.to_string(),
+            cell(r.crossings_per_round),
         ];
         text.push_str(&cells.join(","));
         text.push('\n');
@@ -359,11 +392,45 @@ fn markdown(rows: &[Measured]) -> String {
                 writeln!(t, "| {n} | NumPy baseline | vectorised, `sensing = \"ideal\"` | {p:.0} | | | 1.0 | | | | |");
         }
     }
+    t.push_str(&across_hosts(rows));
     let _ = writeln!(
         t,
         "\n{} runs. Every figure comes from the runs' summary.json (NumPy: its own timing of its steps).",
         rows.len()
     );
+    t
+}
+
+/// What crossing hosts costs: each `flock run` over k > 1 hosts against the same n and wait
+/// strategy on one machine (medians over the repeats): milliseconds per round, the messages
+/// that crossed per round, and the extra time per round over them.
+fn across_hosts(rows: &[Measured]) -> String {
+    let over: Vec<&Measured> = rows.iter().filter(|r| r.hosts > 1 && r.build == "this").collect();
+    if over.is_empty() {
+        return String::new();
+    }
+    let mut t = String::from("\nAcross hosts (simulated on this machine: each other host a `flock host` with its own iceoryx2 folder, its gateway on loopback TCP):\n\n");
+    t.push_str("| n | wait | hosts | ms per round, 1 host | ms per round | ratio | crossings per round | extra µs per crossing |\n");
+    t.push_str("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    let mut seen = Vec::new();
+    for r in over {
+        if seen.contains(&(r.n, r.mode.clone())) {
+            continue;
+        }
+        seen.push((r.n, r.mode.clone()));
+        let wait = r.mode.split(',').next().unwrap_or_default();
+        let ms = |mode: &str| of(rows, r.n, "this", "multi-process", mode, |m| m.ticks_per_second.map(|t| 1e3 / t));
+        let (Some(one), Some(many)) = (ms(wait), ms(&r.mode)) else { continue };
+        let crossings = of(rows, r.n, "this", "multi-process", &r.mode, |m| m.crossings_per_round).unwrap_or(0.0);
+        let per = if crossings > 0.0 { format!("{:.1}", (many - one) * 1e3 / crossings) } else { "–".into() };
+        let _ = writeln!(
+            t,
+            "| {} | {wait} | {} | {one:.3} | {many:.3} | {:.2} | {crossings:.1} | {per} |",
+            r.n,
+            r.hosts,
+            many / one,
+        );
+    }
     t
 }
 
@@ -428,7 +495,31 @@ mod tests {
             main_rss_kb: Some(2048.0),
             sensor_rss_kb: None,
             deadline_misses: None,
+            hosts: 1,
+            crossings_per_round: None,
         }
+    }
+
+    /// A `flock run` row of `ms` per round over `hosts` hosts with `crossings` per round.
+    fn over_hosts(mode: &str, hosts: usize, ms: f64, crossings: Option<f64>) -> Measured {
+        let mut r = row(50, "this", "multi-process", mode, 50.0 * 1e3 / ms);
+        (r.ticks_per_second, r.hosts, r.crossings_per_round) = (Some(1e3 / ms), hosts, crossings);
+        r
+    }
+
+    #[test]
+    fn the_cost_of_a_crossing_is_the_extra_time_per_round_over_the_crossings() {
+        let rows = vec![
+            over_hosts("event", 1, 1.0, None),
+            over_hosts("event, 2 hosts", 2, 3.0, Some(400.0)),
+            over_hosts("event, 2 hosts", 2, 5.0, Some(400.0)),
+            over_hosts("event, 2 hosts", 2, 4.0, Some(400.0)),
+        ];
+        let table = across_hosts(&rows);
+        // Median 4 ms against 1 ms: 3 ms more per round over 400 crossings, 7.5 µs each.
+        let line = table.lines().find(|l| l.starts_with("| 50 | event | 2 |")).expect("a line");
+        assert_eq!(line, "| 50 | event | 2 | 1.000 | 4.000 | 4.00 | 400.0 | 7.5 |");
+        assert!(across_hosts(&rows[..1]).is_empty(), "no table without a run over hosts");
     }
 
     #[test]

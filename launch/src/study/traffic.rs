@@ -123,6 +123,8 @@ struct Row {
     merge: Option<SessionSummary>,
     violations: usize,
     wall_seconds: f64,
+    /// Over several hosts: the hosts and what crossed between them.
+    hosts: Option<flock_sim::HostsReport>,
 }
 
 /// Runs the study.
@@ -133,8 +135,22 @@ pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
         let why = "the traffic study needs a scenario with a split and a merge (a target that appears after the start, then one that vanishes)";
         return Err(BadInput(format!("{}: targets: {why}", path.display())).into());
     }
+    let across = args.hosts.is_some() || args.simulated_hosts.is_some();
+    if across && args.runtime != StudyRuntime::MultiProcess {
+        return Err(
+            BadInput("--hosts and --simulated-hosts run on processes: add --runtime multi-process".into()).into()
+        );
+    }
+    if args.simulated_hosts.is_some_and(|k| k < 2) {
+        return Err(BadInput("--simulated-hosts: at least 2 (this machine, the world's, and one more)".into()).into());
+    }
     let out = super::study_directory(args.options.out.as_deref(), "traffic-study", args.options.force)?;
     let flock = std::env::current_exe().context("locating the flock executable")?;
+    let simulated = match args.simulated_hosts {
+        Some(k) => Some(super::simulated_hosts::SimulatedHosts::start(&flock, k, "by-position", &out.join("hosts"))?),
+        None => None,
+    };
+    let hosts = simulated.as_ref().map(|s| s.file.clone()).or_else(|| args.hosts.clone());
     let progress = super::progress::StudyProgress::new(args.n.len(), args.options.quiet);
     let mut rows = Vec::new();
     for &n in &args.n {
@@ -158,8 +174,11 @@ pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
                 run.run_until(steps + 1, &mut traffic, &mut progress)?;
                 (traffic, run.finish(&scenario))
             }
-            StudyRuntime::MultiProcess => multi_process(&flock, &file, &out.join(format!("run-n{n}")), args.keep_runs)?,
+            StudyRuntime::MultiProcess => {
+                multi_process(&flock, &file, hosts.as_deref(), &out.join(format!("run-n{n}")), args.keep_runs)?
+            }
         };
+        let across = summary.multi_process.as_ref().and_then(|m| m.launch.as_ref()).and_then(|l| l.hosts.clone());
         let row = Row {
             n,
             runtime: args.runtime.name().to_string(),
@@ -168,6 +187,7 @@ pub fn run(args: TrafficStudyArgs) -> anyhow::Result<()> {
             merge: summary.merges.first().cloned(),
             violations: summary.invariant_violations.len(),
             wall_seconds: started.elapsed().as_secs_f64(),
+            hosts: across,
         };
         progress.finished(progress_line(&row));
         rows.push(row);
@@ -195,9 +215,18 @@ fn progress_line(row: &Row) -> String {
 
 /// Runs the scenario `file` with `flock run` into `dir` and reads its per-sensor traffic back from
 /// `traffic.csv` (the same rows `flock sim` writes).
-fn multi_process(flock: &Path, file: &Path, dir: &Path, keep: bool) -> anyhow::Result<(PerSensorRound, RunSummary)> {
+fn multi_process(
+    flock: &Path,
+    file: &Path,
+    hosts: Option<&Path>,
+    dir: &Path,
+    keep: bool,
+) -> anyhow::Result<(PerSensorRound, RunSummary)> {
     let mut command = Command::new(flock);
     command.arg("run").arg(file).args(["--quiet", "--out"]).arg(dir);
+    if let Some(hosts) = hosts {
+        command.arg("--hosts").arg(hosts);
+    }
     let summary = super::run_for_summary(command, &format!("flock run {}", file.display()), dir, &[])?;
     let traffic = read_traffic(&dir.join("traffic.csv"))?;
     if !keep {
@@ -355,10 +384,46 @@ fn markdown(rows: &[Row], name: &str) -> String {
             r.violations
         );
     }
+    if rows.iter().any(|r| r.hosts.is_some()) {
+        t.push_str(&across_hosts(rows));
+    }
     t.push_str("\nFitted growth exponents (least squares of log y on log n; y ∝ n^e):\n\n");
     t.push_str("| quantity | e |\n| --- | --- |\n");
     for line in panels(rows).iter().flat_map(|p| p.lines.iter()) {
         let _ = writeln!(t, "| {} | {} |", line.label, exponent(&line.points));
+    }
+    t
+}
+
+/// The table of what crossed between hosts: per round, the messages and bytes that crossed
+/// (each counted once per receiving host), by kind, and the share of the envelopes sent.
+fn across_hosts(rows: &[Row]) -> String {
+    let mut t = String::from("\nAcross hosts (per round; every message once per host that receives it):\n\n");
+    t.push_str("| n | hosts | messages crossing | bytes crossing | observations | controls | beacons | protocol messages | zenoh frames | frame bytes |\n");
+    t.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for r in rows {
+        let Some(h) = &r.hosts else { continue };
+        let rounds = r.traffic.rounds.max(1) as f64;
+        let of = |kinds: &[&str]| -> f64 {
+            let sum: u64 = h.crossings.iter().filter(|c| kinds.contains(&c.kind.as_str())).map(|c| c.messages).sum();
+            sum as f64 / rounds
+        };
+        let frames: u64 = h.frames.iter().map(|f| f.messages).sum();
+        let frame_bytes: u64 = h.frames.iter().map(|f| f.bytes).sum();
+        let _ = writeln!(
+            t,
+            "| {} | {} | {:.1} | {:.0} | {:.1} | {:.1} | {:.1} | {:.3} | {:.1} | {:.0} |",
+            r.n,
+            h.hosts.len(),
+            h.crossing_messages as f64 / rounds,
+            h.crossing_bytes as f64 / rounds,
+            of(&["observation"]),
+            of(&["control"]),
+            of(&["beacon"]),
+            of(&["count", "grow", "grown"]),
+            frames as f64 / rounds,
+            frame_bytes as f64 / rounds,
+        );
     }
     t
 }
