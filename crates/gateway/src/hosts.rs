@@ -256,6 +256,18 @@ mod tests {
         assert_eq!(e, "h.toml: host[1].sensors = 1: sensor 1 is already listed by host a");
     }
 
+    /// The example of docs/multi-host.md is a valid hosts file.
+    #[test]
+    fn the_documented_example_plans_three_hosts() {
+        let path = flock_testkit::workspace().join("docs/multi-host/hosts.toml");
+        let file = HostsFile::read(&path).expect("reads");
+        let initial: Vec<Vec2> = (0..120).map(|i| Vec2::new(f64::from(i), 0.0)).collect();
+        let plan = file.plan(&path, "r1", &initial).expect("valid");
+        assert_eq!(plan.hosts.iter().map(HostName::as_str).collect::<Vec<_>>(), ["a", "b", "c"]);
+        assert_eq!((plan.sensors_of(0).count(), plan.sensors_of(1).count(), plan.sensors_of(2).count()), (40, 40, 40));
+        assert!(file.secret_path(&path).ends_with("docs/multi-host/run.secret"));
+    }
+
     proptest! {
         /// Every rule gives every sensor exactly one host, and every host but the world's some.
         #[test]

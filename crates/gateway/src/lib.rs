@@ -121,8 +121,8 @@ pub enum GatewayError {
         /// How long the run waited.
         waited: std::time::Duration,
     },
-    /// A host's gateway left before the rounds began.
-    #[error("host {0} left before the run began")]
+    /// A host's gateway left (before the rounds began, or the world's during the run).
+    #[error("host {0} left the run")]
     HostLeft(String),
     /// Sensors of this host did not greet in time.
     #[error("sensors {silent:?} of this host did not greet within {waited:?}")]
@@ -132,6 +132,9 @@ pub enum GatewayError {
         /// How long the gateway waited.
         waited: std::time::Duration,
     },
+    /// This host's launcher ended during the run.
+    #[error("this host's launcher (flock host) is gone")]
+    LauncherGone,
     /// The world process ended before the rounds began.
     #[error("the world process ended before the run began")]
     WorldGone,

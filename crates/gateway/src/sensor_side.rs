@@ -21,9 +21,9 @@ use crate::link::{Input, Link};
 use crate::plan::{HostIndex, Plan, WORLD_HOST};
 use crate::GatewayError;
 use flock_ipc::{
-    agent_node_name, alive_node_names, beacon_limits, control_block, control_blocks, observation_limits, run_node,
-    ControlSample, ControlSender, ControlSubscriber, EnvelopePublisher, EnvelopeSubscriber, EventLimits,
-    ObservationPublisher, RunId, ServiceNames, WakeListener, WakeNotifier, HELLO_TICK, WORLD_NODE_NAME,
+    agent_node_name, alive_node_names, beacon_limits, control_block, observation_limits, run_node, ControlSample,
+    ControlSender, ControlSubscriber, EnvelopePublisher, EnvelopeSubscriber, EventLimits, ObservationPublisher, RunId,
+    ServiceNames, WakeListener, WakeNotifier, HELLO_TICK, WORLD_NODE_NAME,
 };
 use flock_model::scenario::Scenario;
 use flock_proto::{codec, AgentId, Envelope, Observation};
@@ -44,6 +44,8 @@ pub enum SensorSideEnding {
     Ended,
     /// The world's host's gateway is gone.
     WorldHostLost,
+    /// This host's launcher (`flock host`) is gone.
+    LauncherGone,
 }
 
 /// The gateway on a host other than the world's.
@@ -73,6 +75,8 @@ pub struct SensorSide {
     /// Sensors whose processes are gone.
     gone: Vec<bool>,
     ended: Option<SensorSideEnding>,
+    /// The launcher (`flock host`): if it goes, nobody would clean up, so the gateway ends.
+    parent: u32,
 }
 
 impl SensorSide {
@@ -104,7 +108,6 @@ impl SensorSide {
                 remote_beacons.push(Some(EnvelopePublisher::create(&node, &names.beacon(id), &beacon_limits)?));
             }
         }
-        debug_assert!(controls_in.len() <= control_blocks(n));
         let tick = WakeNotifier::create(&node, &names.tick_event(), &EventLimits::tick(n))?;
         let done = WakeListener::create(&node, &names.done_event(), &EventLimits::done(n))?;
         let hosts = plan.hosts.len();
@@ -131,6 +134,7 @@ impl SensorSide {
             answered: vec![false; n],
             gone: vec![false; n],
             ended: None,
+            parent: std::os::unix::process::parent_id(),
             plan,
         })
     }
@@ -180,7 +184,6 @@ impl SensorSide {
             let crossings = self.link.crossings.clone();
             self.link.send(WORLD_HOST, &Frame::Report { from: self.me, crossings })?;
         }
-        let _ = (&self.run, &self.node);
         self.link.close();
         Ok(ending)
     }
@@ -190,6 +193,7 @@ impl SensorSide {
     /// end.
     fn await_round(&mut self, next: u64) -> Result<Option<Frame>, GatewayError> {
         loop {
+            self.watch_launcher();
             if self.ended.is_some() {
                 return Ok(None);
             }
@@ -228,6 +232,13 @@ impl SensorSide {
             Input::Garbage(why) => tracing::warn!("a frame that does not decode: {why}"),
             Input::Left(WORLD_HOST) => self.ended = Some(SensorSideEnding::WorldHostLost),
             Input::Left(host) => self.lose(host),
+        }
+    }
+
+    /// Ends the run if this host's launcher is gone.
+    fn watch_launcher(&mut self) {
+        if std::os::unix::process::parent_id() != self.parent {
+            self.ended.get_or_insert(SensorSideEnding::LauncherGone);
         }
     }
 
@@ -344,6 +355,7 @@ impl SensorSide {
             while let Some(input) = self.link.next(Duration::ZERO) {
                 self.take(input);
             }
+            self.watch_launcher();
             // The world went on without the silent sensors (it declared them dead), or ended.
             if self.ended.is_some() || self.observe.keys().any(|&r| r > round) {
                 return self.answer(round, &mut controls, &mut answering, &mut gone_now, true);

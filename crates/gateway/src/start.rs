@@ -138,14 +138,18 @@ fn run(args: &GatewayArgs) -> Result<(), GatewayError> {
         Side::Sensors => {
             let config = session::client_config(&plan.endpoint, &secret).map_err(|source| open_error(&plan, source))?;
             let session = session::open(config).map_err(|source| open_error(&plan, source))?;
+            let world_host = plan.name(WORLD_HOST).to_string();
             let mut side = SensorSide::new(plan, me, &scenario, args.run.max_listeners, session)?;
             side.await_greetings(timeout)?;
             if let Some(path) = &args.started {
                 std::fs::write(path, b"").map_err(|source| GatewayError::File { path: path.clone(), source })?;
             }
-            let ending = side.run()?;
-            if ending == SensorSideEnding::WorldHostLost {
-                return Err(GatewayError::HostLeft(format!("{} (the world's)", plan_world_name(&args.plan)?)));
+            match side.run()? {
+                SensorSideEnding::Ended => {}
+                SensorSideEnding::WorldHostLost => {
+                    return Err(GatewayError::HostLeft(format!("{world_host} (the world's)")))
+                }
+                SensorSideEnding::LauncherGone => return Err(GatewayError::LauncherGone),
             }
             tracing::info!("the run has ended");
         }
@@ -226,9 +230,4 @@ fn offer_to(session: &zenoh::Session, plan: &Plan, host: HostIndex, offer: &Offe
         Ok(OfferReply::Refused(why)) => Err(refused(why)),
         Err(e) => Err(refused(format!("its answer does not decode: {e}"))),
     }
-}
-
-/// The name of the world's host in the plan file `path`.
-fn plan_world_name(path: &std::path::Path) -> Result<String, GatewayError> {
-    Ok(read_plan(path)?.name(WORLD_HOST).to_string())
 }

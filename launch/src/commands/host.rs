@@ -159,6 +159,8 @@ impl Part<'_> {
         std::fs::write(&plan_file, serde_json::to_string_pretty(plan)?)?;
         let lock = RunLock::acquire(&run).with_context(|| format!("claiming the run id {}", run.as_str()))?;
         remove_run_files(&run).context("removing files of an earlier run with the same id")?;
+        // Whatever happens from here on, the host's shared memory goes at the end.
+        let _cleanup = RemoveOnDrop(run.clone());
         let shared = flock_ipc::RunArgs {
             run: run.as_str().to_string(),
             scenario: scenario_path.clone(),
@@ -211,9 +213,8 @@ impl Part<'_> {
         drop(go_writer);
         let outcome = supervisor.supervise(&|| services.outsiders(), &|_| {}, &Vec::new).await;
         drop(services);
-        let removed = remove_run_files(&run).context("removing the host's shared-memory files")?;
+        drop(_cleanup);
         drop(lock);
-        tracing::info!(removed, "host's run files removed");
         let outcome = outcome?;
         let died: Vec<String> = outcome.failures.iter().map(|f| f.role.to_string()).collect();
         Ok(match (outcome.world_finished, died.is_empty()) {
@@ -221,5 +222,17 @@ impl Part<'_> {
             (true, false) => format!("ended, but {} died; logs in {}", died.join(", "), logs.display()),
             (false, _) => format!("the gateway did not finish ({}); logs in {}", died.join(", "), logs.display()),
         })
+    }
+}
+
+/// Removes the files of a host's part of a run when dropped (its end, or an error on the way).
+struct RemoveOnDrop(RunId);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        match remove_run_files(&self.0) {
+            Ok(removed) => tracing::info!(removed, "host's run files removed"),
+            Err(e) => eprintln!("flock host: removing the files of {}: {e}", self.0.as_str()),
+        }
     }
 }
