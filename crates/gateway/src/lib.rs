@@ -22,6 +22,7 @@ pub mod plan;
 pub mod sensor_side;
 pub mod session;
 pub mod start;
+pub mod watched;
 pub mod world_side;
 
 pub use crossings::{Count, Crossings};

@@ -19,14 +19,15 @@ use crate::border::Border;
 use crate::frame::{Frame, Relayed};
 use crate::link::{Input, Link};
 use crate::plan::{HostIndex, Plan, WORLD_HOST};
+use crate::watched::Watched;
 use crate::GatewayError;
 use flock_ipc::{
     agent_node_name, alive_node_names, beacon_limits, control_block, observation_limits, run_node, ControlSample,
-    ControlSender, ControlSubscriber, EnvelopePublisher, EnvelopeSubscriber, EventLimits, ObservationPublisher, RunId,
-    ServiceNames, WakeListener, WakeNotifier, HELLO_TICK, WORLD_NODE_NAME,
+    ControlSender, ControlSubscriber, EnvelopePublisher, EventLimits, ObservationPublisher, RunId, ServiceNames,
+    WakeListener, WakeNotifier, HELLO_TICK, WORLD_NODE_NAME,
 };
 use flock_model::scenario::Scenario;
-use flock_proto::{codec, AgentId, Envelope, Observation};
+use flock_proto::{codec, AgentId, Observation};
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -53,14 +54,13 @@ pub struct SensorSide {
     plan: Plan,
     me: HostIndex,
     run: RunId,
-    names: ServiceNames,
     node: Node<ipc::Service>,
     observations: Vec<Option<ObservationPublisher>>,
     controls_in: BTreeMap<usize, ControlSubscriber>,
     tick: WakeNotifier,
     done: WakeListener,
     remote_beacons: Vec<Option<EnvelopePublisher>>,
-    watched: BTreeMap<AgentId, EnvelopeSubscriber>,
+    watched: Watched,
     border: Border,
     link: Link,
     lost: Vec<bool>,
@@ -68,7 +68,6 @@ pub struct SensorSide {
     /// other hosts' answers (envelopes and whether complete) by (host, round).
     observe: BTreeMap<u64, Frame>,
     answers: BTreeMap<(HostIndex, u64), (Vec<Relayed>, bool)>,
-    beacon_limits: flock_ipc::PortLimits,
     /// The sensors observed this round and whether each answered.
     observed: Vec<AgentId>,
     answered: Vec<bool>,
@@ -116,20 +115,18 @@ impl SensorSide {
         Ok(Self {
             me,
             run,
-            names,
+            watched: Watched::new(names, beacon_limits),
             node,
             observations,
             controls_in,
             tick,
             done,
             remote_beacons,
-            watched: BTreeMap::new(),
             border,
             link,
             lost: vec![false; hosts],
             observe: BTreeMap::new(),
             answers: BTreeMap::new(),
-            beacon_limits,
             observed: Vec::new(),
             answered: vec![false; n],
             gone: vec![false; n],
@@ -286,7 +283,7 @@ impl SensorSide {
                 decoded.push(obs.id);
             }
         }
-        self.watch(observed_round)?;
+        self.watched.follow(&self.node, &self.border, self.plan.sensors_of(self.me), observed_round)?;
         for (o, id) in observations.iter().zip(decoded) {
             let Some(port) = self.observations.get_mut(id.index()).and_then(Option::as_mut) else { continue };
             port.send_bytes(&o.bytes)?;
@@ -295,25 +292,6 @@ impl SensorSide {
         }
         self.tick.notify(0)?;
         Ok(observed_round)
-    }
-
-    /// Opens the subscriptions of this host's senders another host may hear from round `round`
-    /// on, and closes the others.
-    fn watch(&mut self, round: u64) -> Result<(), GatewayError> {
-        for id in self.plan.sensors_of(self.me).collect::<Vec<_>>() {
-            let wanted = self.border.watched(id, round);
-            match (wanted, self.watched.contains_key(&id)) {
-                (true, false) => {
-                    let port = EnvelopeSubscriber::create(&self.node, &self.names.beacon(id), &self.beacon_limits)?;
-                    self.watched.insert(id, port);
-                }
-                (false, true) => {
-                    self.watched.remove(&id);
-                }
-                _ => {}
-            }
-        }
-        Ok(())
     }
 
     /// Collects the controls of round `round` and sends the answers.
@@ -396,13 +374,8 @@ impl SensorSide {
     ) -> Result<(), GatewayError> {
         answering.sort();
         let mut envelopes = Vec::new();
-        for id in answering.iter() {
-            let Some(port) = self.watched.get_mut(id) else { continue };
-            while let Some(sample) = port.receive_bytes(|b| (b.to_vec(), codec::decode::<Envelope>(b).ok()))? {
-                if let (bytes, Some(envelope)) = sample {
-                    envelopes.push((*id, envelope.sent_round(), envelope.kind(), bytes));
-                }
-            }
+        for &id in answering.iter() {
+            self.watched.drain(id, &mut envelopes)?;
         }
         for host in 0..self.plan.hosts.len() as HostIndex {
             if host == self.me || self.lost[host as usize] {

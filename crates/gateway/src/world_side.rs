@@ -17,14 +17,14 @@ use crate::border::Border;
 use crate::frame::{Frame, Relayed};
 use crate::link::{Input, Link, LinkError};
 use crate::plan::{HostIndex, Plan, WORLD_HOST};
+use crate::watched::{Outgoing, Watched};
 use crate::GatewayError;
 use flock_ipc::{
     agent_node_name, beacon_limits, observation_limits, process_alive, run_node, ControlPublisher, ControlSample,
-    EnvelopePublisher, EnvelopeSubscriber, EventLimits, ObservationSubscriber, RunId, ServiceNames, WakeListener,
-    WakeNotifier,
+    EnvelopePublisher, EventLimits, ObservationSubscriber, RunId, ServiceNames, WakeListener, WakeNotifier,
 };
 use flock_model::scenario::Scenario;
-use flock_proto::{codec, AgentId, Envelope, MessageKind, Observation};
+use flock_proto::{codec, AgentId, MessageKind, Observation};
 use iceoryx2::prelude::*;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -36,9 +36,6 @@ struct Proxy {
     done: WakeNotifier,
     beacon: EnvelopePublisher,
 }
-
-/// An envelope of this host's sensor on its way out: sender, round sent, bytes, kind.
-type Outgoing = (AgentId, u64, Vec<u8>, MessageKind);
 
 /// Longest single wait, so that the world's end and lost hosts are noticed in time.
 const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
@@ -64,12 +61,11 @@ pub struct WorldSideReport {
 /// The gateway on the world's host.
 pub struct WorldSide {
     plan: Plan,
-    names: ServiceNames,
     node: Node<ipc::Service>,
     tick: WakeListener,
     observations: Vec<Option<ObservationSubscriber>>,
     proxies: Vec<Option<Proxy>>,
-    watched: BTreeMap<AgentId, EnvelopeSubscriber>,
+    watched: Watched,
     /// Envelopes of this host's sensors read ahead of their round.
     early: Vec<Outgoing>,
     border: Border,
@@ -77,7 +73,6 @@ pub struct WorldSide {
     lost: Vec<bool>,
     complete: Vec<bool>,
     world_pid: u32,
-    beacon_limits: flock_ipc::PortLimits,
     report: WorldSideReport,
     decoded: Vec<Observation>,
 }
@@ -119,19 +114,17 @@ impl WorldSide {
         let border = Border::new(WORLD_HOST, &plan.assignment, hosts, scenario.radio.port_linger_rounds);
         let link = Link::join(session, &plan, WORLD_HOST)?;
         Ok(Self {
-            names,
+            watched: Watched::new(names, beacon_limits),
             node,
             tick,
             observations,
             proxies,
-            watched: BTreeMap::new(),
             early: Vec::new(),
             border,
             link,
             lost: vec![false; hosts],
             complete: vec![false; hosts],
             world_pid,
-            beacon_limits,
             report: WorldSideReport::default(),
             decoded: Vec::new(),
             plan,
@@ -236,7 +229,7 @@ impl WorldSide {
             self.border.note(obs.tick, obs.id, &obs.radio);
         }
         let envelopes = self.own_envelopes(round)?;
-        self.watch(round)?;
+        self.watched.follow(&self.node, &self.border, self.plan.sensors_of(WORLD_HOST), round)?;
         for host in self.plan.sensor_hosts() {
             self.complete[host as usize] = false;
             if self.lost[host as usize] {
@@ -247,7 +240,7 @@ impl WorldSide {
                 .map(|id| id.0)
                 .collect();
             let mut frame_envelopes = Vec::new();
-            for (from, sent, bytes, kind) in &envelopes {
+            for (from, sent, kind, bytes) in &envelopes {
                 if self.border.reaches(*from, *sent, host) {
                     self.link.crossings.message(WORLD_HOST, host, *kind, bytes.len());
                     frame_envelopes.push(Relayed { sensor: from.0, bytes: bytes.clone() });
@@ -268,13 +261,7 @@ impl WorldSide {
     /// sender's in sending order; those of `round` already out wait for the next round.
     fn own_envelopes(&mut self, round: u64) -> Result<Vec<Outgoing>, GatewayError> {
         let mut read = std::mem::take(&mut self.early);
-        for (&from, port) in &mut self.watched {
-            while let Some(sample) = port.receive_bytes(|b| (b.to_vec(), codec::decode::<Envelope>(b).ok()))? {
-                if let (bytes, Some(envelope)) = sample {
-                    read.push((from, envelope.sent_round(), bytes, envelope.kind()));
-                }
-            }
-        }
+        self.watched.drain_all(&mut read)?;
         let (mut out, mut early) = (Vec::new(), Vec::new());
         for e in read {
             match e.1 + 1 {
@@ -287,25 +274,6 @@ impl WorldSide {
         // The sort is stable: each sender's stay in sending order.
         out.sort_by_key(|e| e.0);
         Ok(out)
-    }
-
-    /// Opens the subscriptions of this host's senders another host may hear from round `round`
-    /// on, and closes the others.
-    fn watch(&mut self, round: u64) -> Result<(), GatewayError> {
-        for id in self.plan.sensors_of(WORLD_HOST).collect::<Vec<_>>() {
-            let wanted = self.border.watched(id, round);
-            match (wanted, self.watched.contains_key(&id)) {
-                (true, false) => {
-                    let port = EnvelopeSubscriber::create(&self.node, &self.names.beacon(id), &self.beacon_limits)?;
-                    self.watched.insert(id, port);
-                }
-                (false, true) => {
-                    self.watched.remove(&id);
-                }
-                _ => {}
-            }
-        }
-        Ok(())
     }
 
     /// Relays the answers of round `round` until every host still there has sent its last;
