@@ -125,9 +125,7 @@ impl WorldArgs {
 pub fn main() -> ExitCode {
     flock_ipc::close_inherited_files();
     let args = WorldArgs::parse();
-    flock_ipc::init_logging();
-    if args.run.await_services && !flock_ipc::wait_for_the_services() {
-        tracing::error!("the launcher did not make the run's services; exiting");
+    if !flock_ipc::begin(args.run.await_services) {
         return ExitCode::FAILURE;
     }
     match run(&args) {

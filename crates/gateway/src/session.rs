@@ -121,8 +121,7 @@ pub fn router_config(endpoint: &str, secret: &Secret) -> Result<zenoh::Config, z
     config.insert_json5("listen/endpoints", &json_list(&[endpoint]))?;
     config.insert_json5("connect/endpoints", "[]")?;
     config.insert_json5("transport/auth/usrpwd/dictionary_file", &json_string(&secret.path.display().to_string()))?;
-    config.insert_json5("transport/auth/usrpwd/user", &json_string(&secret.user))?;
-    config.insert_json5("transport/auth/usrpwd/password", &json_string(&secret.password))?;
+    prove(&mut config, secret)?;
     Ok(config)
 }
 
@@ -133,9 +132,14 @@ pub fn client_config(endpoint: &str, secret: &Secret) -> Result<zenoh::Config, z
     config.insert_json5("mode", "\"client\"")?;
     config.insert_json5("connect/endpoints", &json_list(&[endpoint]))?;
     config.insert_json5("listen/endpoints", "[]")?;
-    config.insert_json5("transport/auth/usrpwd/user", &json_string(&secret.user))?;
-    config.insert_json5("transport/auth/usrpwd/password", &json_string(&secret.password))?;
+    prove(&mut config, secret)?;
     Ok(config)
+}
+
+/// The user and password a session proves (zenoh's `usrpwd`).
+fn prove(config: &mut zenoh::Config, secret: &Secret) -> Result<(), zenoh::Error> {
+    config.insert_json5("transport/auth/usrpwd/user", &json_string(&secret.user))?;
+    config.insert_json5("transport/auth/usrpwd/password", &json_string(&secret.password))
 }
 
 fn json_string(text: &str) -> String {

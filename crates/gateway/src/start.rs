@@ -89,9 +89,7 @@ const EXIT_HOSTS: u8 = 2;
 pub fn main() -> ExitCode {
     flock_ipc::close_inherited_files();
     let args = GatewayArgs::parse();
-    flock_ipc::init_logging();
-    if args.run.await_services && !flock_ipc::wait_for_the_services() {
-        tracing::error!("the launcher did not make the run's services; exiting");
+    if !flock_ipc::begin(args.run.await_services) {
         return ExitCode::FAILURE;
     }
     match run(&args) {

@@ -37,7 +37,9 @@ pub use message_port::{
 };
 pub use names::ServiceNames;
 pub use pace::Pace;
-pub use process::{close_inherited_files, error_chain, init_logging, peak_rss_kb, wait_for_the_services, RunArgs};
+pub use process::{
+    begin, close_inherited_files, error_chain, init_logging, peak_rss_kb, wait_for_the_services, RunArgs,
+};
 pub use progress::{RunProgress, PROGRESS_EVERY, PROGRESS_FILE};
 pub use run_lock::{remove_stale_locks, RunLock, RunLockError};
 pub use services::{Outsider, RunServices, RunShape, LAUNCHER_NODE_NAME};

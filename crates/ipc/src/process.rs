@@ -92,6 +92,18 @@ pub fn close_inherited_files() {
     }
 }
 
+/// The start of every process of a run once its arguments are read: logging on stderr, then,
+/// if `await_services`, the launcher's go ([`wait_for_the_services`]); `false` (logged) if the
+/// launcher did not make the run's services and the process must exit.
+pub fn begin(await_services: bool) -> bool {
+    init_logging();
+    if await_services && !wait_for_the_services() {
+        tracing::error!("the launcher did not make the run's services; exiting");
+        return false;
+    }
+    true
+}
+
 /// Blocks until the launcher has made the run's services. The launcher starts its processes
 /// first, while it holds few file descriptors (a process inherits its parent's descriptor
 /// table, and copying and closing one of 10 000 descriptors for each of 2 000 processes took
